@@ -1,0 +1,68 @@
+#include "moeps/models/linalg.h"
+
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "moeps/solvers/check.h"
+
+namespace moeps {
+
+void RequireFinite(const std::string& field, const Eigen::Ref<const Eigen::MatrixXd>& m) {
+  for (Eigen::Index j = 0; j < m.cols(); ++j)
+    for (Eigen::Index i = 0; i < m.rows(); ++i)
+      if (!std::isfinite(m(i, j))) {
+        std::ostringstream os;
+        os << field << "(" << i << ", " << j << ")";
+        ThrowInvalid(os.str(), m(i, j), "must be finite");
+      }
+}
+
+void RequireRows(const std::string& field, const Eigen::Ref<const Eigen::MatrixXd>& m, Eigen::Index rows,
+                 Eigen::Index cols) {
+  if ((rows >= 0 && m.rows() != rows) || (cols >= 0 && m.cols() != cols)) {
+    std::ostringstream got, want;
+    got << m.rows() << "x" << m.cols();
+    want << "must be " << (rows >= 0 ? std::to_string(rows) : std::string("any")) << "x"
+         << (cols >= 0 ? std::to_string(cols) : std::string("any"));
+    ThrowInvalid(field + " size", got.str(), want.str());
+  }
+}
+
+Eigen::MatrixXd CholeskyOrThrow(const std::string& field, const Eigen::Ref<const Eigen::MatrixXd>& s) {
+  if (s.rows() != s.cols()) RequireRows(field, s, s.rows(), s.rows());
+  RequireFinite(field, s);
+  const double scale = std::max(1e-300, s.cwiseAbs().maxCoeff());
+  const double asym = (s - s.transpose()).cwiseAbs().maxCoeff();
+  if (asym > 1e-10 * scale) ThrowInvalid(field, "(asymmetry " + std::to_string(asym) + ")", "must be symmetric");
+  const Eigen::MatrixXd sym = 0.5 * (s + s.transpose());
+  Eigen::LLT<Eigen::MatrixXd> llt(sym);
+  if (llt.info() != Eigen::Success || !(llt.matrixL().toDenseMatrix().diagonal().array() > 0).all()) {
+    const double min_eig = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(sym, Eigen::EigenvaluesOnly)
+                               .eigenvalues()
+                               .minCoeff();
+    ThrowInvalid(field + " smallest eigenvalue", min_eig, "is not positive definite");
+  }
+  return llt.matrixL();
+}
+
+Eigen::VectorXd LogSumExpRows(const Eigen::Ref<const Eigen::MatrixXd>& m) {
+  Eigen::VectorXd out(m.rows());
+  for (Eigen::Index i = 0; i < m.rows(); ++i) {
+    const double mx = m.row(i).maxCoeff();
+    if (!std::isfinite(mx)) {
+      out(i) = mx;
+      continue;
+    }
+    out(i) = mx + std::log((m.row(i).array() - mx).exp().sum());
+  }
+  return out;
+}
+
+double LogSumExp(const Eigen::Ref<const Eigen::VectorXd>& v) {
+  const double mx = v.maxCoeff();
+  if (!std::isfinite(mx)) return mx;
+  return mx + std::log((v.array() - mx).exp().sum());
+}
+
+}  // namespace moeps

@@ -1,0 +1,179 @@
+#include "moeps/objectives/surrogate.h"
+
+#include <cmath>
+
+#include <Eigen/Cholesky>
+
+#include "moeps/models/linalg.h"
+#include "moeps/solvers/check.h"
+
+namespace moeps {
+
+Eigen::VectorXd QuadraticModel::Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& x) const {
+  RequireRows("x", x, -1, dim());
+  return (-0.5 * ((x * A).cwiseProduct(x)).rowwise().sum() + x * a).array() + a0;
+}
+
+Eigen::VectorXd ContextualQuadraticModel::Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& contexts,
+                                                   const Eigen::Ref<const Eigen::MatrixXd>& theta) const {
+  RequireRows("contexts", contexts, -1, context_dim());
+  RequireRows("theta", theta, contexts.rows(), dim());
+  const Eigen::VectorXd tt = -0.5 * ((theta * A).cwiseProduct(theta)).rowwise().sum();
+  const Eigen::VectorXd tc = ((contexts * B.transpose()).rowwise() + a.transpose()).cwiseProduct(theta).rowwise().sum();
+  const Eigen::VectorXd cc = -0.5 * ((contexts * F).cwiseProduct(contexts)).rowwise().sum() + contexts * f;
+  return (tt + tc + cc).array() + f0;
+}
+
+int QuadraticFeatureCount(int dim) { return dim * (dim + 1) / 2 + dim + 1; }
+int RecommendedSampleCount(int dim) { return static_cast<int>(std::floor(1.5 * QuadraticFeatureCount(dim))); }
+
+void ValidateSamples(const Eigen::Ref<const Eigen::MatrixXd>& x, const Eigen::Ref<const Eigen::VectorXd>& y,
+                     const Eigen::Ref<const Eigen::VectorXd>& w, int min_samples) {
+  MOEPS_REQUIRE(y.size() == x.rows(), "rewards.size()", y.size(),
+                "must equal the number of samples (" + std::to_string(x.rows()) + ")");
+  RequireFinite("samples", x);
+  RequireFinite("rewards", y);
+  if (w.size() > 0) {
+    MOEPS_REQUIRE(w.size() == x.rows(), "weights.size()", w.size(),
+                  "must equal the number of samples (" + std::to_string(x.rows()) + ")");
+    RequireFinite("weights", w);
+    for (Eigen::Index i = 0; i < w.size(); ++i)
+      MOEPS_REQUIRE(w(i) >= 0, "weights(" + std::to_string(i) + ")", w(i), "must be >= 0");
+  }
+  const Eigen::Index positive = w.size() > 0 ? (w.array() > 0).count() : x.rows();
+  MOEPS_REQUIRE(positive >= min_samples, "number of samples with positive weight", positive,
+                "a quadratic in " + std::to_string(x.cols()) + " dimensions needs at least " +
+                    std::to_string(min_samples));
+}
+
+QuadraticFit QuadraticFitter::Fit(const Eigen::Ref<const Eigen::MatrixXd>& z, const Eigen::Ref<const Eigen::VectorXd>& y,
+                                  const Eigen::Ref<const Eigen::VectorXd>& w) const {
+  MOEPS_REQUIRE(z.cols() >= 1, "samples.cols()", z.cols(), "must be >= 1");
+  ValidateSamples(z, y, w, QuadraticFeatureCount(static_cast<int>(z.cols())));
+  return DoFit(z, y, w);
+}
+
+void QuadraticFeatures(const Eigen::Ref<const Eigen::MatrixXd>& z, Eigen::MatrixXd* f) {
+  const Eigen::Index n = z.rows(), dim = z.cols();
+  const Eigen::Index nf = dim * (dim + 1) / 2 + dim;
+  f->resize(nf, n);
+  for (Eigen::Index s = 0; s < n; ++s) {
+    double* col = f->col(s).data();
+    Eigen::Index k = 0;
+    for (Eigen::Index i = 0; i < dim; ++i) {
+      const double zi = z(s, i);
+      for (Eigen::Index j = i; j < dim; ++j) col[k++] = zi * z(s, j);
+    }
+    for (Eigen::Index i = 0; i < dim; ++i) col[k++] = z(s, i);
+  }
+}
+
+QuadraticModel ModelFromCoefficients(int dim, const Eigen::Ref<const Eigen::VectorXd>& beta, double bias) {
+  MOEPS_CHECK(beta.size() == dim * (dim + 1) / 2 + dim, "coefficient count");
+  QuadraticModel m;
+  m.A.resize(dim, dim);
+  m.a.resize(dim);
+  Eigen::Index k = 0;
+  for (int i = 0; i < dim; ++i)
+    for (int j = i; j < dim; ++j) {
+      const double b = beta(k++);
+      if (i == j) m.A(i, i) = -2.0 * b;
+      else m.A(i, j) = m.A(j, i) = -b;
+    }
+  for (int i = 0; i < dim; ++i) m.a(i) = beta(k++);
+  m.a0 = bias;
+  return m;
+}
+
+namespace {
+
+// The model in z = W (x - t) mapped back to x (math.md Sec. 3): A_x = W^T A_z W, a_x = W^T a_z + A_x t,
+// a0_x = a0 - a_z^T W t - 1/2 t^T A_x t.
+QuadraticModel Unwhiten(const QuadraticModel& mz, const Eigen::MatrixXd& W, const Eigen::VectorXd& t) {
+  QuadraticModel mx;
+  mx.A = W.transpose() * mz.A * W;
+  mx.A = 0.5 * (mx.A + mx.A.transpose());
+  mx.a = W.transpose() * mz.a + mx.A * t;
+  mx.a0 = mz.a0 - mz.a.dot(W * t) - 0.5 * t.dot(mx.A * t);
+  return mx;
+}
+
+bool IsPositiveDefinite(const Eigen::MatrixXd& a) {
+  if (a.size() == 0) return true;
+  Eigen::LLT<Eigen::MatrixXd> llt(a);
+  return llt.info() == Eigen::Success && (llt.matrixLLT().diagonal().array() > 0).all();
+}
+
+}  // namespace
+
+QuadraticFit FitGaussianSurrogate(const QuadraticFitter& fitter, const Gaussian& old,
+                                  const Eigen::Ref<const Eigen::MatrixXd>& x, const Eigen::Ref<const Eigen::VectorXd>& y,
+                                  const Eigen::Ref<const Eigen::VectorXd>& w) {
+  RequireRows("samples", x, -1, old.dim());
+  RequireFinite("samples", x);
+  const auto L = old.cholesky().triangularView<Eigen::Lower>();
+  const Eigen::MatrixXd z = L.solve((x.rowwise() - old.mean().transpose()).transpose()).transpose();
+  QuadraticFit fit = fitter.Fit(z, y, w);
+  const Eigen::MatrixXd W = L.solve(Eigen::MatrixXd::Identity(old.dim(), old.dim()));
+  fit.model = Unwhiten(fit.model, W, old.mean());
+  fit.diagnostics.concave = IsPositiveDefinite(fit.model.A);
+  return fit;
+}
+
+ContextualQuadraticFit FitContextualSurrogate(const QuadraticFitter& fitter, const LinearGaussian& old,
+                                              const Eigen::Ref<const Eigen::MatrixXd>& contexts,
+                                              const Eigen::Ref<const Eigen::MatrixXd>& theta,
+                                              const Eigen::Ref<const Eigen::VectorXd>& y,
+                                              const Eigen::Ref<const Eigen::VectorXd>& w) {
+  const int d = old.dim(), m = old.context_dim();
+  RequireRows("contexts", contexts, -1, m);
+  RequireRows("theta", theta, contexts.rows(), d);
+  RequireFinite("contexts", contexts);
+  RequireFinite("theta", theta);
+  const Eigen::Index n = contexts.rows();
+  MOEPS_REQUIRE(n >= 2, "number of samples", n, "must be >= 2");
+  Eigen::VectorXd wn = w.size() > 0 ? Eigen::VectorXd(w) : Eigen::VectorXd::Ones(n);
+  if (w.size() > 0) ValidateSamples(contexts, y, w, 1);
+  const double wsum = wn.sum();
+  MOEPS_REQUIRE(wsum > 0, "weights sum", wsum, "must be positive");
+
+  // Context whitening from the weighted sample moments (a tiny jitter keeps it defined for degenerate sets).
+  const Eigen::VectorXd cbar = (contexts.transpose() * wn) / wsum;
+  const Eigen::MatrixXd cc = contexts.rowwise() - cbar.transpose();
+  Eigen::MatrixXd cov = (cc.transpose() * wn.asDiagonal() * cc) / wsum;
+  const double jitter = 1e-12 * std::max(1.0, cov.trace() / std::max(1, m));
+  cov.diagonal().array() += jitter;
+  Eigen::LLT<Eigen::MatrixXd> lc(cov);
+  MOEPS_REQUIRE(lc.info() == Eigen::Success, "contexts", "degenerate", "their sample covariance is not positive definite");
+  const Eigen::MatrixXd Lc_inv = lc.matrixL().solve(Eigen::MatrixXd::Identity(m, m));
+  const auto L = old.cholesky().triangularView<Eigen::Lower>();
+  const Eigen::MatrixXd L_inv = L.solve(Eigen::MatrixXd::Identity(d, d));
+
+  // z = W (x - t) with x = [c; theta], W = [[Lc^-1, 0], [-L^-1 K, L^-1]], t = [cbar; K cbar + k].
+  Eigen::MatrixXd W = Eigen::MatrixXd::Zero(m + d, m + d);
+  W.topLeftCorner(m, m) = Lc_inv;
+  W.bottomLeftCorner(d, m) = -L_inv * old.gain();
+  W.bottomRightCorner(d, d) = L_inv;
+  Eigen::VectorXd t(m + d);
+  t.head(m) = cbar;
+  t.tail(d) = old.gain() * cbar + old.offset();
+  Eigen::MatrixXd x(n, m + d);
+  x.leftCols(m) = contexts;
+  x.rightCols(d) = theta;
+  const Eigen::MatrixXd z = (x.rowwise() - t.transpose()) * W.transpose();
+
+  QuadraticFit fit = fitter.Fit(z, y, w);
+  const QuadraticModel joint = Unwhiten(fit.model, W, t);
+  ContextualQuadraticFit out;
+  out.diagnostics = fit.diagnostics;
+  out.model.A = joint.A.bottomRightCorner(d, d);
+  out.model.B = -joint.A.bottomLeftCorner(d, m);
+  out.model.a = joint.a.tail(d);
+  out.model.F = joint.A.topLeftCorner(m, m);
+  out.model.f = joint.a.head(m);
+  out.model.f0 = joint.a0;
+  out.diagnostics.concave = IsPositiveDefinite(out.model.A);
+  return out;
+}
+
+}  // namespace moeps

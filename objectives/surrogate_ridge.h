@@ -1,0 +1,29 @@
+// QuadraticRidge: closed-form weighted ridge regression of a full quadratic (math.md Sec. 3): features
+// [z_i z_j (i <= j), z_i] are z-scored (weighted), the targets too, the normal equations
+// (F W F^T + lambda I) beta = F W y are solved by Cholesky, and the scalings are undone.
+#pragma once
+
+#include "moeps/objectives/surrogate.h"
+
+namespace moeps {
+
+struct QuadraticRidgeOptions {
+  double ridge = 1e-10;  // lambda on the standardised non-bias coefficients
+  bool IsValid(std::string* why) const;
+};
+
+class QuadraticRidge final : public QuadraticFitter {
+ public:
+  explicit QuadraticRidge(QuadraticRidgeOptions options = {});
+  std::string name() const override { return "ridge"; }
+  const QuadraticRidgeOptions& options() const { return options_; }
+
+ protected:
+  QuadraticFit DoFit(const Eigen::Ref<const Eigen::MatrixXd>& z, const Eigen::Ref<const Eigen::VectorXd>& y,
+                     const Eigen::Ref<const Eigen::VectorXd>& w) const override;
+
+ private:
+  QuadraticRidgeOptions options_;
+};
+
+}  // namespace moeps

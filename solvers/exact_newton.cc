@@ -1,0 +1,233 @@
+#include "moeps/solvers/exact_newton.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "moeps/solvers/check.h"
+
+namespace moeps {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kLog10 = 2.302585092994046;
+constexpr double kMaxLogStep = 23.0;  // at most a factor ~1e10 per step
+
+struct Budget {
+  int max_evaluations;
+  int max_iterations;
+  double max_seconds;
+  std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
+  int evaluations = 0;
+  int iterations = 0;
+  Termination stop = Termination::kConverged;  // set when a budget runs out
+
+  bool Exhausted() {
+    if (evaluations >= max_evaluations) stop = Termination::kMaxEvaluations;
+    else if (iterations >= max_iterations) stop = Termination::kMaxIterations;
+    else if (max_seconds > 0 &&
+             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() > max_seconds)
+      stop = Termination::kMaxTime;
+    else return false;
+    return true;
+  }
+};
+
+struct Point {
+  bool ok = false;
+  double value = 0;
+  std::vector<double> gradient;
+};
+
+Point EvaluateAt(const DualProblem& p, const std::vector<double>& x, Budget* budget) {
+  Point pt;
+  pt.gradient.assign(x.size(), 0.0);
+  ++budget->evaluations;
+  pt.ok = p.Evaluate(x.data(), &pt.value, pt.gradient.data());
+  return pt;
+}
+
+// Minimises over x[i] with the other coordinates fixed. Returns the last in-domain point's gradient in *g
+// (empty if none) and whether |df/dx_i| reached `tol` or the minimiser sits at a bound.
+bool SolveOneDimension(const DualProblem& p, int i, double lower, double upper, double tol, double x_tol,
+                       std::vector<double>* x, std::vector<double>* g, Budget* budget, std::string* note) {
+  double bound = 0.0;
+  const bool log_divergence = p.DivergenceBound(i, &bound) && bound > 0 && std::isfinite(bound);
+  const bool finite_lower = std::isfinite(lower);
+  // Coordinates: y = x - lower > 0 and s = log y when the lower bound is finite; otherwise x itself.
+  auto to_x = [&](double s) { return finite_lower ? lower + std::exp(s) : s; };
+  double xi = (*x)[i];
+  if (finite_lower && !(xi > lower)) xi = lower + std::max(1.0, std::abs(lower));
+  if (xi > upper) xi = upper;
+  double s = finite_lower ? std::log(xi - lower) : xi;
+  double s_lo = -kInf, s_hi = kInf;  // df/dx_i < 0 (or outside the domain) at s_lo, > 0 at s_hi
+  bool tried_lower = false;
+  double s_prev = kInf, g_prev = 0.0;
+  g->clear();
+
+  while (!budget->Exhausted()) {
+    ++budget->iterations;
+    (*x)[i] = std::min(to_x(s), upper);
+    const Point pt = EvaluateAt(p, *x, budget);
+    double step;
+    if (!pt.ok) {
+      // Duals are +inf below their domain (eta too small for eta*Lambda + A > 0): the minimiser is above.
+      s_lo = std::max(s_lo, s);
+      step = std::isfinite(s_hi) ? 0.5 * (s_hi - s) : (finite_lower ? kLog10 : std::max(1.0, std::abs(s)));
+      s += step;
+      continue;
+    }
+    *g = pt.gradient;
+    const double gi = pt.gradient[i];
+    if (std::abs(gi) <= tol) return true;
+    if ((*x)[i] >= upper && gi < 0) {
+      *note = "x[" + std::to_string(i) + "] at its upper bound";
+      return true;
+    }
+    if (gi < 0) s_lo = s; else s_hi = s;
+
+    // df/dx_i > 0 with nothing known below: the minimiser may be the lower bound itself (constraint inactive).
+    if (gi > 0 && !std::isfinite(s_lo) && finite_lower && !tried_lower) {
+      tried_lower = true;
+      const double keep = (*x)[i];
+      (*x)[i] = lower;
+      const Point at_lower = EvaluateAt(p, *x, budget);
+      if (at_lower.ok && at_lower.gradient[i] >= -tol) {
+        *g = at_lower.gradient;
+        *note = "x[" + std::to_string(i) + "] at its lower bound";
+        return true;
+      }
+      (*x)[i] = keep;
+    }
+
+    const double y = finite_lower ? (*x)[i] - lower : 1.0;  // dx/ds
+    double d2 = 0.0;
+    const bool have_d2 = p.SecondDerivative(x->data(), i, &d2) && d2 > 0;
+    step = std::numeric_limits<double>::quiet_NaN();
+    if (have_d2) {
+      const double m = bound - gi;  // the divergence, e.g. KL
+      if (log_divergence && m > 0) {
+        // Newton on psi(s) = log m - log bound, dpsi/ds = -(dx/ds) d2 / m.
+        step = (std::log(m) - std::log(bound)) * m / (y * d2);
+      } else {
+        step = -gi / (y * d2);
+      }
+    } else if (std::isfinite(s_prev) && gi != g_prev) {
+      step = -gi * (s - s_prev) / (gi - g_prev);  // secant
+    }
+    s_prev = s;
+    g_prev = gi;
+    if (!std::isfinite(step)) step = gi < 0 ? kLog10 : -kLog10;
+    step = std::clamp(step, -kMaxLogStep, kMaxLogStep);
+    double s_new = s + step;
+    if (!(s_new > s_lo && s_new < s_hi)) {
+      if (std::isfinite(s_lo) && std::isfinite(s_hi)) s_new = 0.5 * (s_lo + s_hi);
+      else if (std::isfinite(s_lo)) s_new = s_lo + std::max(kLog10, std::abs(step));
+      else s_new = s_hi - std::max(kLog10, std::abs(step));
+    }
+    if (std::isfinite(s_lo) && std::isfinite(s_hi) && (s_hi - s_lo) < x_tol) {
+      *note = "bracket on x[" + std::to_string(i) + "] narrower than x_tolerance";
+      return false;
+    }
+    s = s_new;
+  }
+  return false;
+}
+
+class ExactNewtonSolver final : public DualSolver {
+ public:
+  SolverBackend backend() const override { return SolverBackend::kExactNewton; }
+
+ protected:
+  void DoSolve(const DualProblem& p, const SolverOptions& o, std::vector<double>* x,
+               SolverSummary* summary) const override {
+    const int n = p.NumVariables();
+    if (n > 2)
+      ThrowInvalid("problem.NumVariables()", n,
+                   "the exact solver handles one multiplier (plus an optional second one); use nlopt or ipopt");
+    std::vector<double> lower(n), upper(n);
+    p.Bounds(lower.data(), upper.data());
+    Budget budget{o.max_evaluations, o.max_iterations, o.max_seconds};
+    const double tol0 = o.gradient_tolerance * p.GradientScale(0);
+    std::string note;
+    std::vector<double> g;
+    summary->backend_status_name = "exact-newton";
+
+    auto finish = [&](bool ok, const std::string& how) {
+      summary->iterations = budget.iterations;
+      summary->backend_status = ok ? 0 : 1;
+      summary->termination = ok ? Termination::kConverged
+                                : (budget.stop != Termination::kConverged ? budget.stop : Termination::kFailure);
+      summary->message = how + (note.empty() ? "" : " (" + note + ")");
+    };
+
+    if (n == 1) {
+      const bool ok = SolveOneDimension(p, 0, lower[0], upper[0], tol0, o.x_tolerance, x, &g, &budget, &note);
+      finish(ok, ok ? "Newton converged" : "Newton stopped");
+      return;
+    }
+
+    // Two variables: active set on x[1] (an entropy multiplier, usually zero).
+    const double tol1 = o.gradient_tolerance * p.GradientScale(1);
+    const double start1 = (*x)[1];
+    (*x)[1] = lower[1];
+    bool ok = SolveOneDimension(p, 0, lower[0], upper[0], tol0, o.x_tolerance, x, &g, &budget, &note);
+    if (!ok || g.empty()) {
+      finish(false, "inner Newton failed with x[1] at its lower bound");
+      return;
+    }
+    if (g[1] >= -tol1 || !std::isfinite(lower[1])) {
+      finish(true, "x[1] at its lower bound (inactive)");
+      return;
+    }
+    // h(x1) = min_x0 f(x0, x1) is convex with h' = df/dx1 at the inner minimiser; root by Illinois in t = log(x1 - l1).
+    double t_lo = -kInf, h_lo = g[1], t_hi = kInf, h_hi = 0.0;
+    double t = std::log(start1 > lower[1] ? start1 - lower[1] : 1.0);
+    int side = 0;
+    while (!budget.Exhausted()) {
+      (*x)[1] = std::min(lower[1] + std::exp(t), upper[1]);
+      ok = SolveOneDimension(p, 0, lower[0], upper[0], tol0, o.x_tolerance, x, &g, &budget, &note);
+      if (!ok || g.empty()) {
+        finish(false, "inner Newton failed");
+        return;
+      }
+      const double h = g[1];
+      if (std::abs(h) <= tol1 || ((*x)[1] >= upper[1] && h < 0)) {
+        finish(true, "active set: both multipliers converged");
+        return;
+      }
+      if (h < 0) {
+        t_lo = t;
+        h_lo = h;
+        if (side == -1) h_hi *= 0.5;
+        side = -1;
+      } else {
+        t_hi = t;
+        h_hi = h;
+        if (side == 1) h_lo *= 0.5;
+        side = 1;
+      }
+      if (std::isfinite(t_lo) && std::isfinite(t_hi)) {
+        if (t_hi - t_lo < o.x_tolerance) {
+          note = "bracket on x[1] narrower than x_tolerance";
+          break;
+        }
+        t = t_lo - h_lo * (t_hi - t_lo) / (h_hi - h_lo);  // Illinois regula falsi
+        if (!(t > t_lo && t < t_hi)) t = 0.5 * (t_lo + t_hi);
+      } else if (std::isfinite(t_hi)) {
+        t = t_hi - kLog10;  // h > 0 everywhere seen: go down towards the bound (h < 0 there)
+      } else {
+        t = t_lo + kLog10;
+      }
+    }
+    finish(false, "outer secant on x[1] stopped");
+  }
+};
+
+}  // namespace
+
+std::unique_ptr<DualSolver> MakeExactNewtonSolver() { return std::make_unique<ExactNewtonSolver>(); }
+
+}  // namespace moeps
