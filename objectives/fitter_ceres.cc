@@ -80,8 +80,26 @@ class FreeSampleCost final : public ceres::CostFunction {
   double t_, s_;
 };
 
-// Concave model, one sample: r = s (-1/2 |L^T z|^2 + a^T z + a0 - t), L lower triangular packed by rows
-// (L_ik, k <= i, at i(i+1)/2 + k). With u = L^T z: dr/dL_ik = -s u_k z_i, dr/da = s z, dr/da0 = s.
+// The concave model's factor L = M diag(exp(theta)), M unit lower triangular, packed by rows in one block:
+// entry (i, k), k <= i, at i(i+1)/2 + k holds M_ik below the diagonal and theta_k on it. So A = L L^T =
+// sum_k exp(2 theta_k) m_k m_k^T: a direction of A leaves the model as theta_k -> -inf, with M bounded.
+// (With the plain entries of L the Jacobian of a vanishing column vanishes with it, and Levenberg-Marquardt
+// crawls towards the rank-deficient A that a non-concave data set calls for.)
+inline int Packed(int i, int k) { return i * (i + 1) / 2 + k; }
+constexpr double kMaxLogDiagonal = 300.0;  // exp(2 theta) stays finite
+
+Eigen::MatrixXd FactorFromPacked(const double* p, int d) {
+  Eigen::MatrixXd L = Eigen::MatrixXd::Zero(d, d);
+  for (int k = 0; k < d; ++k) {
+    const double e = std::exp(p[Packed(k, k)]);
+    L(k, k) = e;
+    for (int i = k + 1; i < d; ++i) L(i, k) = p[Packed(i, k)] * e;
+  }
+  return L;
+}
+
+// Concave model, one sample: r = s (-1/2 sum_k exp(2 theta_k) v_k^2 + a^T z + a0 - t) with v = M^T z, so
+// dr/dtheta_k = -s exp(2 theta_k) v_k^2, dr/dM_ik = -s exp(2 theta_k) v_k z_i, dr/da = s z, dr/da0 = s.
 class ConcaveSampleCost final : public ceres::CostFunction {
  public:
   ConcaveSampleCost(const double* z, int dim, double target, double scale)
@@ -92,22 +110,31 @@ class ConcaveSampleCost final : public ceres::CostFunction {
     mutable_parameter_block_sizes()->push_back(1);
   }
   bool Evaluate(double const* const* p, double* r, double** jac) const override {
-    const double* L = p[0];
-    // u on the stack for the usual sizes (blocks may be evaluated concurrently: no shared scratch).
+    const double* f = p[0];
+    // Scratch on the stack for the usual sizes (blocks may be evaluated concurrently: nothing shared).
     constexpr int kStack = 64;
-    double stack[kStack];
-    std::vector<double> heap(d_ > kStack ? d_ : 0);
-    double* u = d_ > kStack ? heap.data() : stack;
-    std::fill(u, u + d_, 0.0);
-    for (int i = 0, idx = 0; i < d_; ++i)
-      for (int k = 0; k <= i; ++k) u[k] += L[idx++] * z_[i];
+    double stack[2 * kStack];
+    std::vector<double> heap(d_ > kStack ? 2 * d_ : 0);
+    double* v = d_ > kStack ? heap.data() : stack;
+    double* e2 = v + d_;  // exp(2 theta_k)
     double m = p[2][0];
-    for (int k = 0; k < d_; ++k) m += p[1][k] * z_[k] - 0.5 * u[k] * u[k];
+    for (int k = 0; k < d_; ++k) {
+      const double theta = f[Packed(k, k)];
+      if (!(theta <= kMaxLogDiagonal)) return false;
+      e2[k] = std::exp(2.0 * theta);
+      double vk = z_[k];
+      for (int i = k + 1; i < d_; ++i) vk += f[Packed(i, k)] * z_[i];
+      v[k] = vk;
+      m += p[1][k] * z_[k] - 0.5 * e2[k] * vk * vk;
+    }
     r[0] = s_ * (m - t_);
     if (jac) {
       if (jac[0])
-        for (int i = 0, idx = 0; i < d_; ++i)
-          for (int k = 0; k <= i; ++k) jac[0][idx++] = -s_ * u[k] * z_[i];
+        for (int k = 0; k < d_; ++k) {
+          const double g = -s_ * e2[k] * v[k];
+          jac[0][Packed(k, k)] = g * v[k];
+          for (int i = k + 1; i < d_; ++i) jac[0][Packed(i, k)] = g * z_[i];
+        }
       if (jac[1])
         for (int k = 0; k < d_; ++k) jac[1][k] = s_ * z_[k];
       if (jac[2]) jac[2][0] = s_;
@@ -121,27 +148,60 @@ class ConcaveSampleCost final : public ceres::CostFunction {
   double t_, s_;
 };
 
-// sqrt(lambda) times the parameters of the given blocks (the ridge as extra residuals).
-class RidgeCost final : public ceres::CostFunction {
+// The concave fit's ridge: sqrt(lambda) times the entries of L = M diag(exp(theta)) and of a.
+class ConcaveRidgeCost final : public ceres::CostFunction {
  public:
-  RidgeCost(std::vector<int> block_sizes, double sqrt_lambda) : s_(sqrt_lambda) {
-    int n = 0;
-    for (int b : block_sizes) {
-      mutable_parameter_block_sizes()->push_back(b);
-      n += b;
-    }
-    set_num_residuals(n);
+  ConcaveRidgeCost(int dim, double sqrt_lambda) : d_(dim), s_(sqrt_lambda) {
+    const int nq = dim * (dim + 1) / 2;
+    mutable_parameter_block_sizes()->push_back(nq);
+    mutable_parameter_block_sizes()->push_back(dim);
+    set_num_residuals(nq + dim);
   }
   bool Evaluate(double const* const* p, double* r, double** jac) const override {
-    const auto& sizes = parameter_block_sizes();
-    const int n = num_residuals();
-    for (int b = 0, row = 0; b < static_cast<int>(sizes.size()); row += sizes[b], ++b) {
-      for (int i = 0; i < sizes[b]; ++i) r[row + i] = s_ * p[b][i];
-      if (jac && jac[b]) {
-        Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> J(jac[b], n, sizes[b]);
-        J.setZero();
-        J.block(row, 0, sizes[b], sizes[b]).diagonal().setConstant(s_);
+    const int nq = d_ * (d_ + 1) / 2, nr = nq + d_;
+    const double* f = p[0];
+    if (jac && jac[0]) std::fill(jac[0], jac[0] + nr * nq, 0.0);
+    if (jac && jac[1]) std::fill(jac[1], jac[1] + nr * d_, 0.0);
+    for (int k = 0; k < d_; ++k) {
+      const int kk = Packed(k, k);
+      if (!(f[kk] <= kMaxLogDiagonal)) return false;
+      const double e = std::exp(f[kk]);
+      r[kk] = s_ * e;  // L_kk
+      if (jac && jac[0]) jac[0][kk * nq + kk] = s_ * e;
+      for (int i = k + 1; i < d_; ++i) {
+        const int ik = Packed(i, k);
+        r[ik] = s_ * f[ik] * e;  // L_ik = M_ik exp(theta_k)
+        if (jac && jac[0]) {
+          jac[0][ik * nq + ik] = s_ * e;
+          jac[0][ik * nq + kk] = s_ * f[ik] * e;
+        }
       }
+    }
+    for (int k = 0; k < d_; ++k) {
+      r[nq + k] = s_ * p[1][k];
+      if (jac && jac[1]) jac[1][(nq + k) * d_ + k] = s_;
+    }
+    return true;
+  }
+
+ private:
+  int d_;
+  double s_;
+};
+
+// The free fit's ridge: sqrt(lambda) times the z-scored coefficients.
+class RidgeCost final : public ceres::CostFunction {
+ public:
+  RidgeCost(int size, double sqrt_lambda) : s_(sqrt_lambda) {
+    mutable_parameter_block_sizes()->push_back(size);
+    set_num_residuals(size);
+  }
+  bool Evaluate(double const* const* p, double* r, double** jac) const override {
+    const int n = num_residuals();
+    for (int i = 0; i < n; ++i) r[i] = s_ * p[0][i];
+    if (jac && jac[0]) {
+      std::fill(jac[0], jac[0] + n * n, 0.0);
+      for (int i = 0; i < n; ++i) jac[0][i * n + i] = s_;
     }
     return true;
   }
@@ -149,17 +209,6 @@ class RidgeCost final : public ceres::CostFunction {
  private:
   double s_;
 };
-
-// Inverse of ModelFromCoefficients.
-Eigen::VectorXd CoefficientsFromModel(const QuadraticModel& m) {
-  const int d = m.dim();
-  Eigen::VectorXd beta(d * (d + 1) / 2 + d);
-  Eigen::Index k = 0;
-  for (int i = 0; i < d; ++i)
-    for (int j = i; j < d; ++j) beta(k++) = i == j ? -0.5 * m.A(i, i) : -m.A(i, j);
-  beta.tail(d) = m.a;
-  return beta;
-}
 
 bool IsPositiveDefinite(const Eigen::MatrixXd& a) {
   Eigen::LLT<Eigen::MatrixXd> llt(a);
@@ -220,6 +269,28 @@ QuadraticFit CeresQuadratic::DoFit(const Eigen::Ref<const Eigen::MatrixXd>& z, c
   Eigen::VectorXd fmean, fstd, beta, lpacked, lin;
   double bias = 0.0;
   Eigen::MatrixXd zt;
+  Eigen::PermutationMatrix<Eigen::Dynamic> perm;  // concave: the fit runs in coordinates P z
+  // Sets the concave parameters to represent (A, a) given in the original coordinates (A positive
+  // semidefinite, standardised units). Symmetric pivoting (largest pivot first) puts A's (near-)null
+  // directions last in the triangular factor, where a vanishing theta_k removes them; in an order that does
+  // not match the answer the fit has to trade pivots, which Levenberg-Marquardt does slowly.
+  auto set_concave_point = [&](const Eigen::MatrixXd& A, const Eigen::VectorXd& a) {
+    const double dmin = 1e-12 * std::max(1.0, A.diagonal().maxCoeff());
+    Eigen::LDLT<Eigen::MatrixXd> ldlt(A + dmin * Eigen::MatrixXd::Identity(dim, dim));  // jitter: A may be singular
+    perm = Eigen::PermutationMatrix<Eigen::Dynamic>(ldlt.transpositionsP());
+    const Eigen::MatrixXd M0 = ldlt.matrixL();
+    const Eigen::VectorXd d0 = ldlt.vectorD();
+    MOEPS_CHECK(M0.allFinite() && d0.allFinite(), "pivoted LDLT of a positive semidefinite matrix");
+    lpacked.resize(nq);
+    for (int k = 0; k < dim; ++k) {
+      lpacked(Packed(k, k)) = 0.5 * std::log(std::max(d0(k), dmin));
+      for (int i = k + 1; i < dim; ++i) lpacked(Packed(i, k)) = M0(i, k);
+    }
+    lin = perm * a;
+    zt.resize(dim, n);  // keeps its storage across restarts: the cost functions point into it
+    zt.noalias() = (z * perm.transpose()).transpose();  // permuted samples P z_n, one per column
+  };
+
   if (!options_.concave) {
     QuadraticFeatures(z, &f);  // nf x n, one sample per column
     fmean = (f * w) / wsum;
@@ -235,34 +306,105 @@ QuadraticFit CeresQuadratic::DoFit(const Eigen::Ref<const Eigen::MatrixXd>& z, c
       if (!(w(s) > 0)) continue;
       add_sample(new FreeSampleCost(f.col(s).data(), nf, t(s), residual_scale(s)), s, blocks);
     }
-    if (sqrt_lambda > 0) problem.AddResidualBlock(new RidgeCost({nf}, sqrt_lambda), nullptr, beta.data());
+    if (sqrt_lambda > 0) problem.AddResidualBlock(new RidgeCost(nf, sqrt_lambda), nullptr, beta.data());
   } else {
-    // Start from the ridge fit with its A projected onto the positive definite matrices (standardised units).
+    // Start from the ridge fit with its A projected onto the positive definite matrices (standardised units),
+    // then refit the scale of that A and the linear part by weighted least squares: removing A's negative
+    // directions leaves the ridge's a, a0 inconsistent, and far from the data when outliers made A indefinite.
+    // On an exactly concave quadratic this start is the exact answer.
     QuadraticRidgeOptions ro;
     ro.ridge = options_.ridge;
     const QuadraticModel r = QuadraticRidge(ro).Fit(z, y, w).model;
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (r.A + r.A.transpose()) / ystd);
     const double floor = 1e-6 * std::max(1.0, eig.eigenvalues().maxCoeff());
-    const Eigen::MatrixXd a_psd = eig.eigenvectors() * eig.eigenvalues().cwiseMax(floor).asDiagonal() *
-                                  eig.eigenvectors().transpose();
-    const Eigen::MatrixXd L0 = Eigen::LLT<Eigen::MatrixXd>(0.5 * (a_psd + a_psd.transpose())).matrixL();
-    lpacked.resize(nq);
-    for (int i = 0, idx = 0; i < dim; ++i)
-      for (int k = 0; k <= i; ++k) lpacked(idx++) = L0(i, k);
-    lin = r.a / ystd;
-    bias = (r.a0 - ymean) / ystd;
-    zt = z.transpose();  // one sample per column
+    Eigen::MatrixXd a_psd = eig.eigenvectors() * eig.eigenvalues().cwiseMax(floor).asDiagonal() *
+                            eig.eigenvectors().transpose();
+    a_psd = 0.5 * (a_psd + a_psd.transpose());
+    const Eigen::VectorXd sw = w.array().sqrt();
+    Eigen::MatrixXd design(n, dim + 2);  // [-1/2 z^T A_psd z, z, 1], rows scaled by sqrt(w)
+    design.col(0) = -0.5 * ((z * a_psd).cwiseProduct(z)).rowwise().sum();
+    design.middleCols(1, dim) = z;
+    design.col(dim + 1).setOnes();
+    design = sw.asDiagonal() * design;
+    Eigen::VectorXd target = sw.cwiseProduct(t);
+    Eigen::VectorXd sol = design.colPivHouseholderQr().solve(target);
+    constexpr double kMinScale = 1e-3;  // keeps the start positive definite; the fit can still shrink it
+    if (!(sol(0) >= kMinScale)) {
+      target -= kMinScale * design.col(0);
+      sol.tail(dim + 1) = design.rightCols(dim + 1).colPivHouseholderQr().solve(target);
+      sol(0) = kMinScale;
+    }
+    set_concave_point(sol(0) * a_psd, sol.segment(1, dim));
+    bias = sol(dim + 1);
     std::vector<double*> blocks = {lpacked.data(), lin.data(), &bias};
     for (Eigen::Index s = 0; s < n; ++s) {
       if (!(w(s) > 0)) continue;
       add_sample(new ConcaveSampleCost(zt.col(s).data(), dim, t(s), residual_scale(s)), s, blocks);
     }
     if (sqrt_lambda > 0)
-      problem.AddResidualBlock(new RidgeCost({nq, dim}, sqrt_lambda), nullptr, lpacked.data(), lin.data());
+      problem.AddResidualBlock(new ConcaveRidgeCost(dim, sqrt_lambda), nullptr, lpacked.data(), lin.data());
   }
 
+  ceres::Solver::Options solver_options = SolverOptions(options_);
   ceres::Solver::Summary summary;
-  ceres::Solve(SolverOptions(options_), &problem, &summary);
+  int iterations = 0, restarts = 0, escapes = 0;
+  bool optimal = true;  // concave: the PSD optimality check passed
+  if (!options_.concave) {
+    ceres::Solve(solver_options, &problem, &summary);
+    iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;
+  } else {
+    // Levenberg-Marquardt on the factor stalls in two ways, both handled between short Ceres runs:
+    // (i) a pivot order that no longer fits the iterate makes it trade pivots slowly -> re-pivot every
+    // kRoundIterations; (ii) a direction whose theta_k went to -inf cannot come back although the data want
+    // it (a stationary point of the factor, not of the problem in A) -> on convergence check optimality in
+    // A, i.e. G = dcost/dA positive semidefinite, and otherwise step along G's most negative eigenvector.
+    constexpr int kRoundIterations = 20;
+    auto current = [&](Eigen::MatrixXd* A, Eigen::VectorXd* a) {
+      const Eigen::MatrixXd L = perm.transpose() * FactorFromPacked(lpacked.data(), dim);
+      *A = L * L.transpose();
+      *a = perm.transpose() * lin;
+    };
+    // Returns false if (A, a) is optimal w.r.t. A; otherwise moves A along the most negative direction of G
+    // by the step that minimises the (IRLS-weighted) quadratic model of the cost along it.
+    auto escape = [&](Eigen::MatrixXd* A, const Eigen::VectorXd& a, double cost) {
+      Eigen::VectorXd c(n), rho1(n);  // dcost/dmodel and rho' per sample
+      const Eigen::VectorXd r = (-0.5 * ((z * *A).cwiseProduct(z)).rowwise().sum() + z * a).array() + bias - t.array();
+      for (Eigen::Index s = 0; s < n; ++s) {
+        double out[3] = {0.0, 1.0, 0.0};
+        if (loss) loss->Evaluate(r(s) * r(s), out);
+        rho1(s) = w(s) * out[1];
+        c(s) = rho1(s) * r(s);
+      }
+      Eigen::MatrixXd G = -0.5 * z.transpose() * c.asDiagonal() * z;  // + the ridge: 1/2 lambda tr(A)
+      G.diagonal().array() += 0.5 * options_.ridge * wsum;
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eg(G);
+      const double lambda = eg.eigenvalues()(0);
+      if (!(lambda < 0)) return false;
+      const Eigen::VectorXd v = eg.eigenvectors().col(0);
+      const Eigen::VectorXd q = 0.5 * (z * v).array().square();  // -dmodel/dalpha along A + alpha v v^T
+      const double h = q.array().square().matrix().dot(rho1);
+      if (!(h > 0) || 0.5 * lambda * lambda / h <= options_.function_tolerance * std::max(cost, 1e-300)) return false;
+      *A += (-lambda / h) * v * v.transpose();
+      return true;
+    };
+    for (;;) {
+      solver_options.max_num_iterations = std::min(kRoundIterations, options_.max_iterations - iterations);
+      ceres::Solve(solver_options, &problem, &summary);
+      iterations += summary.num_successful_steps + summary.num_unsuccessful_steps;
+      if (summary.termination_type == ceres::FAILURE) break;
+      Eigen::MatrixXd A;
+      Eigen::VectorXd a;
+      current(&A, &a);
+      if (summary.termination_type == ceres::CONVERGENCE) {
+        optimal = !escape(&A, a, summary.final_cost);
+        if (optimal) break;
+        ++escapes;
+      }
+      if (iterations >= options_.max_iterations) break;
+      set_concave_point(A, a);
+      ++restarts;
+    }
+  }
 
   if (!options_.concave) {
     // coefficient_i = ystd * beta_i / fstd_i; bias = ymean + ystd * b - sum_i coefficient_i fmean_i.
@@ -270,12 +412,10 @@ QuadraticFit CeresQuadratic::DoFit(const Eigen::Ref<const Eigen::MatrixXd>& z, c
     for (int i = 0; i < nf; ++i) coef(i) = fstd(i) > 0 ? ystd * beta(i) / fstd(i) : 0.0;
     fit.model = ModelFromCoefficients(dim, coef, ymean + ystd * bias - coef.dot(fmean));
   } else {
-    Eigen::MatrixXd L = Eigen::MatrixXd::Zero(dim, dim);
-    for (int i = 0, idx = 0; i < dim; ++i)
-      for (int k = 0; k <= i; ++k) L(i, k) = lpacked(idx++);
+    const Eigen::MatrixXd L = perm.transpose() * FactorFromPacked(lpacked.data(), dim);  // A = P^T L L^T P
     fit.model.A = ystd * L * L.transpose();
     fit.model.A = 0.5 * (fit.model.A + fit.model.A.transpose());
-    fit.model.a = ystd * lin;
+    fit.model.a = ystd * (perm.transpose() * lin);
     fit.model.a0 = ymean + ystd * bias;
   }
 
@@ -283,12 +423,16 @@ QuadraticFit CeresQuadratic::DoFit(const Eigen::Ref<const Eigen::MatrixXd>& z, c
   const Eigen::VectorXd resid = fit.model.Evaluate(z) - y;
   fit.diagnostics.r_squared = 1.0 - resid.array().square().matrix().dot(w) / (wsum * ystd * ystd);
   fit.diagnostics.concave = IsPositiveDefinite(fit.model.A);
-  fit.diagnostics.solver_iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;
+  fit.diagnostics.solver_iterations = iterations;
   const bool converged =
-      summary.termination_type == ceres::CONVERGENCE || summary.termination_type == ceres::USER_SUCCESS;
-  fit.diagnostics.message = std::string(converged ? "" : "not converged, last iterate returned: ") +
-                            ceres::TerminationTypeToString(summary.termination_type) + ": " + summary.message +
-                            " (" + summary.BriefReport() + ")";
+      (summary.termination_type == ceres::CONVERGENCE || summary.termination_type == ceres::USER_SUCCESS) && optimal;
+  std::string status = ceres::TerminationTypeToString(summary.termination_type);
+  if (!optimal) status = "NO_CONVERGENCE (not optimal in A after the iteration budget)";
+  fit.diagnostics.message = std::string(converged ? "" : "not converged, last iterate returned: ") + status + ": " +
+                            summary.message + " (" + summary.BriefReport() + ")";
+  if (options_.concave)
+    fit.diagnostics.message += "; " + std::to_string(restarts) + " re-pivots, " + std::to_string(escapes) +
+                               " escapes from factor-only stationary points";
   return fit;
 }
 

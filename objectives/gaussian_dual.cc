@@ -167,6 +167,23 @@ bool GaussianStepDual::SecondDerivative(const double* x, int i, double* d2) cons
   return std::isfinite(*d2);
 }
 
+bool GaussianStepDual::Hessian(const double* x, double* h) const {
+  double d2;
+  if (!SecondDerivative(x, 0, &d2)) return false;
+  if (!with_entropy_) {
+    h[0] = d2;
+    return true;
+  }
+  double T;
+  if (!InDomain(x[0], x[1], &T)) return false;
+  double tr = 0;
+  for (int i = 0; i < d_; ++i) tr += 1.0 / (x[0] + lambda_(i));
+  h[0] = d2;
+  h[1] = h[2] = 0.5 * (d_ / T - tr);
+  h[3] = 0.5 * d_ / T;
+  return true;
+}
+
 double GaussianStepDual::ColdStartEta() const {
   double grad2 = 0, curv2 = 0;
   for (int i = 0; i < d_; ++i) {
@@ -291,6 +308,29 @@ bool CategoricalStepDual::SecondDerivative(const double* x, int i, double* d2) c
   }
   *d2 = std::max(0.0, second - mean * mean) / (w.T * w.T * w.T);
   return std::isfinite(*d2);
+}
+
+bool CategoricalStepDual::Hessian(const double* x, double* h) const {
+  double d2;
+  if (!SecondDerivative(x, 0, &d2)) return false;
+  h[0] = d2;
+  if (!with_entropy_) return true;
+  CatWork w;
+  if (!CategoricalPrepare(lq_, r_, support_, x[0], x[1], tau_, &w)) return false;
+  double ez = 0, el = 0, ezz = 0, ezl = 0;
+  for (size_t j = 0; j < support_.size(); ++j) {
+    const double q = std::exp(w.z(j) - w.lse);
+    const double l = lq_(support_[j]);
+    ez += q * w.z(j);
+    el += q * l;
+    ezz += q * w.z(j) * w.z(j);
+    ezl += q * w.z(j) * l;
+  }
+  const double var_z = std::max(0.0, ezz - ez * ez);
+  const double cov_zl = ezl - ez * el;
+  h[1] = h[2] = (var_z - cov_zl) / w.T;
+  h[3] = var_z / w.T;
+  return true;
 }
 
 void CategoricalStepDual::InitialPoint(double* x) const {

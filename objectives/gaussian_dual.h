@@ -41,6 +41,8 @@ class GaussianStepDual final : public DualProblem {
   int NumVariables() const override { return with_entropy_ ? 2 : 1; }
   bool Evaluate(const double* x, double* value, double* gradient) const override;
   bool SecondDerivative(const double* x, int i, double* d2) const override;
+  // With the entropy multiplier: g_ww = d / (2T), g_ew = (d/T - sum 1/(eta + lambda_i)) / 2.
+  bool Hessian(const double* x, double* hessian) const override;
   void InitialPoint(double* x) const override;
   double GradientScale(int i) const override { return i == 0 ? epsilon_ : 1.0; }
   bool DivergenceBound(int i, double* bound) const override;
@@ -85,6 +87,8 @@ class CategoricalStepDual final : public DualProblem {
   int NumVariables() const override { return with_entropy_ ? 2 : 1; }
   bool Evaluate(const double* x, double* value, double* gradient) const override;
   bool SecondDerivative(const double* x, int i, double* d2) const override;
+  // With z = (eta log q_old + r) / T: g_ww = Var_q(z) / T, g_ew = (Var_q(z) - Cov_q(z, log q_old)) / T.
+  bool Hessian(const double* x, double* hessian) const override;
   void InitialPoint(double* x) const override;
   double GradientScale(int i) const override { return i == 0 ? epsilon_ : 1.0; }
   bool DivergenceBound(int i, double* bound) const override;

@@ -56,15 +56,17 @@ QuadraticFit QuadraticFitter::Fit(const Eigen::Ref<const Eigen::MatrixXd>& z, co
 void QuadraticFeatures(const Eigen::Ref<const Eigen::MatrixXd>& z, Eigen::MatrixXd* f) {
   const Eigen::Index n = z.rows(), dim = z.cols();
   const Eigen::Index nf = dim * (dim + 1) / 2 + dim;
+  const Eigen::MatrixXd zt = z.transpose();  // one contiguous column per sample
   f->resize(nf, n);
   for (Eigen::Index s = 0; s < n; ++s) {
-    double* col = f->col(s).data();
+    const auto zs = zt.col(s);
+    auto col = f->col(s);
     Eigen::Index k = 0;
     for (Eigen::Index i = 0; i < dim; ++i) {
-      const double zi = z(s, i);
-      for (Eigen::Index j = i; j < dim; ++j) col[k++] = zi * z(s, j);
+      col.segment(k, dim - i) = zs(i) * zs.tail(dim - i);
+      k += dim - i;
     }
-    for (Eigen::Index i = 0; i < dim; ++i) col[k++] = z(s, i);
+    col.tail(dim) = zs;
   }
 }
 

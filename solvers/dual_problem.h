@@ -33,6 +33,10 @@ class DualProblem {
   // ignore it). Returns false if not provided or if x is outside the domain.
   virtual bool SecondDerivative(const double* x, int i, double* d2) const { return false; }
 
+  // Optional exact Hessian (n x n, row-major) at x. The exact solver uses it for the outer Newton step on a
+  // second multiplier. Returns false if not provided or if x is outside the domain.
+  virtual bool Hessian(const double* x, double* hessian) const { return false; }
+
   // The natural size of |df/dx_i| at which x_i counts as converged when multiplied by the solver's
   // gradient_tolerance (for the KL multiplier: epsilon, since df/deta = epsilon - KL). Default 1.
   virtual double GradientScale(int i) const { return 1.0; }

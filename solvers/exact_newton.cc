@@ -209,11 +209,23 @@ class ExactNewtonSolver final : public DualSolver {
         if (side == 1) h_lo *= 0.5;
         side = 1;
       }
-      if (std::isfinite(t_lo) && std::isfinite(t_hi)) {
-        if (t_hi - t_lo < o.x_tolerance) {
-          note = "bracket on x[1] narrower than x_tolerance";
-          break;
+      if (std::isfinite(t_lo) && std::isfinite(t_hi) && t_hi - t_lo < o.x_tolerance) {
+        note = "bracket on x[1] narrower than x_tolerance";
+        break;
+      }
+      // Newton on h'(x1) = 0 with h'' = f_11 - f_01^2 / f_00 (the inner minimiser moves with x1), in t.
+      double hess[4];
+      if (p.Hessian(x->data(), hess) && hess[0] > 0) {
+        const double h2 = hess[3] - hess[1] * hess[2] / hess[0];
+        const double y = (*x)[1] - lower[1];
+        const double t_newton = t - h / (y * h2);
+        if (h2 > 0 && std::isfinite(t_newton) && t_newton > t_lo && t_newton < t_hi &&
+            std::abs(t_newton - t) < kMaxLogStep) {
+          t = t_newton;
+          continue;
         }
+      }
+      if (std::isfinite(t_lo) && std::isfinite(t_hi)) {
         t = t_lo - h_lo * (t_hi - t_lo) / (h_hi - h_lo);  // Illinois regula falsi
         if (!(t > t_lo && t < t_hi)) t = 0.5 * (t_lo + t_hi);
       } else if (std::isfinite(t_hi)) {

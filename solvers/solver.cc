@@ -73,6 +73,8 @@ bool SolverOptions::IsValid(std::string* why) const {
   if (max_evaluations < 1) return fail(FieldMessage("solver.max_evaluations", max_evaluations, "must be >= 1"));
   if (!(max_seconds >= 0) || !std::isfinite(max_seconds))
     return fail(FieldMessage("solver.max_seconds", max_seconds, "must be >= 0 (0 = no limit) and finite"));
+  if (polish_iterations < 0 || polish_iterations > 100)
+    return fail(FieldMessage("solver.polish_iterations", polish_iterations, "must be in [0, 100]"));
   if (lbfgs_memory < 1 || lbfgs_memory > 1000)
     return fail(FieldMessage("solver.lbfgs_memory", lbfgs_memory, "must be in [1, 1000]"));
   if (backend == SolverBackend::kNlopt && !IsNloptAlgorithmName(nlopt_algorithm))
@@ -145,6 +147,12 @@ class CountingProblem final : public DualProblem {
   bool SecondDerivative(const double* x, int i, double* d2) const override {
     return inner_.SecondDerivative(x, i, d2) && std::isfinite(*d2);
   }
+  bool Hessian(const double* x, double* h) const override {
+    if (!inner_.Hessian(x, h)) return false;
+    for (int i = 0; i < n_ * n_; ++i)
+      if (!std::isfinite(h[i])) return false;
+    return true;
+  }
   double GradientScale(int i) const override { return inner_.GradientScale(i); }
   std::string VariableName(int i) const override { return inner_.VariableName(i); }
 
@@ -171,6 +179,60 @@ class CountingProblem final : public DualProblem {
   mutable double last_value_ = 0.0;
   mutable std::vector<double> last_gradient_;
 };
+
+double ScaledProjectedGradient(const DualProblem& p, const std::vector<double>& x, const std::vector<double>& g,
+                               const std::vector<double>& lower, const std::vector<double>& upper) {
+  double spg = 0.0;
+  for (size_t i = 0; i < x.size(); ++i) {
+    double gi = g[i];
+    if (x[i] <= lower[i] && gi > 0) gi = 0;
+    if (x[i] >= upper[i] && gi < 0) gi = 0;
+    const double scale = p.GradientScale(static_cast<int>(i));
+    spg = std::max(spg, std::abs(gi) / (scale > 0 ? scale : 1.0));
+  }
+  return spg;
+}
+
+// Newton steps on the gradient from the backend's point (see SolverOptions::polish_iterations). Variables
+// held at a bound by their gradient stay there. Returns the number of steps kept.
+int Polish(const CountingProblem& p, const SolverOptions& o, const std::vector<double>& lower,
+           const std::vector<double>& upper, std::vector<double>* x, double* value, std::vector<double>* g) {
+  const int n = p.NumVariables();
+  if (n > 2) return 0;
+  int kept = 0;
+  for (int it = 0; it < o.polish_iterations; ++it) {
+    const double spg = ScaledProjectedGradient(p, *x, *g, lower, upper);
+    if (spg <= o.gradient_tolerance) break;
+    double h[4] = {0, 0, 0, 0};
+    if (!p.Hessian(x->data(), h)) {
+      if (n != 1 || !p.SecondDerivative(x->data(), 0, &h[0])) break;
+    }
+    std::vector<bool> free(n);
+    for (int i = 0; i < n; ++i) free[i] = !((*x)[i] <= lower[i] && (*g)[i] > 0) && !((*x)[i] >= upper[i] && (*g)[i] < 0);
+    std::vector<double> step(n, 0.0);
+    if (n == 1 || !free[1] || !free[0]) {
+      const int i = free[0] ? 0 : 1;
+      if (!free[i] || !(h[i * n + i] > 0)) break;
+      step[i] = -(*g)[i] / h[i * n + i];
+    } else {
+      const double det = h[0] * h[3] - h[1] * h[2];
+      if (!(det > 0) || !(h[0] > 0)) break;
+      step[0] = -(h[3] * (*g)[0] - h[1] * (*g)[1]) / det;
+      step[1] = -(h[0] * (*g)[1] - h[2] * (*g)[0]) / det;
+    }
+    std::vector<double> trial = *x;
+    for (int i = 0; i < n; ++i) trial[i] = std::clamp(trial[i] + step[i], lower[i], upper[i]);
+    double tv = 0.0;
+    std::vector<double> tg(n, 0.0);
+    if (!p.Evaluate(trial.data(), &tv, tg.data())) break;
+    if (!(ScaledProjectedGradient(p, trial, tg, lower, upper) < spg)) break;
+    *x = trial;
+    *value = tv;
+    *g = tg;
+    ++kept;
+  }
+  return kept;
+}
 
 }  // namespace
 
@@ -214,7 +276,14 @@ SolverSummary DualSolver::Solve(const DualProblem& problem, const SolverOptions&
   // One classification for every backend: the projected gradient at the returned point.
   double value = 0.0;
   std::vector<double> g;
-  if (!counted.Final(*x, &value, &g)) {
+  const bool in_domain = counted.Final(*x, &value, &g);
+  if (in_domain && options.polish_iterations > 0) {
+    const int before = counted.evaluations();
+    summary.polish_steps = Polish(counted, options, lower, upper, x, &value, &g);
+    summary.polish_evaluations = counted.evaluations() - before;
+    summary.x = *x;
+  }
+  if (!in_domain) {
     summary.termination = Termination::kFailure;
     summary.message = "the returned point is outside the problem's domain; " + summary.message;
     summary.scaled_projected_gradient = std::numeric_limits<double>::infinity();
@@ -222,14 +291,7 @@ SolverSummary DualSolver::Solve(const DualProblem& problem, const SolverOptions&
   }
   summary.value = value;
   summary.gradient = g;
-  double spg = 0.0;
-  for (int i = 0; i < n; ++i) {
-    double gi = g[i];
-    if ((*x)[i] <= lower[i] && gi > 0) gi = 0;
-    if ((*x)[i] >= upper[i] && gi < 0) gi = 0;
-    const double scale = problem.GradientScale(i);
-    spg = std::max(spg, std::abs(gi) / (scale > 0 ? scale : 1.0));
-  }
+  const double spg = ScaledProjectedGradient(problem, *x, g, lower, upper);
   summary.scaled_projected_gradient = spg;
   const Termination backend_said = summary.termination;
   std::ostringstream os;
@@ -246,6 +308,7 @@ SolverSummary DualSolver::Solve(const DualProblem& problem, const SolverOptions&
     os << "not converged: scaled projected gradient " << spg << " > acceptable "
        << options.acceptable_gradient_tolerance << " (backend: " << summary.backend_status_name << ")";
   }
+  if (summary.polish_steps > 0) os << "; polished by " << summary.polish_steps << " Newton step(s)";
   if (!summary.message.empty()) os << "; " << summary.message;
   summary.message = os.str();
   return summary;

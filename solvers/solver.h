@@ -47,6 +47,12 @@ struct SolverOptions {
   int max_evaluations = 2000;
   double max_seconds = 0.0;  // 0 = no limit
 
+  // Newton polishing: if the backend's point misses gradient_tolerance, up to this many Newton steps on the
+  // gradient (using the problem's Hessian / SecondDerivative, when it has one) are taken from it, each kept
+  // only if it lowers the projected gradient. Value-based line searches (NLopt's L-BFGS) cannot resolve the
+  // multiplier beyond ~1e-8 relative in double precision; the gradient can. 0 = off. Reported in the summary.
+  int polish_iterations = 3;
+
   // NLopt algorithm name without the "NLOPT_" prefix, e.g. "LD_LBFGS", "LD_MMA", "LD_SLSQP", "LD_TNEWTON".
   std::string nlopt_algorithm = "LD_LBFGS";
   // L-BFGS memory (NLopt vector storage; Ipopt limited_memory_max_history).
@@ -76,7 +82,9 @@ struct SolverSummary {
   Termination termination = Termination::kFailure;
   std::string message;             // human readable, says why it stopped
   int iterations = 0;
-  int evaluations = 0;             // calls of DualProblem::Evaluate (with or without gradient)
+  int evaluations = 0;             // calls of DualProblem::Evaluate by the backend (with or without gradient)
+  int polish_steps = 0;            // Newton polishing steps kept (see SolverOptions::polish_iterations)
+  int polish_evaluations = 0;      // evaluations spent polishing (not included in `evaluations`)
   double wall_seconds = 0.0;
   std::vector<double> x;           // the solution (or the best point the backend returned)
   double value = 0.0;              // f(x)

@@ -1,0 +1,17 @@
+// Benchmarks run by `moeps bench <name>` (bench/*.cc, compiled into the moeps executable).
+// Each prints a table, optionally writes JSON (--json FILE), and returns a process exit code
+// (non-zero if a benchmark's own success check failed).
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace moeps::bench {
+
+// moeps bench duals [--json FILE] [--repeats N]: backend x problem table of dual solves.
+int RunDuals(const std::vector<std::string>& args);
+// moeps bench step [--json FILE] [--repeats N]: cost breakdown (fit / dual / update) of whole steps at the
+// paper sizes, with the bare linear-algebra floor of the fit measured in the same run.
+int RunStep(const std::vector<std::string>& args);
+
+}  // namespace moeps::bench

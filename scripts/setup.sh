@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Installs what moeps needs on Debian 12 (idempotent: already-installed packages are skipped).
+# Run as root (or with sudo available).
+set -euo pipefail
+packages=(build-essential cmake pkg-config
+          libeigen3-dev libnlopt-cxx-dev coinor-libipopt-dev libsuitesparse-dev libceres-dev
+          libboost-test-dev libmujoco-dev libqhull-dev gnuplot-nox)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "setup: all ${#packages[@]} packages already installed"
+  exit 0
+fi
+SUDO=""
+[ "$(id -u)" -eq 0 ] || SUDO="sudo"
+echo "setup: installing ${missing[*]}"
+$SUDO apt-get update -qq
+DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"

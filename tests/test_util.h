@@ -1,0 +1,58 @@
+// Helpers shared by the moeps tests: relative errors of matrices, exception-message predicates, and the
+// list of backends that the per-backend suites run over.
+#pragma once
+
+#include <cmath>
+#include <initializer_list>
+#include <iostream>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "moeps/solvers/solver.h"
+
+namespace moeps_test {
+
+// ||a - b||_F / ||b||_F (the absolute error if b is zero); +inf if the shapes differ or a is not finite.
+inline double RelativeError(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  if (a.rows() != b.rows() || a.cols() != b.cols()) return std::numeric_limits<double>::infinity();
+  if (!a.allFinite()) return std::numeric_limits<double>::infinity();
+  const double denom = b.norm();
+  const double diff = (a - b).norm();
+  return denom > 0 ? diff / denom : diff;
+}
+
+// |a - b| / |b| (the absolute error if b is zero).
+inline double RelativeError(double a, double b) {
+  if (!std::isfinite(a)) return std::numeric_limits<double>::infinity();
+  return b != 0 ? std::abs(a - b) / std::abs(b) : std::abs(a - b);
+}
+
+// A predicate for BOOST_CHECK_EXCEPTION: what() contains every one of `parts`. Prints the message when it
+// does not, so a failing test says what the library actually said.
+struct MessageHas {
+  std::vector<std::string> parts;
+  MessageHas(std::initializer_list<std::string> p) : parts(p) {}
+  template <typename E>
+  bool operator()(const E& e) const {
+    const std::string what = e.what();
+    for (const auto& p : parts) {
+      if (what.find(p) == std::string::npos) {
+        std::cerr << "exception message \"" << what << "\" does not contain \"" << p << "\"\n";
+        return false;
+      }
+    }
+    return true;
+  }
+};
+
+// The backends of this build, by name (data for BOOST_DATA_TEST_CASE; names print in the test log).
+inline std::vector<std::string> BackendNames() {
+  std::vector<std::string> out;
+  for (moeps::SolverBackend b : moeps::AvailableBackends()) out.push_back(moeps::ToString(b));
+  return out;
+}
+
+}  // namespace moeps_test
