@@ -2,6 +2,7 @@
 // output written atomically, and the reacher-like reward used to make realistic sample sets.
 #pragma once
 
+#include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -11,8 +12,6 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "moeps/models/random.h"
 #include "moeps/solvers/check.h"
@@ -91,7 +90,8 @@ inline void WriteFileAtomically(const std::string& path, const std::string& text
 // A reacher-like reward (paper App. C.1 without the obstacles): d links of total length 10 whose end effector
 // should reach the target c[0..1], minus the squared joint angles; for m > 2 the extra context entries pull
 // the first joints (a stand-in for task parameters such as a ball's velocity). Smooth but not quadratic.
-inline double ReacherLikeReward(const Eigen::Ref<const Eigen::VectorXd>& c, const Eigen::Ref<const Eigen::VectorXd>& theta) {
+inline double ReacherLikeReward(const Eigen::Ref<const Eigen::VectorXd>& c,
+                                const Eigen::Ref<const Eigen::VectorXd>& theta) {
   const Eigen::Index d = theta.size();
   const double link = 10.0 / static_cast<double>(d);
   double phi = 0, x = 0, y = 0, angles = 0;

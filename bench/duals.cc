@@ -7,9 +7,7 @@
 // around the old distribution, at epsilon 0.01 and 0.05. Each (problem, backend) is solved from a cold
 // start (the problem's own InitialPoint) and from a warm start (1.3 x the exact solver's eta, as in a
 // training run where consecutive steps are close). The exact solver is the reference for eta.
-#include "moeps/bench/bench.h"
-#include "moeps/bench/bench_util.h"
-
+#include <Eigen/Core>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -22,8 +20,8 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Core>
-
+#include "moeps/bench/bench.h"
+#include "moeps/bench/bench_util.h"
 #include "moeps/models/categorical.h"
 #include "moeps/models/gaussian.h"
 #include "moeps/models/linear_gaussian.h"
@@ -44,7 +42,7 @@ using util::JsonString;
 using util::Median;
 using Clock = std::chrono::steady_clock;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kKlTolerance = 1e-6;       // |KL - eps| / eps when the bound is active
+constexpr double kKlTolerance = 1e-6;        // |KL - eps| / eps when the bound is active
 constexpr double kKnownEtaTolerance = 1e-6;  // |eta_exact - eta*| / eta* on the known problems
 constexpr double kTargetEpsilon = 0.03;      // where the known problems' epsilon is put
 
@@ -122,8 +120,8 @@ std::vector<Problem> MakeProblems() {
     for (double eps : {0.01, 0.05}) {
       StepOptions o;
       o.epsilon = eps;
-      out.push_back(FromGaussianDual("more-sampled d=" + std::to_string(d) + " eps=" + util::Format("%g", eps), "more", eps,
-                                     kNaN, MakeMoreDual(old, fit.model, o)));
+      out.push_back(FromGaussianDual("more-sampled d=" + std::to_string(d) + " eps=" + util::Format("%g", eps), "more",
+                                     eps, kNaN, MakeMoreDual(old, fit.model, o)));
     }
   }
   // --- contextual MORE at the paper sizes (planar reacher, beer pong, table tennis), tau_H = alpha
@@ -132,7 +130,8 @@ std::vector<Problem> MakeProblems() {
     int d, m, n;
     double alpha;
   };
-  const Size sizes[] = {{"reacher", 10, 2, 136, 1e-4}, {"beerpong", 15, 2, 256, 1e-3}, {"tabletennis", 22, 4, 567, 1e-5}};
+  const Size sizes[] = {
+      {"reacher", 10, 2, 136, 1e-4}, {"beerpong", 15, 2, 256, 1e-3}, {"tabletennis", 22, 4, 567, 1e-5}};
   for (const Size& s : sizes) {
     validation::KnownProblemSpec base;
     base.entropy_bonus = s.alpha;
@@ -194,8 +193,9 @@ std::vector<Problem> MakeProblems() {
 struct Record {
   std::string problem, kind, backend, start, termination;
   double epsilon = 0;
-  int evaluations = 0, iterations = 0;
+  int evaluations = 0, iterations = 0, polish_evaluations = 0;
   double seconds = 0;  // median over repeats
+  double start_eta = kNaN;  // where the solve started (cold: the problem's InitialPoint)
   double eta = kNaN, kl_error = kNaN, eta_rel_diff = kNaN, eta_known_rel_diff = kNaN;
   bool converged = false;  // usable (converged or accepted) and, with the bound active, |KL - eps| / eps small
 };
@@ -222,9 +222,18 @@ Record Solve(const Problem& p, SolverBackend backend, const std::vector<double>&
   rec.start = start_name;
   rec.epsilon = p.epsilon;
   rec.termination = ToString(summary.termination);
-  rec.evaluations = summary.evaluations;
+  // The cost of a solve: the backend's evaluations plus those of the solver layer's Newton polishing.
+  rec.evaluations = summary.evaluations + summary.polish_evaluations;
+  rec.polish_evaluations = summary.polish_evaluations;
   rec.iterations = summary.iterations;
   rec.seconds = Median(times);
+  if (start.empty()) {
+    std::vector<double> x0(p.dual->NumVariables());
+    p.dual->InitialPoint(x0.data());
+    rec.start_eta = x0[0];
+  } else {
+    rec.start_eta = start[0];
+  }
   bool ok = summary.IsUsable() && !x.empty();
   if (!x.empty()) {
     rec.eta = x[0];
@@ -250,12 +259,13 @@ std::string ToJson(const std::vector<Record>& recs) {
     os << "  {\"problem\": " << JsonString(r.problem) << ", \"kind\": " << JsonString(r.kind)
        << ", \"epsilon\": " << JsonNumber(r.epsilon) << ", \"backend\": " << JsonString(r.backend)
        << ", \"start\": " << JsonString(r.start) << ", \"evaluations\": " << r.evaluations
-       << ", \"iterations\": " << r.iterations << ", \"seconds\": " << JsonNumber(r.seconds)
-       << ", \"kl_error\": " << JsonNumber(r.kl_error) << ", \"eta\": " << JsonNumber(r.eta)
-       << ", \"eta_rel_diff\": " << JsonNumber(r.eta_rel_diff)
+       << ", \"polish_evaluations\": " << r.polish_evaluations << ", \"iterations\": " << r.iterations
+       << ", \"seconds\": " << JsonNumber(r.seconds) << ", \"kl_error\": " << JsonNumber(r.kl_error)
+       << ", \"eta\": " << JsonNumber(r.eta)
+       << ", \"start_eta\": " << JsonNumber(r.start_eta) << ", \"eta_rel_diff\": " << JsonNumber(r.eta_rel_diff)
        << ", \"eta_known_rel_diff\": " << JsonNumber(r.eta_known_rel_diff)
-       << ", \"converged\": " << (r.converged ? "true" : "false")
-       << ", \"termination\": " << JsonString(r.termination) << "}" << (i + 1 < recs.size() ? "," : "") << "\n";
+       << ", \"converged\": " << (r.converged ? "true" : "false") << ", \"termination\": " << JsonString(r.termination)
+       << "}" << (i + 1 < recs.size() ? "," : "") << "\n";
   }
   os << "]\n";
   return os.str();
@@ -272,9 +282,10 @@ int RunDuals(const std::vector<std::string>& args) {
               "AvailableBackends() lists the exact solver first");
   const std::vector<Problem> problems = MakeProblems();
 
-  std::printf("bench duals: %zu problems x %zu backends, median of %d solves (cold = problem's InitialPoint, "
-              "warm = 1.3 x exact eta)\n",
-              problems.size(), backends.size(), a.repeats);
+  std::printf(
+      "bench duals: %zu problems x %zu backends, median of %d solves (cold = problem's InitialPoint, "
+      "warm = 1.3 x exact eta)\n",
+      problems.size(), backends.size(), a.repeats);
   std::printf("%-34s %-6s %-6s %6s %6s %10s %10s %9s %9s %9s %s\n", "problem", "eps", "backend", "ev.c", "ev.w",
               "t.cold[us]", "t.warm[us]", "|dKL|/e", "eta_rel", "eta*_rel", "converged");
 
@@ -305,7 +316,7 @@ int RunDuals(const std::vector<std::string>& args) {
         exact_evals_cold += cold.evaluations;
         exact_evals_warm += warm.evaluations;
       }
-          std::string conv;
+      std::string conv;
       for (const Record* r : {&cold, &warm}) {
         if (!conv.empty()) conv += " ";
         conv += r->start + ":";
@@ -321,9 +332,10 @@ int RunDuals(const std::vector<std::string>& args) {
     }
   }
 
-  std::printf("(ev.c/ev.w: dual evaluations from the cold/warm start; t: median solve time; |dKL|/e, eta_rel "
-              "(vs exact), eta*_rel (vs the known answer): worst of cold and warm; yes* = the backend stopped early "
-              "and was accepted with the gradient within the acceptable tolerance)\n");
+  std::printf(
+      "(ev.c/ev.w: dual evaluations from the cold/warm start, the backend's plus any Newton polishing; t: median\n"
+      " solve time; |dKL|/e, eta_rel (vs exact), eta*_rel (vs the known answer): worst of cold and warm;\n"
+      " yes* = the backend stopped early and was accepted with the gradient within the acceptable tolerance)\n");
   // Per-backend averages over all problems.
   std::printf("\naverages over %zu problems (evaluations per solve; median solve times averaged)\n", problems.size());
   std::printf("%-8s %10s %10s %12s %12s %8s\n", "backend", "evals.cold", "evals.warm", "t.cold[us]", "t.warm[us]",
@@ -348,10 +360,11 @@ int RunDuals(const std::vector<std::string>& args) {
                 ew / std::max(nw, 1), 1e6 * tc / std::max(nc, 1), 1e6 * tw / std::max(nw, 1), failed);
   }
   const double n = static_cast<double>(problems.size());
-  std::printf("\nexact solver: %.1f evaluations per solve from a cold start, %.1f from a warm start "
-              "(target <= 15; the Python reference averages ~220 with NLopt L-BFGS, cold): %s\n",
-              exact_evals_cold / n, exact_evals_warm / n,
-              exact_evals_cold / n <= 15 && exact_evals_warm / n <= 15 ? "met" : "MISSED");
+  std::printf(
+      "\nexact solver: %.1f evaluations per solve from a cold start, %.1f from a warm start "
+      "(target <= 15; the Python reference averages ~220 with NLopt L-BFGS, cold): %s\n",
+      exact_evals_cold / n, exact_evals_warm / n,
+      exact_evals_cold / n <= 15 && exact_evals_warm / n <= 15 ? "met" : "MISSED");
   if (!failures.empty()) {
     std::printf("\n%zu solves did not pass (converged, |KL-eps|/eps < %g, exact eta within %g of eta*):\n",
                 failures.size(), kKlTolerance, kKnownEtaTolerance);

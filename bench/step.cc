@@ -8,9 +8,8 @@
 // feature matrix X is built once; then only X^T W X (selfadjointView rankUpdate), X^T W y and the LLT solve
 // are timed. Floor and step are timed alternately in one loop (steady_clock, warm-up first) and their
 // medians compared, so the ratio does not depend on how busy the shared machine was.
-#include "moeps/bench/bench.h"
-#include "moeps/bench/bench_util.h"
-
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -18,9 +17,8 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Cholesky>
-#include <Eigen/Core>
-
+#include "moeps/bench/bench.h"
+#include "moeps/bench/bench_util.h"
 #include "moeps/models/gaussian.h"
 #include "moeps/models/linear_gaussian.h"
 #include "moeps/models/random.h"
@@ -36,7 +34,7 @@ using util::JsonNumber;
 using util::JsonString;
 using util::Median;
 
-constexpr double kTargetRatio = 1.5;          // step / floor
+constexpr double kTargetRatio = 1.5;            // step / floor
 constexpr double kTargetReacherSeconds = 1e-4;  // whole planar-reacher step
 constexpr int kWarmup = 10;
 
@@ -125,8 +123,8 @@ void TimeRow(NormalEquationsFloor* floor, StepFn step, int repeats, Row* row) {
     t_fit.push_back(cold.seconds_fit);
     t_dual.push_back(cold.seconds_dual);
     t_update.push_back(cold.seconds_update);
-    row->dual_evaluations = cold.solver.evaluations;
-    row->dual_evaluations_warm = hot.solver.evaluations;
+    row->dual_evaluations = cold.solver.evaluations + cold.solver.polish_evaluations;
+    row->dual_evaluations_warm = hot.solver.evaluations + hot.solver.polish_evaluations;
     row->kl = cold.kl;
     row->eta = cold.eta;
   }
@@ -222,10 +220,9 @@ std::string ToJson(const std::vector<Row>& rows) {
        << ", \"step_seconds\": " << JsonNumber(r.step) << ", \"ratio\": " << JsonNumber(r.ratio())
        << ", \"fit_seconds\": " << JsonNumber(r.fit) << ", \"dual_seconds\": " << JsonNumber(r.dual)
        << ", \"update_seconds\": " << JsonNumber(r.update) << ", \"step_warm_seconds\": " << JsonNumber(r.step_warm)
-       << ", \"dual_evaluations\": " << r.dual_evaluations
-       << ", \"dual_evaluations_warm\": " << r.dual_evaluations_warm << ", \"eta\": " << JsonNumber(r.eta)
-       << ", \"kl\": " << JsonNumber(r.kl) << ", \"accepted\": " << (r.accepted ? "true" : "false") << "}"
-       << (i + 1 < rows.size() ? "," : "") << "\n";
+       << ", \"dual_evaluations\": " << r.dual_evaluations << ", \"dual_evaluations_warm\": " << r.dual_evaluations_warm
+       << ", \"eta\": " << JsonNumber(r.eta) << ", \"kl\": " << JsonNumber(r.kl)
+       << ", \"accepted\": " << (r.accepted ? "true" : "false") << "}" << (i + 1 < rows.size() ? "," : "") << "\n";
   }
   os << "]\n";
   return os.str();
@@ -242,9 +239,10 @@ int RunStep(const std::vector<std::string>& args) {
   rows.push_back(PlainRow("reacher context N=136", 136, 14, a.repeats));
   rows.push_back(PlainRow("reacher context N=9", RecommendedSampleCount(2), 15, a.repeats));
 
-  std::printf("bench step: whole steps vs the normal-equations floor of their fit, medians of %d (after %d warm-up), "
-              "floor and step timed alternately in one run\n",
-              a.repeats, kWarmup);
+  std::printf(
+      "bench step: whole steps vs the normal-equations floor of their fit, medians of %d (after %d warm-up), "
+      "floor and step timed alternately in one run\n",
+      a.repeats, kWarmup);
   std::printf("%-22s %3s %2s %4s %4s %10s %10s %7s %9s %9s %9s %8s %5s %10s %5s\n", "size", "d", "m", "N", "F",
               "floor[us]", "step[us]", "st/fl", "fit[us]", "dual[us]", "upd[us]", "fit/fl", "ev", "warm[us]", "ev.w");
   bool all_accepted = true;
@@ -255,9 +253,10 @@ int RunStep(const std::vector<std::string>& args) {
                 r.accepted ? "" : ("  REJECTED: " + r.message).c_str());
     all_accepted = all_accepted && r.accepted;
   }
-  std::printf("(F = D(D+1)/2 + D + 1 with D = m + d; floor = X^T W X by rankUpdate + X^T W y + LLT solve on a "
-              "prebuilt N x F matrix; step = cold-start Update incl. fit, dual and update; fit/dual/upd = the "
-              "step's own StepSummary timings; ev = dual evaluations; warm = the same step warm-started at 1.3 x eta)\n");
+  std::printf(
+      "(F = D(D+1)/2 + D + 1 with D = m + d; floor = X^T W X by rankUpdate + X^T W y + LLT solve on a "
+      "prebuilt N x F matrix; step = cold-start Update incl. fit, dual and update; fit/dual/upd = the "
+      "step's own StepSummary timings; ev = dual evaluations; warm = the same step warm-started at 1.3 x eta)\n");
 
   std::printf("\ntargets:\n");
   for (const Row& r : rows) {

@@ -348,7 +348,7 @@ QuadraticFit CeresQuadratic::DoFit(const Eigen::Ref<const Eigen::MatrixXd>& z, c
   ceres::Solver::Options solver_options = SolverOptions(options_);
   ceres::Solver::Summary summary;
   int iterations = 0, restarts = 0, escapes = 0;
-  bool optimal = true;  // concave: the PSD optimality check passed
+  bool not_optimal = false;  // concave: the last run converged on the factor but not in A
   if (!options_.concave) {
     ceres::Solve(solver_options, &problem, &summary);
     iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;
@@ -395,11 +395,9 @@ QuadraticFit CeresQuadratic::DoFit(const Eigen::Ref<const Eigen::MatrixXd>& z, c
       Eigen::MatrixXd A;
       Eigen::VectorXd a;
       current(&A, &a);
-      if (summary.termination_type == ceres::CONVERGENCE) {
-        optimal = !escape(&A, a, summary.final_cost);
-        if (optimal) break;
-        ++escapes;
-      }
+      not_optimal = summary.termination_type == ceres::CONVERGENCE && escape(&A, a, summary.final_cost);
+      if (summary.termination_type == ceres::CONVERGENCE && !not_optimal) break;
+      escapes += not_optimal;
       if (iterations >= options_.max_iterations) break;
       set_concave_point(A, a);
       ++restarts;
@@ -425,9 +423,10 @@ QuadraticFit CeresQuadratic::DoFit(const Eigen::Ref<const Eigen::MatrixXd>& z, c
   fit.diagnostics.concave = IsPositiveDefinite(fit.model.A);
   fit.diagnostics.solver_iterations = iterations;
   const bool converged =
-      (summary.termination_type == ceres::CONVERGENCE || summary.termination_type == ceres::USER_SUCCESS) && optimal;
+      (summary.termination_type == ceres::CONVERGENCE || summary.termination_type == ceres::USER_SUCCESS) &&
+      !not_optimal;
   std::string status = ceres::TerminationTypeToString(summary.termination_type);
-  if (!optimal) status = "NO_CONVERGENCE (not optimal in A after the iteration budget)";
+  if (not_optimal) status = "NO_CONVERGENCE (stationary in the factor, not in A, when the iterations ran out)";
   fit.diagnostics.message = std::string(converged ? "" : "not converged, last iterate returned: ") + status + ": " +
                             summary.message + " (" + summary.BriefReport() + ")";
   if (options_.concave)

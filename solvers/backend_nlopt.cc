@@ -29,6 +29,7 @@ struct CallbackData {
 
 double Objective(unsigned n, const double* x, double* grad, void* data) {
   auto* d = static_cast<CallbackData*>(data);
+  if (d->error) return HUGE_VAL;  // NLopt may still call after a forced stop: the problem is not touched again
   try {
     double value = 0.0;
     std::vector<double> g(n, 0.0);
@@ -89,11 +90,16 @@ class NloptSolver final : public DualSolver {
     CallbackData data;
     data.problem = &problem;
     data.opt = opt;
-    // NLopt's L-BFGS (Luksan) stops when max |gradient| <= 1e-8, an absolute test. Scaling the objective by
-    // 1e-8 / (gradient_tolerance * min scale) makes that test coincide with ours.
+    // NLopt's L-BFGS (Luksan) stops when max |gradient| <= 1e-8, an absolute test. For a problem without
+    // curvature information (a Hessian, or a second derivative in 1-D: what Solve() needs to polish the result with Newton steps), the objective is
+    // scaled by 1e-8 / (gradient_tolerance * min scale) so that this test coincides with ours. Problems
+    // with curvature are left unscaled: a large scale hurts L-BFGS's first steps from a poor start.
     double min_scale = HUGE_VAL;
     for (unsigned i = 0; i < n; ++i) min_scale = std::min(min_scale, problem.GradientScale(static_cast<int>(i)));
-    if (options.nlopt_algorithm == "LD_LBFGS" && min_scale > 0 && std::isfinite(min_scale))
+    double probe[4];
+    const bool has_curvature =
+        problem.Hessian(x->data(), probe) || (n == 1 && problem.SecondDerivative(x->data(), 0, probe));
+    if (!has_curvature && options.nlopt_algorithm == "LD_LBFGS" && min_scale > 0 && std::isfinite(min_scale))
       data.scale = 1e-8 / (options.gradient_tolerance * min_scale);
     nlopt_set_lower_bounds(opt, lower.data());
     nlopt_set_upper_bounds(opt, upper.data());

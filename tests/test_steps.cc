@@ -542,6 +542,8 @@ BOOST_DATA_TEST_CASE(more, bdata::make(kBackends), backend) {
       const val::KnownMoreProblem p = val::MakeKnownMoreProblem(10, 31, ToSpec(spec));
       StepOptions o = WithBackend(p.options, backend);
       o.solver.max_evaluations = 1;
+  o.solver.polish_iterations = 0;  // no Newton polish after the backend: the solve must fail
+      o.solver.polish_iterations = 0;  // no Newton polish after the backend: the solve must fail
       moeps::StepResult<Gaussian> r;
       BOOST_CHECK_NO_THROW(r = MoreStep(o).Update(p.old, p.surrogate));
       BOOST_TEST(!r.summary.accepted);
@@ -563,6 +565,7 @@ BOOST_DATA_TEST_CASE(contextual_more, bdata::make(kBackends), backend) {
   const auto p = val::MakeKnownContextualMoreProblem(10, 2, 136, 32, {});
   StepOptions o = WithBackend(p.options, backend);
   o.solver.max_evaluations = 1;
+  o.solver.polish_iterations = 0;  // no Newton polish after the backend: the solve must fail
   moeps::StepResult<LinearGaussian> r;
   BOOST_CHECK_NO_THROW(r = ContextualMoreStep(o).Update(p.old, p.surrogate, p.contexts));
   BOOST_TEST(!r.summary.accepted);
@@ -577,12 +580,30 @@ BOOST_DATA_TEST_CASE(reps, bdata::make(kBackends), backend) {
   const val::KnownRepsProblem p = val::MakeKnownRepsProblem(10, 33, {});
   StepOptions o = WithBackend(p.options, backend);
   o.solver.max_evaluations = 1;
+  o.solver.polish_iterations = 0;  // no Newton polish after the backend: the solve must fail
   moeps::StepResult<Categorical> r;
   BOOST_CHECK_NO_THROW(r = RepsStep(o).Update(p.old, p.rewards));
   BOOST_TEST(!r.summary.accepted);
   BOOST_TEST(!r.summary.message.empty());
   BOOST_TEST(RelativeError(r.distribution.probabilities(), p.old.probabilities()) == 0.0);
   BOOST_TEST(!r.distribution.log_probabilities().hasNaN());
+}
+
+// With the default Newton polish a one-evaluation budget may or may not be rescued; either way the step
+// returns the old distribution or the right one, never anything in between and never NaN.
+BOOST_DATA_TEST_CASE(tiny_budget_with_polish, bdata::make(kBackends), backend) {
+  const val::KnownMoreProblem p = val::MakeKnownMoreProblem(10, 34, ToSpec(kSpecs[3]));
+  StepOptions o = WithBackend(p.options, backend);
+  o.solver.max_evaluations = 1;
+  const auto r = MoreStep(o).Update(p.old, p.surrogate);
+  BOOST_TEST_MESSAGE(backend << ": " << r.summary.BriefReport());
+  if (r.summary.accepted) {
+    CheckGaussian(r.distribution, p.expected, kDistributionTolerance);
+  } else {
+    BOOST_TEST(!r.summary.message.empty());
+    BOOST_TEST(RelativeError(r.distribution.mean(), p.old.mean()) == 0.0);
+    BOOST_TEST(RelativeError(r.distribution.covariance(), p.old.covariance()) == 0.0);
+  }
 }
 
 BOOST_AUTO_TEST_SUITE_END()
