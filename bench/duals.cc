@@ -194,7 +194,7 @@ struct Record {
   std::string problem, kind, backend, start, termination;
   double epsilon = 0;
   int evaluations = 0, iterations = 0, polish_evaluations = 0;
-  double seconds = 0;  // median over repeats
+  double seconds = 0;       // median over repeats
   double start_eta = kNaN;  // where the solve started (cold: the problem's InitialPoint)
   double eta = kNaN, kl_error = kNaN, eta_rel_diff = kNaN, eta_known_rel_diff = kNaN;
   bool converged = false;  // usable (converged or accepted) and, with the bound active, |KL - eps| / eps small
@@ -261,8 +261,8 @@ std::string ToJson(const std::vector<Record>& recs) {
        << ", \"start\": " << JsonString(r.start) << ", \"evaluations\": " << r.evaluations
        << ", \"polish_evaluations\": " << r.polish_evaluations << ", \"iterations\": " << r.iterations
        << ", \"seconds\": " << JsonNumber(r.seconds) << ", \"kl_error\": " << JsonNumber(r.kl_error)
-       << ", \"eta\": " << JsonNumber(r.eta)
-       << ", \"start_eta\": " << JsonNumber(r.start_eta) << ", \"eta_rel_diff\": " << JsonNumber(r.eta_rel_diff)
+       << ", \"eta\": " << JsonNumber(r.eta) << ", \"start_eta\": " << JsonNumber(r.start_eta)
+       << ", \"eta_rel_diff\": " << JsonNumber(r.eta_rel_diff)
        << ", \"eta_known_rel_diff\": " << JsonNumber(r.eta_known_rel_diff)
        << ", \"converged\": " << (r.converged ? "true" : "false") << ", \"termination\": " << JsonString(r.termination)
        << "}" << (i + 1 < recs.size() ? "," : "") << "\n";

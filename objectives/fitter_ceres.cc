@@ -269,6 +269,7 @@ QuadraticFit CeresQuadratic::DoFit(const Eigen::Ref<const Eigen::MatrixXd>& z, c
   Eigen::VectorXd fmean, fstd, beta, lpacked, lin;
   double bias = 0.0;
   Eigen::MatrixXd zt;
+  int start_iterations = 0;  // concave with a robust loss: the free fit's
   Eigen::PermutationMatrix<Eigen::Dynamic> perm;  // concave: the fit runs in coordinates P z
   // Sets the concave parameters to represent (A, a) given in the original coordinates (A positive
   // semidefinite, standardised units). Symmetric pivoting (largest pivot first) puts A's (near-)null
@@ -300,7 +301,19 @@ QuadraticFit CeresQuadratic::DoFit(const Eigen::Ref<const Eigen::MatrixXd>& z, c
       fstd(i) = fstd(i) > 1e-300 ? fstd(i) : 0.0;
       f.row(i) *= fstd(i) > 0 ? 1.0 / fstd(i) : 0.0;  // a constant feature drops out (coefficient 0)
     }
-    beta = Eigen::VectorXd::Zero(nf);  // the squared loss is linear least squares: any start is fine
+    // The squared loss starts from its answer, the weighted ridge solution of the same z-scored system (Ceres
+    // confirms it in one step). A robust loss starts from beta = 0, the weighted mean: a redescending loss
+    // (Cauchy) started from the least-squares fit stays in the basin the outliers dug; Huber and soft_l1
+    // are convex and do not care.
+    beta = Eigen::VectorXd::Zero(nf);
+    if (!loss) {
+      const Eigen::MatrixXd fw = f * w.cwiseSqrt().asDiagonal();
+      Eigen::MatrixXd normal = Eigen::MatrixXd::Zero(nf, nf);
+      normal.selfadjointView<Eigen::Lower>().rankUpdate(fw);
+      normal.diagonal().array() += std::max(options_.ridge, 1e-12) * wsum;
+      beta = normal.selfadjointView<Eigen::Lower>().ldlt().solve(fw * w.cwiseSqrt().cwiseProduct(t));
+      if (!beta.allFinite()) beta.setZero();
+    }
     std::vector<double*> blocks = {beta.data(), &bias};
     for (Eigen::Index s = 0; s < n; ++s) {
       if (!(w(s) > 0)) continue;
@@ -308,20 +321,39 @@ QuadraticFit CeresQuadratic::DoFit(const Eigen::Ref<const Eigen::MatrixXd>& z, c
     }
     if (sqrt_lambda > 0) problem.AddResidualBlock(new RidgeCost(nf, sqrt_lambda), nullptr, beta.data());
   } else {
-    // Start from the ridge fit with its A projected onto the positive definite matrices (standardised units),
-    // then refit the scale of that A and the linear part by weighted least squares: removing A's negative
-    // directions leaves the ridge's a, a0 inconsistent, and far from the data when outliers made A indefinite.
-    // On an exactly concave quadratic this start is the exact answer.
-    QuadraticRidgeOptions ro;
-    ro.ridge = options_.ridge;
-    const QuadraticModel r = QuadraticRidge(ro).Fit(z, y, w).model;
+    // Start from the free fit (QuadraticRidge; with a robust loss this fitter's free fit) with its A
+    // projected onto the positive definite matrices (standardised units), then refit the scale of that A and
+    // the linear part by weighted least squares, with the robust loss's IRLS weights w rho'(r^2) at the free
+    // fit: removing A's negative directions leaves the free a, a0 inconsistent, and far from the data when
+    // outliers made A indefinite. On an exactly concave quadratic this start is the exact answer.
+    QuadraticModel r;
+    if (loss) {
+      CeresQuadraticOptions free_options = options_;
+      free_options.concave = false;
+      const QuadraticFit free_fit = CeresQuadratic(free_options).Fit(z, y, w);
+      r = free_fit.model;
+      start_iterations = free_fit.diagnostics.solver_iterations;
+    } else {
+      QuadraticRidgeOptions ro;
+      ro.ridge = options_.ridge;
+      r = QuadraticRidge(ro).Fit(z, y, w).model;
+    }
+    Eigen::VectorXd irls = w;
+    if (loss) {
+      const Eigen::VectorXd rs = (r.Evaluate(z) - y) / ystd;
+      for (Eigen::Index s = 0; s < n; ++s) {
+        double out[3];
+        loss->Evaluate(rs(s) * rs(s), out);
+        irls(s) *= out[1];
+      }
+    }
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (r.A + r.A.transpose()) / ystd);
     const double floor = 1e-6 * std::max(1.0, eig.eigenvalues().maxCoeff());
     Eigen::MatrixXd a_psd = eig.eigenvectors() * eig.eigenvalues().cwiseMax(floor).asDiagonal() *
                             eig.eigenvectors().transpose();
     a_psd = 0.5 * (a_psd + a_psd.transpose());
-    const Eigen::VectorXd sw = w.array().sqrt();
-    Eigen::MatrixXd design(n, dim + 2);  // [-1/2 z^T A_psd z, z, 1], rows scaled by sqrt(w)
+    const Eigen::VectorXd sw = irls.array().sqrt();
+    Eigen::MatrixXd design(n, dim + 2);  // [-1/2 z^T A_psd z, z, 1], rows scaled by sqrt(irls)
     design.col(0) = -0.5 * ((z * a_psd).cwiseProduct(z)).rowwise().sum();
     design.middleCols(1, dim) = z;
     design.col(dim + 1).setOnes();
@@ -347,7 +379,7 @@ QuadraticFit CeresQuadratic::DoFit(const Eigen::Ref<const Eigen::MatrixXd>& z, c
 
   ceres::Solver::Options solver_options = SolverOptions(options_);
   ceres::Solver::Summary summary;
-  int iterations = 0, restarts = 0, escapes = 0;
+  int iterations = 0, restarts = 0, escapes = 0;  // iterations count this fit's Ceres runs only
   bool not_optimal = false;  // concave: the last run converged on the factor but not in A
   if (!options_.concave) {
     ceres::Solve(solver_options, &problem, &summary);
@@ -421,7 +453,7 @@ QuadraticFit CeresQuadratic::DoFit(const Eigen::Ref<const Eigen::MatrixXd>& z, c
   const Eigen::VectorXd resid = fit.model.Evaluate(z) - y;
   fit.diagnostics.r_squared = 1.0 - resid.array().square().matrix().dot(w) / (wsum * ystd * ystd);
   fit.diagnostics.concave = IsPositiveDefinite(fit.model.A);
-  fit.diagnostics.solver_iterations = iterations;
+  fit.diagnostics.solver_iterations = start_iterations + iterations;
   const bool converged =
       (summary.termination_type == ceres::CONVERGENCE || summary.termination_type == ceres::USER_SUCCESS) &&
       !not_optimal;

@@ -538,6 +538,20 @@ BOOST_DATA_TEST_CASE(budget_exhaustion_is_reported_not_thrown, bdata::make(kBack
   BOOST_TEST(!s.BriefReport().empty());
 }
 
+BOOST_DATA_TEST_CASE(evaluation_budget_is_honoured, bdata::make(kBackends), backend) {
+  // summary.evaluations counts the backend's calls; it must not exceed max_evaluations.
+  for (const int budget : {1, 2, 5, 12}) {
+    BOOST_TEST_CONTEXT(backend << ", max_evaluations " << budget) {
+      const OneDimDual p(0.01, true, 1e-3);
+      SolverOptions o = OptionsFor(backend);
+      o.max_evaluations = budget;
+      std::vector<double> x;
+      const SolverSummary s = moeps::SolveDual(p, o, &x);
+      BOOST_TEST(s.evaluations <= budget, s.FullReport());
+    }
+  }
+}
+
 BOOST_DATA_TEST_CASE(looser_tolerance_still_meets_its_own_test, bdata::make(kBackends), backend) {
   // gradient_tolerance is relative to GradientScale: |eps - 1/eta^2| <= tol * eps.
   const OneDimDual p(0.01, true);

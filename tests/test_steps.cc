@@ -186,6 +186,26 @@ BOOST_DATA_TEST_CASE(known_problems, bdata::make(kBackends), backend) {
   }
 }
 
+// The same checks over many seeds and over small and large steps (step_size sets how far the answer is from
+// the old distribution: 0.05 gives a large eta, 1.5 a small one and an A far from concave).
+BOOST_DATA_TEST_CASE(known_problems_many_seeds_and_step_sizes, bdata::make(kBackends), backend) {
+  std::uint64_t seed = 5000;
+  for (const double step : {0.05, 1.5}) {
+    for (const int d : {3, 10, 25}) {
+      for (int rep = 0; rep < 6; ++rep) {
+        const Spec& spec = kSpecs[rep % 4];
+        BOOST_TEST_CONTEXT(backend << ", d = " << d << ", " << spec.name << ", step " << step << ", seed " << seed) {
+          val::KnownProblemSpec k = ToSpec(spec);
+          k.step_size = step;
+          const val::KnownMoreProblem p = val::MakeKnownMoreProblem(d, seed++, k);
+          const StepOptions o = WithBackend(p.options, backend);
+          CheckMoreResult(p, MoreStep(o).Update(p.old, p.surrogate), o, backend, p.omega);
+        }
+      }
+    }
+  }
+}
+
 BOOST_DATA_TEST_CASE(entropy_bound_enabled_but_inactive, bdata::make(kBackends), backend) {
   std::uint64_t seed = 300;
   for (const int d : {3, 10, 25}) {
@@ -348,6 +368,24 @@ BOOST_DATA_TEST_CASE(known_problems, bdata::make(kBackends), backend) {
   }
 }
 
+BOOST_DATA_TEST_CASE(known_problems_many_seeds_and_step_sizes, bdata::make(kBackends), backend) {
+  std::uint64_t seed = 6000;
+  for (const double step : {0.05, 1.5}) {
+    for (const ContextualSize& z : kContextualSizes) {
+      for (int rep = 0; rep < 4; ++rep) {
+        const Spec& spec = kSpecs[rep];
+        BOOST_TEST_CONTEXT(backend << ", d = " << z.d << ", " << spec.name << ", step " << step << ", seed " << seed) {
+          val::KnownProblemSpec k = ToSpec(spec);
+          k.step_size = step;
+          const auto p = val::MakeKnownContextualMoreProblem(z.d, z.m, z.n, seed++, k);
+          const StepOptions o = WithBackend(p.options, backend);
+          CheckContextualResult(p, ContextualMoreStep(o).Update(p.old, p.surrogate, p.contexts), o, backend, p.omega);
+        }
+      }
+    }
+  }
+}
+
 BOOST_DATA_TEST_CASE(entropy_bound_enabled_but_inactive, bdata::make(kBackends), backend) {
   std::uint64_t seed = 1300;
   for (const ContextualSize& z : kContextualSizes) {
@@ -442,6 +480,24 @@ BOOST_DATA_TEST_CASE(known_problems, bdata::make(kBackends), backend) {
         const StepOptions o = WithBackend(p.options, backend);
         const auto r = RepsStep(o).Update(p.old, p.rewards);
         CheckRepsResult(p, r, o, backend, p.omega);
+      }
+    }
+  }
+}
+
+BOOST_DATA_TEST_CASE(known_problems_many_seeds_and_step_sizes, bdata::make(kBackends), backend) {
+  std::uint64_t seed = 7000;
+  for (const double step : {0.05, 1.5}) {
+    for (const int k : {10, 100}) {
+      for (int rep = 0; rep < 8; ++rep) {
+        const Spec& spec = kSpecs[rep % 4];
+        BOOST_TEST_CONTEXT(backend << ", K = " << k << ", " << spec.name << ", step " << step << ", seed " << seed) {
+          val::KnownProblemSpec ks = ToSpec(spec);
+          ks.step_size = step;
+          const val::KnownRepsProblem p = val::MakeKnownRepsProblem(k, seed++, ks);
+          const StepOptions o = WithBackend(p.options, backend);
+          CheckRepsResult(p, RepsStep(o).Update(p.old, p.rewards), o, backend, p.omega);
+        }
       }
     }
   }
