@@ -3,6 +3,11 @@
 // made concave by construction, A = L L^T with L lower triangular, instead of clamping eigenvalues afterwards
 // (math.md Sec. 3). No Ceres header here: the backend lives in fitter_ceres.cc; without Ceres (no_ceres.cc)
 // constructing a CeresQuadratic throws std::invalid_argument.
+//
+// The concave fit is a nonconvex least-squares problem in L although convex in A. Where the best concave
+// model is rank-deficient (data that are not concave: heavy outliers under the squared loss, large noise)
+// Levenberg-Marquardt on L converges slowly; fitter_ceres.cc counters the known stalls (see there), but at
+// D = 12 such fits often end at max_iterations, close to but not at the optimum, and say so in the message.
 #pragma once
 
 #include <cmath>
@@ -19,21 +24,28 @@ struct CeresQuadraticOptions {
   // Robust loss rho applied per sample. The cost is sum_n w_n rho(r_n^2) with r_n = model(z_n) - y_n on the
   // standardised targets: the weight multiplies the loss (as ceres::ScaledLoss does), so loss_scale means the
   // same thing whatever the weights' normalisation. For kSquared this is the weighted least squares of
-  // QuadraticRidge exactly.
+  // QuadraticRidge exactly. Huber and soft_l1 are convex but bound the outliers' pull only to loss_scale, so
+  // with few samples per feature they do not remove it; Cauchy (redescending) does, with a small loss_scale
+  // (the outliers inflate the target std that loss_scale is measured in).
   enum class Loss { kSquared, kHuber, kCauchy, kSoftLOne };
-  // The Ceres linear solver of each trust-region step. kSparseNormalCholesky uses SuiteSparse.
+  // The Ceres linear solver of each trust-region step. kSparseNormalCholesky uses SuiteSparse. The Jacobian
+  // is dense: at D = 12 kDenseNormalCholesky is ~2x faster per iteration than kDenseQr, the sparse and
+  // iterative (kCgnr, inexact steps: answers agree to ~1e-8) solvers 2-4x slower.
   enum class LinearSolver { kDenseQr, kDenseNormalCholesky, kSparseNormalCholesky, kCgnr };
 
   Loss loss = Loss::kSquared;
   double loss_scale = 1.0;  // where the robust loss bends, in units of the standardised target (its std is 1)
-  // Fit A = L L^T (L lower triangular, D(D+1)/2 free entries) so that -1/2 z^T A z is concave by construction.
-  // Starts from the ridge solution's A projected onto the positive definite matrices.
+  // Fit A = L L^T (L lower triangular, D(D+1)/2 parameters) so that -1/2 z^T A z is concave by construction.
+  // L is parametrised as M diag(exp(theta)), M unit lower triangular, so that directions of A can vanish;
+  // the start is the free fit (QuadraticRidge, or this fitter's free fit for a robust loss) with A projected
+  // onto the positive definite matrices.
   bool concave = false;
   // lambda times the weight sum on the squared non-bias parameters: the z-scored coefficients (as in
-  // QuadraticRidge), or with concave = true the entries of L and a of the standardised-target model.
+  // QuadraticRidge), or with concave = true the entries of L (i.e. lambda tr(A)) and of a, of the
+  // standardised-target model.
   double ridge = 1e-10;
   LinearSolver linear_solver = LinearSolver::kDenseQr;
-  int max_iterations = 200;           // Ceres max_num_iterations
+  int max_iterations = 200;           // Ceres iterations per fit (concave + robust: plus those of its free start)
   double function_tolerance = 1e-14;  // Ceres convergence tolerances (see ceres::Solver::Options)
   double gradient_tolerance = 1e-14;
   double parameter_tolerance = 1e-14;
@@ -49,9 +61,9 @@ std::string ToString(CeresQuadraticOptions::LinearSolver solver);
 CeresQuadraticOptions::Loss ParseCeresLoss(const std::string& name);
 CeresQuadraticOptions::LinearSolver ParseCeresLinearSolver(const std::string& name);
 
-// Fits y ~ -1/2 z^T A z + a^T z + a0 by Ceres' Levenberg-Marquardt with analytic Jacobians. Non-convergence is
-// not an error: the last iterate is returned and diagnostics.message says so (Ceres' termination type and its
-// brief report). Ceres prints nothing.
+// Fits y ~ -1/2 z^T A z + a^T z + a0 by Ceres' Levenberg-Marquardt with analytic Jacobians, one residual per
+// sample. Non-convergence is not an error: the last iterate is returned and diagnostics.message says so
+// (Ceres' termination type, its message and brief report). Ceres prints nothing.
 class CeresQuadratic final : public QuadraticFitter {
  public:
   // Throws std::invalid_argument if the options are invalid, if Ceres cannot run them (e.g. no SuiteSparse),
@@ -125,7 +137,8 @@ inline bool CeresQuadraticOptions::IsValid(std::string* why) const {
                                                        {"surrogate.ceres.gradient_tolerance", gradient_tolerance},
                                                        {"surrogate.ceres.parameter_tolerance", parameter_tolerance}};
   for (const auto& t : tolerances)
-    if (!(t.second >= 0) || !std::isfinite(t.second)) return fail(FieldMessage(t.first, t.second, "must be >= 0 and finite"));
+    if (!(t.second >= 0) || !std::isfinite(t.second))
+      return fail(FieldMessage(t.first, t.second, "must be >= 0 and finite"));
   if (num_threads < 1) return fail(FieldMessage("surrogate.ceres.num_threads", num_threads, "must be >= 1"));
   return true;
 }

@@ -120,8 +120,9 @@ class NloptSolver final : public DualSolver {
       r = nlopt_optimize(opt, x->data(), &minf);
       if (data.error) std::rethrow_exception(data.error);
       used += nlopt_get_numevals(opt);
-      if (r != NLOPT_SUCCESS || used >= options.max_evaluations) break;
+      if (r != NLOPT_SUCCESS || used + 2 >= options.max_evaluations) break;  // a restart needs room
       if (!data.best_x.empty()) *x = data.best_x;
+      ++used;  // the check below evaluates once
       if (ScaledProjectedGradient(problem, *x, lower, upper) <= options.gradient_tolerance) break;
       if (run > 0 && !(data.best_value < last_best)) break;  // no progress from the last restart
       last_best = data.best_value;

@@ -186,6 +186,7 @@ class ExactNewtonSolver final : public DualSolver {
     double t_lo = -kInf, h_lo = g[1], t_hi = kInf, h_hi = 0.0;
     double t = std::log(start1 > lower[1] ? start1 - lower[1] : 1.0);
     int side = 0;
+    int refined = 0;
     while (!budget.Exhausted()) {
       (*x)[1] = std::min(lower[1] + std::exp(t), upper[1]);
       ok = SolveOneDimension(p, 0, lower[0], upper[0], tol0, o.x_tolerance, x, &g, &budget, &note);
@@ -194,9 +195,19 @@ class ExactNewtonSolver final : public DualSolver {
         return;
       }
       const double h = g[1];
+      double hess[4];
+      const bool have_hess = p.Hessian(x->data(), hess) && hess[0] > 0;
+      const double h2 = have_hess ? hess[3] - hess[1] * hess[2] / hess[0] : 0.0;
+      const double y1 = (*x)[1] - lower[1];
       if (std::abs(h) <= tol1 || ((*x)[1] >= upper[1] && h < 0)) {
-        finish(true, "active set: both multipliers converged");
-        return;
+        // A small gradient can still leave x1 off when the reduced curvature h'' is small: with a Hessian,
+        // stop only once the Newton correction in log(x1) is also negligible (at most three more inner solves).
+        const double correction = (have_hess && h2 > 0) ? std::abs(h / (y1 * h2)) : 0.0;
+        if (correction <= 1e-13 || refined >= 3 || (*x)[1] >= upper[1]) {
+          finish(true, "active set: both multipliers converged");
+          return;
+        }
+        ++refined;
       }
       if (h < 0) {
         t_lo = t;
@@ -214,11 +225,8 @@ class ExactNewtonSolver final : public DualSolver {
         break;
       }
       // Newton on h'(x1) = 0 with h'' = f_11 - f_01^2 / f_00 (the inner minimiser moves with x1), in t.
-      double hess[4];
-      if (p.Hessian(x->data(), hess) && hess[0] > 0) {
-        const double h2 = hess[3] - hess[1] * hess[2] / hess[0];
-        const double y = (*x)[1] - lower[1];
-        const double t_newton = t - h / (y * h2);
+      if (have_hess) {
+        const double t_newton = t - h / (y1 * h2);
         if (h2 > 0 && std::isfinite(t_newton) && t_newton > t_lo && t_newton < t_hi &&
             std::abs(t_newton - t) < kMaxLogStep) {
           t = t_newton;

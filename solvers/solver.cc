@@ -125,9 +125,16 @@ namespace {
 // (so NaN never reaches a backend), and remembers the last evaluation for the final classification.
 class CountingProblem final : public DualProblem {
  public:
-  explicit CountingProblem(const DualProblem& inner) : inner_(inner), n_(inner.NumVariables()) {}
+  CountingProblem(const DualProblem& inner, int max_evaluations)
+      : inner_(inner), n_(inner.NumVariables()), max_evaluations_(max_evaluations) {}
   int NumVariables() const override { return n_; }
+  // The evaluation budget is enforced here, the same for every backend: past it the problem is not
+  // called again and the point counts as outside the domain, which stops any backend.
   bool Evaluate(const double* x, double* value, double* gradient) const override {
+    if (evaluations_ >= max_evaluations_) {
+      budget_hit_ = true;
+      return false;
+    }
     ++evaluations_;
     std::vector<double> g(n_, 0.0);
     double v = 0.0;
@@ -157,6 +164,9 @@ class CountingProblem final : public DualProblem {
   std::string VariableName(int i) const override { return inner_.VariableName(i); }
 
   int evaluations() const { return evaluations_; }
+  bool budget_hit() const { return budget_hit_; }
+  // Newton polishing has its own small limit (polish_iterations) and is not the backend's budget.
+  void LiftBudget() { max_evaluations_ = std::numeric_limits<int>::max(); }
   // Value and gradient at x: from the cache if x was the last point evaluated.
   bool Final(const std::vector<double>& x, double* value, std::vector<double>* gradient) const {
     if (x == last_x_) {
@@ -165,16 +175,26 @@ class CountingProblem final : public DualProblem {
       return true;
     }
     gradient->assign(n_, 0.0);
-    const int before = evaluations_;
-    const bool ok = Evaluate(x.data(), value, gradient->data());
-    evaluations_ = before;  // the classification's own look is not the backend's work
-    return ok;
+    // The classification's own look is not the backend's work and is not limited by its budget.
+    double v = 0.0;
+    std::vector<double> g(n_, 0.0);
+    bool ok = inner_.Evaluate(x.data(), &v, g.data()) && std::isfinite(v);
+    for (int i = 0; ok && i < n_; ++i) ok = std::isfinite(g[i]);
+    if (!ok) return false;
+    *value = v;
+    *gradient = g;
+    last_x_ = x;
+    last_value_ = v;
+    last_gradient_ = g;
+    return true;
   }
 
  private:
   const DualProblem& inner_;
   const int n_;
+  int max_evaluations_;
   mutable int evaluations_ = 0;
+  mutable bool budget_hit_ = false;
   mutable std::vector<double> last_x_;
   mutable double last_value_ = 0.0;
   mutable std::vector<double> last_gradient_;
@@ -263,7 +283,7 @@ SolverSummary DualSolver::Solve(const DualProblem& problem, const SolverOptions&
       ThrowInvalid("start point x[" + std::to_string(i) + "]", (*x)[i], "must be finite and within the bounds");
   }
 
-  CountingProblem counted(problem);
+  CountingProblem counted(problem, options.max_evaluations);
   SolverSummary summary;
   summary.backend = backend();
   summary.termination = Termination::kFailure;
@@ -279,6 +299,7 @@ SolverSummary DualSolver::Solve(const DualProblem& problem, const SolverOptions&
   const bool in_domain = counted.Final(*x, &value, &g);
   if (in_domain && options.polish_iterations > 0) {
     const int before = counted.evaluations();
+    counted.LiftBudget();
     summary.polish_steps = Polish(counted, options, lower, upper, x, &value, &g);
     summary.polish_evaluations = counted.evaluations() - before;
     summary.x = *x;
@@ -304,7 +325,9 @@ SolverSummary DualSolver::Solve(const DualProblem& problem, const SolverOptions&
     os << "accepted: the backend stopped (" << summary.backend_status_name << ") with scaled projected gradient "
        << spg << " <= acceptable " << options.acceptable_gradient_tolerance;
   } else {
-    summary.termination = (backend_said == Termination::kConverged) ? Termination::kFailure : backend_said;
+    summary.termination = counted.budget_hit() ? Termination::kMaxEvaluations
+                          : (backend_said == Termination::kConverged) ? Termination::kFailure
+                                                                       : backend_said;
     os << "not converged: scaled projected gradient " << spg << " > acceptable "
        << options.acceptable_gradient_tolerance << " (backend: " << summary.backend_status_name << ")";
   }

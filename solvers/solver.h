@@ -44,14 +44,14 @@ struct SolverOptions {
   // Relative tolerance on x (NLopt xtol_rel; Newton bracket width).
   double x_tolerance = 1e-14;
   int max_iterations = 500;
-  int max_evaluations = 2000;
+  int max_evaluations = 10000;  // enforced by Solve() for every backend (polishing aside)
   double max_seconds = 0.0;  // 0 = no limit
 
   // Newton polishing: if the backend's point misses gradient_tolerance, up to this many Newton steps on the
   // gradient (using the problem's Hessian / SecondDerivative, when it has one) are taken from it, each kept
   // only if it lowers the projected gradient. Value-based line searches (NLopt's L-BFGS) cannot resolve the
   // multiplier beyond ~1e-8 relative in double precision; the gradient can. 0 = off. Reported in the summary.
-  int polish_iterations = 3;
+  int polish_iterations = 5;
 
   // NLopt algorithm name without the "NLOPT_" prefix, e.g. "LD_LBFGS", "LD_MMA", "LD_SLSQP", "LD_TNEWTON".
   std::string nlopt_algorithm = "LD_LBFGS";

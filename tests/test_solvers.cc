@@ -548,6 +548,12 @@ BOOST_DATA_TEST_CASE(evaluation_budget_is_honoured, bdata::make(kBackends), back
       std::vector<double> x;
       const SolverSummary s = moeps::SolveDual(p, o, &x);
       BOOST_TEST(s.evaluations <= budget, s.FullReport());
+      for (const double b : {0.1, 0.7}) {  // omega* at its lower bound / inside
+        const TwoDimDual q(0.01, b, 2.0);
+        std::vector<double> y;
+        const SolverSummary t = moeps::SolveDual(q, o, &y);
+        BOOST_TEST(t.evaluations <= budget, "2-D, b = " << b << "\n" << t.FullReport());
+      }
     }
   }
 }
