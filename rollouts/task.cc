@@ -1,0 +1,51 @@
+#include "moeps/rollouts/task.h"
+
+#include <functional>
+#include <utility>
+
+#include "moeps/rollouts/planar_reacher.h"
+#include "moeps/solvers/check.h"
+
+namespace moeps {
+
+namespace {
+
+// The registry: one line per task, in the order TaskNames() lists them.
+const std::vector<std::pair<std::string, std::function<std::unique_ptr<Task>()>>>& Registry() {
+  static const std::vector<std::pair<std::string, std::function<std::unique_ptr<Task>()>>> tasks = {
+      {"planar-reacher", [] { return std::unique_ptr<Task>(new PlanarReacher()); }},
+  };
+  return tasks;
+}
+
+}  // namespace
+
+void TaskOutcome::Resize(Eigen::Index n) {
+  reward.resize(n);
+  distance.resize(n);
+  collision.resize(n);
+  context_valid.resize(n);
+}
+
+bool Task::InContextBox(const Eigen::Ref<const Eigen::VectorXd>& c) const {
+  MOEPS_REQUIRE(c.size() == context_dim(), "context.size()", c.size(),
+                "must equal the task's context dimension " + std::to_string(context_dim()));
+  // NaN compares false, so a non-finite context is outside.
+  return (c.array() >= context_lower().array()).all() && (c.array() <= context_upper().array()).all();
+}
+
+std::unique_ptr<Task> MakeTask(const std::string& name) {
+  for (const auto& entry : Registry())
+    if (entry.first == name) return entry.second();
+  std::string known;
+  for (const auto& entry : Registry()) known += (known.empty() ? "" : ", ") + entry.first;
+  ThrowInvalid("task", "'" + name + "'", "unknown task; known tasks: " + known);
+}
+
+std::vector<std::string> TaskNames() {
+  std::vector<std::string> names;
+  for (const auto& entry : Registry()) names.push_back(entry.first);
+  return names;
+}
+
+}  // namespace moeps

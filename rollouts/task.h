@@ -1,0 +1,49 @@
+// A contextual episodic task: given contexts c (N x m) and parameters theta (N x d), one reward per row and
+// per-sample facts. The task owns its context box and its punishment for contexts outside it (math.md Sec. 4:
+// "a property of the task, exposed by the task, not hard-coded in the algorithm").
+//
+// Evaluate() is deterministic (no random draws) and thread-safe (const). Rows are independent, so a caller may
+// split a batch over threads; the result does not depend on the split.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace moeps {
+
+// Per-sample outcome of a batch. All vectors have one entry per row of the batch.
+struct TaskOutcome {
+  Eigen::VectorXd reward;             // the task reward R(c, theta), punishments included
+  Eigen::VectorXd distance;           // task distance to the goal (end effector to target for reachers)
+  Eigen::VectorXi collision;          // 1 if the episode collided (e.g. a link hit an obstacle), else 0
+  Eigen::VectorXi context_valid;      // 1 if c lies inside the task's context box, else 0
+  void Resize(Eigen::Index n);
+};
+
+class Task {
+ public:
+  virtual ~Task() = default;
+  virtual std::string name() const = 0;
+  virtual int context_dim() const = 0;    // m
+  virtual int parameter_dim() const = 0;  // d
+  // The valid context box [lower, upper] (m each).
+  virtual const Eigen::VectorXd& context_lower() const = 0;
+  virtual const Eigen::VectorXd& context_upper() const = 0;
+  // Success = distance <= success_distance() and no collision (the task's own definition).
+  virtual double success_distance() const = 0;
+  // contexts N x m, theta N x d, all finite (std::invalid_argument naming the field otherwise).
+  virtual void Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& contexts,
+                        const Eigen::Ref<const Eigen::MatrixXd>& theta, TaskOutcome* out) const = 0;
+
+  bool InContextBox(const Eigen::Ref<const Eigen::VectorXd>& c) const;
+};
+
+// The tasks moeps knows by name ("planar-reacher", ...). Throws std::invalid_argument naming the unknown name
+// and listing the known ones.
+std::unique_ptr<Task> MakeTask(const std::string& name);
+std::vector<std::string> TaskNames();
+
+}  // namespace moeps
