@@ -1,5 +1,6 @@
 #include "moeps/objectives/surrogate_ridge.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <Eigen/Cholesky>
@@ -21,70 +22,123 @@ QuadraticRidge::QuadraticRidge(QuadraticRidgeOptions options) : options_(options
   if (!options_.IsValid(&why)) throw std::invalid_argument(why);
 }
 
+namespace {
+
+// Buffers reused across fits on the same thread, so a step at a fixed size allocates nothing here
+// (and, without a malloc tuned to keep freed memory, does not page-fault its N x F feature matrix back in).
+// They only grow: the memory held is that of the largest fit this thread has done.
+struct RidgeWorkspace {
+  Eigen::MatrixXd features;  // N x F-1, one column per standardised, sqrt(weight)-scaled feature
+  Eigen::MatrixXd normal;    // F-1 x F-1, lower triangle
+  Eigen::VectorXd sqrt_w, yw, mean, inv_std, rhs, beta;
+};
+
+// |v|^2 as an array expression. Not v.squaredNorm(): its out-of-line instance for VectorXd is also defined,
+// compiled for 16-byte alignment, in the static libceres.a, and the linker keeps one of the two; ours, built
+// with -march=native, uses 64-byte aligned AVX-512 loads and crashed Ceres' conjugate-gradient solver.
+double SumOfSquares(const Eigen::VectorXd& v) { return v.array().square().sum(); }
+
+RidgeWorkspace& Workspace() {
+  thread_local RidgeWorkspace ws;
+  return ws;
+}
+
+// Resizes only when the size changes (Eigen's resize is a no-op for an unchanged size).
+void ResizeIfNeeded(Eigen::MatrixXd* m, Eigen::Index rows, Eigen::Index cols) {
+  if (m->rows() != rows || m->cols() != cols) m->resize(rows, cols);
+}
+
+}  // namespace
+
 QuadraticFit QuadraticRidge::DoFit(const Eigen::Ref<const Eigen::MatrixXd>& z, const Eigen::Ref<const Eigen::VectorXd>& y,
-                                   const Eigen::Ref<const Eigen::VectorXd>& w_in) const {
+                                   const Eigen::Ref<const Eigen::VectorXd>& w) const {
   const int dim = static_cast<int>(z.cols());
   const Eigen::Index n = z.rows();
-  Eigen::MatrixXd f;  // features x samples, one contiguous column per sample
-  QuadraticFeatures(z, &f);
-  const Eigen::Index nf = f.rows();
-  const Eigen::VectorXd w = w_in.size() > 0 ? Eigen::VectorXd(w_in) : Eigen::VectorXd::Ones(n);
-  const double wsum = w.sum();
+  const Eigen::Index nf = dim * (dim + 1) / 2 + dim;  // without the bias
+  const bool weighted = w.size() > 0;
+  const double wsum = weighted ? w.sum() : static_cast<double>(n);
+  RidgeWorkspace& ws = Workspace();
+  ResizeIfNeeded(&ws.features, n, nf);
+  ResizeIfNeeded(&ws.normal, nf, nf);
+  ws.yw.resize(n);
+  ws.mean.resize(nf);
+  ws.inv_std.resize(nf);
+  ws.rhs.resize(nf);
+  if (weighted) ws.sqrt_w = w.cwiseSqrt();
 
-  // Weighted z-scoring of features and targets: one pass for the means, one for the variances, one to
-  // scale (each a sweep over contiguous columns); the sqrt(weight) of each sample is folded in.
-  const Eigen::VectorXd fmean = (f * w) / wsum;
-  Eigen::VectorXd fvar = Eigen::VectorXd::Zero(nf);
-  for (Eigen::Index s = 0; s < n; ++s) {
-    auto col = f.col(s);
-    col -= fmean;
-    fvar += w(s) * col.cwiseAbs2();
-  }
-  Eigen::VectorXd inv_std(nf);
-  for (Eigen::Index i = 0; i < nf; ++i) {
-    const double sd = std::sqrt(fvar(i) / wsum);
-    inv_std(i) = sd > 1e-300 ? 1.0 / sd : 0.0;  // a constant feature drops out (coefficient 0)
-  }
-  const double ymean = y.dot(w) / wsum;
-  double ystd = std::sqrt((y.array() - ymean).square().matrix().dot(w) / wsum);
+  // Targets: weighted z-scoring, with the sqrt(weight) of each sample folded in.
+  const double ymean = (weighted ? y.dot(w) : y.sum()) / wsum;
+  const Eigen::ArrayXd yc = y.array() - ymean;
+  double ystd = std::sqrt((weighted ? (yc.square() * w.array()).sum() : yc.square().sum()) / wsum);
   const bool flat = !(ystd > 1e-300);
   if (flat) ystd = 1.0;
-  Eigen::VectorXd yw(n);
-  for (Eigen::Index s = 0; s < n; ++s) {
-    const double sw = std::sqrt(w(s));
-    f.col(s).array() *= sw * inv_std.array();
-    yw(s) = sw * (y(s) - ymean) / ystd;
-  }
+  if (weighted) ws.yw = (ws.sqrt_w.array() * yc / ystd).matrix();
+  else ws.yw = (yc / ystd).matrix();
+
+  // Features [z_i z_j (i <= j), z_i] (the layout of QuadraticFeatures), built one column at a time and, while
+  // the column is in cache, centred, scaled to unit weighted variance and sqrt(weight), and multiplied into
+  // F^T W y: one sweep over the N x F matrix in all.
+  Eigen::Index k = 0;
+  auto feature = [&](auto&& values) {
+    auto col = ws.features.col(k);
+    col = values;
+    const double mean = (weighted ? col.dot(w) : col.sum()) / wsum;
+    col.array() -= mean;
+    const double var = (weighted ? (col.array().square() * w.array()).sum() : col.squaredNorm()) / wsum;
+    const double sd = std::sqrt(var);
+    const double inv = sd > 1e-300 ? 1.0 / sd : 0.0;  // a constant feature drops out (coefficient 0)
+    if (weighted) col.array() *= ws.sqrt_w.array() * inv;
+    else col *= inv;
+    ws.mean(k) = mean;
+    ws.inv_std(k) = inv;
+    ws.rhs(k) = col.dot(ws.yw);
+    ++k;
+  };
+  for (int i = 0; i < dim; ++i)
+    for (int j = i; j < dim; ++j) feature(z.col(i).cwiseProduct(z.col(j)));
+  for (int i = 0; i < dim; ++i) feature(z.col(i));
 
   // (F F^T + lambda wsum I) beta = F y, lower triangle only; standardised features have diag(F F^T) = wsum.
-  Eigen::MatrixXd normal = Eigen::MatrixXd::Zero(nf, nf);
-  normal.selfadjointView<Eigen::Lower>().rankUpdate(f);
-  normal.diagonal().array() += options_.ridge * wsum;
+  ws.normal.triangularView<Eigen::Lower>().setZero();
+  ws.normal.selfadjointView<Eigen::Lower>().rankUpdate(ws.features.transpose());
+  const double lambda = options_.ridge * wsum;
+  ws.normal.diagonal().array() += lambda;
   for (Eigen::Index i = 0; i < nf; ++i)
-    if (inv_std(i) == 0) normal(i, i) = 1.0;
-  const Eigen::VectorXd rhs = f * yw;
-  Eigen::LLT<Eigen::MatrixXd, Eigen::Lower> llt(normal);
+    if (ws.inv_std(i) == 0) ws.normal(i, i) = 1.0;
+
   QuadraticFit fit;
   fit.diagnostics.fitter = name();
   fit.diagnostics.num_samples = static_cast<int>(n);
   fit.diagnostics.num_features = static_cast<int>(nf + 1);
   fit.diagnostics.target_std = flat ? 0.0 : ystd;
-  Eigen::VectorXd beta;
+  const double sst = SumOfSquares(ws.yw);
+  double rss;
+  Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> llt(ws.normal);  // in place: overwrites the lower triangle
   if (llt.info() == Eigen::Success) {
-    beta = llt.solve(rhs);
+    ws.beta = llt.solve(ws.rhs);
+    // Weighted residual sum of squares from the normal equations (no pass over the samples):
+    // |F^T b - y|^2 = y^T y - 2 b^T F y + b^T F F^T b, with b^T (F F^T + lambda I) b = |L^T b|^2. Constant
+    // features have b_i = 0, so their diagonal entry 1 does not enter.
+    const Eigen::VectorXd ltb = llt.matrixU() * ws.beta;
+    rss = sst - 2.0 * ws.beta.dot(ws.rhs) + SumOfSquares(ltb) - lambda * SumOfSquares(ws.beta);
   } else {
-    // Only reachable with ridge = 0 and collinear features: fall back to a pivoting solve.
-    beta = normal.selfadjointView<Eigen::Lower>().ldlt().solve(rhs);
+    // Only reachable with ridge = 0 and collinear features: rebuild the normal matrix (the Cholesky attempt
+    // overwrote it) and fall back to a pivoting solve.
+    ws.normal.setZero();
+    ws.normal.selfadjointView<Eigen::Lower>().rankUpdate(ws.features.transpose());
+    ws.normal.diagonal().array() += lambda;
+    for (Eigen::Index i = 0; i < nf; ++i)
+      if (ws.inv_std(i) == 0) ws.normal(i, i) = 1.0;
+    ws.beta = ws.normal.selfadjointView<Eigen::Lower>().ldlt().solve(ws.rhs);
     fit.diagnostics.message = "normal equations singular: LDLT fallback";
+    rss = (ws.features * ws.beta - ws.yw).squaredNorm();
   }
   // Undo the scalings: coefficient_i = ystd * beta_i / std_i; bias = ymean - sum coefficient_i mean_i.
-  Eigen::VectorXd coef = flat ? Eigen::VectorXd::Zero(nf) : Eigen::VectorXd(ystd * beta.cwiseProduct(inv_std));
-  const double bias = ymean - coef.dot(fmean);
+  const Eigen::VectorXd coef = flat ? Eigen::VectorXd::Zero(nf) : Eigen::VectorXd(ystd * ws.beta.cwiseProduct(ws.inv_std));
+  const double bias = ymean - coef.dot(ws.mean);
   fit.model = ModelFromCoefficients(dim, coef, bias);
-
-  // Weighted R^2 on the fitted samples, from the standardised system: 1 - |F^T beta - y|^2 / |y|^2.
-  const double sst = yw.squaredNorm();
-  fit.diagnostics.r_squared = (flat || sst <= 0) ? 1.0 : 1.0 - (f.transpose() * beta - yw).squaredNorm() / sst;
+  // Weighted R^2 on the fitted samples, from the standardised system: 1 - rss / |y|^2.
+  fit.diagnostics.r_squared = (flat || sst <= 0) ? 1.0 : 1.0 - std::max(0.0, rss) / sst;
   return fit;
 }
 
