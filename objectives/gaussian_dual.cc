@@ -12,14 +12,22 @@ namespace moeps {
 
 namespace {
 // tr(X^T Y S) + 2 x^T Y cbar + x^T y: E_c[(X c + x)^T (Y c + y)] from the context moments.
+// The small products here and below are coefficient-based (lazyProduct): at d <= ~25 Eigen's blocked GEMM
+// spends more on packing than on arithmetic, and the dual's set-up is a fixed cost of every step.
 double ExpectedBilinear(const Eigen::MatrixXd& X, const Eigen::VectorXd& x, const Eigen::MatrixXd& Y,
                         const Eigen::VectorXd& y, const Eigen::MatrixXd& S, const Eigen::VectorXd& cbar) {
   double out = x.dot(y);
   if (S.size() > 0) {
-    out += (X.transpose() * Y).cwiseProduct(S).sum();
+    const Eigen::MatrixXd XtY = X.transpose().lazyProduct(Y);
+    out += XtY.cwiseProduct(S).sum();
     out += x.dot(Y * cbar) + y.dot(X * cbar);
   }
   return out;
+}
+
+// RequireFinite with a vectorised test first (0 * x is NaN exactly where x is not finite).
+void CheckFinite(const char* field, const Eigen::Ref<const Eigen::MatrixXd>& x) {
+  if (!((x.array() * 0.0).sum() == 0.0)) RequireFinite(field, x);
 }
 }  // namespace
 
@@ -42,33 +50,36 @@ GaussianStepDual::GaussianStepDual(const LinearGaussian& old, const ContextualQu
   RequireRows("surrogate.a", s.a, d_, 1);
   RequireRows("surrogate.F", s.F, m_, m_);
   RequireRows("surrogate.f", s.f, m_, 1);
-  RequireFinite("surrogate.A", s.A);
-  RequireFinite("surrogate.B", s.B);
-  RequireFinite("surrogate.a", s.a);
-  RequireFinite("surrogate.F", s.F);
-  RequireFinite("surrogate.f", s.f);
+  CheckFinite("surrogate.A", s.A);
+  CheckFinite("surrogate.B", s.B);
+  CheckFinite("surrogate.a", s.a);
+  CheckFinite("surrogate.F", s.F);
+  CheckFinite("surrogate.f", s.f);
   MOEPS_REQUIRE(std::isfinite(s.f0), "surrogate.f0", s.f0, "must be finite");
   RequireRows("contexts", contexts, -1, m_);
   MOEPS_REQUIRE(contexts.rows() >= 1, "contexts.rows()", contexts.rows(), "must be >= 1");
-  RequireFinite("contexts", contexts);
+  CheckFinite("contexts", contexts);
 
   const double n = static_cast<double>(contexts.rows());
   const Eigen::VectorXd cbar = contexts.colwise().sum().transpose() / n;
-  const Eigen::MatrixXd S = contexts.transpose() * contexts / n;
+  const Eigen::MatrixXd S = contexts.transpose().lazyProduct(contexts) / n;
   const Eigen::MatrixXd A = 0.5 * (s.A + s.A.transpose());
   const Eigen::MatrixXd& K = old.gain();
   const Eigen::VectorXd& k = old.offset();
   const Eigen::MatrixXd& L = old.cholesky();
 
   // Centred, whitened surrogate.
-  const Eigen::MatrixXd Aw = L.transpose() * A * L;
-  const Eigen::MatrixXd Bw = L.transpose() * (s.B - A * K);
+  const Eigen::MatrixXd AL = A.lazyProduct(L);
+  const Eigen::MatrixXd Aw = L.transpose().lazyProduct(AL);
+  const Eigen::MatrixXd AK = A.lazyProduct(K);
+  const Eigen::MatrixXd BmAK = s.B - AK;
+  const Eigen::MatrixXd Bw = L.transpose().lazyProduct(BmAK);
   const Eigen::VectorXd aw = L.transpose() * (s.a - A * k);
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (Aw + Aw.transpose()));
   MOEPS_CHECK(eig.info() == Eigen::Success, "eigen-decomposition of the whitened surrogate curvature");
   lambda_ = eig.eigenvalues();
   U_ = eig.eigenvectors();
-  Bh_ = U_.transpose() * Bw;
+  Bh_ = U_.transpose().lazyProduct(Bw);
   ah_ = U_.transpose() * aw;
   s_.resize(d_);
   for (int i = 0; i < d_; ++i) {
@@ -82,7 +93,7 @@ GaussianStepDual::GaussianStepDual(const LinearGaussian& old, const ContextualQu
   // The constant between the centred dual and g: E[f~(c)] + tau/2 log|Sigma_old|, with
   // f~(c) = f(c) - 1/2 m^T A m + m^T (B c + a) the reward at the old mean, m = K c + k.
   const double mean_f = s.f0 + (m_ > 0 ? (-0.5 * s.F.cwiseProduct(S).sum() + s.f.dot(cbar)) : 0.0);
-  const double mAm = ExpectedBilinear(K, k, A * K, A * k, S, cbar);
+  const double mAm = ExpectedBilinear(K, k, AK, A * k, S, cbar);
   const double mBa = ExpectedBilinear(K, k, s.B, s.a, S, cbar);
   value_offset_ = mean_f - 0.5 * mAm + mBa + tau_ * half_logdet_old_;
 }
@@ -212,14 +223,16 @@ bool GaussianStepDual::NewDistribution(double eta, double omega, LinearGaussian*
   const Eigen::ArrayXd inv_p = (eta + lambda_.array()).inverse();
   // Whitened: Sigma' = T U diag(1/p) U^T, K' = U diag(1/p) Bh, k' = U diag(1/p) ah; then theta = L theta' + K c + k.
   const Eigen::MatrixXd& L = old_.cholesky();
-  const Eigen::MatrixXd LU = L * U_;
-  Eigen::MatrixXd cov = LU * (T * inv_p).matrix().asDiagonal() * LU.transpose();
+  const Eigen::MatrixXd LU = L.lazyProduct(U_);
+  const Eigen::MatrixXd LUD = LU * (T * inv_p).matrix().asDiagonal();
+  Eigen::MatrixXd cov = LUD.lazyProduct(LU.transpose());
   cov = 0.5 * (cov + cov.transpose());
   Eigen::LLT<Eigen::MatrixXd> llt(cov);
   if (llt.info() != Eigen::Success) return false;
   const Eigen::MatrixXd chol = llt.matrixL();
   if (!chol.allFinite() || !(chol.diagonal().array() > 0).all()) return false;
-  const Eigen::MatrixXd gain = old_.gain() + LU * (inv_p.matrix().asDiagonal() * Bh_);
+  const Eigen::MatrixXd DBh = inv_p.matrix().asDiagonal() * Bh_;
+  const Eigen::MatrixXd gain = old_.gain() + LU.lazyProduct(DBh);
   const Eigen::VectorXd offset = old_.offset() + LU * (inv_p * ah_.array()).matrix();
   if (!gain.allFinite() || !offset.allFinite()) return false;
   *out = LinearGaussian::FromCholesky(gain, offset, chol);

@@ -24,6 +24,16 @@ Eigen::VectorXd ContextualQuadraticModel::Evaluate(const Eigen::Ref<const Eigen:
   return (tt + tc + cc).array() + f0;
 }
 
+namespace {
+
+// RequireFinite's check with a vectorised test first (0 * x is NaN exactly where x is not finite): the
+// element-wise search that names the offending entry runs only when there is one.
+void CheckFinite(const char* field, const Eigen::Ref<const Eigen::MatrixXd>& x) {
+  if (!((x.array() * 0.0).sum() == 0.0)) RequireFinite(field, x);
+}
+
+}  // namespace
+
 int QuadraticFeatureCount(int dim) { return dim * (dim + 1) / 2 + dim + 1; }
 int RecommendedSampleCount(int dim) { return static_cast<int>(std::floor(1.5 * QuadraticFeatureCount(dim))); }
 
@@ -31,12 +41,12 @@ void ValidateSamples(const Eigen::Ref<const Eigen::MatrixXd>& x, const Eigen::Re
                      const Eigen::Ref<const Eigen::VectorXd>& w, int min_samples) {
   MOEPS_REQUIRE(y.size() == x.rows(), "rewards.size()", y.size(),
                 "must equal the number of samples (" + std::to_string(x.rows()) + ")");
-  RequireFinite("samples", x);
-  RequireFinite("rewards", y);
+  CheckFinite("samples", x);
+  CheckFinite("rewards", y);
   if (w.size() > 0) {
     MOEPS_REQUIRE(w.size() == x.rows(), "weights.size()", w.size(),
                   "must equal the number of samples (" + std::to_string(x.rows()) + ")");
-    RequireFinite("weights", w);
+    CheckFinite("weights", w);
     for (Eigen::Index i = 0; i < w.size(); ++i)
       MOEPS_REQUIRE(w(i) >= 0, "weights(" + std::to_string(i) + ")", w(i), "must be >= 0");
   }
@@ -90,14 +100,38 @@ QuadraticModel ModelFromCoefficients(int dim, const Eigen::Ref<const Eigen::Vect
 namespace {
 
 // The model in z = W (x - t) mapped back to x (math.md Sec. 3): A_x = W^T A_z W, a_x = W^T a_z + A_x t,
-// a0_x = a0 - a_z^T W t - 1/2 t^T A_x t.
+// a0_x = a0 - a_z^T W t - 1/2 t^T A_x t. (Coefficient-based products: at these sizes Eigen's blocked GEMM
+// costs more in packing than in arithmetic.)
 QuadraticModel Unwhiten(const QuadraticModel& mz, const Eigen::MatrixXd& W, const Eigen::VectorXd& t) {
   QuadraticModel mx;
-  mx.A = W.transpose() * mz.A * W;
+  const Eigen::MatrixXd AW = mz.A.lazyProduct(W);
+  mx.A = W.transpose().lazyProduct(AW);
   mx.A = 0.5 * (mx.A + mx.A.transpose());
   mx.a = W.transpose() * mz.a + mx.A * t;
   mx.a0 = mz.a0 - mz.a.dot(W * t) - 0.5 * t.dot(mx.A * t);
   return mx;
+}
+
+// The inverse of a lower-triangular matrix by forward substitution, column by column.
+Eigen::MatrixXd LowerInverse(const Eigen::MatrixXd& L) {
+  const Eigen::Index n = L.rows();
+  Eigen::MatrixXd inv = Eigen::MatrixXd::Zero(n, n);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    inv(j, j) = 1.0 / L(j, j);
+    for (Eigen::Index i = j + 1; i < n; ++i) {
+      double s = 0;
+      for (Eigen::Index k = j; k < i; ++k) s += L(i, k) * inv(k, j);
+      inv(i, j) = -s / L(i, i);
+    }
+  }
+  return inv;
+}
+
+// The whitened inputs, reused across fits on the same thread (a step at a fixed size allocates nothing here).
+Eigen::MatrixXd& WhitenedBuffer(Eigen::Index rows, Eigen::Index cols) {
+  thread_local Eigen::MatrixXd z;
+  if (z.rows() != rows || z.cols() != cols) z.resize(rows, cols);
+  return z;
 }
 
 bool IsPositiveDefinite(const Eigen::MatrixXd& a) {
@@ -112,11 +146,13 @@ QuadraticFit FitGaussianSurrogate(const QuadraticFitter& fitter, const Gaussian&
                                   const Eigen::Ref<const Eigen::MatrixXd>& x, const Eigen::Ref<const Eigen::VectorXd>& y,
                                   const Eigen::Ref<const Eigen::VectorXd>& w) {
   RequireRows("samples", x, -1, old.dim());
-  RequireFinite("samples", x);
-  const auto L = old.cholesky().triangularView<Eigen::Lower>();
-  const Eigen::MatrixXd z = L.solve((x.rowwise() - old.mean().transpose()).transpose()).transpose();
+  CheckFinite("samples", x);
+  const Eigen::MatrixXd W = LowerInverse(old.cholesky());
+  const Eigen::MatrixXd W_t = W.transpose();
+  const Eigen::MatrixXd centred = x.rowwise() - old.mean().transpose();
+  Eigen::MatrixXd& z = WhitenedBuffer(x.rows(), x.cols());
+  z = centred.lazyProduct(W_t);
   QuadraticFit fit = fitter.Fit(z, y, w);
-  const Eigen::MatrixXd W = L.solve(Eigen::MatrixXd::Identity(old.dim(), old.dim()));
   fit.model = Unwhiten(fit.model, W, old.mean());
   fit.diagnostics.concave = IsPositiveDefinite(fit.model.A);
   return fit;
@@ -130,39 +166,54 @@ ContextualQuadraticFit FitContextualSurrogate(const QuadraticFitter& fitter, con
   const int d = old.dim(), m = old.context_dim();
   RequireRows("contexts", contexts, -1, m);
   RequireRows("theta", theta, contexts.rows(), d);
-  RequireFinite("contexts", contexts);
-  RequireFinite("theta", theta);
+  CheckFinite("contexts", contexts);
+  CheckFinite("theta", theta);
   const Eigen::Index n = contexts.rows();
   MOEPS_REQUIRE(n >= 2, "number of samples", n, "must be >= 2");
-  Eigen::VectorXd wn = w.size() > 0 ? Eigen::VectorXd(w) : Eigen::VectorXd::Ones(n);
-  if (w.size() > 0) ValidateSamples(contexts, y, w, 1);
-  const double wsum = wn.sum();
+  const bool weighted = w.size() > 0;
+  if (weighted) ValidateSamples(contexts, y, w, 1);
+  const double wsum = weighted ? w.sum() : static_cast<double>(n);
   MOEPS_REQUIRE(wsum > 0, "weights sum", wsum, "must be positive");
 
+  // z = W (x - t) with x = [c; theta], W = [[Lc^-1, 0], [-L^-1 K, L^-1]], t = [cbar; K cbar + k], built
+  // block by block: z_c = Lc^-1 (c - cbar), z_theta = L^-1 (theta - K c - k).
+  Eigen::MatrixXd& z = WhitenedBuffer(n, m + d);
+  auto zc = z.leftCols(m);
+  auto zt = z.rightCols(d);
   // Context whitening from the weighted sample moments (a tiny jitter keeps it defined for degenerate sets).
-  const Eigen::VectorXd cbar = (contexts.transpose() * wn) / wsum;
-  const Eigen::MatrixXd cc = contexts.rowwise() - cbar.transpose();
-  Eigen::MatrixXd cov = (cc.transpose() * wn.asDiagonal() * cc) / wsum;
+  const Eigen::VectorXd cbar =
+      weighted ? Eigen::VectorXd((contexts.transpose() * w) / wsum) : Eigen::VectorXd(contexts.colwise().mean().transpose());
+  zc = contexts.rowwise() - cbar.transpose();
+  Eigen::MatrixXd cov(m, m);
+  for (int i = 0; i < m; ++i)
+    for (int j = 0; j <= i; ++j) {
+      const double cij = weighted ? (zc.col(i).array() * zc.col(j).array() * w.array()).sum()
+                                  : (zc.col(i).array() * zc.col(j).array()).sum();
+      cov(i, j) = cov(j, i) = cij / wsum;
+    }
   const double jitter = 1e-12 * std::max(1.0, cov.trace() / std::max(1, m));
   cov.diagonal().array() += jitter;
   Eigen::LLT<Eigen::MatrixXd> lc(cov);
   MOEPS_REQUIRE(lc.info() == Eigen::Success, "contexts", "degenerate", "their sample covariance is not positive definite");
-  const Eigen::MatrixXd Lc_inv = lc.matrixL().solve(Eigen::MatrixXd::Identity(m, m));
-  const auto L = old.cholesky().triangularView<Eigen::Lower>();
-  const Eigen::MatrixXd L_inv = L.solve(Eigen::MatrixXd::Identity(d, d));
+  const Eigen::MatrixXd Lc_inv = LowerInverse(lc.matrixL());
+  const Eigen::MatrixXd L_inv = LowerInverse(old.cholesky());
+  const Eigen::MatrixXd Lc_inv_t = Lc_inv.transpose();
+  const Eigen::MatrixXd L_inv_t = L_inv.transpose();
+  const Eigen::MatrixXd K_t = old.gain().transpose();
+  const Eigen::MatrixXd residual = (theta - contexts.lazyProduct(K_t)).rowwise() - old.offset().transpose();
+  zt = residual.lazyProduct(L_inv_t);
+  if (m > 0) {
+    const Eigen::MatrixXd centred = zc;
+    zc = centred.lazyProduct(Lc_inv_t);
+  }
 
-  // z = W (x - t) with x = [c; theta], W = [[Lc^-1, 0], [-L^-1 K, L^-1]], t = [cbar; K cbar + k].
   Eigen::MatrixXd W = Eigen::MatrixXd::Zero(m + d, m + d);
   W.topLeftCorner(m, m) = Lc_inv;
-  W.bottomLeftCorner(d, m) = -L_inv * old.gain();
+  W.bottomLeftCorner(d, m) = -L_inv.lazyProduct(old.gain());
   W.bottomRightCorner(d, d) = L_inv;
   Eigen::VectorXd t(m + d);
   t.head(m) = cbar;
   t.tail(d) = old.gain() * cbar + old.offset();
-  Eigen::MatrixXd x(n, m + d);
-  x.leftCols(m) = contexts;
-  x.rightCols(d) = theta;
-  const Eigen::MatrixXd z = (x.rowwise() - t.transpose()) * W.transpose();
 
   QuadraticFit fit = fitter.Fit(z, y, w);
   const QuadraticModel joint = Unwhiten(fit.model, W, t);
