@@ -33,6 +33,8 @@ using Ipopt::Number;
 // Ipopt treats |bound| >= 1e19 as no bound (its nlp_lower_bound_inf / nlp_upper_bound_inf defaults, which
 // are also set explicitly below so that a user option cannot silently turn +inf into a finite bound).
 constexpr double kIpoptInfinity = 1e19;
+// Iterations without a new lowest dual value after which a solve counts as stalled (see intermediate_callback).
+constexpr int kStallIterations = 10;
 
 std::string StatusName(Ipopt::ApplicationReturnStatus s) {
   switch (s) {
@@ -140,7 +142,21 @@ class DualTnlp final : public Ipopt::TNLP {
     if (options_.max_seconds > 0 &&
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count() > options_.max_seconds)
       time_exceeded_ = true;
-    return !(error_ || budget_exhausted_ || time_exceeded_);
+    // Stall: every accepted step of Ipopt's filter line search (no constraints here) lowers the objective, so
+    // kStallIterations iterations without a new lowest value mean its line search works at the roundoff of
+    // the value. That happens when the gradient tolerance asked of it is below what a value-based line search
+    // can resolve (e.g. |dg/deta| <= 1e-10 epsilon with epsilon ~ 1e-3): it then burns its whole evaluation
+    // budget in line searches of ~30 trials each. Stop and hand the best point to Solve()'s Newton polish,
+    // which works on the gradient and finishes the job.
+    if (mode == Ipopt::RegularMode) {
+      if (best_value_ < stall_reference_) {
+        stall_reference_ = best_value_;
+        stall_count_ = 0;
+      } else if (++stall_count_ >= kStallIterations) {
+        stalled_ = true;
+      }
+    }
+    return !(error_ || budget_exhausted_ || time_exceeded_ || stalled_);
   }
 
   void finalize_solution(Ipopt::SolverReturn status, Index n, const Number* x, const Number* z_L, const Number* z_U,
@@ -178,8 +194,30 @@ class DualTnlp final : public Ipopt::TNLP {
     if (cache_ok_ && cache_value_ < best_value_) {
       best_value_ = cache_value_;
       best_x_ = cache_x_;
+      best_gradient_ = cache_gradient_;
     }
     return cache_ok_;
+  }
+
+  // Value and gradient at x for the final choice of the point: from the last or the best evaluation when x is
+  // one of them (with the budget spent the problem refuses every further call, so a good point must not be
+  // lost for want of one more evaluation), else a fresh evaluation.
+  bool Lookup(const std::vector<double>& x, double* value, std::vector<double>* gradient) {
+    if (have_cache_ && x == cache_x_) {
+      if (!cache_ok_) return false;
+      *value = cache_value_;
+      *gradient = cache_gradient_;
+      return true;
+    }
+    if (!best_x_.empty() && x == best_x_) {
+      *value = best_value_;
+      *gradient = best_gradient_;
+      return true;
+    }
+    if (!EvaluateAt(x.data(), /*ignore_budget=*/true)) return false;
+    *value = cache_value_;
+    *gradient = cache_gradient_;
+    return true;
   }
 
   double cached_value() const { return cache_value_; }
@@ -188,6 +226,7 @@ class DualTnlp final : public Ipopt::TNLP {
   const std::exception_ptr& error() const { return error_; }
   bool budget_exhausted() const { return budget_exhausted_; }
   bool time_exceeded() const { return time_exceeded_; }
+  bool stalled() const { return stalled_; }
   int iterations() const { return iterations_; }
   const std::vector<double>& solution() const { return solution_; }
   const std::vector<double>& best_x() const { return best_x_; }
@@ -211,8 +250,11 @@ class DualTnlp final : public Ipopt::TNLP {
   int evaluations_ = 0;
   int iterations_ = 0;
   std::vector<double> solution_;
-  std::vector<double> best_x_;
+  std::vector<double> best_x_, best_gradient_;
   double best_value_ = std::numeric_limits<double>::infinity();
+  double stall_reference_ = std::numeric_limits<double>::infinity();
+  int stall_count_ = 0;
+  bool stalled_ = false;
   const std::chrono::steady_clock::time_point t0_;
 };
 
@@ -361,6 +403,9 @@ class IpoptSolver final : public DualSolver {
       std::string why = "Ipopt stopped with " + summary->backend_status_name;
       if (tnlp->budget_exhausted()) why += " (evaluation budget " + std::to_string(options.max_evaluations) + " spent)";
       if (tnlp->time_exceeded()) why += " (time limit exceeded)";
+      if (tnlp->stalled())
+        why += " (stalled: no decrease of the dual in " + std::to_string(kStallIterations) +
+               " iterations, its line search at the roundoff of the value; the best point is polished by Newton)";
       if (tnlp->best_x().empty()) why += " (no point it tried was in the problem's domain)";
       const std::string detail = Recent(log);
       if (!detail.empty()) why += ": " + detail;
@@ -369,24 +414,21 @@ class IpoptSolver final : public DualSolver {
 
     // The point to return: Ipopt's if it is in the domain (and, after a failure, no worse than the best
     // point seen), else the best in-domain point, else the start point unchanged.
-    std::vector<double> result;
+    std::vector<double> result, g;
     double result_value = 0.0;
-    if (!tnlp->solution().empty() && tnlp->EvaluateAt(tnlp->solution().data(), /*ignore_budget=*/true)) {
+    if (!tnlp->solution().empty() && tnlp->Lookup(tnlp->solution(), &result_value, &g)) {
       result = tnlp->solution();
-      result_value = tnlp->cached_value();
       if (!succeeded && !tnlp->best_x().empty() && tnlp->best_value() < result_value) result.clear();
     }
     if (result.empty() && !tnlp->best_x().empty()) {
       result = tnlp->best_x();
-      if (tnlp->EvaluateAt(result.data(), /*ignore_budget=*/true)) result_value = tnlp->cached_value();
-      else result.clear();
+      if (!tnlp->Lookup(result, &result_value, &g)) result.clear();
     }
     if (result.empty()) return;
 
     // An interior point method stops a little inside an active bound (x_i - l_i ~ mu / z_i), where the
     // gradient is not projected away. Put such variables on their bound if that is in the domain and
     // lowers the scaled projected gradient: the test Solve() applies next.
-    std::vector<double> g = tnlp->cached_gradient();
     const double spg = ScaledProjectedGradient(problem, result, g, lower, upper);
     if (spg > options.gradient_tolerance) {
       std::vector<double> snapped = result;

@@ -489,13 +489,9 @@ BOOST_DATA_TEST_CASE(known_problems, bdata::make(kBackends), backend) {
 }
 
 BOOST_DATA_TEST_CASE(known_problems_many_seeds_and_step_sizes, bdata::make(kBackends), backend) {
-  // KNOWN FAILURE, left open: the Ipopt backend ends in Restoration_Failed on some of these REPS problems
-  // (entropy bound active, epsilon ~ 1e-3) after spending its whole evaluation budget. The exact and NLopt
-  // backends solve them. Until the Ipopt adapter is fixed this REPS sweep runs without Ipopt.
-  if (backend == "ipopt") {
-    BOOST_TEST_MESSAGE("skipped for ipopt: known Restoration_Failed on entropy-active REPS sweeps (open)");
-    return;
-  }
+  // With the entropy bound active and epsilon ~ 1e-3 Ipopt's limited-memory line search stalls at the
+  // roundoff of the dual's value before it reaches the gradient tolerance (seed 7014); the adapter detects the
+  // stall and Solve()'s Newton polish finishes. This sweep once ended in Restoration_Failed for Ipopt.
   std::uint64_t seed = 7000;
   for (const double step : {0.05, 1.5}) {
     for (const int k : {10, 100}) {
