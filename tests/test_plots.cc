@@ -1,0 +1,207 @@
+// Tests of the picture writers of the moeps executable (apps/plots.h): data and script files always, pictures
+// when gnuplot is installed, and a missing gnuplot degrades to data files without throwing.
+//
+// The tests link the library, not apps/, so the two apps sources they need are compiled into this test.
+#define BOOST_TEST_MODULE plots
+#include <boost/test/unit_test.hpp>
+
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "../apps/cli.cc"
+#include "../apps/plots.cc"
+#include "moeps/rollouts/planar_reacher.h"
+#include "test_util.h"
+
+using moeps::PlanarReacher;
+using moeps_test::MessageHas;
+namespace cli = moeps::cli;
+
+namespace {
+
+bool Exists(const std::string& path) {
+  struct stat st;
+  return ::stat(path.c_str(), &st) == 0 && st.st_size > 0;
+}
+
+bool IsPng(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  char magic[8] = {};
+  in.read(magic, 8);
+  return in && magic[1] == 'P' && magic[2] == 'N' && magic[3] == 'G';
+}
+
+bool HaveGnuplot() { return std::system("command -v gnuplot > /dev/null 2>&1") == 0; }
+
+// A fresh temporary directory per fixture, removed afterwards.
+struct TempDir {
+  std::string path;
+  TempDir() {
+    char tmpl[] = "/tmp/moeps_test_plots_XXXXXX";
+    const char* p = ::mkdtemp(tmpl);
+    BOOST_REQUIRE(p != nullptr);
+    path = p;
+  }
+  ~TempDir() {
+    const std::string cmd = "rm -rf '" + path + "'";
+    if (std::system(cmd.c_str()) != 0) BOOST_TEST_MESSAGE("could not remove " << path);
+  }
+};
+
+// PATH pointed at an empty directory while alive (gnuplot is "not installed"), restored afterwards.
+struct NoGnuplot {
+  std::string saved;
+  bool had = false;
+  explicit NoGnuplot(const std::string& empty_dir) {
+    if (const char* p = std::getenv("PATH")) {
+      had = true;
+      saved = p;
+    }
+    ::mkdir(empty_dir.c_str(), 0755);
+    ::setenv("PATH", empty_dir.c_str(), 1);
+  }
+  ~NoGnuplot() {
+    if (had)
+      ::setenv("PATH", saved.c_str(), 1);
+    else
+      ::unsetenv("PATH");
+  }
+};
+
+// The four writers on tiny data, all into `dir` with the given prefix stem; returns their results.
+std::vector<bool> WriteAll(const std::string& dir, const std::string& stem) {
+  std::vector<bool> ok;
+  PlanarReacher task;
+  // Coverage: two components.
+  ok.push_back(cli::PlotContextCoverage(dir + "/" + stem + "coverage", task.context_lower(), task.context_upper(),
+                                        {Eigen::Vector2d(5.0, 2.0), Eigen::Vector2d(6.0, -3.0)},
+                                        {Eigen::Matrix2d::Identity() * 0.2, Eigen::Matrix2d(Eigen::Vector2d(0.1, 0.5).asDiagonal())},
+                                        {0.7, 0.3}));
+  // Postures: two targets, one with two postures (components 0 and 4), one with none.
+  Eigen::VectorXd up = Eigen::VectorXd::Zero(10), bent = Eigen::VectorXd::Constant(10, -0.2);
+  up[0] = 1.2;
+  std::vector<std::vector<std::pair<int, Eigen::Matrix2Xd>>> postures(2);
+  postures[0].emplace_back(0, task.JointPositions(up));
+  postures[0].emplace_back(4, task.JointPositions(bent));
+  ok.push_back(cli::PlotReacherPostures(dir + "/" + stem + "postures", PlanarReacher::Obstacles(),
+                                        {Eigen::Vector2d(5.0, 4.0), Eigen::Vector2d(6.0, -2.0)}, postures));
+  // Heat map 3 x 4.
+  Eigen::MatrixXd s(3, 4);
+  s << 0, 0.25, 0.5, 1,  //
+      1, 0.5, std::nan(""), 0,  //
+      0.1, 0.2, 0.3, 0.4;
+  ok.push_back(cli::PlotSuccessHeatmap(dir + "/" + stem + "heat", Eigen::VectorXd::LinSpaced(4, 4.5, 7.0),
+                                       Eigen::VectorXd::LinSpaced(3, -6.0, 6.0), s, "success"));
+  // Learning curve from a small CSV.
+  const std::string csv = dir + "/" + stem + "progress.csv";
+  {
+    std::ofstream f(csv);
+    f << "iteration, mean_reward,success_rate\n0,-100,0\n1,-50,0.2\n2,-20,0.5\n3,-10,0.9\n";
+  }
+  ok.push_back(cli::PlotLearningCurve(dir + "/" + stem + "curve", csv, "iteration", {"mean_reward", "success_rate"}));
+  return ok;
+}
+
+const std::vector<std::string> kPictures = {"coverage", "postures", "heat", "curve"};
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(writes_data_scripts_and_pictures) {
+  TempDir tmp;
+  const std::string dir = tmp.path + "/sub/dir";  // the writers create missing directories
+  const std::vector<bool> ok = WriteAll(dir, "");
+  const bool gnuplot = HaveGnuplot();
+  for (size_t i = 0; i < kPictures.size(); ++i) {
+    const std::string p = dir + "/" + kPictures[i];
+    BOOST_TEST_CONTEXT(kPictures[i]) {
+      if (kPictures[i] != "curve") BOOST_TEST(Exists(p + ".dat"));  // the learning curve's data is the CSV
+      BOOST_TEST(Exists(p + ".gp"));
+      if (gnuplot) {
+        BOOST_TEST(ok[i]);
+        BOOST_TEST(IsPng(p + ".png"));
+        BOOST_TEST(Exists(p + ".svg"));
+      } else {
+        BOOST_TEST(!ok[i]);
+      }
+    }
+  }
+  if (!gnuplot) BOOST_TEST_MESSAGE("gnuplot is not installed: pictures not checked");
+}
+
+BOOST_AUTO_TEST_CASE(missing_gnuplot_writes_data_and_returns_false) {
+  TempDir tmp;
+  std::vector<bool> ok;
+  {
+    NoGnuplot guard(tmp.path + "/empty-bin");
+    BOOST_CHECK_NO_THROW(ok = WriteAll(tmp.path, "nognuplot_"));
+  }
+  BOOST_REQUIRE(ok.size() == kPictures.size());
+  for (size_t i = 0; i < kPictures.size(); ++i) {
+    const std::string p = tmp.path + "/nognuplot_" + kPictures[i];
+    BOOST_TEST_CONTEXT(kPictures[i]) {
+      BOOST_TEST(!ok[i]);
+      if (kPictures[i] != "curve") BOOST_TEST(Exists(p + ".dat"));
+      BOOST_TEST(Exists(p + ".gp"));
+      BOOST_TEST(!Exists(p + ".png"));
+    }
+  }
+  // PATH is back: gnuplot (if installed) is found again.
+  BOOST_TEST(std::getenv("PATH") != nullptr);
+}
+
+BOOST_AUTO_TEST_CASE(data_files_hold_the_numbers) {
+  TempDir tmp;
+  WriteAll(tmp.path, "");
+  // Postures: 2 targets x 3 indices; the first posture's first row is the base.
+  std::ifstream in(tmp.path + "/postures.dat");
+  std::string line;
+  while (std::getline(in, line) && (line.empty() || line[0] == '#')) {
+  }
+  BOOST_TEST(line == "0 0 0");
+  // The script draws from the data file and names both outputs.
+  std::ifstream gp(tmp.path + "/heat.gp");
+  const std::string script((std::istreambuf_iterator<char>(gp)), std::istreambuf_iterator<char>());
+  BOOST_TEST(script.find("heat.dat") != std::string::npos);
+  BOOST_TEST(script.find("heat.png") != std::string::npos);
+  BOOST_TEST(script.find("with image") != std::string::npos);
+  std::ifstream cgp(tmp.path + "/curve.gp");
+  const std::string curve((std::istreambuf_iterator<char>(cgp)), std::istreambuf_iterator<char>());
+  BOOST_TEST(curve.find("using 1:2") != std::string::npos);  // iteration vs mean_reward (header spaces trimmed)
+  BOOST_TEST(curve.find("using 1:3") != std::string::npos);  // iteration vs success_rate
+  BOOST_TEST(curve.find("set datafile separator ','") != std::string::npos);
+}
+
+BOOST_AUTO_TEST_CASE(bad_input_names_the_field) {
+  TempDir tmp;
+  const std::string p = tmp.path + "/x";
+  Eigen::VectorXd lo(2), hi(2);
+  lo << 0, 0;
+  hi << 1, 1;
+  BOOST_CHECK_EXCEPTION(cli::PlotContextCoverage(p, lo, hi, {Eigen::Vector2d(0.5, 0.5)}, {}, {1.0}),
+                        std::invalid_argument, (MessageHas{"covariances.size() = 0"}));
+  BOOST_CHECK_EXCEPTION(cli::PlotContextCoverage(p, lo, hi, {Eigen::Vector2d(0.5, 0.5)},
+                                                 {Eigen::Matrix2d(Eigen::Vector2d(1.0, -1.0).asDiagonal())}, {1.0}),
+                        std::invalid_argument, (MessageHas{"covariances[0]", "semi-definite"}));
+  BOOST_CHECK_EXCEPTION(cli::PlotReacherPostures(p, PlanarReacher::Obstacles(), {Eigen::Vector2d(5, 0)}, {}),
+                        std::invalid_argument, (MessageHas{"postures.size() = 0"}));
+  BOOST_CHECK_EXCEPTION(cli::PlotSuccessHeatmap(p, Eigen::VectorXd::LinSpaced(3, 0, 1), Eigen::VectorXd::LinSpaced(2, 0, 1),
+                                                Eigen::MatrixXd::Zero(3, 2), "t"),
+                        std::invalid_argument, (MessageHas{"success = 3 x 2", "2 x 3"}));
+  BOOST_CHECK_EXCEPTION(cli::PlotSuccessHeatmap(p, Eigen::VectorXd::LinSpaced(2, 0, 1), Eigen::VectorXd::LinSpaced(2, 0, 1),
+                                                Eigen::MatrixXd::Constant(2, 2, 1.5), "t"),
+                        std::invalid_argument, (MessageHas{"success(0, 0) = 1.5"}));
+  {
+    std::ofstream f(tmp.path + "/p.csv");
+    f << "iteration,mean_reward\n0,1\n";
+  }
+  BOOST_CHECK_EXCEPTION(cli::PlotLearningCurve(p, tmp.path + "/p.csv", "iteration", {"reward"}), std::invalid_argument,
+                        (MessageHas{"y_columns[0] = 'reward'", "iteration, mean_reward"}));
+  BOOST_CHECK_EXCEPTION(cli::PlotLearningCurve(p, tmp.path + "/missing.csv", "iteration", {"mean_reward"}),
+                        std::invalid_argument, (MessageHas{"csv_path", "missing.csv"}));
+}
