@@ -3,8 +3,6 @@
 // Quiet by construction: the application is created without its console journal, so nothing reaches
 // stdout whatever print_level says; Ipopt's error-level messages go to a string journal instead and end up
 // in exception texts and the summary message. (A log can still be had with ipopt.output_file.)
-#include "IpIpoptApplication.hpp"
-#include "IpJournalist.hpp"
 #include "IpSolveStatistics.hpp"
 #include "IpTNLP.hpp"
 
@@ -23,57 +21,22 @@
 
 #include "moeps/solvers/check.h"
 #include "moeps/solvers/ipopt_backend.h"
+#include "moeps/solvers/ipopt_util.h"
+#include "moeps/solvers/projected_gradient.h"
 
 namespace moeps {
 namespace {
 
 using Ipopt::Index;
 using Ipopt::Number;
+using internal::IpoptStatusName;
+using internal::ScaledProjectedGradient;
 
 // Ipopt treats |bound| >= 1e19 as no bound (its nlp_lower_bound_inf / nlp_upper_bound_inf defaults, which
 // are also set explicitly below so that a user option cannot silently turn +inf into a finite bound).
 constexpr double kIpoptInfinity = 1e19;
 // Iterations without a new lowest dual value after which a solve counts as stalled (see intermediate_callback).
 constexpr int kStallIterations = 10;
-
-std::string StatusName(Ipopt::ApplicationReturnStatus s) {
-  switch (s) {
-    case Ipopt::Solve_Succeeded: return "Solve_Succeeded";
-    case Ipopt::Solved_To_Acceptable_Level: return "Solved_To_Acceptable_Level";
-    case Ipopt::Infeasible_Problem_Detected: return "Infeasible_Problem_Detected";
-    case Ipopt::Search_Direction_Becomes_Too_Small: return "Search_Direction_Becomes_Too_Small";
-    case Ipopt::Diverging_Iterates: return "Diverging_Iterates";
-    case Ipopt::User_Requested_Stop: return "User_Requested_Stop";
-    case Ipopt::Feasible_Point_Found: return "Feasible_Point_Found";
-    case Ipopt::Maximum_Iterations_Exceeded: return "Maximum_Iterations_Exceeded";
-    case Ipopt::Restoration_Failed: return "Restoration_Failed";
-    case Ipopt::Error_In_Step_Computation: return "Error_In_Step_Computation";
-    case Ipopt::Maximum_CpuTime_Exceeded: return "Maximum_CpuTime_Exceeded";
-    case Ipopt::Not_Enough_Degrees_Of_Freedom: return "Not_Enough_Degrees_Of_Freedom";
-    case Ipopt::Invalid_Problem_Definition: return "Invalid_Problem_Definition";
-    case Ipopt::Invalid_Option: return "Invalid_Option";
-    case Ipopt::Invalid_Number_Detected: return "Invalid_Number_Detected";
-    case Ipopt::Unrecoverable_Exception: return "Unrecoverable_Exception";
-    case Ipopt::NonIpopt_Exception_Thrown: return "NonIpopt_Exception_Thrown";
-    case Ipopt::Insufficient_Memory: return "Insufficient_Memory";
-    case Ipopt::Internal_Error: return "Internal_Error";
-  }
-  return "Unknown_Status_" + std::to_string(static_cast<int>(s));
-}
-
-// Max over i of |projected g_i| / GradientScale(i): the quantity Solve() classifies by.
-double ScaledProjectedGradient(const DualProblem& problem, const std::vector<double>& x, const std::vector<double>& g,
-                               const std::vector<double>& lower, const std::vector<double>& upper) {
-  double spg = 0.0;
-  for (size_t i = 0; i < x.size(); ++i) {
-    double gi = g[i];
-    if (x[i] <= lower[i] && gi > 0) gi = 0;
-    if (x[i] >= upper[i] && gi < 0) gi = 0;
-    const double scale = problem.GradientScale(static_cast<int>(i));
-    spg = std::max(spg, std::abs(gi) / (scale > 0 ? scale : 1.0));
-  }
-  return spg;
-}
 
 // The TNLP. Evaluate() computes value and gradient together, so the point is cached: eval_f and
 // eval_grad_f at the same x cost one evaluation. Nothing thrown by the problem crosses Ipopt: it is stored,
@@ -329,10 +292,7 @@ class IpoptSolver final : public DualSolver {
 
     // Declared before the application, which keeps a pointer to it in its journal.
     std::ostringstream log;
-    Ipopt::SmartPtr<Ipopt::IpoptApplication> app = new Ipopt::IpoptApplication(/*create_console_out=*/false);
-    Ipopt::StreamJournal* journal = new Ipopt::StreamJournal("moeps_errors", Ipopt::J_ERROR);
-    journal->SetOutputStream(&log);
-    app->Jnlst()->AddJournal(Ipopt::SmartPtr<Ipopt::Journal>(journal));
+    Ipopt::SmartPtr<Ipopt::IpoptApplication> app = internal::MakeQuietIpoptApplication(options.lbfgs_memory, &log);
 
     // Our settings first, so that ipopt.* entries override them. Solve() classifies by
     // |projected df/dx_i| <= gradient_tolerance * GradientScale(i); the absolute (unscaled) dual-infeasibility
@@ -346,11 +306,6 @@ class IpoptSolver final : public DualSolver {
     const double atol = options.acceptable_gradient_tolerance * min_scale;
     Ipopt::OptionsList& o = *app->Options();
     bool ok = true;
-    ok &= o.SetIntegerValue("print_level", 0);
-    ok &= o.SetStringValue("print_user_options", "no");
-    ok &= o.SetStringValue("sb", "yes");
-    ok &= o.SetStringValue("hessian_approximation", "limited-memory");
-    ok &= o.SetIntegerValue("limited_memory_max_history", options.lbfgs_memory);
     ok &= o.SetStringValue("mu_strategy", "adaptive");
     ok &= o.SetNumericValue("tol", 1e-2 * gtol);
     ok &= o.SetNumericValue("dual_inf_tol", 0.5 * gtol);
@@ -362,8 +317,6 @@ class IpoptSolver final : public DualSolver {
     if (options.max_seconds > 0) ok &= o.SetNumericValue("max_cpu_time", options.max_seconds);
     ok &= o.SetNumericValue("nlp_lower_bound_inf", -kIpoptInfinity);
     ok &= o.SetNumericValue("nlp_upper_bound_inf", kIpoptInfinity);
-    // A bound is often where the domain ends (eta > 0): do not let Ipopt step past it.
-    ok &= o.SetNumericValue("bound_relax_factor", 0.0);
     MOEPS_CHECK(ok, "Ipopt refused a built-in option: " + Recent(log));
 
     bool read_option_file = false;
@@ -378,7 +331,7 @@ class IpoptSolver final : public DualSolver {
     const Ipopt::ApplicationReturnStatus init = read_option_file ? app->Initialize() : app->Initialize("");
     if (init != Ipopt::Solve_Succeeded)
       ThrowInvalid("solver.backend_options", "(Ipopt options)",
-                   "Ipopt failed to initialise (" + StatusName(init) + "): " + Recent(log));
+                   "Ipopt failed to initialise (" + IpoptStatusName(init) + "): " + Recent(log));
 
     Ipopt::SmartPtr<DualTnlp> tnlp = new DualTnlp(problem, options, *x, lower, upper);
     log.str("");
@@ -388,7 +341,7 @@ class IpoptSolver final : public DualSolver {
       ThrowInvalid("solver.backend_options", "(Ipopt options)", "rejected by Ipopt: " + Recent(log));
 
     summary->backend_status = static_cast<int>(status);
-    summary->backend_status_name = StatusName(status);
+    summary->backend_status_name = IpoptStatusName(status);
     Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app->Statistics();
     summary->iterations = Ipopt::IsValid(stats) ? stats->IterationCount() : tnlp->iterations();
 

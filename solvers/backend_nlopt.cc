@@ -7,6 +7,7 @@
 
 #include "moeps/solvers/check.h"
 #include "moeps/solvers/nlopt_backend.h"
+#include "moeps/solvers/projected_gradient.h"
 
 namespace moeps {
 
@@ -54,19 +55,13 @@ double Objective(unsigned n, const double* x, double* grad, void* data) {
 
 constexpr int kMaxRuns = 4;
 
-double ScaledProjectedGradient(const DualProblem& p, const std::vector<double>& x, const std::vector<double>& lower,
-                               const std::vector<double>& upper) {
+// The scaled projected gradient at x (HUGE_VAL outside the domain), evaluated afresh.
+double ScaledProjectedGradientAt(const DualProblem& p, const std::vector<double>& x, const std::vector<double>& lower,
+                                 const std::vector<double>& upper) {
   double value = 0;
   std::vector<double> g(x.size(), 0.0);
   if (!p.Evaluate(x.data(), &value, g.data())) return HUGE_VAL;
-  double out = 0;
-  for (size_t i = 0; i < x.size(); ++i) {
-    double gi = g[i];
-    if (x[i] <= lower[i] && gi > 0) gi = 0;
-    if (x[i] >= upper[i] && gi < 0) gi = 0;
-    out = std::max(out, std::abs(gi) / p.GradientScale(static_cast<int>(i)));
-  }
-  return out;
+  return internal::ScaledProjectedGradient(p, x, g, lower, upper);
 }
 
 class NloptSolver final : public DualSolver {
@@ -123,7 +118,7 @@ class NloptSolver final : public DualSolver {
       if (r != NLOPT_SUCCESS || used + 2 >= options.max_evaluations) break;  // a restart needs room
       if (!data.best_x.empty()) *x = data.best_x;
       ++used;  // the check below evaluates once
-      if (ScaledProjectedGradient(problem, *x, lower, upper) <= options.gradient_tolerance) break;
+      if (ScaledProjectedGradientAt(problem, *x, lower, upper) <= options.gradient_tolerance) break;
       if (run > 0 && !(data.best_value < last_best)) break;  // no progress from the last restart
       last_best = data.best_value;
     }

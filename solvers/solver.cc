@@ -9,6 +9,7 @@
 #include "moeps/solvers/exact_newton.h"
 #include "moeps/solvers/ipopt_backend.h"
 #include "moeps/solvers/nlopt_backend.h"
+#include "moeps/solvers/projected_gradient.h"
 #include "moeps_config/config.h"
 
 namespace moeps {
@@ -121,6 +122,8 @@ std::string SolverSummary::FullReport() const {
 
 namespace {
 
+using internal::ScaledProjectedGradient;
+
 // Forwards to the user's problem, counts evaluations, turns non-finite results into "outside the domain"
 // (so NaN never reaches a backend), and remembers the last evaluation for the final classification.
 class CountingProblem final : public DualProblem {
@@ -199,19 +202,6 @@ class CountingProblem final : public DualProblem {
   mutable double last_value_ = 0.0;
   mutable std::vector<double> last_gradient_;
 };
-
-double ScaledProjectedGradient(const DualProblem& p, const std::vector<double>& x, const std::vector<double>& g,
-                               const std::vector<double>& lower, const std::vector<double>& upper) {
-  double spg = 0.0;
-  for (size_t i = 0; i < x.size(); ++i) {
-    double gi = g[i];
-    if (x[i] <= lower[i] && gi > 0) gi = 0;
-    if (x[i] >= upper[i] && gi < 0) gi = 0;
-    const double scale = p.GradientScale(static_cast<int>(i));
-    spg = std::max(spg, std::abs(gi) / (scale > 0 ? scale : 1.0));
-  }
-  return spg;
-}
 
 // Newton steps on the gradient from the backend's point (see SolverOptions::polish_iterations). Variables
 // held at a bound by their gradient stay there. Returns the number of steps kept.

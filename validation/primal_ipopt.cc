@@ -7,7 +7,6 @@
 //   E KL  = 1/2 [tr(Lambda_old L L^T) + E[dm^T Lambda_old dm] - d + log|Sigma_old| - 2 sum_i l_i],  dm = m - m_old
 // with E[m^T X m] = tr(K^T X K S) + 2 k^T X K cbar + k^T X k. Ipopt minimises -(E[r] + tau H) subject to
 // g_0 = E KL <= epsilon and (optionally) g_1 = H >= H_min.
-#include "IpIpoptApplication.hpp"
 #include "IpSolveStatistics.hpp"
 #include "IpTNLP.hpp"
 
@@ -23,6 +22,7 @@
 
 #include "moeps/objectives/more_step.h"
 #include "moeps/solvers/check.h"
+#include "moeps/solvers/ipopt_util.h"
 #include "moeps/validation/primal.h"
 
 namespace moeps::validation {
@@ -30,35 +30,11 @@ namespace {
 
 using Ipopt::Index;
 using Ipopt::Number;
+using internal::IpoptStatusName;
 
 // Ipopt's default nlp_lower_bound_inf / nlp_upper_bound_inf are -/+1e19: anything beyond is "no bound".
 constexpr double kNoBound = 2e19;
 const double kLog2PiE = std::log(2.0 * std::acos(-1.0)) + 1.0;
-
-std::string StatusName(Ipopt::ApplicationReturnStatus s) {
-  switch (s) {
-    case Ipopt::Solve_Succeeded: return "Solve_Succeeded";
-    case Ipopt::Solved_To_Acceptable_Level: return "Solved_To_Acceptable_Level";
-    case Ipopt::Infeasible_Problem_Detected: return "Infeasible_Problem_Detected";
-    case Ipopt::Search_Direction_Becomes_Too_Small: return "Search_Direction_Becomes_Too_Small";
-    case Ipopt::Diverging_Iterates: return "Diverging_Iterates";
-    case Ipopt::User_Requested_Stop: return "User_Requested_Stop";
-    case Ipopt::Feasible_Point_Found: return "Feasible_Point_Found";
-    case Ipopt::Maximum_Iterations_Exceeded: return "Maximum_Iterations_Exceeded";
-    case Ipopt::Restoration_Failed: return "Restoration_Failed";
-    case Ipopt::Error_In_Step_Computation: return "Error_In_Step_Computation";
-    case Ipopt::Maximum_CpuTime_Exceeded: return "Maximum_CpuTime_Exceeded";
-    case Ipopt::Not_Enough_Degrees_Of_Freedom: return "Not_Enough_Degrees_Of_Freedom";
-    case Ipopt::Invalid_Problem_Definition: return "Invalid_Problem_Definition";
-    case Ipopt::Invalid_Option: return "Invalid_Option";
-    case Ipopt::Invalid_Number_Detected: return "Invalid_Number_Detected";
-    case Ipopt::Unrecoverable_Exception: return "Unrecoverable_Exception";
-    case Ipopt::NonIpopt_Exception_Thrown: return "NonIpopt_Exception_Thrown";
-    case Ipopt::Insufficient_Memory: return "Insufficient_Memory";
-    case Ipopt::Internal_Error: return "Internal_Error";
-  }
-  return "Unknown_Status_" + std::to_string(static_cast<int>(s));
-}
 
 // The step's data, in the caller's coordinates (no whitening: the primal is meant to be independent).
 struct PrimalData {
@@ -350,14 +326,12 @@ PrimalData MakeData(const LinearGaussian& old, const ContextualQuadraticModel& s
 
 PrimalResult<LinearGaussian> Solve(const PrimalData& p, const PrimalOptions& po) {
   const auto t0 = std::chrono::steady_clock::now();
-  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = new Ipopt::IpoptApplication(/*create_console_out=*/false);
+  // Quiet, limited-memory, and no bound relaxation: Ipopt relaxes every bound by 1e-8 relative by default,
+  // so the KL bound would be met only to 1e-8, which moves the optimal value by ~ eta * 1e-8; the comparison
+  // needs the exact constraint.
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = internal::MakeQuietIpoptApplication(po.lbfgs_memory);
   Ipopt::OptionsList& o = *app->Options();
   bool ok = true;
-  ok &= o.SetIntegerValue("print_level", 0);
-  ok &= o.SetStringValue("print_user_options", "no");
-  ok &= o.SetStringValue("sb", "yes");
-  ok &= o.SetStringValue("hessian_approximation", "limited-memory");
-  ok &= o.SetIntegerValue("limited_memory_max_history", po.lbfgs_memory);
   ok &= o.SetNumericValue("tol", po.tolerance);
   ok &= o.SetNumericValue("dual_inf_tol", po.tolerance);
   ok &= o.SetNumericValue("constr_viol_tol", po.tolerance);
@@ -369,12 +343,9 @@ PrimalResult<LinearGaussian> Solve(const PrimalData& p, const PrimalOptions& po)
   // of Sherman-Morrison with 2 x memory back-solves: ~5x faster here with MUMPS.
   ok &= o.SetStringValue("limited_memory_aug_solver", "extended");
   ok &= o.SetIntegerValue("max_iter", po.max_iterations);
-  // Ipopt relaxes every bound by 1e-8 relative by default: the KL bound would be met only to 1e-8, which
-  // moves the optimal value by ~ eta * 1e-8. The comparison needs the exact constraint.
-  ok &= o.SetNumericValue("bound_relax_factor", 0.0);
   MOEPS_CHECK(ok, "Ipopt refused a built-in option of the primal solve");
   const Ipopt::ApplicationReturnStatus init = app->Initialize("");  // never read a stray ipopt.opt
-  MOEPS_CHECK(init == Ipopt::Solve_Succeeded, "Ipopt failed to initialise: " + StatusName(init));
+  MOEPS_CHECK(init == Ipopt::Solve_Succeeded, "Ipopt failed to initialise: " + IpoptStatusName(init));
 
   Ipopt::SmartPtr<PrimalTnlp> tnlp = new PrimalTnlp(p);
   const Ipopt::ApplicationReturnStatus status = app->OptimizeTNLP(GetRawPtr(tnlp));
@@ -382,7 +353,7 @@ PrimalResult<LinearGaussian> Solve(const PrimalData& p, const PrimalOptions& po)
 
   PrimalResult<LinearGaussian> r;
   r.status = static_cast<int>(status);
-  r.status_name = StatusName(status);
+  r.status_name = IpoptStatusName(status);
   r.succeeded = status == Ipopt::Solve_Succeeded || status == Ipopt::Solved_To_Acceptable_Level;
   Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app->Statistics();
   r.iterations = Ipopt::IsValid(stats) ? stats->IterationCount() : 0;
