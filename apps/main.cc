@@ -11,10 +11,12 @@
 #include <vector>
 
 #include "cli.h"
+#include "train.h"
 #include "moeps/objectives/more_optimizer.h"
 #include "moeps/solvers/check.h"
 #include "moeps/solvers/solver.h"
 #include "moeps/validation/checks.h"
+#include "moeps/validation/svsl_checks.h"
 #include "moeps_config/config.h"
 #if MOEPS_BUILD_BENCH
 #include "moeps/bench/bench.h"
@@ -27,12 +29,19 @@ const char* kUsage =
     "moeps " MOEPS_VERSION " - mixture-of-experts policy search\n"
     "\n"
     "usage: moeps <command> [options]\n"
+    "  train     --out DIR [--task planar-reacher] [--config FILE] [--set key=value]... [--seed N]\n"
+    "            [--threads N] [--checkpoint-every N] [--resume] [--quiet] [--no-pictures]\n"
+    "            train an SVSL skill library (paper Algorithm 1); progress, metrics.csv, model.txt, pictures\n"
+    "  eval      --model FILE [--task NAME] [--grid 30] [--draws 100] [--json FILE] [--out DIR]\n"
+    "            evaluate a skill library on a context grid (success rates, coverage, versatility)\n"
     "  optimize  [--function sphere|rosenbrock] [--dim N] [--seed N] [--budget EVALS] [--target F]\n"
     "            [--sigma0 S] [--kl EPS] [--solver exact|nlopt|ipopt] [--out DIR]\n"
     "            minimise a test function with the stand-alone MORE optimizer\n"
     "  demo      [--out DIR] [--seed N]   the main job for now: MORE optimizer on 10-D sphere and Rosenbrock,\n"
     "            the dual-solver comparison and the core checks, with results and pictures in DIR\n"
-    "  validate  [--json FILE]            the numerical checks of the core (dual = primal, backends agree, ...)\n"
+    "  validate  [--model FILE] [--json FILE] [--seed N]   the numerical checks: the core's (dual = primal,\n"
+    "            backends agree, ...) and the SVSL objective's (Eq. 3 = Eq. 4, Eq. 11, monotone improvement) on\n"
+    "            the model FILE or a random mixture\n"
     "  bench duals [--json FILE] [--repeats N]   dual solvers: backend x problem\n"
     "  bench step  [--json FILE] [--repeats N]   cost of whole steps vs their linear-algebra floor\n"
     "  backends                           the dual-solver backends of this build\n";
@@ -150,8 +159,13 @@ void PrintChecks(const std::vector<validation::CheckResult>& checks) {
 }
 
 int CmdValidate(const std::vector<std::string>& args) {
-  Args a(args, {"json"});
-  const auto checks = validation::RunCoreChecks();
+  Args a(args, {"json", "model", "seed"});
+  Mixture model;
+  if (a.Has("model")) model = Mixture::Load(a.Get("model", ""));
+  auto checks = validation::RunCoreChecks();
+  const auto svsl = validation::RunSvslChecks(a.Has("model") ? &model : nullptr,
+                                              static_cast<std::uint64_t>(a.GetInt("seed", 0)));
+  checks.insert(checks.end(), svsl.begin(), svsl.end());
   PrintChecks(checks);
   bool ok = false;
   const std::string js = ChecksJson(checks, &ok);
@@ -209,6 +223,8 @@ int Main(int argc, char** argv) {
     std::printf("moeps %s\n", MOEPS_VERSION);
     return 0;
   }
+  if (cmd == "train") return CmdTrain(Rest(argc, argv, 2));
+  if (cmd == "eval") return CmdEval(Rest(argc, argv, 2));
   if (cmd == "optimize") return CmdOptimize(Rest(argc, argv, 2));
   if (cmd == "demo") return CmdDemo(Rest(argc, argv, 2));
   if (cmd == "validate") return CmdValidate(Rest(argc, argv, 2));

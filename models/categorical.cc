@@ -20,6 +20,16 @@ Categorical Categorical::FromLogits(const Eigen::VectorXd& log_weights) {
   return c;
 }
 
+Categorical Categorical::FromLogProbabilities(const Eigen::VectorXd& log_p) {
+  (void)FromLogits(log_p);  // checks every entry
+  const double lse = LogSumExp(log_p);
+  MOEPS_REQUIRE(std::abs(lse) <= 1e-9, "categorical.log_probabilities (log-sum-exp)", lse,
+                "must be 0 to 1e-9 (the probabilities must sum to one)");
+  Categorical c;
+  c.log_p_ = log_p;
+  return c;
+}
+
 Categorical Categorical::FromProbabilities(const Eigen::VectorXd& p) {
   for (Eigen::Index i = 0; i < p.size(); ++i)
     MOEPS_REQUIRE(std::isfinite(p(i)) && p(i) >= 0, "categorical.probabilities(" + std::to_string(i) + ")", p(i),

@@ -18,6 +18,9 @@ class Categorical {
   // From probabilities (non-negative, finite, positive sum; normalised here).
   static Categorical FromProbabilities(const Eigen::VectorXd& probabilities);
   static Categorical Uniform(int k);
+  // Takes already normalised log-probabilities as they are (bit-exact; for files). Throws unless
+  // |LSE(log_p)| <= 1e-9 and every entry is finite or -inf.
+  static Categorical FromLogProbabilities(const Eigen::VectorXd& log_p);
 
   int size() const { return static_cast<int>(log_p_.size()); }
   const Eigen::VectorXd& log_probabilities() const { return log_p_; }

@@ -47,16 +47,12 @@ Eigen::MatrixXd CholeskyOrThrow(const std::string& field, const Eigen::Ref<const
 }
 
 Eigen::VectorXd LogSumExpRows(const Eigen::Ref<const Eigen::MatrixXd>& m) {
-  Eigen::VectorXd out(m.rows());
-  for (Eigen::Index i = 0; i < m.rows(); ++i) {
-    const double mx = m.row(i).maxCoeff();
-    if (!std::isfinite(mx)) {
-      out(i) = mx;
-      continue;
-    }
-    out(i) = mx + std::log((m.row(i).array() - mx).exp().sum());
-  }
-  return out;
+  // Column sweeps over the (column-major) matrix so that Eigen's vectorised exp applies.
+  const Eigen::VectorXd mx = m.rowwise().maxCoeff();
+  const Eigen::VectorXd shift = mx.unaryExpr([](double v) { return std::isfinite(v) ? v : 0.0; });
+  Eigen::VectorXd sum = Eigen::VectorXd::Zero(m.rows());
+  for (Eigen::Index j = 0; j < m.cols(); ++j) sum.array() += (m.col(j) - shift).array().exp();
+  return (shift.array() + sum.array().log()).matrix();
 }
 
 double LogSumExp(const Eigen::Ref<const Eigen::VectorXd>& v) {

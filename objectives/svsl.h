@@ -1,0 +1,75 @@
+// The SVSL lower-bound objectives (paper Eqs. 5, 6, 7 and 14; math.md Sec. 4) as augmented rewards for the
+// three information-theoretic steps. The auxiliary distributions pi~ are the responsibilities and gating of a
+// given mixture (the model before the step); "tightening the bound" is simply computing them from the
+// updated model before the next step.
+//
+//   component step (Eq. 5):  r(c, theta) = R(c, theta) + alpha log pi~(o|c,theta)        tau_H = alpha
+//   context step   (Eq. 6):  r(c)        = R(c, theta) + alpha log pi~(o|c,theta) + alpha H[pi(theta|c,o)]
+//                                          + (beta - alpha) log pi~(o|c)                  tau_H = beta
+//   prior step  (Eq. 7/14):  r_o = mean_{c in buffer o} [L_c(o,c) + (beta - alpha) log pi~(o|c) - V(c)]
+//                                  + beta H[pi(c|o)]                                      tau_H = beta_w
+// with V(c) a Nadaraya-Watson regression of the task reward over all samples, each sample j (drawn from
+// component o_j) importance-weighted by pi(o_j|c_j) / pi_hat(o_j|c_j) (pi_hat: the gating frozen when the
+// prior phase starts). With use_responsibilities = false the log pi~ terms are dropped (the paper's ablation,
+// Fig. 1d/f).
+#pragma once
+
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "moeps/models/categorical.h"
+#include "moeps/models/mixture.h"
+
+namespace moeps {
+
+struct SvslCoefficients {
+  double alpha = 1e-4;  // entropy weight of pi(theta|c)
+  double beta = 1.0;    // entropy weight of pi(c)
+  bool use_responsibilities = true;
+};
+
+// Eq. 5 rewards for component o on samples (contexts N x m, theta N x d, task rewards N).
+Eigen::VectorXd ComponentRewards(const Mixture& aux, int o, const Eigen::Ref<const Eigen::MatrixXd>& contexts,
+                                 const Eigen::Ref<const Eigen::MatrixXd>& theta,
+                                 const Eigen::Ref<const Eigen::VectorXd>& task_rewards, const SvslCoefficients& k);
+
+// Eq. 6 rewards for the context distribution of component o (one theta per context, drawn from component o).
+Eigen::VectorXd ContextRewards(const Mixture& aux, int o, const Eigen::Ref<const Eigen::MatrixXd>& contexts,
+                               const Eigen::Ref<const Eigen::MatrixXd>& theta,
+                               const Eigen::Ref<const Eigen::VectorXd>& task_rewards, const SvslCoefficients& k);
+
+// The samples of the prior phase: every sample j carries the component it was drawn from.
+struct PriorSamples {
+  std::vector<int> component;  // o_j
+  Eigen::MatrixXd contexts;    // N x m
+  Eigen::MatrixXd theta;       // N x d
+  Eigen::VectorXd rewards;     // task rewards R_j
+};
+
+// Eq. 14's value baseline and rewards. Construct once when the prior phase starts (freezes pi_hat = the
+// mixture's gating with `frozen_prior` and precomputes the kernel matrix exp(-|c_i - c_j|^2 / bandwidth)),
+// then call Rewards() with the current mixture before every prior step.
+class PriorObjective {
+ public:
+  PriorObjective(const Mixture& model, const Categorical& frozen_prior, PriorSamples samples, double bandwidth,
+                 SvslCoefficients coefficients);
+  // r_o for every component (K).
+  Eigen::VectorXd Rewards(const Mixture& current) const;
+  // V(c_j) for every sample, with the importance weights of `current` (exposed for tests).
+  Eigen::VectorXd Values(const Mixture& current) const;
+  // The importance weights pi(o_j|c_j) / pi_hat(o_j|c_j), aligned with the samples.
+  Eigen::VectorXd ImportanceWeights(const Mixture& current) const;
+  const PriorSamples& samples() const { return samples_; }
+
+ private:
+  PriorSamples samples_;
+  SvslCoefficients k_;
+  Eigen::VectorXd log_gating_hat_;  // log pi_hat(o_j|c_j)
+  Eigen::MatrixXd kernel_;          // N x N
+};
+
+// The value of the gating / responsibility column of each sample's own component: out(j) = m(j, o_j).
+Eigen::VectorXd OwnColumn(const Eigen::Ref<const Eigen::MatrixXd>& m, const std::vector<int>& component);
+
+}  // namespace moeps

@@ -1,0 +1,227 @@
+#include "moeps/objectives/svsl_config.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <functional>
+#include <sstream>
+#include <stdexcept>
+
+#include "moeps/solvers/check.h"
+
+namespace moeps {
+
+namespace {
+
+struct Entry {
+  const char* key;
+  std::function<std::string(const SvslConfig&)> get;
+  std::function<void(SvslConfig&, const std::string&)> set;
+};
+
+[[noreturn]] void Bad(const std::string& key, const std::string& value, const std::string& rule) {
+  throw std::invalid_argument(FieldMessage(key, "'" + value + "'", rule));
+}
+
+long ParseLong(const std::string& key, const std::string& v) {
+  errno = 0;
+  char* end = nullptr;
+  const long x = std::strtol(v.c_str(), &end, 10);
+  if (v.empty() || *end != '\0' || errno == ERANGE) Bad(key, v, "must be an integer");
+  return x;
+}
+
+double ParseDouble(const std::string& key, const std::string& v) {
+  errno = 0;
+  char* end = nullptr;
+  const double x = std::strtod(v.c_str(), &end);
+  if (v.empty() || *end != '\0' || errno == ERANGE || !std::isfinite(x)) Bad(key, v, "must be a finite number");
+  return x;
+}
+
+bool ParseBool(const std::string& key, const std::string& v) {
+  if (v == "true" || v == "1" || v == "on" || v == "yes") return true;
+  if (v == "false" || v == "0" || v == "off" || v == "no") return false;
+  Bad(key, v, "must be true or false");
+}
+
+std::string Num(double x) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", x);
+  return buf;
+}
+
+#define MOEPS_INT(name)                                                                                   \
+  Entry{#name, [](const SvslConfig& c) { return std::to_string(c.name); },                               \
+        [](SvslConfig& c, const std::string& v) { c.name = static_cast<int>(ParseLong(#name, v)); }}
+#define MOEPS_DBL(name)                                                                                   \
+  Entry{#name, [](const SvslConfig& c) { return Num(c.name); },                                          \
+        [](SvslConfig& c, const std::string& v) { c.name = ParseDouble(#name, v); }}
+#define MOEPS_BOOL(name)                                                                                  \
+  Entry{#name, [](const SvslConfig& c) { return std::string(c.name ? "true" : "false"); },               \
+        [](SvslConfig& c, const std::string& v) { c.name = ParseBool(#name, v); }}
+#define MOEPS_STR(name)                                                                                   \
+  Entry{#name, [](const SvslConfig& c) { return c.name; }, [](SvslConfig& c, const std::string& v) { c.name = v; }}
+
+const std::vector<Entry>& Entries() {
+  static const std::vector<Entry> entries = {
+      MOEPS_STR(preset),
+      MOEPS_INT(components),
+      MOEPS_INT(iterations_per_component),
+      MOEPS_INT(finetune_every),
+      MOEPS_INT(prior_iterations),
+      MOEPS_DBL(prune_threshold),
+      MOEPS_DBL(alpha),
+      MOEPS_DBL(beta),
+      MOEPS_DBL(beta_w),
+      MOEPS_BOOL(use_responsibilities),
+      MOEPS_DBL(epsilon_component),
+      MOEPS_DBL(epsilon_context),
+      MOEPS_DBL(epsilon_prior),
+      MOEPS_BOOL(component_entropy_bound),
+      MOEPS_DBL(entropy_bound_gamma),
+      MOEPS_DBL(entropy_bound_h0),
+      MOEPS_STR(solver),
+      MOEPS_STR(fitter),
+      MOEPS_INT(buffer_component),
+      MOEPS_INT(buffer_context),
+      MOEPS_INT(samples_component),
+      MOEPS_INT(samples_context),
+      MOEPS_DBL(value_bandwidth),
+      MOEPS_DBL(init_context_mean_spread),
+      MOEPS_DBL(init_context_std),
+      MOEPS_DBL(init_expert_mean_std),
+      MOEPS_DBL(init_expert_std),
+      MOEPS_BOOL(delete_stuck),
+      MOEPS_DBL(delete_margin),
+      Entry{"seed", [](const SvslConfig& c) { return std::to_string(c.seed); },
+            [](SvslConfig& c, const std::string& v) {
+              const long x = ParseLong("seed", v);
+              if (x < 0) Bad("seed", v, "must be >= 0");
+              c.seed = static_cast<std::uint64_t>(x);
+            }},
+      MOEPS_INT(threads),
+      MOEPS_INT(checkpoint_every),
+  };
+  return entries;
+}
+
+const Entry& Find(const std::string& key) {
+  for (const Entry& e : Entries())
+    if (key == e.key) return e;
+  std::string known;
+  for (const Entry& e : Entries()) known += std::string(known.empty() ? "" : ", ") + e.key;
+  throw std::invalid_argument("config key '" + key + "' is unknown (known keys: " + known + ")");
+}
+
+std::string Trim(const std::string& s) {
+  const auto a = s.find_first_not_of(" \t\r");
+  if (a == std::string::npos) return "";
+  const auto b = s.find_last_not_of(" \t\r");
+  return s.substr(a, b - a + 1);
+}
+
+}  // namespace
+
+SvslConfig SvslConfig::Preset(const std::string& name) {
+  SvslConfig c;  // the defaults are the planar reacher's (paper Table 1, math.md Sec. 5)
+  if (name == "planar-reacher") return c;
+  if (name == "planar-reacher-small") {
+    // A short run for tests and the smoke check: 4 components of 150 iterations.
+    c.preset = name;
+    c.components = 4;
+    c.iterations_per_component = 150;
+    c.prior_iterations = 50;
+    return c;
+  }
+  std::string known;
+  for (const std::string& n : PresetNames()) known += (known.empty() ? "" : ", ") + n;
+  throw std::invalid_argument("preset = '" + name + "': unknown (known presets: " + known + ")");
+}
+
+std::vector<std::string> SvslConfig::PresetNames() { return {"planar-reacher", "planar-reacher-small"}; }
+
+void SvslConfig::Set(const std::string& key, const std::string& value) {
+  if (key == "preset") {
+    *this = Preset(value);
+    return;
+  }
+  Find(key).set(*this, value);
+}
+
+std::string SvslConfig::Get(const std::string& key) const { return Find(key).get(*this); }
+
+std::vector<std::string> SvslConfig::Keys() {
+  std::vector<std::string> k;
+  for (const Entry& e : Entries()) k.push_back(e.key);
+  return k;
+}
+
+void SvslConfig::ApplyText(const std::string& text, const std::string& source) {
+  std::istringstream in(text);
+  std::string line;
+  int no = 0;
+  while (std::getline(in, line)) {
+    ++no;
+    const auto hash = line.find('#');
+    if (hash != std::string::npos) line.resize(hash);
+    line = Trim(line);
+    if (line.empty()) continue;
+    const auto eq = line.find('=');
+    const std::string where = source + ": line " + std::to_string(no) + ": ";
+    if (eq == std::string::npos) throw std::invalid_argument(where + "expected 'key = value', found '" + line + "'");
+    try {
+      Set(Trim(line.substr(0, eq)), Trim(line.substr(eq + 1)));
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(where + e.what());
+    }
+  }
+}
+
+std::string SvslConfig::Serialize() const {
+  std::string out = "# moeps SVSL config (every key; apply with --config FILE)\n";
+  for (const Entry& e : Entries()) out += std::string(e.key) + " = " + e.get(*this) + "\n";
+  return out;
+}
+
+bool SvslConfig::IsValid(std::string* why) const {
+  auto fail = [&](const std::string& key, const std::string& rule) {
+    if (why) *why = FieldMessage(key, Get(key), rule);
+    return false;
+  };
+  if (components < 1) return fail("components", "must be >= 1");
+  if (iterations_per_component < 1) return fail("iterations_per_component", "must be >= 1");
+  if (finetune_every < 1) return fail("finetune_every", "must be >= 1");
+  if (prior_iterations < 0) return fail("prior_iterations", "must be >= 0");
+  if (!(prune_threshold >= 0 && prune_threshold < 1)) return fail("prune_threshold", "must be in [0, 1)");
+  if (!(alpha >= 0)) return fail("alpha", "must be >= 0");
+  if (!(beta >= 0)) return fail("beta", "must be >= 0");
+  if (!(beta_w >= 0)) return fail("beta_w", "must be >= 0");
+  if (!(epsilon_component > 0)) return fail("epsilon_component", "must be > 0");
+  if (!(epsilon_context > 0)) return fail("epsilon_context", "must be > 0");
+  if (!(epsilon_prior > 0)) return fail("epsilon_prior", "must be > 0");
+  if (!(entropy_bound_gamma > 0 && entropy_bound_gamma <= 1)) return fail("entropy_bound_gamma", "must be in (0, 1]");
+  if (solver != "exact" && solver != "nlopt" && solver != "ipopt") return fail("solver", "must be exact, nlopt or ipopt");
+  if (fitter != "ridge" && fitter != "ceres") return fail("fitter", "must be ridge or ceres");
+  if (buffer_component < 0) return fail("buffer_component", "must be >= 0 (0 = 1.5 x features)");
+  if (buffer_context < 0) return fail("buffer_context", "must be >= 0 (0 = 1.5 x features)");
+  if (samples_component < 1) return fail("samples_component", "must be >= 1");
+  if (samples_context < 1) return fail("samples_context", "must be >= 1");
+  if (!(value_bandwidth > 0)) return fail("value_bandwidth", "must be > 0");
+  if (!(init_context_mean_spread >= 0)) return fail("init_context_mean_spread", "must be >= 0");
+  if (!(init_context_std > 0)) return fail("init_context_std", "must be > 0");
+  if (!(init_expert_mean_std >= 0)) return fail("init_expert_mean_std", "must be >= 0");
+  if (!(init_expert_std > 0)) return fail("init_expert_std", "must be > 0");
+  if (!(delete_margin >= 0)) return fail("delete_margin", "must be >= 0");
+  if (threads < 1 || threads > 256) return fail("threads", "must be in [1, 256]");
+  if (checkpoint_every < 0) return fail("checkpoint_every", "must be >= 0");
+  return true;
+}
+
+void SvslConfig::Validate() const {
+  std::string why;
+  if (!IsValid(&why)) throw std::invalid_argument("config: " + why);
+}
+
+}  // namespace moeps

@@ -1,0 +1,73 @@
+// Every hyperparameter of an SVSL training run (paper Algorithm 1, Table 1; math.md Sec. 5), as one flat
+// set of dotted keys. A config is built from a preset, then a file ("key = value" lines, '#' comments), then
+// command-line overrides (--set key=value), in that order. Unknown keys and bad values are errors naming the
+// key and the value (std::invalid_argument). Serialize() writes every key, so a run's config file reproduces it.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace moeps {
+
+struct SvslConfig {
+  // Schedule (Algorithm 1).
+  int components = 60;                // N: components added in total
+  int iterations_per_component = 350; // K: iterations each new component is trained
+  int finetune_every = 50;            // H: every H-th iteration all components are updated
+  int prior_iterations = 450;         // prior steps (Eq. 14) after the last addition
+  double prune_threshold = 1e-5;      // components with pi(o) below this are removed at the end
+  // Objective (Eq. 3).
+  double alpha = 1e-4;
+  double beta = 1.0;
+  double beta_w = 1.0;
+  bool use_responsibilities = true;   // false: the paper's ablation (log pi~ terms set to zero)
+  // Steps.
+  double epsilon_component = 0.01;
+  double epsilon_context = 0.001;
+  double epsilon_prior = 0.01;
+  bool component_entropy_bound = true;  // H(q) >= gamma (H_old - h0) + h0 on the component step
+  double entropy_bound_gamma = 0.99;
+  double entropy_bound_h0 = -75.0;
+  std::string solver = "exact";       // exact | nlopt | ipopt
+  std::string fitter = "ridge";       // ridge | ceres
+  // Samples.
+  int buffer_component = 136;         // FIFO replay buffer per component (0 = 1.5 x features)
+  int buffer_context = 9;
+  int samples_component = 81;         // fresh samples per component update
+  int samples_context = 5;
+  double value_bandwidth = 0.5;       // V(c) kernel exp(-|dc|^2 / bandwidth)
+  // Initialisation of a new component (context box centre and range from the task).
+  double init_context_mean_spread = 0.1;  // mean ~ centre + spread * range * N(0, 1) per axis
+  double init_context_std = 0.25;         // Gamma = diag((std * range)^2)
+  double init_expert_mean_std = 1.0;      // k ~ N(0, std^2 I), K = 0
+  double init_expert_std = 1.0;           // Sigma = std^2 I
+  // Optional deletion of a newly trained component stuck in a local optimum (Algorithm 1, line 13): delete it
+  // if its mean task reward over its buffer is below the median of the other components' by more than margin.
+  bool delete_stuck = false;
+  double delete_margin = 5.0;
+  // Run.
+  std::uint64_t seed = 0;
+  int threads = 1;
+  int checkpoint_every = 2000;        // iterations; 0 = only at exit
+
+  std::string preset = "planar-reacher";
+
+  // The paper's settings for a task ("planar-reacher"; the MuJoCo tasks come with issue 4).
+  static SvslConfig Preset(const std::string& name);
+  static std::vector<std::string> PresetNames();
+  // Sets one key from text; throws std::invalid_argument naming the key and value.
+  void Set(const std::string& key, const std::string& value);
+  // Applies "key = value" lines (comments with '#'); errors name the source and the line.
+  void ApplyText(const std::string& text, const std::string& source);
+  std::string Serialize() const;
+  static std::vector<std::string> Keys();
+  std::string Get(const std::string& key) const;
+
+  bool IsValid(std::string* why) const;
+  void Validate() const;  // throws std::invalid_argument with IsValid's message
+
+  int total_iterations() const { return components * iterations_per_component + prior_iterations; }
+};
+
+}  // namespace moeps

@@ -1,0 +1,623 @@
+#include "moeps/objectives/svsl_trainer.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <sstream>
+#include <thread>
+
+#include "moeps/models/linalg.h"
+#include "moeps/models/text_io.h"
+#include "moeps/objectives/more_step.h"
+#include "moeps/objectives/reps_step.h"
+#include "moeps/objectives/surrogate_ceres.h"
+#include "moeps/objectives/surrogate_ridge.h"
+#include "moeps/solvers/check.h"
+
+namespace moeps {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+enum Purpose : std::uint64_t {
+  kComponentSamples = 1,
+  kContextSamples = 2,
+  kFillComponent = 3,
+  kFillContext = 4,
+  kInit = 5,
+  kPriorSamples = 6
+};
+
+std::uint64_t Mix(std::uint64_t z) {
+  z += 0x9e3779b97f4a7c15ULL;
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+std::shared_ptr<const QuadraticFitter> MakeFitter(const std::string& name) {
+  if (name == "ceres") return std::make_shared<CeresQuadratic>();
+  return std::make_shared<QuadraticRidge>();
+}
+
+StepOptions MakeStepOptions(const SvslConfig& c, double epsilon, double tau, bool entropy_bound) {
+  StepOptions o;
+  o.epsilon = epsilon;
+  o.entropy_bonus = tau;
+  o.entropy_bound.enabled = entropy_bound;
+  o.entropy_bound.gamma = c.entropy_bound_gamma;
+  o.entropy_bound.h0 = c.entropy_bound_h0;
+  o.solver.backend = ParseSolverBackend(c.solver);
+  return o;
+}
+
+int BufferSize(int configured, int dim) { return configured > 0 ? configured : RecommendedSampleCount(dim); }
+
+}  // namespace
+
+std::uint64_t StreamSeed(std::uint64_t seed, std::uint64_t iteration, std::uint64_t component, std::uint64_t purpose) {
+  return Mix(Mix(Mix(Mix(seed) ^ iteration) ^ component) ^ purpose);
+}
+
+void ReplayBuffer::Reset(int capacity, int m, int d) {
+  contexts.setZero(capacity, m);
+  theta.setZero(capacity, d);
+  rewards.setZero(capacity);
+  count = head = 0;
+}
+
+void ReplayBuffer::Push(const Eigen::MatrixXd& c, const Eigen::MatrixXd& th, const Eigen::VectorXd& r) {
+  for (Eigen::Index i = 0; i < r.size(); ++i) {
+    contexts.row(head) = c.row(i);
+    theta.row(head) = th.row(i);
+    rewards(head) = r(i);
+    head = (head + 1) % capacity();
+    count = std::min(count + 1, capacity());
+  }
+}
+
+SvslTrainer::SvslTrainer(SvslConfig config, Eigen::VectorXd box_lo, Eigen::VectorXd box_hi, int parameter_dim,
+                         SampleEvaluator evaluator)
+    : config_(std::move(config)),
+      box_lo_(std::move(box_lo)),
+      box_hi_(std::move(box_hi)),
+      parameter_dim_(parameter_dim),
+      evaluator_(std::move(evaluator)) {
+  config_.Validate();
+  MOEPS_REQUIRE(box_lo_.size() >= 1 && box_lo_.size() == box_hi_.size(), "context box size", box_lo_.size(),
+                "lower and upper must have the same size >= 1");
+  for (Eigen::Index i = 0; i < box_lo_.size(); ++i)
+    MOEPS_REQUIRE(std::isfinite(box_lo_(i)) && std::isfinite(box_hi_(i)) && box_lo_(i) < box_hi_(i),
+                  "context box axis " + std::to_string(i), box_hi_(i) - box_lo_(i), "needs finite lower < upper");
+  MOEPS_REQUIRE(parameter_dim >= 1, "parameter_dim", parameter_dim, "must be >= 1");
+  MOEPS_REQUIRE(static_cast<bool>(evaluator_), "evaluator", "empty", "a sample evaluator is required");
+  if (config_.solver != "exact") {
+    const SolverBackend b = ParseSolverBackend(config_.solver);
+    MOEPS_REQUIRE(IsBackendAvailable(b), "solver", config_.solver, "this build does not have that backend");
+  }
+  model_ = Mixture(static_cast<int>(box_lo_.size()), parameter_dim_);
+}
+
+long SvslTrainer::rejected_total() const {
+  long r = removed_rejected_;
+  for (const ComponentState& s : state_) r += s.rejected;
+  return r;
+}
+
+void SvslTrainer::Sample(int o, int n, std::uint64_t purpose, Eigen::MatrixXd* c, Eigen::MatrixXd* th,
+                         SampleEvaluation* ev) {
+  Rng rng(StreamSeed(config_.seed, static_cast<std::uint64_t>(iteration_), static_cast<std::uint64_t>(o), purpose));
+  model_.SampleComponent(o, n, rng, c, th);
+  ev->reward.resize(0);
+  ev->success.resize(0);
+  evaluator_(*c, *th, ev);
+  MOEPS_REQUIRE(ev->reward.size() == n, "evaluator reward size", ev->reward.size(),
+                "must equal the number of samples " + std::to_string(n));
+  RequireFinite("evaluator reward", ev->reward);
+  if (ev->success.size() != n) ev->success = Eigen::VectorXi::Zero(n);
+}
+
+template <typename F>
+void SvslTrainer::ForEach(const std::vector<int>& which, F&& f) {
+  const int threads = std::min<int>(config_.threads, static_cast<int>(which.size()));
+  if (threads <= 1) {
+    for (std::size_t i = 0; i < which.size(); ++i) f(i);
+    return;
+  }
+  std::vector<std::thread> pool;
+  for (int t = 0; t < threads; ++t)
+    pool.emplace_back([&, t] {
+      for (std::size_t i = t; i < which.size(); i += threads) f(i);
+    });
+  for (std::thread& th : pool) th.join();
+}
+
+void SvslTrainer::Log(const std::string& kind, int o, const StepSummary& s) {
+  if (!step_log_) return;
+  std::ostringstream os;
+  os << iteration_ + 1 << ' ' << kind << ' ' << o << ' ' << s.BriefReport();
+  step_log_(os.str());
+}
+
+void SvslTrainer::AddComponent() {
+  const int m = model_.context_dim(), d = parameter_dim_;
+  Rng rng(StreamSeed(config_.seed, static_cast<std::uint64_t>(iteration_), components_created_, kInit));
+  ++components_created_;
+  const Eigen::VectorXd range = box_hi_ - box_lo_;
+  const Eigen::VectorXd centre = 0.5 * (box_lo_ + box_hi_);
+  Eigen::VectorXd mu(m);
+  for (int i = 0; i < m; ++i) mu(i) = centre(i) + config_.init_context_mean_spread * range(i) * rng.Normal();
+  const Eigen::MatrixXd gamma_chol = (config_.init_context_std * range).asDiagonal();
+  Eigen::VectorXd k(d);
+  for (int i = 0; i < d; ++i) k(i) = config_.init_expert_mean_std * rng.Normal();
+  const Eigen::MatrixXd sigma_chol = Eigen::MatrixXd::Identity(d, d) * config_.init_expert_std;
+  model_.Add(LinearGaussian::FromCholesky(Eigen::MatrixXd::Zero(d, m), k, sigma_chol),
+             Gaussian::FromCholesky(mu, gamma_chol));
+  ComponentState s;
+  s.component_buffer.Reset(BufferSize(config_.buffer_component, m + d), m, d);
+  s.context_buffer.Reset(BufferSize(config_.buffer_context, m), m, d);
+  state_.push_back(std::move(s));
+  const int o = model_.size() - 1;
+  Eigen::MatrixXd c, th;
+  SampleEvaluation ev;
+  Sample(o, state_[o].component_buffer.capacity(), kFillComponent, &c, &th, &ev);
+  state_[o].component_buffer.Push(c, th, ev.reward);
+  Sample(o, state_[o].context_buffer.capacity(), kFillContext, &c, &th, &ev);
+  state_[o].context_buffer.Push(c, th, ev.reward);
+  env_samples_ += state_[o].component_buffer.capacity() + state_[o].context_buffer.capacity();
+}
+
+namespace {
+struct Work {
+  StepSummary summary;
+  bool accepted = false;
+  LinearGaussian expert;
+  Gaussian context;
+  double mean_reward = 0, success = 0, seconds_sampling = 0, seconds_evaluation = 0, seconds_resp = 0;
+  int fresh = 0;
+};
+}  // namespace
+
+void SvslTrainer::UpdateComponents(const std::vector<int>& which, IterationMetrics* metrics) {
+  const SvslCoefficients coef{config_.alpha, config_.beta, config_.use_responsibilities};
+  const ContextualMoreStep step(
+      MakeStepOptions(config_, config_.epsilon_component, config_.alpha, config_.component_entropy_bound),
+      MakeFitter(config_.fitter));
+  std::vector<Work> work(which.size());
+  ForEach(which, [&](std::size_t i) {
+    const int o = which[i];
+    Work& w = work[i];
+    ComponentState& s = state_[o];
+    auto t0 = Clock::now();
+    Eigen::MatrixXd c, th;
+    SampleEvaluation ev;
+    Rng rng(StreamSeed(config_.seed, static_cast<std::uint64_t>(iteration_), static_cast<std::uint64_t>(o),
+                       kComponentSamples));
+    model_.SampleComponent(o, config_.samples_component, rng, &c, &th);
+    w.seconds_sampling = Since(t0);
+    t0 = Clock::now();
+    evaluator_(c, th, &ev);
+    MOEPS_REQUIRE(ev.reward.size() == c.rows(), "evaluator reward size", ev.reward.size(),
+                  "must equal the number of samples " + std::to_string(c.rows()));
+    RequireFinite("evaluator reward", ev.reward);
+    w.seconds_evaluation = Since(t0);
+    w.fresh = static_cast<int>(c.rows());
+    w.mean_reward = ev.reward.mean();
+    w.success = ev.success.size() == ev.reward.size() ? ev.success.cast<double>().mean() : 0.0;
+    s.component_buffer.Push(c, th, ev.reward);
+    const ReplayBuffer& b = s.component_buffer;
+    t0 = Clock::now();
+    const Eigen::VectorXd r =
+        ComponentRewards(model_, o, b.contexts.topRows(b.count), b.theta.topRows(b.count), b.rewards.head(b.count), coef);
+    w.seconds_resp = Since(t0);
+    StepResult<LinearGaussian> res =
+        step.Update(model_.expert(o), b.contexts.topRows(b.count), b.theta.topRows(b.count), r, Eigen::VectorXd(),
+                    s.updates > 0 && s.warm_component.eta > 0 ? &s.warm_component : nullptr);
+    w.summary = res.summary;
+    w.accepted = res.summary.accepted;
+    w.expert = std::move(res.distribution);
+  });
+  double kl = 0, eta = 0, ent = 0, reward = 0, success = 0;
+  int fresh = 0;
+  for (std::size_t i = 0; i < which.size(); ++i) {
+    const int o = which[i];
+    Work& w = work[i];
+    ComponentState& s = state_[o];
+    ++s.updates;
+    timings_.sampling += w.seconds_sampling;
+    timings_.evaluation += w.seconds_evaluation;
+    timings_.responsibilities += w.seconds_resp;
+    timings_.fit += w.summary.seconds_fit;
+    timings_.dual += w.summary.seconds_dual;
+    timings_.update += w.summary.seconds_update;
+    env_samples_ += w.fresh;
+    s.last_reward = w.mean_reward;
+    reward += w.mean_reward * w.fresh;
+    success += w.success * w.fresh;
+    fresh += w.fresh;
+    Log("component", o, w.summary);
+    if (w.accepted) {
+      model_.SetExpert(o, w.expert);
+      s.warm_component = w.summary.multipliers();
+    } else {
+      ++s.rejected;
+    }
+    kl += w.summary.kl;
+    eta += w.summary.eta;
+    ent += model_.expert(o).Entropy();
+  }
+  const double n = static_cast<double>(which.size());
+  metrics->mean_kl = kl / n;
+  metrics->mean_eta = eta / n;
+  metrics->expert_entropy = ent / n;
+  metrics->mean_reward = fresh ? reward / fresh : 0.0;
+  metrics->success_rate = fresh ? success / fresh : 0.0;
+}
+
+void SvslTrainer::UpdateContexts(const std::vector<int>& which) {
+  const SvslCoefficients coef{config_.alpha, config_.beta, config_.use_responsibilities};
+  const MoreStep step(MakeStepOptions(config_, config_.epsilon_context, config_.beta, false),
+                      MakeFitter(config_.fitter));
+  std::vector<Work> work(which.size());
+  ForEach(which, [&](std::size_t i) {
+    const int o = which[i];
+    Work& w = work[i];
+    ComponentState& s = state_[o];
+    auto t0 = Clock::now();
+    Eigen::MatrixXd c, th;
+    SampleEvaluation ev;
+    Rng rng(StreamSeed(config_.seed, static_cast<std::uint64_t>(iteration_), static_cast<std::uint64_t>(o),
+                       kContextSamples));
+    model_.SampleComponent(o, config_.samples_context, rng, &c, &th);
+    w.seconds_sampling = Since(t0);
+    t0 = Clock::now();
+    evaluator_(c, th, &ev);
+    MOEPS_REQUIRE(ev.reward.size() == c.rows(), "evaluator reward size", ev.reward.size(),
+                  "must equal the number of samples " + std::to_string(c.rows()));
+    RequireFinite("evaluator reward", ev.reward);
+    w.seconds_evaluation = Since(t0);
+    w.fresh = static_cast<int>(c.rows());
+    s.context_buffer.Push(c, th, ev.reward);
+    const ReplayBuffer& b = s.context_buffer;
+    t0 = Clock::now();
+    const Eigen::VectorXd r =
+        ContextRewards(model_, o, b.contexts.topRows(b.count), b.theta.topRows(b.count), b.rewards.head(b.count), coef);
+    w.seconds_resp = Since(t0);
+    StepResult<Gaussian> res = step.Update(model_.context(o), b.contexts.topRows(b.count), r, Eigen::VectorXd(),
+                                           s.warm_context.eta > 0 ? &s.warm_context : nullptr);
+    w.summary = res.summary;
+    w.accepted = res.summary.accepted;
+    w.context = std::move(res.distribution);
+  });
+  for (std::size_t i = 0; i < which.size(); ++i) {
+    const int o = which[i];
+    Work& w = work[i];
+    ComponentState& s = state_[o];
+    ++s.updates;
+    timings_.sampling += w.seconds_sampling;
+    timings_.evaluation += w.seconds_evaluation;
+    timings_.responsibilities += w.seconds_resp;
+    timings_.fit += w.summary.seconds_fit;
+    timings_.dual += w.summary.seconds_dual;
+    timings_.update += w.summary.seconds_update;
+    env_samples_ += w.fresh;
+    Log("context", o, w.summary);
+    if (w.accepted) {
+      model_.SetContext(o, w.context);
+      s.warm_context = w.summary.multipliers();
+    } else {
+      ++s.rejected;
+    }
+  }
+}
+
+void SvslTrainer::MaybeDeleteNewest() {
+  if (!config_.delete_stuck || model_.size() < 2) return;
+  const int o = model_.size() - 1;
+  std::vector<double> others;
+  for (int i = 0; i < o; ++i) {
+    const ReplayBuffer& b = state_[i].component_buffer;
+    others.push_back(b.rewards.head(b.count).mean());
+  }
+  std::nth_element(others.begin(), others.begin() + others.size() / 2, others.end());
+  const double median = others[others.size() / 2];
+  const ReplayBuffer& b = state_[o].component_buffer;
+  const double mine = b.rewards.head(b.count).mean();
+  if (mine < median - config_.delete_margin) {
+    std::ostringstream os;
+    os << "iteration " << iteration_ + 1 << ": deleted component " << o << " (mean buffer reward " << mine
+       << " < median of the others " << median << " - " << config_.delete_margin << ")";
+    deleted_.push_back(os.str());
+    removed_rejected_ += state_[o].rejected;
+    model_.Remove(o);
+    state_.erase(state_.begin() + o);
+  }
+}
+
+void SvslTrainer::StartPriorPhase() {
+  // Refill the small (context) replay buffers with fresh samples and freeze pi_hat (Eq. 13).
+  const int m = model_.context_dim();
+  PriorSamples ps;
+  std::vector<Eigen::MatrixXd> cs(model_.size()), ths(model_.size());
+  std::vector<Eigen::VectorXd> rs(model_.size());
+  int total = 0;
+  for (int o = 0; o < model_.size(); ++o) {
+    SampleEvaluation ev;
+    Sample(o, state_[o].context_buffer.capacity(), kPriorSamples, &cs[o], &ths[o], &ev);
+    state_[o].context_buffer.Reset(state_[o].context_buffer.capacity(), m, parameter_dim_);
+    state_[o].context_buffer.Push(cs[o], ths[o], ev.reward);
+    total += static_cast<int>(ev.reward.size());
+    env_samples_ += ev.reward.size();
+  }
+  frozen_prior_ = model_.prior();
+  prior_started_ = true;
+  (void)total;
+}
+
+namespace {
+PriorSamples CollectPriorSamples(const std::vector<ComponentState>& state, int m, int d) {
+  PriorSamples ps;
+  int total = 0;
+  for (const ComponentState& s : state) total += s.context_buffer.count;
+  ps.contexts.resize(total, m);
+  ps.theta.resize(total, d);
+  ps.rewards.resize(total);
+  int row = 0;
+  for (std::size_t o = 0; o < state.size(); ++o) {
+    const ReplayBuffer& b = state[o].context_buffer;
+    ps.contexts.middleRows(row, b.count) = b.contexts.topRows(b.count);
+    ps.theta.middleRows(row, b.count) = b.theta.topRows(b.count);
+    ps.rewards.segment(row, b.count) = b.rewards.head(b.count);
+    for (int j = 0; j < b.count; ++j) ps.component.push_back(static_cast<int>(o));
+    row += b.count;
+  }
+  return ps;
+}
+}  // namespace
+
+void SvslTrainer::PriorStep(IterationMetrics* metrics) {
+  const auto t0 = Clock::now();
+  if (!prior_objective_)
+    prior_objective_ = std::make_unique<PriorObjective>(
+        model_, frozen_prior_, CollectPriorSamples(state_, model_.context_dim(), parameter_dim_),
+        config_.value_bandwidth, SvslCoefficients{config_.alpha, config_.beta, config_.use_responsibilities});
+  const Eigen::VectorXd r = prior_objective_->Rewards(model_);
+  const RepsStep step(MakeStepOptions(config_, config_.epsilon_prior, config_.beta_w, false));
+  StepResult<Categorical> res = step.Update(model_.prior(), r, warm_prior_.eta > 0 ? &warm_prior_ : nullptr);
+  Log("prior", -1, res.summary);
+  if (res.summary.accepted) {
+    model_.SetPrior(res.distribution);
+    warm_prior_ = res.summary.multipliers();
+  } else {
+    ++removed_rejected_;
+  }
+  metrics->mean_kl = res.summary.kl;
+  metrics->mean_eta = res.summary.eta;
+  const Eigen::VectorXd& rw = prior_objective_->samples().rewards;
+  metrics->mean_reward = rw.mean();
+  timings_.prior += Since(t0);
+}
+
+void SvslTrainer::Finish() {
+  if (finished_) return;
+  finished_ = true;
+  if (!prior_started_ || model_.size() < 2) return;
+  // Prune components whose weight fell below the threshold (keep at least the best one).
+  const Eigen::VectorXd p = model_.prior().probabilities();
+  for (int o = model_.size() - 1; o >= 0; --o) {
+    if (model_.size() > 1 && p(o) < config_.prune_threshold) {
+      std::ostringstream os;
+      os << "pruned component " << o << " (pi(o) = " << p(o) << " < " << config_.prune_threshold << ")";
+      deleted_.push_back(os.str());
+      removed_rejected_ += state_[o].rejected;
+      model_.Remove(o);
+      state_.erase(state_.begin() + o);
+    }
+  }
+}
+
+IterationMetrics SvslTrainer::Step() {
+  MOEPS_REQUIRE(!done(), "iteration", iteration_, "training is complete");
+  const auto t0 = Clock::now();
+  IterationMetrics m;
+  const long add_iterations = static_cast<long>(config_.components) * config_.iterations_per_component;
+  if (iteration_ < add_iterations) {
+    const long i = iteration_ % config_.iterations_per_component + 1;
+    if (i == 1) AddComponent();
+    const int newest = model_.size() - 1;
+    std::vector<int> which;
+    if (i % config_.finetune_every == 0 && model_.size() > 1) {
+      m.phase = "finetune";
+      for (int o = 0; o < model_.size(); ++o) which.push_back(o);
+    } else {
+      m.phase = "add";
+      which.push_back(newest);
+      m.trained = newest;
+    }
+    UpdateComponents(which, &m);
+    UpdateContexts(which);
+    double ce = 0;
+    for (int o : which) ce += model_.context(o).Entropy();
+    m.context_entropy = ce / which.size();
+    if (i == config_.iterations_per_component) MaybeDeleteNewest();
+  } else {
+    m.phase = "prior";
+    if (!prior_started_) StartPriorPhase();
+    PriorStep(&m);
+  }
+  ++iteration_;
+  if (done()) Finish();
+  m.iteration = iteration_;
+  m.components = model_.size();
+  m.rejected_total = rejected_total();
+  m.env_samples = env_samples_;
+  timings_.other += 0.0;
+  (void)t0;
+  return m;
+}
+
+// ---- checkpoints ----------------------------------------------------------------------------------------
+
+namespace {
+constexpr const char* kCheckpointMagic = "moeps-svsl-checkpoint";
+constexpr int kCheckpointVersion = 1;
+
+void AppendBuffer(std::ostringstream& os, const char* name, const ReplayBuffer& b) {
+  os << name << ' ' << b.capacity() << ' ' << b.count << ' ' << b.head << '\n';
+  AppendNumbers(os, "contexts", b.contexts);
+  AppendNumbers(os, "theta", b.theta);
+  AppendNumbers(os, "rewards", b.rewards.transpose());
+}
+
+void ReadBuffer(TextReader& r, const char* name, int m, int d, ReplayBuffer* b) {
+  const std::vector<std::string> t = r.Expect(name, 3);
+  const long cap = r.Integer(name, t[0]), count = r.Integer(name, t[1]), head = r.Integer(name, t[2]);
+  if (cap < 1 || cap > 10000000 || count < 0 || count > cap || head < 0 || head >= cap)
+    r.Fail(std::string(name) + ": capacity/count/head out of range");
+  b->Reset(static_cast<int>(cap), m, d);
+  b->count = static_cast<int>(count);
+  b->head = static_cast<int>(head);
+  b->contexts = r.ExpectMatrix("contexts", static_cast<int>(cap), m);
+  b->theta = r.ExpectMatrix("theta", static_cast<int>(cap), d);
+  b->rewards = r.ExpectMatrix("rewards", 1, static_cast<int>(cap)).transpose();
+}
+}  // namespace
+
+std::string SvslTrainer::SerializeCheckpoint() const {
+  std::ostringstream os;
+  os << kCheckpointMagic << ' ' << kCheckpointVersion << '\n';
+  const std::string cfg = config_.Serialize();
+  int cfg_lines = 0;
+  for (char ch : cfg) cfg_lines += ch == '\n';
+  os << "config " << cfg_lines << '\n' << cfg;
+  os << "iteration " << iteration_ << '\n';
+  os << "env_samples " << env_samples_ << '\n';
+  os << "removed_rejected " << removed_rejected_ << '\n';
+  os << "components_created " << components_created_ << '\n';
+  os << "prior_started " << (prior_started_ ? 1 : 0) << '\n';
+  os << "finished " << (finished_ ? 1 : 0) << '\n';
+  AppendNumbers(os, "warm_prior", Eigen::RowVector2d(warm_prior_.eta, warm_prior_.omega));
+  AppendNumbers(os, "frozen_prior", prior_started_ ? Eigen::MatrixXd(frozen_prior_.log_probabilities().transpose())
+                                                   : Eigen::MatrixXd(1, 0));
+  os << "deleted " << deleted_.size() << '\n';
+  for (const std::string& d : deleted_) os << "# " << d << '\n';
+  const std::string model = model_.Serialize();
+  int model_lines = 0;
+  for (char ch : model) model_lines += ch == '\n';
+  os << "model " << model_lines << '\n' << model;
+  for (std::size_t o = 0; o < state_.size(); ++o) {
+    const ComponentState& s = state_[o];
+    os << "state " << o << ' ' << s.updates << ' ' << s.rejected << '\n';
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.17g", s.last_reward);
+    os << "last_reward " << buf << '\n';
+    AppendNumbers(os, "warm", Eigen::RowVector4d(s.warm_component.eta, s.warm_component.omega, s.warm_context.eta,
+                                                 s.warm_context.omega));
+    AppendBuffer(os, "component_buffer", s.component_buffer);
+    AppendBuffer(os, "context_buffer", s.context_buffer);
+  }
+  os << "end\n";
+  return os.str();
+}
+
+void SvslTrainer::SaveCheckpoint(const std::string& path) const { WriteTextAtomically(path, SerializeCheckpoint()); }
+
+SvslTrainer SvslTrainer::LoadCheckpoint(const std::string& path, Eigen::VectorXd box_lo, Eigen::VectorXd box_hi,
+                                        int parameter_dim, SampleEvaluator evaluator) {
+  const std::string text = ReadTextFile(path);
+  std::istringstream in(text);
+  std::string line;
+  std::getline(in, line);
+  if (line != std::string(kCheckpointMagic) + " " + std::to_string(kCheckpointVersion))
+    throw std::invalid_argument(path + ": line 1: not a moeps SVSL checkpoint of version " +
+                                std::to_string(kCheckpointVersion) + " (found '" + line.substr(0, 60) + "')");
+  // The embedded config and model are read by their own parsers; everything else by a TextReader.
+  auto take_block = [&](const std::string& key) {
+    std::getline(in, line);
+    std::istringstream ls(line);
+    std::string k;
+    long n = -1;
+    ls >> k >> n;
+    if (k != key || n < 0) throw std::invalid_argument(path + ": expected '" + key + " <lines>', found '" + line + "'");
+    std::string block;
+    for (long i = 0; i < n; ++i) {
+      if (!std::getline(in, line)) throw std::invalid_argument(path + ": truncated inside the " + key + " block");
+      block += line + '\n';
+    }
+    return block;
+  };
+  SvslConfig config;
+  config.ApplyText(take_block("config"), path + " (config)");
+  SvslTrainer t(config, std::move(box_lo), std::move(box_hi), parameter_dim, std::move(evaluator));
+  std::string rest;
+  {
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    rest = ss.str();
+  }
+  // Everything up to "model" is small; parse it, then the model block, then the states.
+  TextReader r(rest, path);
+  t.iteration_ = r.ExpectInteger("iteration", 0, 1L << 40);
+  t.env_samples_ = r.ExpectInteger("env_samples", 0, 1L << 60);
+  t.removed_rejected_ = r.ExpectInteger("removed_rejected", 0, 1L << 60);
+  t.components_created_ = static_cast<std::uint64_t>(r.ExpectInteger("components_created", 0, 1L << 40));
+  t.prior_started_ = r.ExpectInteger("prior_started", 0, 1) == 1;
+  t.finished_ = r.ExpectInteger("finished", 0, 1) == 1;
+  const Eigen::MatrixXd wp = r.ExpectMatrix("warm_prior", 1, 2);
+  t.warm_prior_ = {wp(0, 0), wp(0, 1)};
+  const std::vector<std::string> fp = r.Expect("frozen_prior", -1);
+  Eigen::VectorXd frozen(fp.size());
+  for (std::size_t i = 0; i < fp.size(); ++i) frozen(i) = r.Number("frozen_prior", fp[i]);
+  const long ndel = r.ExpectInteger("deleted", 0, 1L << 30);
+  (void)ndel;  // the messages are comments (skipped by the reader); the count is informative only
+  const long model_lines = r.ExpectInteger("model", 0, 1L << 40);
+  // Hand the next model_lines lines to the mixture parser: rebuild them from `rest`.
+  {
+    std::istringstream rs(rest);
+    std::string l;
+    int skip = r.line();
+    for (int i = 0; i < skip; ++i) std::getline(rs, l);
+    std::string model_text;
+    for (long i = 0; i < model_lines; ++i) {
+      if (!std::getline(rs, l)) throw std::invalid_argument(path + ": truncated inside the model block");
+      model_text += l + '\n';
+    }
+    t.model_ = Mixture::Parse(model_text, path + " (model)");
+    std::ostringstream tail;
+    tail << rs.rdbuf();
+    TextReader r2(tail.str(), path + " (component states)");
+    const int m = t.model_.context_dim(), d = t.model_.parameter_dim();
+    if (m != t.box_lo_.size() || d != parameter_dim)
+      throw std::invalid_argument(path + ": the model's dimensions (" + std::to_string(m) + ", " + std::to_string(d) +
+                                  ") do not match the task's (" + std::to_string(t.box_lo_.size()) + ", " +
+                                  std::to_string(parameter_dim) + ")");
+    for (int o = 0; o < t.model_.size(); ++o) {
+      const std::vector<std::string> st = r2.Expect("state", 3);
+      if (r2.Integer("state", st[0]) != o) r2.Fail("expected 'state " + std::to_string(o) + "'");
+      ComponentState s;
+      s.updates = r2.Integer("state", st[1]);
+      s.rejected = r2.Integer("state", st[2]);
+      s.last_reward = r2.Number("last_reward", r2.Expect("last_reward", 1)[0]);
+      const Eigen::MatrixXd w = r2.ExpectMatrix("warm", 1, 4);
+      s.warm_component = {w(0, 0), w(0, 1)};
+      s.warm_context = {w(0, 2), w(0, 3)};
+      ReadBuffer(r2, "component_buffer", m, d, &s.component_buffer);
+      ReadBuffer(r2, "context_buffer", m, d, &s.context_buffer);
+      t.state_.push_back(std::move(s));
+    }
+    r2.Expect("end", 0);
+  }
+  if (t.prior_started_) {
+    if (frozen.size() != t.model_.size()) throw std::invalid_argument(path + ": frozen_prior has the wrong size");
+    t.frozen_prior_ = Categorical::FromLogProbabilities(frozen);
+  }
+  if (t.iteration_ > t.total_iterations())
+    throw std::invalid_argument(path + ": iteration " + std::to_string(t.iteration_) + " is beyond the run's " +
+                                std::to_string(t.total_iterations()));
+  return t;
+}
+
+}  // namespace moeps

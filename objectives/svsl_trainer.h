@@ -1,0 +1,148 @@
+// SVSL training (paper Algorithm 1; math.md Sec. 5): start with one component, add one every K iterations
+// and train only the newest, fine-tune all every H-th iteration, optionally delete a newly trained component
+// stuck in a local optimum; after the last addition refill the context buffers, learn pi(o) (Eq. 14) and
+// prune. Each component keeps FIFO replay buffers of its last (c, theta, R) samples and draws fresh samples
+// every iteration.
+//
+// The trainer knows distributions and samples, not tasks: it gets the context box and a SampleEvaluator.
+//
+// Determinism: every random draw comes from a stream derived from (seed, iteration, component, purpose), so
+// the result does not depend on the thread count, and a run resumed from a checkpoint continues bit-identically
+// (the checkpoint stores every number with 17 significant digits). In a fine-tuning iteration all components
+// step against the model as it was at the start of the iteration (then all context distributions against the
+// updated experts), which is what makes the steps independent and parallel.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "moeps/models/mixture.h"
+#include "moeps/objectives/step.h"
+#include "moeps/objectives/svsl.h"
+#include "moeps/objectives/svsl_config.h"
+
+namespace moeps {
+
+// What a task says about a batch: reward per row, and 1 where the sample counts as a success.
+struct SampleEvaluation {
+  Eigen::VectorXd reward;
+  Eigen::VectorXi success;
+};
+// contexts N x m, theta N x d. Must be thread-safe (called concurrently for different components).
+using SampleEvaluator = std::function<void(const Eigen::MatrixXd& contexts, const Eigen::MatrixXd& theta,
+                                           SampleEvaluation* out)>;
+
+// A FIFO replay buffer of (c, theta, R); rows [0, count) are valid, `head` is the next row to overwrite.
+struct ReplayBuffer {
+  Eigen::MatrixXd contexts, theta;
+  Eigen::VectorXd rewards;
+  int count = 0, head = 0;
+  void Reset(int capacity, int m, int d);
+  int capacity() const { return static_cast<int>(rewards.size()); }
+  void Push(const Eigen::MatrixXd& c, const Eigen::MatrixXd& th, const Eigen::VectorXd& r);
+  bool full() const { return count == capacity(); }
+};
+
+struct ComponentState {
+  ReplayBuffer component_buffer, context_buffer;
+  Multipliers warm_component, warm_context;
+  long updates = 0;        // component + context steps attempted
+  long rejected = 0;       // steps whose result was not kept (reason in the step log)
+  double last_reward = 0;  // mean task reward of its last fresh component samples
+};
+
+// One row of metrics.csv.
+struct IterationMetrics {
+  long iteration = 0;            // 1-based
+  std::string phase;             // "add", "finetune", "prior"
+  int components = 0;
+  int trained = -1;              // component trained (-1 = all / prior)
+  double mean_reward = 0;        // mean task reward of this iteration's fresh component samples
+  double success_rate = 0;       // their success fraction
+  double mean_kl = 0;            // mean achieved KL of this iteration's component steps
+  double mean_eta = 0;
+  double expert_entropy = 0;     // mean entropy of the trained experts
+  double context_entropy = 0;
+  long rejected_total = 0;
+  long env_samples = 0;          // cumulative
+  double seconds = 0;            // cumulative wall time of training (excludes checkpoint writing)
+};
+
+// Cumulative wall time per part.
+struct TrainerTimings {
+  double sampling = 0, evaluation = 0, responsibilities = 0, fit = 0, dual = 0, update = 0, prior = 0, other = 0;
+};
+
+class SvslTrainer {
+ public:
+  // box_lo/box_hi: the task's valid context box; parameter_dim: d.
+  SvslTrainer(SvslConfig config, Eigen::VectorXd box_lo, Eigen::VectorXd box_hi, int parameter_dim,
+              SampleEvaluator evaluator);
+
+  const SvslConfig& config() const { return config_; }
+  const Mixture& model() const { return model_; }
+  long iteration() const { return iteration_; }  // completed iterations
+  long total_iterations() const { return config_.total_iterations(); }
+  bool done() const { return iteration_ >= total_iterations(); }
+
+  // Runs one iteration of the schedule (the final pruning happens after the last one). Returns its metrics.
+  IterationMetrics Step();
+
+  // Every step's StepSummary as a line ("iteration component kind accepted ... message"), flushed by the caller.
+  void set_step_log(std::function<void(const std::string&)> log) { step_log_ = std::move(log); }
+
+  long env_samples() const { return env_samples_; }
+  long rejected_total() const;
+  const TrainerTimings& timings() const { return timings_; }
+  std::vector<std::string> deleted_log() const { return deleted_; }
+
+  // Checkpoint: the config, the counters, the model, every buffer and warm start. Resume(Load) continues
+  // bit-identically. Errors name the line (std::invalid_argument).
+  std::string SerializeCheckpoint() const;
+  void SaveCheckpoint(const std::string& path) const;
+  static SvslTrainer LoadCheckpoint(const std::string& path, Eigen::VectorXd box_lo, Eigen::VectorXd box_hi,
+                                    int parameter_dim, SampleEvaluator evaluator);
+
+ private:
+  struct ComponentUpdate;  // the result of one component's step, applied after all are computed
+  void AddComponent();
+  void UpdateComponents(const std::vector<int>& which, IterationMetrics* m);
+  void UpdateContexts(const std::vector<int>& which);
+  void StartPriorPhase();
+  void PriorStep(IterationMetrics* m);
+  void Finish();
+  void MaybeDeleteNewest();
+  void Sample(int o, int n, std::uint64_t purpose, Eigen::MatrixXd* c, Eigen::MatrixXd* th, SampleEvaluation* ev);
+  void Log(const std::string& kind, int o, const StepSummary& s);
+  template <typename F>
+  void ForEach(const std::vector<int>& which, F&& f);
+
+  SvslConfig config_;
+  Eigen::VectorXd box_lo_, box_hi_;
+  int parameter_dim_;
+  SampleEvaluator evaluator_;
+  Mixture model_;
+  std::vector<ComponentState> state_;
+  long iteration_ = 0;
+  long env_samples_ = 0;
+  long removed_rejected_ = 0;  // rejected steps of deleted components
+  std::uint64_t components_created_ = 0;
+  // Prior phase.
+  bool prior_started_ = false;
+  Categorical frozen_prior_;
+  Multipliers warm_prior_;
+  std::unique_ptr<PriorObjective> prior_objective_;
+  bool finished_ = false;
+  std::vector<std::string> deleted_;
+  TrainerTimings timings_;
+  std::function<void(const std::string&)> step_log_;
+};
+
+// The seed of the random stream for (seed, iteration, component, purpose): splitmix64 over the four.
+std::uint64_t StreamSeed(std::uint64_t seed, std::uint64_t iteration, std::uint64_t component, std::uint64_t purpose);
+
+}  // namespace moeps

@@ -1,0 +1,127 @@
+#include "moeps/rollouts/skill_eval.h"
+
+#include <cstdio>
+#include <set>
+#include <sstream>
+
+#include "moeps/solvers/check.h"
+
+namespace moeps {
+
+bool SkillEvalOptions::IsValid(std::string* why) const {
+  auto fail = [&](const std::string& field, double v, const std::string& rule) {
+    if (why) *why = FieldMessage(field, v, rule);
+    return false;
+  };
+  if (grid < 1 || grid > 10000) return fail("grid", grid, "must be in [1, 10000]");
+  if (draws < 1) return fail("draws", draws, "must be >= 1");
+  if (entropy_draws < 1) return fail("entropy_draws", entropy_draws, "must be >= 1");
+  if (!(loose_distance > 0)) return fail("loose_distance", loose_distance, "must be > 0");
+  return true;
+}
+
+SkillEvalReport EvaluateSkillLibrary(const Mixture& model, const Task& task, const SkillEvalOptions& options) {
+  std::string why;
+  if (!options.IsValid(&why)) throw std::invalid_argument("eval." + why);
+  MOEPS_REQUIRE(model.size() >= 1, "model.size()", model.size(), "the model has no components");
+  MOEPS_REQUIRE(model.context_dim() == task.context_dim(), "model.context_dim()", model.context_dim(),
+                "must equal the task's context dimension " + std::to_string(task.context_dim()));
+  MOEPS_REQUIRE(model.parameter_dim() == task.parameter_dim(), "model.parameter_dim()", model.parameter_dim(),
+                "must equal the task's parameter dimension " + std::to_string(task.parameter_dim()));
+  const int m = task.context_dim();
+  MOEPS_REQUIRE(m == 1 || m == 2, "task.context_dim()", m, "the grid protocol supports 1-D and 2-D contexts");
+  const int g = options.grid;
+  const Eigen::VectorXd& lo = task.context_lower();
+  const Eigen::VectorXd& hi = task.context_upper();
+  SkillEvalReport rep;
+  rep.xs.resize(g);
+  for (int i = 0; i < g; ++i) rep.xs(i) = g == 1 ? 0.5 * (lo(0) + hi(0)) : lo(0) + (hi(0) - lo(0)) * i / (g - 1);
+  const int gy = m == 2 ? g : 1;
+  rep.ys.resize(gy);
+  for (int j = 0; j < gy; ++j) rep.ys(j) = m == 1 || g == 1 ? (m == 2 ? 0.5 * (lo(1) + hi(1)) : 0.0)
+                                                             : lo(1) + (hi(1) - lo(1)) * j / (g - 1);
+  const int n_ctx = g * gy;
+  Eigen::MatrixXd grid(n_ctx, m);
+  for (int j = 0; j < gy; ++j)
+    for (int i = 0; i < g; ++i) {
+      grid(j * g + i, 0) = rep.xs(i);
+      if (m == 2) grid(j * g + i, 1) = rep.ys(j);
+    }
+  const int draws = options.draws;
+  Eigen::MatrixXd contexts(n_ctx * draws, m);
+  for (int k = 0; k < draws; ++k) contexts.middleRows(k * n_ctx, n_ctx) = grid;
+  Rng rng(options.seed);
+  std::vector<int> comp;
+  const Eigen::MatrixXd theta = model.Act(contexts, rng, /*use_mean=*/true, &comp);
+  TaskOutcome out;
+  task.Evaluate(contexts, theta, &out);
+  rep.success_grid.setZero(gy, g);
+  rep.components_grid.setZero(gy, g);
+  double succ = 0, succ025 = 0, coll = 0;
+  std::vector<std::set<int>> used(n_ctx);
+  Eigen::VectorXd ctx_success = Eigen::VectorXd::Zero(n_ctx);
+  for (int r = 0; r < n_ctx * draws; ++r) {
+    const int c = r % n_ctx;
+    const bool ok = !out.collision(r);
+    const bool s = ok && out.distance(r) <= task.success_distance();
+    succ += s;
+    succ025 += ok && out.distance(r) <= options.loose_distance;
+    coll += !ok;
+    ctx_success(c) += s;
+    used[c].insert(comp[r]);
+  }
+  const double total = static_cast<double>(n_ctx) * draws;
+  rep.mean_reward = out.reward.mean();
+  rep.mean_distance = out.distance.mean();
+  rep.success_rate = succ / total;
+  rep.success_rate_025 = succ025 / total;
+  rep.collision_rate = coll / total;
+  int covered = 0;
+  double cpc = 0;
+  for (int c = 0; c < n_ctx; ++c) {
+    const double rate = ctx_success(c) / draws;
+    covered += rate >= 0.5;
+    cpc += static_cast<double>(used[c].size());
+    rep.success_grid(c / g, c % g) = rate;
+    rep.components_grid(c / g, c % g) = static_cast<double>(used[c].size());
+  }
+  rep.covered_fraction = static_cast<double>(covered) / n_ctx;
+  rep.components_per_context = cpc / n_ctx;
+  Rng erng(options.seed ^ 0x5eedULL);
+  rep.mixture_entropy = model.ExpectedMixtureEntropy(grid, options.entropy_draws, erng);
+  rep.contexts = n_ctx;
+  rep.draws = draws;
+  rep.components = model.size();
+  return rep;
+}
+
+std::string SkillEvalReport::Json() const {
+  std::ostringstream os;
+  os.precision(10);
+  os << "{\"mean_reward\": " << mean_reward << ", \"success_rate\": " << success_rate
+     << ", \"success_rate_025\": " << success_rate_025 << ", \"covered_fraction\": " << covered_fraction
+     << ", \"components_per_context\": " << components_per_context << ", \"mixture_entropy\": " << mixture_entropy
+     << ", \"collision_rate\": " << collision_rate << ", \"mean_distance\": " << mean_distance
+     << ", \"contexts\": " << contexts << ", \"draws\": " << draws << ", \"components\": " << components << "}";
+  return os.str();
+}
+
+std::string SkillEvalReport::Table() const {
+  char buf[1024];
+  std::snprintf(buf, sizeof buf,
+                "mean_reward             %10.4f\n"
+                "success_rate (0.1)      %10.4f\n"
+                "success_rate_025        %10.4f\n"
+                "covered_fraction        %10.4f\n"
+                "components_per_context  %10.4f\n"
+                "mixture_entropy         %10.4f\n"
+                "collision_rate          %10.4f\n"
+                "mean_distance           %10.4f\n"
+                "components              %10d\n"
+                "contexts x draws        %6d x %d\n",
+                mean_reward, success_rate, success_rate_025, covered_fraction, components_per_context,
+                mixture_entropy, collision_rate, mean_distance, components, contexts, draws);
+  return buf;
+}
+
+}  // namespace moeps

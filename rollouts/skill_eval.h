@@ -1,0 +1,49 @@
+// The evaluation protocol of a skill library on a task (`moeps eval`; issue 3 Sec. 5):
+// on a grid x grid of contexts over the task's valid box, draw a component from the gating pi(o|c) `draws`
+// times and execute its mean K_o c + k_o. A draw succeeds if the task distance is <= the task's success
+// distance (0.1 for the planar reacher) and nothing collided; success_rate_025 uses 0.25 instead.
+// covered_fraction: the fraction of grid contexts whose success rate (within the task's distance) is >= 50 %.
+// components_per_context: distinct components drawn per context, averaged. mixture_entropy: the expected
+// entropy E_c H[pi(theta|c)] over the grid contexts (Monte Carlo, entropy_draws samples per context).
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include <Eigen/Core>
+
+#include "moeps/models/mixture.h"
+#include "moeps/rollouts/task.h"
+
+namespace moeps {
+
+struct SkillEvalOptions {
+  int grid = 30;
+  int draws = 100;
+  int entropy_draws = 10;
+  double loose_distance = 0.25;
+  std::uint64_t seed = 0;
+  bool IsValid(std::string* why) const;
+};
+
+struct SkillEvalReport {
+  double mean_reward = 0;
+  double success_rate = 0;      // within the task's success distance, no collision
+  double success_rate_025 = 0;  // within loose_distance, no collision
+  double covered_fraction = 0;
+  double components_per_context = 0;
+  double mixture_entropy = 0;
+  double collision_rate = 0;
+  double mean_distance = 0;
+  int contexts = 0, draws = 0, components = 0;
+  // Per grid context (rows = y index, cols = x index), for pictures.
+  Eigen::VectorXd xs, ys;
+  Eigen::MatrixXd success_grid, components_grid;
+
+  std::string Json() const;  // one JSON object with every scalar field
+  std::string Table() const;
+};
+
+SkillEvalReport EvaluateSkillLibrary(const Mixture& model, const Task& task, const SkillEvalOptions& options);
+
+}  // namespace moeps
