@@ -209,6 +209,7 @@ int CmdTrain(const std::vector<std::string>& raw) {
 
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
+  std::signal(SIGPIPE, SIG_IGN);  // a closed stdout must not kill a training run
   const bool tty = isatty(fileno(stderr)) && !a.Has("quiet");
   const long total = trainer->total_iterations();
   const long start_it = trainer->iteration();

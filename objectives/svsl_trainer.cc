@@ -415,8 +415,14 @@ void SvslTrainer::Finish() {
       removed_rejected_ += state_[o].rejected;
       model_.Remove(o);
       state_.erase(state_.begin() + o);
+      // Keep the frozen prior aligned with the remaining components (it is stored in checkpoints).
+      Eigen::VectorXd lp(frozen_prior_.size() - 1);
+      for (int i = 0, j = 0; i < frozen_prior_.size(); ++i)
+        if (i != o) lp(j++) = frozen_prior_.log_probabilities()(i);
+      frozen_prior_ = Categorical::FromLogits(lp);
     }
   }
+  prior_objective_.reset();
 }
 
 IterationMetrics SvslTrainer::Step() {
