@@ -1,0 +1,441 @@
+// Tests of the SVSL objectives and trainer (objectives/svsl.h, svsl_config.h, svsl_trainer.h) and of the skill
+// evaluation (rollouts/skill_eval.h): prior-phase importance weights aligned with their samples, the value
+// baseline, the augmented rewards, a small training run on the planar reacher, resume and thread determinism,
+// malformed configs and checkpoints, an evaluation with a known answer, and the SVSL validation checks.
+#define BOOST_TEST_MODULE svsl
+#include <boost/test/unit_test.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "moeps/models/categorical.h"
+#include "moeps/models/gaussian.h"
+#include "moeps/models/linear_gaussian.h"
+#include "moeps/models/mixture.h"
+#include "moeps/objectives/svsl.h"
+#include "moeps/objectives/svsl_config.h"
+#include "moeps/objectives/svsl_trainer.h"
+#include "moeps/rollouts/planar_reacher.h"
+#include "moeps/rollouts/skill_eval.h"
+#include "moeps/validation/svsl_checks.h"
+#include "test_util.h"
+
+namespace tt = boost::test_tools;
+using moeps::Categorical;
+using moeps::Gaussian;
+using moeps::LinearGaussian;
+using moeps::Mixture;
+using moeps::PlanarReacher;
+using moeps::PriorObjective;
+using moeps::PriorSamples;
+using moeps::SvslCoefficients;
+using moeps::SvslConfig;
+using moeps::SvslTrainer;
+using moeps_test::MessageHas;
+
+namespace {
+
+// K = 3 components in m = 2, d = 2 whose context distributions overlap.
+Mixture ThreeComponents() {
+  Mixture mix(2, 2);
+  for (int o = 0; o < 3; ++o) {
+    Eigen::Vector2d mu(0.8 * o, 0.3 * (o % 2));
+    Eigen::Matrix2d gc;
+    gc << 0.5 + 0.2 * o, 0.1, 0.1, 0.4;
+    Eigen::Matrix2d gain;
+    gain << 0.3 * o, -0.1, 0.2, 0.1 * o;
+    Eigen::Vector2d off(o - 1.0, 0.5 * o);
+    mix.Add(LinearGaussian(gain, off, Eigen::Matrix2d::Identity() * (0.3 + 0.1 * o)), Gaussian(mu, gc));
+  }
+  return mix;
+}
+
+// Samples ordered by component: 4 of component 0, 3 of 1, 5 of 2.
+PriorSamples OrderedSamples(const Mixture& mix) {
+  PriorSamples s;
+  const int counts[3] = {4, 3, 5};
+  int n = 0;
+  for (int c : counts) n += c;
+  s.contexts.resize(n, 2);
+  s.theta.resize(n, 2);
+  s.rewards.resize(n);
+  int row = 0;
+  for (int o = 0; o < 3; ++o)
+    for (int j = 0; j < counts[o]; ++j, ++row) {
+      s.component.push_back(o);
+      s.contexts.row(row) = mix.context(o).mean().transpose() + Eigen::RowVector2d(0.3 * j - 0.4, 0.2 * (j % 2));
+      s.theta.row(row) << 0.1 * row, -0.05 * row;
+      s.rewards(row) = -1.0 - 0.3 * row;
+    }
+  return s;
+}
+
+moeps::SampleEvaluator ReacherEvaluator(const PlanarReacher& task) {
+  return [&task](const Eigen::MatrixXd& c, const Eigen::MatrixXd& th, moeps::SampleEvaluation* ev) {
+    moeps::TaskOutcome o;
+    task.Evaluate(c, th, &o);
+    ev->reward = o.reward;
+    ev->success = ((o.distance.array() <= task.success_distance()) && (o.collision.array() == 0)).cast<int>();
+  };
+}
+
+SvslTrainer MakeTrainer(const SvslConfig& cfg, const PlanarReacher& task) {
+  return SvslTrainer(cfg, task.context_lower(), task.context_upper(), task.parameter_dim(), ReacherEvaluator(task));
+}
+
+// A short schedule with additions, fine-tuning and a prior phase: 2 x 20 + 10 = 50 iterations.
+SvslConfig ShortConfig() {
+  SvslConfig c = SvslConfig::Preset("planar-reacher");
+  c.components = 2;
+  c.iterations_per_component = 20;
+  c.finetune_every = 10;
+  c.prior_iterations = 10;
+  c.seed = 3;
+  c.checkpoint_every = 0;
+  return c;
+}
+
+double Seconds(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_SUITE(prior_objective)
+
+BOOST_AUTO_TEST_CASE(importance_weights_are_aligned_with_their_samples) {
+  const Mixture model = ThreeComponents();
+  const Categorical frozen = Categorical::Uniform(3);
+  // The current model differs from the frozen one in one component's prior logit only.
+  Mixture current = model;
+  Eigen::Vector3d logits(0.0, std::log(4.0), 0.0);
+  current.SetPrior(Categorical::FromLogits(logits));
+  const PriorSamples s = OrderedSamples(model);
+  const PriorObjective obj(model, frozen, s, 0.5, SvslCoefficients{0.1, 1.0, true});
+  const Eigen::VectorXd w = obj.ImportanceWeights(current);
+  BOOST_REQUIRE(w.size() == s.contexts.rows());
+
+  // By hand: w_j = pi(o_j|c_j) / pi_hat(o_j|c_j) with the gating from Bayes' rule.
+  const Eigen::Index n = s.contexts.rows();
+  Eigen::MatrixXd ratio(n, 3);  // pi(o|c_j) / pi_hat(o|c_j) for every o
+  const Eigen::VectorXd p_cur = current.prior().probabilities();
+  for (Eigen::Index j = 0; j < n; ++j) {
+    Eigen::Vector3d dens;
+    for (int o = 0; o < 3; ++o) dens(o) = std::exp(model.context(o).LogDensity(s.contexts.row(j))(0));
+    const Eigen::Vector3d hat = dens / dens.sum();  // uniform frozen prior
+    const Eigen::Vector3d cur = dens.cwiseProduct(p_cur) / dens.dot(p_cur);
+    ratio.row(j) = cur.cwiseQuotient(hat).transpose();
+  }
+  Eigen::VectorXd expected(n);
+  for (Eigen::Index j = 0; j < n; ++j) expected(j) = ratio(j, s.component[j]);
+  for (Eigen::Index j = 0; j < n; ++j) BOOST_TEST(w(j) == expected(j), tt::tolerance(1e-12));
+
+  // The test discriminates: misaligned weights would differ from the right ones by a wide margin.
+  Eigen::VectorXd column_j(n), reversed(n), first_component(n);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    column_j(j) = ratio(j, j % 3);                  // column j instead of o_j
+    reversed(j) = ratio(n - 1 - j, s.component[j]);  // another sample order
+    first_component(j) = ratio(j, 0);               // one component's column for all
+  }
+  BOOST_TEST((column_j - expected).cwiseAbs().maxCoeff() > 0.1);
+  BOOST_TEST((reversed - expected).cwiseAbs().maxCoeff() > 0.1);
+  BOOST_TEST((first_component - expected).cwiseAbs().maxCoeff() > 0.1);
+  BOOST_TEST((w - column_j).cwiseAbs().maxCoeff() > 0.1);
+  BOOST_TEST((w - reversed).cwiseAbs().maxCoeff() > 0.1);
+  // Component 1's samples gain weight, the others lose it.
+  for (Eigen::Index j = 0; j < n; ++j) BOOST_TEST((s.component[j] == 1 ? w(j) > 1.0 : w(j) < 1.0));
+  // With the frozen model itself every weight is 1.
+  Mixture same = model;
+  same.SetPrior(frozen);
+  BOOST_TEST((obj.ImportanceWeights(same).array() - 1.0).abs().maxCoeff() <= 1e-14);
+}
+
+BOOST_AUTO_TEST_CASE(value_is_a_hand_computed_nadaraya_watson_regression) {
+  Mixture model(2, 2);
+  model.Add(LinearGaussian(Eigen::Matrix2d::Zero(), Eigen::Vector2d::Zero(), Eigen::Matrix2d::Identity()),
+            Gaussian(Eigen::Vector2d(0.0, 0.0), Eigen::Matrix2d::Identity()));
+  model.Add(LinearGaussian(Eigen::Matrix2d::Zero(), Eigen::Vector2d::Ones(), Eigen::Matrix2d::Identity()),
+            Gaussian(Eigen::Vector2d(1.0, 0.5), Eigen::Matrix2d::Identity() * 0.5));
+  PriorSamples s;
+  s.component = {0, 1, 1};
+  s.contexts.resize(3, 2);
+  s.contexts << 0.0, 0.0, 0.5, 0.0, 1.0, 1.0;
+  s.theta = Eigen::MatrixXd::Zero(3, 2);
+  s.rewards = Eigen::Vector3d(-1.0, -2.0, -4.0);
+  const double bw = 0.5;
+  const Categorical frozen = Categorical::Uniform(2);
+  const PriorObjective obj(model, frozen, s, bw, SvslCoefficients{0.0, 1.0, true});
+  Mixture current = model;
+  current.SetPrior(Categorical::FromProbabilities(Eigen::Vector2d(0.3, 0.7)));
+  // Weights from the gating by hand.
+  Eigen::Vector3d w;
+  for (int j = 0; j < 3; ++j) {
+    const double d0 = std::exp(model.context(0).LogDensity(s.contexts.row(j))(0));
+    const double d1 = std::exp(model.context(1).LogDensity(s.contexts.row(j))(0));
+    const double own = s.component[j] == 0 ? d0 : d1;
+    w(j) = (own * (s.component[j] == 0 ? 0.3 : 0.7) / (0.3 * d0 + 0.7 * d1)) / (own * 0.5 / (0.5 * d0 + 0.5 * d1));
+  }
+  // Squared distances: |c0-c1|^2 = 0.25, |c0-c2|^2 = 2, |c1-c2|^2 = 1.25.
+  const double k01 = std::exp(-0.25 / bw), k02 = std::exp(-2.0 / bw), k12 = std::exp(-1.25 / bw);
+  const Eigen::Matrix3d k = (Eigen::Matrix3d() << 1, k01, k02, k01, 1, k12, k02, k12, 1).finished();
+  const Eigen::Vector3d r = s.rewards;
+  Eigen::Vector3d v;
+  for (int j = 0; j < 3; ++j) {
+    double num = 0, den = 0;
+    for (int i = 0; i < 3; ++i) {
+      num += k(j, i) * w(i) * r(i);
+      den += k(j, i) * w(i);
+    }
+    v(j) = num / den;
+  }
+  const Eigen::VectorXd got = obj.Values(current);
+  for (int j = 0; j < 3; ++j) BOOST_TEST(got(j) == v(j), tt::tolerance(1e-12));
+  BOOST_TEST_MESSAGE("V = " << got.transpose());
+
+  // The prior rewards (Eq. 14; alpha = 0 leaves R - V + beta log pi(o|c) per sample):
+  // r_o = mean over o's samples + alpha H[pi(theta|c,o)] + beta H[pi(c|o)].
+  const Eigen::MatrixXd lg = current.LogGating(s.contexts);
+  const double r0 = (r(0) - v(0) + lg(0, 0)) + model.context(0).Entropy();
+  const double r1 = 0.5 * ((r(1) - v(1) + lg(1, 1)) + (r(2) - v(2) + lg(2, 1))) + model.context(1).Entropy();
+  const Eigen::VectorXd rewards = obj.Rewards(current);
+  BOOST_TEST(rewards(0) == r0, tt::tolerance(1e-12));
+  BOOST_TEST(rewards(1) == r1, tt::tolerance(1e-12));
+}
+
+BOOST_AUTO_TEST_SUITE_END()
+
+BOOST_AUTO_TEST_SUITE(augmented_rewards)
+
+BOOST_AUTO_TEST_CASE(without_responsibilities_they_are_the_task_reward) {
+  const Mixture mix = ThreeComponents();
+  const PriorSamples s = OrderedSamples(mix);
+  const SvslCoefficients off{0.3, 1.5, false};
+  for (int o = 0; o < 3; ++o) {
+    const Eigen::VectorXd rc = moeps::ComponentRewards(mix, o, s.contexts, s.theta, s.rewards, off);
+    const Eigen::VectorXd rx = moeps::ContextRewards(mix, o, s.contexts, s.theta, s.rewards, off);
+    BOOST_TEST((rc - s.rewards).cwiseAbs().maxCoeff() == 0.0);
+    BOOST_TEST((rx.array() - s.rewards.array() - 0.3 * mix.expert(o).Entropy()).abs().maxCoeff() <= 1e-14);
+  }
+  // With them: + alpha log pi(o|c,theta) and + (beta - alpha) log pi(o|c).
+  const SvslCoefficients on{0.3, 1.5, true};
+  const Eigen::MatrixXd lr = mix.LogResponsibilities(s.contexts, s.theta), lg = mix.LogGating(s.contexts);
+  for (int o = 0; o < 3; ++o) {
+    const Eigen::VectorXd rc = moeps::ComponentRewards(mix, o, s.contexts, s.theta, s.rewards, on);
+    const Eigen::VectorXd rx = moeps::ContextRewards(mix, o, s.contexts, s.theta, s.rewards, on);
+    const Eigen::VectorXd ec = s.rewards + 0.3 * lr.col(o);
+    const Eigen::VectorXd ex = (ec + 1.2 * lg.col(o)).array() + 0.3 * mix.expert(o).Entropy();
+    BOOST_TEST((rc - ec).cwiseAbs().maxCoeff() <= 1e-13);
+    BOOST_TEST((rx - ex).cwiseAbs().maxCoeff() <= 1e-13);
+  }
+}
+
+BOOST_AUTO_TEST_SUITE_END()
+
+BOOST_AUTO_TEST_SUITE(trainer)
+
+BOOST_AUTO_TEST_CASE(small_training_on_the_planar_reacher_improves) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const PlanarReacher task;
+  SvslConfig cfg = SvslConfig::Preset("planar-reacher-small");  // 4 components x 150 + 50 prior iterations
+  cfg.seed = 1;
+  SvslTrainer trainer = MakeTrainer(cfg, task);
+  trainer.Step();
+  const Mixture untrained = trainer.model();
+  while (!trainer.done()) trainer.Step();
+  moeps::SkillEvalOptions eo;
+  eo.grid = 20;
+  eo.draws = 20;
+  eo.entropy_draws = 2;
+  const moeps::SkillEvalReport before = moeps::EvaluateSkillLibrary(untrained, task, eo);
+  const moeps::SkillEvalReport after = moeps::EvaluateSkillLibrary(trainer.model(), task, eo);
+  BOOST_TEST_MESSAGE("training " << Seconds(t0) << " s; untrained mean reward " << before.mean_reward
+                                 << ", trained " << after.mean_reward << " (success " << after.success_rate
+                                 << ", within 0.25 " << after.success_rate_025 << ", components "
+                                 << after.components << ")");
+  // Measured with this seed: untrained -39.5, trained -7.61 (see the report). Asserted with margin.
+  BOOST_TEST(after.mean_reward > before.mean_reward + 10.0);
+  BOOST_TEST(after.mean_reward > -12.0);
+  BOOST_TEST(trainer.model().size() >= 1);
+}
+
+BOOST_AUTO_TEST_CASE(resumed_training_is_bit_identical) {
+  const PlanarReacher task;
+  const SvslConfig cfg = ShortConfig();
+  SvslTrainer full = MakeTrainer(cfg, task);
+  while (!full.done()) full.Step();
+  const std::string reference = full.SerializeCheckpoint();
+  // Split inside the first component, at the addition, in fine-tuning territory, and in the prior phase.
+  for (long k : {7L, 20L, 30L, 40L, 45L}) {
+    SvslTrainer a = MakeTrainer(cfg, task);
+    for (long i = 0; i < k; ++i) a.Step();
+    const std::string path = "test_svsl_resume_" + std::to_string(k) + ".ckpt";
+    a.SaveCheckpoint(path);
+    SvslTrainer b = SvslTrainer::LoadCheckpoint(path, task.context_lower(), task.context_upper(),
+                                                task.parameter_dim(), ReacherEvaluator(task));
+    BOOST_TEST(b.iteration() == k);
+    BOOST_TEST(b.SerializeCheckpoint() == a.SerializeCheckpoint());
+    while (!b.done()) b.Step();
+    BOOST_TEST_CONTEXT("resumed after " << k) {
+      BOOST_TEST((b.model() == full.model()));
+      BOOST_TEST((b.SerializeCheckpoint() == reference));
+      BOOST_TEST(b.env_samples() == full.env_samples());
+    }
+    std::remove(path.c_str());
+  }
+}
+
+BOOST_AUTO_TEST_CASE(threads_do_not_change_the_result) {
+  const PlanarReacher task;
+  SvslConfig cfg = ShortConfig();
+  cfg.components = 3;
+  cfg.iterations_per_component = 10;
+  cfg.finetune_every = 5;  // every other iteration steps all components in parallel
+  cfg.prior_iterations = 5;
+  SvslTrainer one = MakeTrainer(cfg, task);
+  cfg.threads = 2;
+  SvslTrainer two = MakeTrainer(cfg, task);
+  while (!one.done()) one.Step();
+  while (!two.done()) two.Step();
+  BOOST_TEST((one.model() == two.model()));
+  std::string t2 = two.SerializeCheckpoint();
+  const auto pos = t2.find("threads = 2");
+  BOOST_REQUIRE(pos != std::string::npos);
+  t2.replace(pos, 11, "threads = 1");
+  BOOST_TEST((t2 == one.SerializeCheckpoint()));
+}
+
+BOOST_AUTO_TEST_CASE(malformed_config_is_rejected_clearly) {
+  SvslConfig c;
+  BOOST_CHECK_EXCEPTION(c.ApplyText("alpha = 0.1\nbogus_key = 3\n", "run.cfg"), std::invalid_argument,
+                        (MessageHas{"run.cfg", "line 2", "bogus_key", "unknown"}));
+  BOOST_CHECK_EXCEPTION(c.ApplyText("alpha = abc\n", "run.cfg"), std::invalid_argument,
+                        (MessageHas{"run.cfg", "line 1", "alpha", "'abc'", "finite number"}));
+  BOOST_CHECK_EXCEPTION(c.ApplyText("# comment\n\ncomponents = 2.5\n", "run.cfg"), std::invalid_argument,
+                        (MessageHas{"line 3", "components", "'2.5'", "integer"}));
+  BOOST_CHECK_EXCEPTION(c.ApplyText("use_responsibilities = maybe\n", "run.cfg"), std::invalid_argument,
+                        (MessageHas{"use_responsibilities", "'maybe'", "true or false"}));
+  BOOST_CHECK_EXCEPTION(c.ApplyText("alpha 0.1\n", "run.cfg"), std::invalid_argument,
+                        (MessageHas{"line 1", "key = value"}));
+  BOOST_CHECK_EXCEPTION(c.Set("preset", "nope"), std::invalid_argument, (MessageHas{"preset", "nope", "planar-reacher"}));
+  SvslConfig bad;
+  bad.Set("components", "0");
+  BOOST_CHECK_EXCEPTION(bad.Validate(), std::invalid_argument, (MessageHas{"components", "0", ">= 1"}));
+  SvslConfig bad_solver;
+  bad_solver.Set("solver", "magic");
+  const PlanarReacher task;
+  BOOST_CHECK_EXCEPTION(MakeTrainer(bad_solver, task), std::invalid_argument, (MessageHas{"solver", "magic"}));
+  // A serialized config reproduces itself.
+  SvslConfig d = SvslConfig::Preset("planar-reacher-small");
+  d.alpha = 1.0 / 3.0;
+  SvslConfig e;
+  e.ApplyText(d.Serialize(), "d");
+  BOOST_TEST(e.Serialize() == d.Serialize());
+}
+
+BOOST_AUTO_TEST_CASE(malformed_checkpoint_is_rejected_clearly) {
+  const PlanarReacher task;
+  SvslConfig cfg = ShortConfig();
+  cfg.iterations_per_component = 5;
+  cfg.finetune_every = 5;
+  cfg.prior_iterations = 2;
+  SvslTrainer t = MakeTrainer(cfg, task);
+  for (int i = 0; i < 8; ++i) t.Step();
+  const std::string text = t.SerializeCheckpoint();
+  std::vector<std::size_t> line_starts = {0};
+  for (std::size_t i = 0; i + 1 < text.size(); ++i)
+    if (text[i] == '\n') line_starts.push_back(i + 1);
+  const std::string path = "test_svsl_bad.ckpt";
+  auto load = [&](const std::string& content) {
+    std::ofstream(path, std::ios::binary) << content;
+    return SvslTrainer::LoadCheckpoint(path, task.context_lower(), task.context_upper(), task.parameter_dim(),
+                                       ReacherEvaluator(task));
+  };
+  // The intact text loads.
+  BOOST_TEST(load(text).SerializeCheckpoint() == text);
+  // Truncated at line boundaries: inside the config, after it, inside the model, inside the states, before 'end'.
+  const std::size_t nl = line_starts.size();
+  for (std::size_t cut : {std::size_t{5}, std::size_t{40}, std::size_t{55}, nl / 2, nl - 3, nl - 1}) {
+    BOOST_TEST_CONTEXT("truncated to " << cut << " of " << nl << " lines") {
+      BOOST_CHECK_EXCEPTION(load(text.substr(0, line_starts[cut])), std::invalid_argument,
+                            (MessageHas{path, "truncated"}));
+    }
+  }
+  // Cut in the middle of a line: a count error naming the line.
+  BOOST_CHECK_EXCEPTION(load(text.substr(0, line_starts[nl - 3] + 20)), std::invalid_argument,
+                        (MessageHas{path, "line"}));
+  BOOST_CHECK_EXCEPTION(load("not a checkpoint\n"), std::invalid_argument, (MessageHas{path, "line 1"}));
+  BOOST_CHECK_EXCEPTION(load(""), std::invalid_argument, (MessageHas{path}));
+  std::remove(path.c_str());
+  BOOST_CHECK_EXCEPTION(SvslTrainer::LoadCheckpoint("/nonexistent/x.ckpt", task.context_lower(),
+                                                    task.context_upper(), task.parameter_dim(),
+                                                    ReacherEvaluator(task)),
+                        std::invalid_argument, (MessageHas{"/nonexistent/x.ckpt"}));
+}
+
+BOOST_AUTO_TEST_SUITE_END()
+
+BOOST_AUTO_TEST_SUITE(skill_eval)
+
+BOOST_AUTO_TEST_CASE(fixed_posture_has_a_hand_computed_success_rate) {
+  const PlanarReacher task;
+  Eigen::VectorXd theta0(10);
+  theta0 << -0.37, -0.37, -0.19, 0.43, 0.65, 0.35, 0.46, 0.04, 0.4, -0.04;
+  Mixture mix(2, 10);
+  mix.Add(LinearGaussian(Eigen::MatrixXd::Zero(10, 2), theta0, Eigen::MatrixXd::Identity(10, 10) * 0.01),
+          Gaussian(Eigen::Vector2d(5.75, 0.0), Eigen::Matrix2d::Identity()));
+  moeps::SkillEvalOptions eo;
+  eo.grid = 30;
+  eo.draws = 3;
+  eo.entropy_draws = 1;
+  const moeps::SkillEvalReport rep = moeps::EvaluateSkillLibrary(mix, task, eo);
+  // By hand: the tip f(theta0) and the collision of the posture.
+  const Eigen::Matrix2Xd joints = task.JointPositions(theta0);
+  const Eigen::Vector2d tip = joints.col(10);
+  bool collides = false;
+  for (int i = 0; i < 10; ++i)
+    for (const auto& box : PlanarReacher::Obstacles())
+      collides = collides || PlanarReacher::SegmentIntersectsBox(joints.col(i), joints.col(i + 1), box);
+  BOOST_REQUIRE(!collides);
+  int within = 0;
+  double dist = 0;
+  for (int j = 0; j < 30; ++j)
+    for (int i = 0; i < 30; ++i) {
+      const Eigen::Vector2d c(4.5 + 2.5 * i / 29.0, -6.0 + 12.0 * j / 29.0);
+      within += (tip - c).norm() <= 0.1;
+      dist += (tip - c).norm();
+    }
+  BOOST_TEST_MESSAGE("tip " << tip.transpose() << ": " << within << " of 900 grid contexts within 0.1");
+  BOOST_REQUIRE(within >= 1);
+  BOOST_TEST(rep.success_rate == within / 900.0, tt::tolerance(1e-12));
+  BOOST_TEST(rep.covered_fraction == within / 900.0, tt::tolerance(1e-12));
+  BOOST_TEST(rep.mean_distance == dist / 900.0, tt::tolerance(1e-12));
+  BOOST_TEST(rep.collision_rate == 0.0);
+  BOOST_TEST(rep.components_per_context == 1.0);
+  BOOST_TEST(rep.contexts == 900);
+}
+
+BOOST_AUTO_TEST_SUITE_END()
+
+BOOST_AUTO_TEST_SUITE(validation_checks)
+
+BOOST_AUTO_TEST_CASE(svsl_checks_pass_on_the_random_mixture) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto checks = moeps::validation::RunSvslChecks(nullptr, 0);
+  BOOST_TEST(checks.size() >= 8u);
+  for (const auto& c : checks) {
+    BOOST_TEST_MESSAGE(c.name << " = " << c.value << " (tolerance " << c.tolerance << "): " << c.detail);
+    BOOST_TEST_CONTEXT(c.name << ": " << c.detail) { BOOST_TEST(c.passed); }
+  }
+  BOOST_TEST_MESSAGE("RunSvslChecks: " << Seconds(t0) << " s");
+}
+
+BOOST_AUTO_TEST_SUITE_END()
