@@ -44,6 +44,7 @@ const char* kUsage =
     "            the model FILE or a random mixture\n"
     "  bench duals [--json FILE] [--repeats N]   dual solvers: backend x problem\n"
     "  bench step  [--json FILE] [--repeats N]   cost of whole steps vs their linear-algebra floor\n"
+    "  bench reacher-optimum [--grid G] [--starts S] [--model FILE] [--json FILE]   the reacher's reward optimum\n"
     "  backends                           the dual-solver backends of this build\n";
 
 std::vector<std::string> Rest(int argc, char** argv, int from) {
@@ -234,7 +235,8 @@ int Main(int argc, char** argv) {
     const std::string what = argc > 2 ? argv[2] : "";
     if (what == "duals") return bench::RunDuals(Rest(argc, argv, 3));
     if (what == "step") return bench::RunStep(Rest(argc, argv, 3));
-    ThrowInvalid("bench", "'" + what + "'", "must be duals or step");
+    if (what == "reacher-optimum") return bench::RunReacherOptimum(Rest(argc, argv, 3));
+    ThrowInvalid("bench", "'" + what + "'", "must be duals, step or reacher-optimum");
   }
 #endif
   ThrowInvalid("command", "'" + cmd + "'", "unknown (see moeps help)");

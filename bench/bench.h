@@ -13,5 +13,8 @@ int RunDuals(const std::vector<std::string>& args);
 // moeps bench step [--json FILE] [--repeats N]: cost breakdown (fit / dual / update) of whole steps at the
 // paper sizes, with the bare linear-algebra floor of the fit measured in the same run.
 int RunStep(const std::vector<std::string>& args);
+// moeps bench reacher-optimum [--grid G] [--starts S] [--budget EVALS] [--model FILE] [--json FILE]: the planar
+// reacher's per-context reward optimum (how close to the target a reward-maximising policy gets).
+int RunReacherOptimum(const std::vector<std::string>& args);
 
 }  // namespace moeps::bench

@@ -127,6 +127,10 @@ std::string Trim(const std::string& s) {
 SvslConfig SvslConfig::Preset(const std::string& name) {
   SvslConfig c;  // the defaults are the planar reacher's (paper Table 1, math.md Sec. 5)
   if (name == "planar-reacher") return c;
+  if (name == "planar-reacher-reference") {  // same preset; the task variant differs only in its reward
+    c.preset = name;
+    return c;
+  }
   if (name == "planar-reacher-small") {
     // A short run for tests and the smoke check: 4 components of 150 iterations.
     c.preset = name;
@@ -140,7 +144,7 @@ SvslConfig SvslConfig::Preset(const std::string& name) {
   throw std::invalid_argument("preset = '" + name + "': unknown (known presets: " + known + ")");
 }
 
-std::vector<std::string> SvslConfig::PresetNames() { return {"planar-reacher", "planar-reacher-small"}; }
+std::vector<std::string> SvslConfig::PresetNames() { return {"planar-reacher", "planar-reacher-reference", "planar-reacher-small"}; }
 
 void SvslConfig::Set(const std::string& key, const std::string& value) {
   if (key == "preset") {

@@ -46,7 +46,9 @@ class PlanarReacher : public Task {
   // Throws std::invalid_argument for invalid options.
   explicit PlanarReacher(PlanarReacherOptions options = {});
 
-  std::string name() const override { return "planar-reacher"; }
+  std::string name() const override {
+    return options_.penalize_first_joint ? "planar-reacher" : "planar-reacher-reference";
+  }
   int context_dim() const override { return 2; }
   int parameter_dim() const override { return kLinks; }
   const Eigen::VectorXd& context_lower() const override { return lower_; }
