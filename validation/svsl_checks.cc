@@ -127,6 +127,12 @@ double StdErr(const Eigen::VectorXd& v) {
   return std::sqrt((v.array() - mean).square().sum() / (n - 1) / n);
 }
 
+// |x| / se in standard errors; 0 when both are 0 (e.g. a one-component model, where every term vanishes).
+double InSe(double x, double se) {
+  if (x == 0) return 0.0;
+  return se > 0 ? std::abs(x) / se : kInf;
+}
+
 // sum_o exp(lp_o) * x_o with the convention 0 * anything = 0.
 double Expect(const Eigen::Ref<const Eigen::RowVectorXd>& lp, const Eigen::Ref<const Eigen::RowVectorXd>& x) {
   double s = 0;
@@ -197,7 +203,7 @@ void Eq3Eq4(const Mixture& mix, const Batch& b, const Logs& l, double alpha, dou
   const double j4 = first.mean() + analytic;
   // Shared samples: J3_hat - J4_hat = mean(rest) - analytic exactly, so its standard error is rest's.
   const double se = StdErr(rest);
-  const double z = std::abs(j3 - j4) / se;
+  const double z = InSe(j3 - j4, se);
   out->push_back(Make("svsl.eq3_eq4.expectation", z, 3.0,
                       "|J_Eq3 - J_Eq4(analytic entropies)| in paired MC standard errors; n = " + std::to_string(n) +
                           ", J_Eq3 = " + Num(j3) + " (se " + Num(StdErr(eq3)) + "), J_Eq4 = " + Num(j4) +
@@ -288,7 +294,7 @@ void Eq11(const Mixture& mix, const Batch& b, const Logs& lg, double alpha, doub
                             "; " + coeffs));
     const Eigen::VectorXd diff = g.library_gap - g.kl;
     const double se = StdErr(diff);
-    const double z = std::abs(diff.mean()) / se;
+    const double z = InSe(diff.mean(), se);
     out->push_back(Make("svsl.eq11.library_rewards", z, 3.0,
                         "gap from ContextRewards(pi) - ContextRewards(pi~) at the sampled o vs the KL terms, in "
                         "paired MC standard errors: mean " + Num(g.library_gap.mean()) + " vs " + Num(mean_kl) +
