@@ -136,6 +136,15 @@ int CmdOptimize(const std::vector<std::string>& args) {
   return run.result.reached_target ? 0 : 1;
 }
 
+// JSON has no inf/nan: a non-finite number (a failed check's value) is written as null.
+std::string JsonNum(double v) {
+  if (!std::isfinite(v)) return "null";
+  std::ostringstream os;
+  os.precision(6);
+  os << v;
+  return os.str();
+}
+
 std::string ChecksJson(const std::vector<validation::CheckResult>& checks, bool* all_passed) {
   std::ostringstream js;
   js.precision(6);
@@ -144,8 +153,8 @@ std::string ChecksJson(const std::vector<validation::CheckResult>& checks, bool*
   js << "{\"passed\": " << (*all_passed ? "true" : "false") << ", \"checks\": [";
   for (size_t i = 0; i < checks.size(); ++i) {
     const auto& c = checks[i];
-    js << (i ? ", " : "") << "{\"name\": " << JsonString(c.name) << ", \"value\": " << c.value
-       << ", \"tolerance\": " << c.tolerance << ", \"passed\": " << (c.passed ? "true" : "false")
+    js << (i ? ", " : "") << "{\"name\": " << JsonString(c.name) << ", \"value\": " << JsonNum(c.value)
+       << ", \"tolerance\": " << JsonNum(c.tolerance) << ", \"passed\": " << (c.passed ? "true" : "false")
        << ", \"detail\": " << JsonString(c.detail) << "}";
   }
   js << "]}\n";

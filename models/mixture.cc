@@ -292,6 +292,8 @@ Mixture Mixture::Parse(const std::string& text, const std::string& source) {
   const int k = static_cast<int>(r.ExpectInteger("components", 0, 1000000));
   Mixture mix(m, d);
   const Eigen::VectorXd log_prior = r.ExpectMatrix("log_prior", 1, k, /*finite=*/false).transpose();
+  Categorical prior;
+  if (k > 0) prior = r.Checked("log_prior", [&] { return Categorical::FromLogProbabilities(log_prior); });
   for (int o = 0; o < k; ++o) {
     const long idx = r.ExpectInteger("component", 0, k - 1);
     if (idx != o) r.Fail("expected 'component " + std::to_string(o) + "', found component " + std::to_string(idx));
@@ -308,7 +310,7 @@ Mixture Mixture::Parse(const std::string& text, const std::string& source) {
   }
   if (r.Expect("end", 0).size() != 0) r.Fail("expected 'end'");
   mix.RebuildCache();
-  if (k > 0) mix.prior_ = r.Checked("log_prior", [&] { return Categorical::FromLogProbabilities(log_prior); });
+  mix.prior_ = prior;
   return mix;
 }
 
