@@ -432,28 +432,21 @@ void Surrogates(std::vector<CheckResult>* out) {
 #endif
 }
 
-// Runs one group; an exception becomes a failed check instead of ending the whole run.
-template <typename F>
-void Guarded(const std::string& group, std::vector<CheckResult>* out, F&& f) {
-  const auto t0 = Clock::now();
-  const size_t before = out->size();
-  try {
-    f();
-    if (out->size() > before) {
-      const double s = std::chrono::duration<double>(Clock::now() - t0).count();
-      out->back().detail += " [group " + group + ": " + Num(s) + " s]";
-    }
-  } catch (const std::exception& e) {
-    CheckResult r;
-    r.name = group;
-    r.value = kInf;
-    r.passed = false;
-    r.detail = std::string("threw: ") + e.what();
-    out->push_back(r);
-  }
-}
 
 }  // namespace
+
+void AppendGroupTime(const std::string& group, double seconds, CheckResult* last) {
+  last->detail += " [group " + group + ": " + Num(seconds) + " s]";
+}
+
+CheckResult GroupFailure(const std::string& group, const std::string& what) {
+  CheckResult r;
+  r.name = group;
+  r.value = kInf;
+  r.passed = false;
+  r.detail = "threw: " + what;
+  return r;
+}
 
 std::vector<CheckResult> RunCoreChecks() {
   std::vector<CheckResult> out;

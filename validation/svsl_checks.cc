@@ -399,21 +399,6 @@ void Monotone(std::uint64_t seed, std::vector<CheckResult>* out) {
                           " unpaired se; J: " + traj));
 }
 
-template <typename F>
-void Guarded(const std::string& group, std::vector<CheckResult>* out, F&& f) {
-  const auto t0 = Clock::now();
-  const std::size_t before = out->size();
-  try {
-    f();
-    if (out->size() > before) {
-      const double s = std::chrono::duration<double>(Clock::now() - t0).count();
-      out->back().detail += " [group " + group + ": " + Num(s) + " s]";
-    }
-  } catch (const std::exception& e) {
-    out->push_back(Make(group, kInf, 0.0, std::string("threw: ") + e.what()));
-    out->back().passed = false;
-  }
-}
 
 }  // namespace
 
