@@ -32,7 +32,25 @@ void TaskOutcome::Resize(Eigen::Index n) {
   distance.resize(n);
   collision.resize(n);
   context_valid.resize(n);
+  simulated.setOnes(n);
+  unstable.setZero(n);
 }
+
+namespace {
+class ForwardingWorker final : public TaskWorker {
+ public:
+  explicit ForwardingWorker(const Task& task) : task_(task) {}
+  void Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& contexts, const Eigen::Ref<const Eigen::MatrixXd>& theta,
+                TaskOutcome* out) override {
+    task_.Evaluate(contexts, theta, out);
+  }
+
+ private:
+  const Task& task_;
+};
+}  // namespace
+
+std::unique_ptr<TaskWorker> Task::MakeWorker() const { return std::make_unique<ForwardingWorker>(*this); }
 
 bool Task::InContextBox(const Eigen::Ref<const Eigen::VectorXd>& c) const {
   MOEPS_REQUIRE(c.size() == context_dim(), "context.size()", c.size(),

@@ -20,7 +20,23 @@ struct TaskOutcome {
   Eigen::VectorXd distance;           // task distance to the goal (end effector to target for reachers)
   Eigen::VectorXi collision;          // 1 if the episode collided (e.g. a link hit an obstacle), else 0
   Eigen::VectorXi context_valid;      // 1 if c lies inside the task's context box, else 0
+  // Simulated tasks (issue 4): 1 if the row was simulated and counts as an environment sample (a trajectory
+  // rejected before simulation gets the task's punishment and 0 here); 1 everywhere for analytic tasks.
+  Eigen::VectorXi simulated;
+  // 1 if the simulation became unstable (NaN/Inf, divergence, a MuJoCo warning) and the episode was ended with
+  // the task's punishment.
+  Eigen::VectorXi unstable;
   void Resize(Eigen::Index n);
+};
+
+// Per-thread evaluation state of a task (e.g. one MuJoCo mjData per worker). A worker is used by one thread at a
+// time; different workers of one task may run concurrently. Results must not depend on which worker evaluates a
+// row.
+class TaskWorker {
+ public:
+  virtual ~TaskWorker() = default;
+  virtual void Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& contexts, const Eigen::Ref<const Eigen::MatrixXd>& theta,
+                        TaskOutcome* out) = 0;
 };
 
 class Task {
@@ -39,6 +55,9 @@ class Task {
                         const Eigen::Ref<const Eigen::MatrixXd>& theta, TaskOutcome* out) const = 0;
 
   bool InContextBox(const Eigen::Ref<const Eigen::VectorXd>& c) const;
+
+  // A worker for one thread. The default forwards to Evaluate() (analytic tasks are stateless).
+  virtual std::unique_ptr<TaskWorker> MakeWorker() const;
 };
 
 // The tasks moeps knows by name ("planar-reacher", ...). Throws std::invalid_argument naming the unknown name
