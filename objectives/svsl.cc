@@ -23,17 +23,51 @@ Eigen::VectorXd ComponentRewards(const Mixture& aux, int o, const Eigen::Ref<con
                                  const Eigen::Ref<const Eigen::VectorXd>& task_rewards, const SvslCoefficients& k) {
   RequireSamples(aux, o, contexts, theta, task_rewards);
   if (!k.use_responsibilities || k.alpha == 0.0) return task_rewards;
-  return task_rewards + k.alpha * aux.LogResponsibilities(contexts, theta).col(o);
+  return ComponentRewardsGivenDensities(aux, o, aux.LogExpertDensities(contexts, theta), contexts, task_rewards, k);
 }
 
 Eigen::VectorXd ContextRewards(const Mixture& aux, int o, const Eigen::Ref<const Eigen::MatrixXd>& contexts,
                                const Eigen::Ref<const Eigen::MatrixXd>& theta,
                                const Eigen::Ref<const Eigen::VectorXd>& task_rewards, const SvslCoefficients& k) {
   RequireSamples(aux, o, contexts, theta, task_rewards);
+  if (!k.use_responsibilities) return (task_rewards.array() + k.alpha * aux.expert(o).Entropy()).matrix();
+  return ContextRewardsGivenDensities(aux, o, aux.LogExpertDensities(contexts, theta), contexts, task_rewards, k);
+}
+
+namespace {
+void RequireDensities(const Mixture& aux, int o, const Eigen::Ref<const Eigen::MatrixXd>& e,
+                      const Eigen::Ref<const Eigen::MatrixXd>& contexts, const Eigen::Ref<const Eigen::VectorXd>& r) {
+  MOEPS_REQUIRE(o >= 0 && o < aux.size(), "component", o, "must be in [0, " + std::to_string(aux.size()) + ")");
+  RequireRows("contexts", contexts, -1, aux.context_dim());
+  RequireRows("log_expert_densities", e, contexts.rows(), aux.size());
+  RequireRows("task_rewards", r, contexts.rows(), 1);
+  RequireFinite("task_rewards", r);
+}
+}  // namespace
+
+Eigen::VectorXd ComponentRewardsGivenDensities(const Mixture& aux, int o,
+                                               const Eigen::Ref<const Eigen::MatrixXd>& log_expert_densities,
+                                               const Eigen::Ref<const Eigen::MatrixXd>& contexts,
+                                               const Eigen::Ref<const Eigen::VectorXd>& task_rewards,
+                                               const SvslCoefficients& k) {
+  RequireDensities(aux, o, log_expert_densities, contexts, task_rewards);
+  if (!k.use_responsibilities || k.alpha == 0.0) return task_rewards;
+  // log pi~(o|c,theta) = log pi(theta|c,o) + log pi(o|c) - LSE_o'[...], as Mixture::LogResponsibilities.
+  const Eigen::MatrixXd joint = log_expert_densities + aux.LogGating(contexts);
+  const Eigen::VectorXd lse = LogSumExpRows(joint);
+  return task_rewards + k.alpha * (joint.col(o) - lse);
+}
+
+Eigen::VectorXd ContextRewardsGivenDensities(const Mixture& aux, int o,
+                                             const Eigen::Ref<const Eigen::MatrixXd>& log_expert_densities,
+                                             const Eigen::Ref<const Eigen::MatrixXd>& contexts,
+                                             const Eigen::Ref<const Eigen::VectorXd>& task_rewards,
+                                             const SvslCoefficients& k) {
+  RequireDensities(aux, o, log_expert_densities, contexts, task_rewards);
   Eigen::VectorXd r = task_rewards.array() + k.alpha * aux.expert(o).Entropy();
   if (k.use_responsibilities) {
     const Eigen::MatrixXd gating = aux.LogGating(contexts);
-    Eigen::MatrixXd joint = aux.LogExpertDensities(contexts, theta) + gating;
+    const Eigen::MatrixXd joint = log_expert_densities + gating;
     const Eigen::VectorXd lse = LogSumExpRows(joint);
     r += k.alpha * (joint.col(o) - lse) + (k.beta - k.alpha) * gating.col(o);
   }
@@ -55,36 +89,80 @@ Eigen::VectorXd OwnColumn(const Eigen::Ref<const Eigen::MatrixXd>& m, const std:
 
 PriorObjective::PriorObjective(const Mixture& model, const Categorical& frozen_prior, PriorSamples samples,
                                double bandwidth, SvslCoefficients coefficients)
-    : samples_(std::move(samples)), k_(coefficients) {
+    : PriorObjective(model, frozen_prior, samples, samples, bandwidth, coefficients) {}
+
+PriorObjective::PriorObjective(const Mixture& model, const Categorical& frozen_prior, PriorSamples samples,
+                               PriorSamples value_samples, double bandwidth, SvslCoefficients coefficients)
+    : samples_(std::move(samples)), value_samples_(std::move(value_samples)), k_(coefficients), model_(model) {
   MOEPS_REQUIRE(bandwidth > 0 && std::isfinite(bandwidth), "value_bandwidth", bandwidth, "must be finite and > 0");
-  const Eigen::Index n = samples_.contexts.rows();
-  MOEPS_REQUIRE(n >= 1, "prior_samples", n, "must be >= 1");
-  RequireRows("prior_samples.contexts", samples_.contexts, -1, model.context_dim());
-  RequireRows("prior_samples.theta", samples_.theta, n, model.parameter_dim());
-  RequireRows("prior_samples.rewards", samples_.rewards, n, 1);
-  RequireFinite("prior_samples.rewards", samples_.rewards);
-  log_gating_hat_ = OwnColumn(model.LogGating(samples_.contexts, frozen_prior), samples_.component);
-  kernel_.resize(n, n);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    kernel_(i, i) = 1.0;
-    for (Eigen::Index j = 0; j < i; ++j) {
-      const double d2 = (samples_.contexts.row(i) - samples_.contexts.row(j)).squaredNorm();
-      kernel_(i, j) = kernel_(j, i) = std::exp(-d2 / bandwidth);
-    }
+  for (const PriorSamples* ps : {&samples_, &value_samples_}) {
+    const Eigen::Index n = ps->contexts.rows();
+    MOEPS_REQUIRE(n >= 1, "prior_samples", n, "must be >= 1");
+    RequireRows("prior_samples.contexts", ps->contexts, -1, model.context_dim());
+    RequireRows("prior_samples.theta", ps->theta, n, model.parameter_dim());
+    RequireRows("prior_samples.rewards", ps->rewards, n, 1);
+    RequireFinite("prior_samples.rewards", ps->rewards);
   }
+  log_context_ = model.LogContextDensities(samples_.contexts);
+  log_expert_ = model.LogExpertDensities(samples_.contexts, samples_.theta);
+  value_log_context_ = model.LogContextDensities(value_samples_.contexts);
+  {
+    // log pi_hat(o|c) with the frozen prior (the model's own prior may differ).
+    Eigen::MatrixXd joint = value_log_context_;
+    MOEPS_REQUIRE(frozen_prior.size() == model.size(), "frozen_prior.size()", frozen_prior.size(),
+                  "must equal the number of components " + std::to_string(model.size()));
+    joint.rowwise() += frozen_prior.log_probabilities().transpose();
+    const Eigen::VectorXd lse = LogSumExpRows(joint);
+    joint.colwise() -= lse;
+    log_gating_hat_ = OwnColumn(joint, value_samples_.component);
+  }
+  const Eigen::Index n = samples_.contexts.rows(), mv = value_samples_.contexts.rows();
+  kernel_.resize(n, mv);
+  for (Eigen::Index j = 0; j < mv; ++j)
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double d2 = (samples_.contexts.row(i) - value_samples_.contexts.row(j)).squaredNorm();
+      kernel_(i, j) = std::exp(-d2 / bandwidth);
+    }
+}
+
+bool PriorObjective::SameComponents(const Mixture& current) const {
+  if (current.size() != model_.size() || current.context_dim() != model_.context_dim() ||
+      current.parameter_dim() != model_.parameter_dim())
+    return false;
+  for (int o = 0; o < current.size(); ++o) {
+    const LinearGaussian &a = current.expert(o), &b = model_.expert(o);
+    const Gaussian &ca = current.context(o), &cb = model_.context(o);
+    if (a.gain() != b.gain() || a.offset() != b.offset() || a.cholesky() != b.cholesky() || ca.mean() != cb.mean() ||
+        ca.cholesky() != cb.cholesky())
+      return false;
+  }
+  return true;
+}
+
+Eigen::MatrixXd PriorObjective::LogGatingOf(const Mixture& current, const Eigen::MatrixXd& cached_log_context,
+                                            const Eigen::MatrixXd& contexts) const {
+  if (!SameComponents(current)) return current.LogGating(contexts);
+  Eigen::MatrixXd joint = cached_log_context;
+  joint.rowwise() += current.prior().log_probabilities().transpose();
+  const Eigen::VectorXd lse = LogSumExpRows(joint);
+  joint.colwise() -= lse;
+  return joint;
 }
 
 Eigen::VectorXd PriorObjective::ImportanceWeights(const Mixture& current) const {
-  const Eigen::VectorXd log_gating = OwnColumn(current.LogGating(samples_.contexts), samples_.component);
+  const Eigen::VectorXd log_gating =
+      OwnColumn(LogGatingOf(current, value_log_context_, value_samples_.contexts), value_samples_.component);
   return (log_gating - log_gating_hat_).array().exp().matrix();
 }
 
 Eigen::VectorXd PriorObjective::Values(const Mixture& current) const {
   const Eigen::VectorXd w = ImportanceWeights(current);
-  const Eigen::VectorXd num = kernel_ * (w.array() * samples_.rewards.array()).matrix();
-  const Eigen::VectorXd den = kernel_ * w;
-  Eigen::VectorXd v(num.size());
-  for (Eigen::Index j = 0; j < v.size(); ++j) v(j) = den(j) > 0 ? num(j) / den(j) : samples_.rewards(j);
+  Eigen::MatrixXd wr(w.size(), 2);  // one pass over the kernel for the numerator and the denominator
+  wr.col(0) = (w.array() * value_samples_.rewards.array()).matrix();
+  wr.col(1) = w;
+  const Eigen::MatrixXd nd = kernel_ * wr;
+  Eigen::VectorXd v(nd.rows());
+  for (Eigen::Index j = 0; j < v.size(); ++j) v(j) = nd(j, 1) > 0 ? nd(j, 0) / nd(j, 1) : samples_.rewards(j);
   return v;
 }
 
@@ -93,8 +171,10 @@ Eigen::VectorXd PriorObjective::Rewards(const Mixture& current) const {
   const Eigen::VectorXd values = Values(current);
   Eigen::VectorXd per_sample = samples_.rewards - values;
   if (k_.use_responsibilities) {
-    const Eigen::MatrixXd gating = current.LogGating(samples_.contexts);
-    Eigen::MatrixXd joint = current.LogExpertDensities(samples_.contexts, samples_.theta) + gating;
+    const bool same = SameComponents(current);
+    const Eigen::MatrixXd gating = LogGatingOf(current, log_context_, samples_.contexts);
+    Eigen::MatrixXd joint =
+        (same ? log_expert_ : current.LogExpertDensities(samples_.contexts, samples_.theta)) + gating;
     const Eigen::VectorXd lse = LogSumExpRows(joint);
     per_sample += k_.alpha * (OwnColumn(joint, samples_.component) - lse) +
                   (k_.beta - k_.alpha) * OwnColumn(gating, samples_.component);

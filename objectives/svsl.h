@@ -39,6 +39,19 @@ Eigen::VectorXd ContextRewards(const Mixture& aux, int o, const Eigen::Ref<const
                                const Eigen::Ref<const Eigen::MatrixXd>& theta,
                                const Eigen::Ref<const Eigen::VectorXd>& task_rewards, const SvslCoefficients& k);
 
+// The same two rewards from precomputed log expert densities log pi(theta_n|c_n,o') of the samples (N x K, as
+// Mixture::LogExpertDensities returns them); lets a caller reuse columns of experts that did not change.
+Eigen::VectorXd ComponentRewardsGivenDensities(const Mixture& aux, int o,
+                                               const Eigen::Ref<const Eigen::MatrixXd>& log_expert_densities,
+                                               const Eigen::Ref<const Eigen::MatrixXd>& contexts,
+                                               const Eigen::Ref<const Eigen::VectorXd>& task_rewards,
+                                               const SvslCoefficients& k);
+Eigen::VectorXd ContextRewardsGivenDensities(const Mixture& aux, int o,
+                                             const Eigen::Ref<const Eigen::MatrixXd>& log_expert_densities,
+                                             const Eigen::Ref<const Eigen::MatrixXd>& contexts,
+                                             const Eigen::Ref<const Eigen::VectorXd>& task_rewards,
+                                             const SvslCoefficients& k);
+
 // The samples of the prior phase: every sample j carries the component it was drawn from.
 struct PriorSamples {
   std::vector<int> component;  // o_j
@@ -54,19 +67,34 @@ class PriorObjective {
  public:
   PriorObjective(const Mixture& model, const Categorical& frozen_prior, PriorSamples samples, double bandwidth,
                  SvslCoefficients coefficients);
+  // The same with V(c) regressed on `value_samples` (M of them) instead of on `samples` themselves: r_o then
+  // averages over many samples per component (N) at the cost of an N x M kernel instead of N x N.
+  PriorObjective(const Mixture& model, const Categorical& frozen_prior, PriorSamples samples,
+                 PriorSamples value_samples, double bandwidth, SvslCoefficients coefficients);
   // r_o for every component (K).
   Eigen::VectorXd Rewards(const Mixture& current) const;
   // V(c_j) for every sample, with the importance weights of `current` (exposed for tests).
   Eigen::VectorXd Values(const Mixture& current) const;
-  // The importance weights pi(o_j|c_j) / pi_hat(o_j|c_j), aligned with the samples.
+  // The importance weights pi(o_i|c_i) / pi_hat(o_i|c_i), aligned with the value samples (= the samples with
+  // the first constructor).
   Eigen::VectorXd ImportanceWeights(const Mixture& current) const;
   const PriorSamples& samples() const { return samples_; }
 
  private:
-  PriorSamples samples_;
+  // True if `current` has the construction model's experts and context distributions (only pi(o) may differ),
+  // so that the cached densities below apply.
+  bool SameComponents(const Mixture& current) const;
+  Eigen::MatrixXd LogGatingOf(const Mixture& current, const Eigen::MatrixXd& cached_log_context,
+                              const Eigen::MatrixXd& contexts) const;
+
+  PriorSamples samples_, value_samples_;
   SvslCoefficients k_;
-  Eigen::VectorXd log_gating_hat_;  // log pi_hat(o_j|c_j)
-  Eigen::MatrixXd kernel_;          // N x N
+  Mixture model_;                       // the components at construction
+  Eigen::VectorXd log_gating_hat_;      // log pi_hat(o_i|c_i) of the value samples
+  Eigen::MatrixXd kernel_;              // N x M
+  Eigen::MatrixXd log_context_;         // log pi(c_j|o') of the samples (N x K), at construction
+  Eigen::MatrixXd log_expert_;          // log pi(theta_j|c_j,o') (N x K)
+  Eigen::MatrixXd value_log_context_;   // log pi(c_i|o') of the value samples (M x K)
 };
 
 // The value of the gating / responsibility column of each sample's own component: out(j) = m(j, o_j).

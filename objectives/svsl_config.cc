@@ -89,10 +89,14 @@ const std::vector<Entry>& Entries() {
       MOEPS_INT(samples_component),
       MOEPS_INT(samples_context),
       MOEPS_DBL(value_bandwidth),
+      MOEPS_INT(prior_component_samples),
+      MOEPS_STR(context_step_samples),
+      MOEPS_BOOL(context_step_first),
       MOEPS_DBL(init_context_mean_spread),
       MOEPS_DBL(init_context_std),
       MOEPS_DBL(init_expert_mean_std),
       MOEPS_DBL(init_expert_std),
+      MOEPS_DBL(init_expert_std_first),
       MOEPS_BOOL(delete_stuck),
       MOEPS_DBL(delete_margin),
       Entry{"seed", [](const SvslConfig& c) { return std::to_string(c.seed); },
@@ -217,6 +221,10 @@ bool SvslConfig::IsValid(std::string* why) const {
   if (!(init_context_std > 0)) return fail("init_context_std", "must be > 0");
   if (!(init_expert_mean_std >= 0)) return fail("init_expert_mean_std", "must be >= 0");
   if (!(init_expert_std > 0)) return fail("init_expert_std", "must be > 0");
+  if (!(init_expert_std_first >= 0)) return fail("init_expert_std_first", "must be >= 0 (0 = init_expert_std)");
+  if (prior_component_samples < 0) return fail("prior_component_samples", "must be >= 0");
+  if (context_step_samples != "shared" && context_step_samples != "own")
+    return fail("context_step_samples", "must be shared or own");
   if (!(delete_margin >= 0)) return fail("delete_margin", "must be >= 0");
   if (threads < 1 || threads > 256) return fail("threads", "must be in [1, 256]");
   if (checkpoint_every < 0) return fail("checkpoint_every", "must be >= 0");

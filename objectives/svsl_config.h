@@ -37,11 +37,23 @@ struct SvslConfig {
   int samples_component = 81;         // fresh samples per component update
   int samples_context = 5;
   double value_bandwidth = 0.5;       // V(c) kernel exp(-|dc|^2 / bandwidth)
+  // Prior phase (Eq. 14): fresh samples per component drawn into the component buffer when the phase starts;
+  // they join the (refilled) context buffer's in the averages r_o (V(c) is regressed on the context buffers).
+  // 0 = the context buffers alone.
+  int prior_component_samples = 40;
+  // Which samples the context step (Eq. 6) fits its surrogate on: "shared" = the context buffer together with
+  // the component buffer (the public reference code keeps one buffer per component for both steps, so its
+  // context surrogate sees ~buffer_component samples); "own" = the context buffer alone.
+  std::string context_step_samples = "shared";
+  // Order within an iteration: false = component step, then context step (Algorithm 1); true = the reverse
+  // (the reference code's order; no measurable difference, but slower: no reuse of the expert densities).
+  bool context_step_first = false;
   // Initialisation of a new component (context box centre and range from the task).
   double init_context_mean_spread = 0.1;  // mean ~ centre + spread * range * N(0, 1) per axis
   double init_context_std = 0.25;         // Gamma = diag((std * range)^2)
   double init_expert_mean_std = 1.0;      // k ~ N(0, std^2 I), K = 0
   double init_expert_std = 1.0;           // Sigma = std^2 I
+  double init_expert_std_first = 0.0;     // std of the first parameter (0 = init_expert_std)
   // Optional deletion of a newly trained component stuck in a local optimum (Algorithm 1, line 13): delete it
   // if its mean task reward over its buffer is below the median of the other components' by more than margin.
   bool delete_stuck = false;

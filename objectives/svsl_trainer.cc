@@ -28,7 +28,8 @@ enum Purpose : std::uint64_t {
   kFillComponent = 3,
   kFillContext = 4,
   kInit = 5,
-  kPriorSamples = 6
+  kPriorSamples = 6,
+  kPriorComponentSamples = 7
 };
 
 std::uint64_t Mix(std::uint64_t z) {
@@ -153,7 +154,8 @@ void SvslTrainer::AddComponent() {
   const Eigen::MatrixXd gamma_chol = (config_.init_context_std * range).asDiagonal();
   Eigen::VectorXd k(d);
   for (int i = 0; i < d; ++i) k(i) = config_.init_expert_mean_std * rng.Normal();
-  const Eigen::MatrixXd sigma_chol = Eigen::MatrixXd::Identity(d, d) * config_.init_expert_std;
+  Eigen::MatrixXd sigma_chol = Eigen::MatrixXd::Identity(d, d) * config_.init_expert_std;
+  if (config_.init_expert_std_first > 0) sigma_chol(0, 0) = config_.init_expert_std_first;
   model_.Add(LinearGaussian::FromCholesky(Eigen::MatrixXd::Zero(d, m), k, sigma_chol),
              Gaussian::FromCholesky(mu, gamma_chol));
   ComponentState s;
@@ -178,6 +180,7 @@ struct Work {
   Gaussian context;
   double mean_reward = 0, success = 0, seconds_sampling = 0, seconds_evaluation = 0, seconds_resp = 0;
   int fresh = 0;
+  Eigen::MatrixXd log_expert;  // component step: log expert densities of the buffer (before the step)
 };
 }  // namespace
 
@@ -210,8 +213,15 @@ void SvslTrainer::UpdateComponents(const std::vector<int>& which, IterationMetri
     s.component_buffer.Push(c, th, ev.reward);
     const ReplayBuffer& b = s.component_buffer;
     t0 = Clock::now();
-    const Eigen::VectorXd r =
-        ComponentRewards(model_, o, b.contexts.topRows(b.count), b.theta.topRows(b.count), b.rewards.head(b.count), coef);
+    Eigen::VectorXd r;
+    if (coef.use_responsibilities && coef.alpha != 0.0) {
+      w.log_expert = model_.LogExpertDensities(b.contexts.topRows(b.count), b.theta.topRows(b.count));
+      r = ComponentRewardsGivenDensities(model_, o, w.log_expert, b.contexts.topRows(b.count), b.rewards.head(b.count),
+                                         coef);
+    } else {
+      r = ComponentRewards(model_, o, b.contexts.topRows(b.count), b.theta.topRows(b.count), b.rewards.head(b.count),
+                           coef);
+    }
     w.seconds_resp = Since(t0);
     StepResult<LinearGaussian> res =
         step.Update(model_.expert(o), b.contexts.topRows(b.count), b.theta.topRows(b.count), r, Eigen::VectorXd(),
@@ -222,6 +232,11 @@ void SvslTrainer::UpdateComponents(const std::vector<int>& which, IterationMetri
   });
   double kl = 0, eta = 0, ent = 0, reward = 0, success = 0;
   int fresh = 0;
+  cached_component_ = -1;
+  if (which.size() == 1 && work[0].log_expert.size() > 0) {
+    cached_component_ = which[0];
+    cached_log_expert_ = std::move(work[0].log_expert);
+  }
   for (std::size_t i = 0; i < which.size(); ++i) {
     const int o = which[i];
     Work& w = work[i];
@@ -261,6 +276,7 @@ void SvslTrainer::UpdateContexts(const std::vector<int>& which) {
   const SvslCoefficients coef{config_.alpha, config_.beta, config_.use_responsibilities};
   const MoreStep step(MakeStepOptions(config_, config_.epsilon_context, config_.beta, false),
                       MakeFitter(config_.fitter));
+  const bool shared = config_.context_step_samples == "shared";
   std::vector<Work> work(which.size());
   ForEach(which, [&](std::size_t i) {
     const int o = which[i];
@@ -282,11 +298,32 @@ void SvslTrainer::UpdateContexts(const std::vector<int>& which) {
     w.fresh = static_cast<int>(c.rows());
     s.context_buffer.Push(c, th, ev.reward);
     const ReplayBuffer& b = s.context_buffer;
+    const ReplayBuffer& cb = s.component_buffer;
+    const int nb = b.count, nc = shared ? cb.count : 0;
+    Eigen::MatrixXd cs(nb + nc, b.contexts.cols()), ths(nb + nc, b.theta.cols());
+    Eigen::VectorXd rs(nb + nc);
+    cs.topRows(nb) = b.contexts.topRows(nb);
+    ths.topRows(nb) = b.theta.topRows(nb);
+    rs.head(nb) = b.rewards.head(nb);
+    if (nc > 0) {
+      cs.bottomRows(nc) = cb.contexts.topRows(nc);
+      ths.bottomRows(nc) = cb.theta.topRows(nc);
+      rs.tail(nc) = cb.rewards.head(nc);
+    }
     t0 = Clock::now();
-    const Eigen::VectorXd r =
-        ContextRewards(model_, o, b.contexts.topRows(b.count), b.theta.topRows(b.count), b.rewards.head(b.count), coef);
+    Eigen::VectorXd r;
+    if (nc > 0 && coef.use_responsibilities && cached_component_ == o && cached_log_expert_.rows() == nc) {
+      // Only expert o changed since the component step computed the densities of the component buffer.
+      Eigen::MatrixXd e(nb + nc, model_.size());
+      e.topRows(nb) = model_.LogExpertDensities(cs.topRows(nb), ths.topRows(nb));
+      e.bottomRows(nc) = cached_log_expert_;
+      e.col(o).tail(nc) = model_.expert(o).LogDensity(cs.bottomRows(nc), ths.bottomRows(nc));
+      r = ContextRewardsGivenDensities(model_, o, e, cs, rs, coef);
+    } else {
+      r = ContextRewards(model_, o, cs, ths, rs, coef);
+    }
     w.seconds_resp = Since(t0);
-    StepResult<Gaussian> res = step.Update(model_.context(o), b.contexts.topRows(b.count), r, Eigen::VectorXd(),
+    StepResult<Gaussian> res = step.Update(model_.context(o), cs, r, Eigen::VectorXd(),
                                            s.warm_context.eta > 0 ? &s.warm_context : nullptr);
     w.summary = res.summary;
     w.accepted = res.summary.accepted;
@@ -338,41 +375,50 @@ void SvslTrainer::MaybeDeleteNewest() {
 }
 
 void SvslTrainer::StartPriorPhase() {
-  // Refill the small (context) replay buffers with fresh samples and freeze pi_hat (Eq. 13).
+  // Refill the replay buffers with fresh samples and freeze pi_hat (Eq. 13). The context buffers carry V(c)'s
+  // regression; the first prior_component_samples rows of the refilled component buffers join them in the
+  // per-component averages r_o (the reference code refills its one buffer of buffer_component samples).
   const int m = model_.context_dim();
-  PriorSamples ps;
-  std::vector<Eigen::MatrixXd> cs(model_.size()), ths(model_.size());
-  std::vector<Eigen::VectorXd> rs(model_.size());
-  int total = 0;
   for (int o = 0; o < model_.size(); ++o) {
+    Eigen::MatrixXd c, th;
     SampleEvaluation ev;
-    Sample(o, state_[o].context_buffer.capacity(), kPriorSamples, &cs[o], &ths[o], &ev);
+    Sample(o, state_[o].context_buffer.capacity(), kPriorSamples, &c, &th, &ev);
     state_[o].context_buffer.Reset(state_[o].context_buffer.capacity(), m, parameter_dim_);
-    state_[o].context_buffer.Push(cs[o], ths[o], ev.reward);
-    total += static_cast<int>(ev.reward.size());
+    state_[o].context_buffer.Push(c, th, ev.reward);
     env_samples_ += ev.reward.size();
+    const int extra = std::min(config_.prior_component_samples, state_[o].component_buffer.capacity());
+    if (extra > 0) {
+      Sample(o, extra, kPriorComponentSamples, &c, &th, &ev);
+      state_[o].component_buffer.Reset(state_[o].component_buffer.capacity(), m, parameter_dim_);
+      state_[o].component_buffer.Push(c, th, ev.reward);
+      env_samples_ += ev.reward.size();
+    }
   }
   frozen_prior_ = model_.prior();
   prior_started_ = true;
-  (void)total;
 }
 
 namespace {
-PriorSamples CollectPriorSamples(const std::vector<ComponentState>& state, int m, int d) {
+// The context buffers (with_component = false), or each component's context buffer followed by the first
+// `component_rows` rows of its component buffer.
+PriorSamples CollectPriorSamples(const std::vector<ComponentState>& state, int m, int d, int component_rows) {
   PriorSamples ps;
+  auto extra = [&](const ComponentState& s) { return std::min(component_rows, s.component_buffer.count); };
   int total = 0;
-  for (const ComponentState& s : state) total += s.context_buffer.count;
+  for (const ComponentState& s : state) total += s.context_buffer.count + extra(s);
   ps.contexts.resize(total, m);
   ps.theta.resize(total, d);
   ps.rewards.resize(total);
   int row = 0;
   for (std::size_t o = 0; o < state.size(); ++o) {
-    const ReplayBuffer& b = state[o].context_buffer;
-    ps.contexts.middleRows(row, b.count) = b.contexts.topRows(b.count);
-    ps.theta.middleRows(row, b.count) = b.theta.topRows(b.count);
-    ps.rewards.segment(row, b.count) = b.rewards.head(b.count);
-    for (int j = 0; j < b.count; ++j) ps.component.push_back(static_cast<int>(o));
-    row += b.count;
+    for (const ReplayBuffer* b : {&state[o].context_buffer, &state[o].component_buffer}) {
+      const int n = b == &state[o].context_buffer ? b->count : extra(state[o]);
+      ps.contexts.middleRows(row, n) = b->contexts.topRows(n);
+      ps.theta.middleRows(row, n) = b->theta.topRows(n);
+      ps.rewards.segment(row, n) = b->rewards.head(n);
+      for (int j = 0; j < n; ++j) ps.component.push_back(static_cast<int>(o));
+      row += n;
+    }
   }
   return ps;
 }
@@ -382,8 +428,10 @@ void SvslTrainer::PriorStep(IterationMetrics* metrics) {
   const auto t0 = Clock::now();
   if (!prior_objective_)
     prior_objective_ = std::make_unique<PriorObjective>(
-        model_, frozen_prior_, CollectPriorSamples(state_, model_.context_dim(), parameter_dim_),
-        config_.value_bandwidth, SvslCoefficients{config_.alpha, config_.beta, config_.use_responsibilities});
+        model_, frozen_prior_,
+        CollectPriorSamples(state_, model_.context_dim(), parameter_dim_, config_.prior_component_samples),
+        CollectPriorSamples(state_, model_.context_dim(), parameter_dim_, 0), config_.value_bandwidth,
+        SvslCoefficients{config_.alpha, config_.beta, config_.use_responsibilities});
   const Eigen::VectorXd r = prior_objective_->Rewards(model_);
   const RepsStep step(MakeStepOptions(config_, config_.epsilon_prior, config_.beta_w, false));
   StepResult<Categorical> res = step.Update(model_.prior(), r, warm_prior_.eta > 0 ? &warm_prior_ : nullptr);
@@ -443,8 +491,14 @@ IterationMetrics SvslTrainer::Step() {
       which.push_back(newest);
       m.trained = newest;
     }
-    UpdateComponents(which, &m);
-    UpdateContexts(which);
+    if (config_.context_step_first) {
+      UpdateContexts(which);
+      UpdateComponents(which, &m);
+    } else {
+      UpdateComponents(which, &m);
+      UpdateContexts(which);
+    }
+    cached_component_ = -1;
     double ce = 0;
     for (int o : which) ce += model_.context(o).Entropy();
     m.context_entropy = ce / which.size();

@@ -140,6 +140,11 @@ class SvslTrainer {
   std::vector<std::string> deleted_;
   TrainerTimings timings_;
   std::function<void(const std::string&)> step_log_;
+  // Log expert densities of the component buffer of `cached_component_` from this iteration's component step
+  // (before it); the context step that follows reuses every column but that component's. Lives within one
+  // Step() only (never checkpointed).
+  int cached_component_ = -1;
+  Eigen::MatrixXd cached_log_expert_;
 };
 
 // The seed of the random stream for (seed, iteration, component, purpose): splitmix64 over the four.
