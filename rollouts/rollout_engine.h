@@ -1,0 +1,91 @@
+// Batched evaluation of (c, theta) rows over a persistent thread pool (issue 4, Sec. 3).
+//
+// One TaskWorker per thread (Task::MakeWorker(): e.g. one MuJoCo mjData each). A batch is cut into contiguous
+// row chunks that the threads take in turn; rows are independent and workers deterministic, so the outcome is
+// IDENTICAL for any thread count and any chunking. The calling thread takes part (threads - 1 pool threads are
+// started once, in the constructor; none per call).
+//
+// Evaluate() may be called from several threads at once (the SVSL trainer evaluates components concurrently):
+// calls are serialised, each one uses the whole pool. An exception thrown by a worker is carried to the caller
+// (the one of the lowest-numbered failing chunk among those run); the pool stays usable.
+#pragma once
+
+#include <condition_variable>
+#include <cstdint>
+#include <exception>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "moeps/rollouts/task.h"
+
+namespace moeps {
+
+// What an engine has evaluated since construction (or ResetCounters()).
+struct RolloutCounters {
+  std::int64_t samples = 0;    // rows evaluated
+  std::int64_t simulated = 0;  // rows that counted as environment samples (TaskOutcome::simulated)
+  std::int64_t unstable = 0;   // episodes ended by a simulation instability (TaskOutcome::unstable)
+  std::int64_t batches = 0;    // Evaluate() calls
+};
+
+class RolloutEngine {
+ public:
+  // threads >= 1 (std::invalid_argument otherwise). The task must outlive the engine.
+  RolloutEngine(const Task& task, int threads);
+  ~RolloutEngine();
+  RolloutEngine(const RolloutEngine&) = delete;
+  RolloutEngine& operator=(const RolloutEngine&) = delete;
+
+  const Task& task() const { return task_; }
+  int threads() const { return threads_; }
+
+  // contexts N x m and theta N x d (the task's dimensions), finite; std::invalid_argument naming the field and the
+  // (batch-global) row otherwise, checked before any worker runs. out is resized to N and filled row by row.
+  void Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& contexts, const Eigen::Ref<const Eigen::MatrixXd>& theta,
+                TaskOutcome* out);
+
+  RolloutCounters counters() const;
+  void ResetCounters();
+
+  // Rows per chunk for a batch of n rows: about four chunks per thread (load balance for episodes of uneven
+  // length), at least one row.
+  Eigen::Index ChunkRows(Eigen::Index n) const;
+
+ private:
+  void PoolLoop(int worker);
+  void RunChunks(int worker);
+
+  const Task& task_;
+  const int threads_;
+  std::vector<std::unique_ptr<TaskWorker>> workers_;
+  std::vector<TaskOutcome> scratch_;  // one per worker
+  std::vector<std::thread> pool_;
+
+  std::mutex call_mutex_;  // serialises Evaluate()
+
+  // The current job (valid while a call runs).
+  std::mutex mutex_;
+  std::condition_variable start_cv_, done_cv_;
+  std::uint64_t generation_ = 0;
+  int running_ = 0;  // pool threads still working on the current job
+  bool shutdown_ = false;
+  const Eigen::Ref<const Eigen::MatrixXd>* job_contexts_ = nullptr;
+  const Eigen::Ref<const Eigen::MatrixXd>* job_theta_ = nullptr;
+  TaskOutcome* job_out_ = nullptr;
+  Eigen::Index job_rows_ = 0, job_chunk_ = 1;
+  std::int64_t job_chunks_ = 0;
+  std::int64_t next_chunk_ = 0;  // guarded by mutex_
+  bool job_failed_ = false;
+  std::int64_t error_chunk_ = -1;
+  std::exception_ptr error_;
+
+  mutable std::mutex counter_mutex_;
+  RolloutCounters counters_;
+};
+
+}  // namespace moeps
