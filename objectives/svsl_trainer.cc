@@ -109,12 +109,16 @@ long SvslTrainer::rejected_total() const {
 }
 
 void SvslTrainer::Sample(int o, int n, std::uint64_t purpose, Eigen::MatrixXd* c, Eigen::MatrixXd* th,
-                         SampleEvaluation* ev) {
+                         SampleEvaluation* ev, double* seconds_sampling, double* seconds_evaluation) const {
+  auto t0 = Clock::now();
   Rng rng(StreamSeed(config_.seed, static_cast<std::uint64_t>(iteration_), static_cast<std::uint64_t>(o), purpose));
   model_.SampleComponent(o, n, rng, c, th);
+  if (seconds_sampling) *seconds_sampling = Since(t0);
+  t0 = Clock::now();
   ev->reward.resize(0);
   ev->success.resize(0);
   evaluator_(*c, *th, ev);
+  if (seconds_evaluation) *seconds_evaluation = Since(t0);
   MOEPS_REQUIRE(ev->reward.size() == n, "evaluator reward size", ev->reward.size(),
                 "must equal the number of samples " + std::to_string(n));
   RequireFinite("evaluator reward", ev->reward);
@@ -182,6 +186,16 @@ struct Work {
   int fresh = 0;
   Eigen::MatrixXd log_expert;  // component step: log expert densities of the buffer (before the step)
 };
+
+void Account(const Work& w, TrainerTimings* t, long* env_samples) {
+  t->sampling += w.seconds_sampling;
+  t->evaluation += w.seconds_evaluation;
+  t->responsibilities += w.seconds_resp;
+  t->fit += w.summary.seconds_fit;
+  t->dual += w.summary.seconds_dual;
+  t->update += w.summary.seconds_update;
+  *env_samples += w.fresh;
+}
 }  // namespace
 
 void SvslTrainer::UpdateComponents(const std::vector<int>& which, IterationMetrics* metrics) {
@@ -194,25 +208,15 @@ void SvslTrainer::UpdateComponents(const std::vector<int>& which, IterationMetri
     const int o = which[i];
     Work& w = work[i];
     ComponentState& s = state_[o];
-    auto t0 = Clock::now();
     Eigen::MatrixXd c, th;
     SampleEvaluation ev;
-    Rng rng(StreamSeed(config_.seed, static_cast<std::uint64_t>(iteration_), static_cast<std::uint64_t>(o),
-                       kComponentSamples));
-    model_.SampleComponent(o, config_.samples_component, rng, &c, &th);
-    w.seconds_sampling = Since(t0);
-    t0 = Clock::now();
-    evaluator_(c, th, &ev);
-    MOEPS_REQUIRE(ev.reward.size() == c.rows(), "evaluator reward size", ev.reward.size(),
-                  "must equal the number of samples " + std::to_string(c.rows()));
-    RequireFinite("evaluator reward", ev.reward);
-    w.seconds_evaluation = Since(t0);
+    Sample(o, config_.samples_component, kComponentSamples, &c, &th, &ev, &w.seconds_sampling, &w.seconds_evaluation);
     w.fresh = static_cast<int>(c.rows());
     w.mean_reward = ev.reward.mean();
-    w.success = ev.success.size() == ev.reward.size() ? ev.success.cast<double>().mean() : 0.0;
+    w.success = ev.success.cast<double>().mean();
     s.component_buffer.Push(c, th, ev.reward);
     const ReplayBuffer& b = s.component_buffer;
-    t0 = Clock::now();
+    const auto t0 = Clock::now();
     Eigen::VectorXd r;
     if (coef.use_responsibilities && coef.alpha != 0.0) {
       w.log_expert = model_.LogExpertDensities(b.contexts.topRows(b.count), b.theta.topRows(b.count));
@@ -242,13 +246,7 @@ void SvslTrainer::UpdateComponents(const std::vector<int>& which, IterationMetri
     Work& w = work[i];
     ComponentState& s = state_[o];
     ++s.updates;
-    timings_.sampling += w.seconds_sampling;
-    timings_.evaluation += w.seconds_evaluation;
-    timings_.responsibilities += w.seconds_resp;
-    timings_.fit += w.summary.seconds_fit;
-    timings_.dual += w.summary.seconds_dual;
-    timings_.update += w.summary.seconds_update;
-    env_samples_ += w.fresh;
+    Account(w, &timings_, &env_samples_);
     s.last_reward = w.mean_reward;
     reward += w.mean_reward * w.fresh;
     success += w.success * w.fresh;
@@ -282,19 +280,9 @@ void SvslTrainer::UpdateContexts(const std::vector<int>& which) {
     const int o = which[i];
     Work& w = work[i];
     ComponentState& s = state_[o];
-    auto t0 = Clock::now();
     Eigen::MatrixXd c, th;
     SampleEvaluation ev;
-    Rng rng(StreamSeed(config_.seed, static_cast<std::uint64_t>(iteration_), static_cast<std::uint64_t>(o),
-                       kContextSamples));
-    model_.SampleComponent(o, config_.samples_context, rng, &c, &th);
-    w.seconds_sampling = Since(t0);
-    t0 = Clock::now();
-    evaluator_(c, th, &ev);
-    MOEPS_REQUIRE(ev.reward.size() == c.rows(), "evaluator reward size", ev.reward.size(),
-                  "must equal the number of samples " + std::to_string(c.rows()));
-    RequireFinite("evaluator reward", ev.reward);
-    w.seconds_evaluation = Since(t0);
+    Sample(o, config_.samples_context, kContextSamples, &c, &th, &ev, &w.seconds_sampling, &w.seconds_evaluation);
     w.fresh = static_cast<int>(c.rows());
     s.context_buffer.Push(c, th, ev.reward);
     const ReplayBuffer& b = s.context_buffer;
@@ -310,7 +298,7 @@ void SvslTrainer::UpdateContexts(const std::vector<int>& which) {
       ths.bottomRows(nc) = cb.theta.topRows(nc);
       rs.tail(nc) = cb.rewards.head(nc);
     }
-    t0 = Clock::now();
+    const auto t0 = Clock::now();
     Eigen::VectorXd r;
     if (nc > 0 && coef.use_responsibilities && cached_component_ == o && cached_log_expert_.rows() == nc) {
       // Only expert o changed since the component step computed the densities of the component buffer.
@@ -334,13 +322,7 @@ void SvslTrainer::UpdateContexts(const std::vector<int>& which) {
     Work& w = work[i];
     ComponentState& s = state_[o];
     ++s.updates;
-    timings_.sampling += w.seconds_sampling;
-    timings_.evaluation += w.seconds_evaluation;
-    timings_.responsibilities += w.seconds_resp;
-    timings_.fit += w.summary.seconds_fit;
-    timings_.dual += w.summary.seconds_dual;
-    timings_.update += w.summary.seconds_update;
-    env_samples_ += w.fresh;
+    Account(w, &timings_, &env_samples_);
     Log("context", o, w.summary);
     if (w.accepted) {
       model_.SetContext(o, w.context);

@@ -116,7 +116,9 @@ class SvslTrainer {
   void PriorStep(IterationMetrics* m);
   void Finish();
   void MaybeDeleteNewest();
-  void Sample(int o, int n, std::uint64_t purpose, Eigen::MatrixXd* c, Eigen::MatrixXd* th, SampleEvaluation* ev);
+  // Fresh samples of component o from its stream (seed, iteration, o, purpose), evaluated by the task.
+  void Sample(int o, int n, std::uint64_t purpose, Eigen::MatrixXd* c, Eigen::MatrixXd* th, SampleEvaluation* ev,
+              double* seconds_sampling = nullptr, double* seconds_evaluation = nullptr) const;
   void Log(const std::string& kind, int o, const StepSummary& s);
   template <typename F>
   void ForEach(const std::vector<int>& which, F&& f);
