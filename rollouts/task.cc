@@ -4,6 +4,7 @@
 #include <utility>
 
 #include "moeps/rollouts/planar_reacher.h"
+#include "moeps/rollouts/reacher5.h"
 #include "moeps/solvers/check.h"
 
 namespace moeps {
@@ -21,6 +22,11 @@ const std::vector<std::pair<std::string, std::function<std::unique_ptr<Task>()>>
          o.penalize_first_joint = false;
          return std::unique_ptr<Task>(new PlanarReacher(o));
        }},
+      // The MuJoCo 5-link reacher (rollouts/reacher5.h; std::runtime_error in a build without MuJoCo).
+      {"reacher5-sparse", [] { return MakeReacher5(Reacher5SparseOptions()); }},
+      {"reacher5-svsl", [] { return MakeReacher5(Reacher5SvslOptions(Reacher5Reward::kEq17)); }},
+      {"reacher5-svsl-eq15", [] { return MakeReacher5(Reacher5SvslOptions(Reacher5Reward::kEq15)); }},
+      {"reacher5-svsl-eq16", [] { return MakeReacher5(Reacher5SvslOptions(Reacher5Reward::kEq16)); }},
   };
   return tasks;
 }

@@ -1,0 +1,260 @@
+// The 5-link reacher tasks (rollouts/reacher5.h) on MuJoCo.
+#include <mujoco/mujoco.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+
+#include "moeps/rollouts/reacher5.h"
+#include "moeps/solvers/check.h"
+#include "moeps_config/mjcf_reacher5.h"
+
+namespace moeps {
+
+namespace {
+
+constexpr double kPi = 3.141592653589793238462643383279;
+constexpr int kJoints = 5;
+
+std::string Shape(Eigen::Index r, Eigen::Index c) {
+  std::ostringstream os;
+  os << r << " x " << c;
+  return os.str();
+}
+
+void RequireFinite(const Eigen::Ref<const Eigen::MatrixXd>& m, const char* field) {
+  if (m.allFinite()) return;
+  for (Eigen::Index j = 0; j < m.cols(); ++j)
+    for (Eigen::Index i = 0; i < m.rows(); ++i)
+      if (!std::isfinite(m(i, j))) {
+        std::ostringstream name;
+        name << field << "(" << i << ", " << j << ")";
+        ThrowInvalid(name.str(), m(i, j), "must be finite");
+      }
+}
+
+}  // namespace
+
+// ------------------------------------------------------------------------------------------------ worker
+class Reacher5Worker final : public TaskWorker {
+ public:
+  explicit Reacher5Worker(const Reacher5& task) : task_(task), env_(task.model_, EnvOptions(task)) {}
+
+  void Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& contexts, const Eigen::Ref<const Eigen::MatrixXd>& theta,
+                TaskOutcome* out) override {
+    MOEPS_REQUIRE(out != nullptr, "out", "null", "must point to a TaskOutcome");
+    const int d = task_.parameter_dim();
+    MOEPS_REQUIRE(contexts.cols() == 2, "contexts", Shape(contexts.rows(), contexts.cols()),
+                  "must have 2 columns (goal x, y)");
+    MOEPS_REQUIRE(theta.cols() == d, "theta", Shape(theta.rows(), theta.cols()),
+                  "must have " + std::to_string(d) + " columns (ProMP weights)");
+    MOEPS_REQUIRE(theta.rows() == contexts.rows(), "theta", Shape(theta.rows(), theta.cols()),
+                  "must have as many rows as contexts (" + std::to_string(contexts.rows()) + ")");
+    RequireFinite(contexts, "contexts");
+    RequireFinite(theta, "theta");
+    const Eigen::Index n = contexts.rows();
+    out->Resize(n);
+    for (Eigen::Index r = 0; r < n; ++r) Row(contexts(r, 0), contexts(r, 1), theta.row(r).transpose(), out, r);
+  }
+
+ private:
+  static MujocoEnvOptions EnvOptions(const Reacher5& task) {
+    MujocoEnvOptions o;
+    o.max_velocity = task.options_.max_velocity;
+    return o;
+  }
+
+  void Row(double gx, double gy, const Eigen::VectorXd& theta, TaskOutcome* out, Eigen::Index r) {
+    const Reacher5Options& o = task_.options_;
+    const double region_dist = task_.DistanceToRegion(gx, gy);
+    const double outside = o.outside_factor * region_dist * region_dist;
+    out->context_valid[r] = region_dist == 0.0 ? 1 : 0;
+    out->collision[r] = 0;
+
+    // Start posture (also what the rejected/unstable rows report as their distance).
+    env_.Reset();
+    for (int j = 0; j < kJoints; ++j) env_.raw_data()->qpos[task_.motors_[j].qpos_adr] = task_.q0_[j];
+    env_.SetMocapPosition(task_.goal_mocap_, Eigen::Vector3d(gx, gy, 0.0));
+    env_.UpdateKinematics();
+    const Eigen::Vector3d start_tip = env_.SitePosition(task_.tip_site_);
+    const double start_dist = std::hypot(start_tip.x() - gx, start_tip.y() - gy);
+
+    task_.DesiredTrajectory(theta, &q_des_, &qd_des_);
+    double violation = 0.0;
+    if (!task_.TrajectoryValid(q_des_, &violation)) {
+      out->reward[r] = -(o.invalid_punishment + o.violation_slope * violation) - outside;
+      out->distance[r] = start_dist;
+      out->simulated[r] = 0;
+      return;
+    }
+
+    const int T = o.steps;
+    // First step that carries task information (tip distance) and the weights of the reward terms.
+    int info_from = T - 1;
+    double w_dist = 200.0, w_vel_info = 10.0, w_vel_other = 0.0;
+    switch (o.reward) {
+      case Reacher5Reward::kSparse: info_from = T - 1; w_dist = 200.0; w_vel_info = 10.0; w_vel_other = 0.0; break;
+      case Reacher5Reward::kEq15: info_from = 0; w_dist = 1.0; w_vel_info = 0.0; w_vel_other = 0.0; break;
+      case Reacher5Reward::kEq16: info_from = T - 10; w_dist = 1.0; w_vel_info = 0.0; w_vel_other = 0.0; break;
+      case Reacher5Reward::kEq17: info_from = T - 2; w_dist = 500.0; w_vel_info = 1000.0; w_vel_other = 1.0; break;
+    }
+    double reward = 0.0, dist = start_dist;
+    const mjData* data = env_.raw_data();
+    for (int k = 0; k < T; ++k) {
+      const SimStatus st = env_.StepPd(*task_.pd_, task_.motors_, q_des_.row(k + 1).transpose(),
+                                       qd_des_.row(k + 1).transpose(), o.frame_skip, &ctrl_);
+      if (st != SimStatus::kOk) {
+        out->reward[r] = -o.unstable_punishment - outside;
+        out->distance[r] = start_dist;
+        out->unstable[r] = 1;
+        return;
+      }
+      reward -= ctrl_.squaredNorm();
+      const bool info = k >= info_from;
+      const double wv = info ? w_vel_info : w_vel_other;
+      if (wv != 0.0) {
+        double v2 = 0.0;
+        for (int j = 0; j < kJoints; ++j) {
+          const double v = data->qvel[task_.motors_[j].dof_adr];
+          v2 += v * v;
+        }
+        reward -= wv * v2;
+      }
+      if (info || k == T - 1) {
+        env_.UpdateKinematics();  // the tip after this step (MuJoCo's poses are from before the integration)
+        const Eigen::Vector3d tip = env_.SitePosition(task_.tip_site_);
+        dist = std::hypot(tip.x() - gx, tip.y() - gy);
+        if (info) reward -= w_dist * dist;
+      }
+    }
+    if (!std::isfinite(reward)) {  // cannot happen with the velocity bound; never let it through
+      out->reward[r] = -o.unstable_punishment - outside;
+      out->distance[r] = start_dist;
+      out->unstable[r] = 1;
+      return;
+    }
+    out->reward[r] = reward - outside;
+    out->distance[r] = dist;
+  }
+
+  const Reacher5& task_;
+  MujocoEnv env_;
+  Eigen::MatrixXd q_des_, qd_des_;
+  Eigen::VectorXd ctrl_;
+};
+
+// --------------------------------------------------------------------------------------------------- task
+Reacher5::Reacher5(Reacher5Options options) : options_(std::move(options)), lower_(2), upper_(2) {
+  std::string why;
+  if (!options_.IsValid(&why)) throw std::invalid_argument("Reacher5Options: " + why);
+  const double R = options_.reach;
+  if (options_.goals == Reacher5Goals::kFullDisk)
+    lower_ << -R, -R;
+  else
+    lower_ << 0.0, -R;
+  upper_ << R, R;
+
+  model_ = options_.mjcf.empty() ? MujocoModel::FromString(mjcf::reacher5, "reacher5.xml")
+                                 : MujocoModel::FromString(options_.mjcf, "reacher5_custom.xml");
+  const MujocoModel& m = *model_;
+  control_dt_ = m.timestep() * options_.frame_skip;
+  MOEPS_REQUIRE(m.nu() == kJoints, "model nu", m.nu(), "must be 5 (one motor per joint)");
+  const std::vector<MujocoModel::JointMotor> all = m.JointMotors();
+  motors_.resize(kJoints);
+  joint_lower_.resize(kJoints);
+  joint_upper_.resize(kJoints);
+  joint_limited_.resize(kJoints);
+  for (int j = 0; j < kJoints; ++j) {
+    const int id = m.JointId("joint" + std::to_string(j));
+    bool found = false;
+    for (const auto& mo : all)
+      if (mo.joint == id) {
+        motors_[j] = mo;
+        found = true;
+      }
+    MOEPS_REQUIRE(found, "joint" + std::to_string(j), "unactuated", "must be driven by a motor");
+    joint_limited_[j] = m.JointLimited(id) ? 1 : 0;
+    const Eigen::Vector2d range = m.JointRange(id);
+    joint_lower_[j] = joint_limited_[j] ? range[0] : -std::numeric_limits<double>::infinity();
+    joint_upper_[j] = joint_limited_[j] ? range[1] : std::numeric_limits<double>::infinity();
+  }
+  tip_site_ = m.SiteId("tip");
+  goal_mocap_ = m.MocapId(m.BodyId("goal"));
+  MOEPS_REQUIRE(goal_mocap_ >= 0, "body 'goal'", "not mocap", "must be a mocap body");
+
+  q0_ = Eigen::VectorXd::Zero(kJoints);
+  qd0_ = Eigen::VectorXd::Zero(kJoints);
+  if (options_.start_left) q0_[0] = kPi;
+
+  ProMPOptions po;
+  po.num_joints = kJoints;
+  po.basis_per_joint = options_.basis_per_joint;
+  po.zero_start = true;
+  po.duration = control_dt() * options_.steps;
+  promp_ = std::make_unique<ProMP>(po);
+
+  PdOptions pd;
+  pd.kp = Eigen::VectorXd::Constant(kJoints, options_.kp);
+  pd.kd = Eigen::VectorXd::Constant(kJoints, options_.kd);
+  pd.tau_lower.resize(kJoints);
+  pd.tau_upper.resize(kJoints);
+  for (int j = 0; j < kJoints; ++j) {
+    const double a = motors_[j].gear * motors_[j].ctrl_lower, b = motors_[j].gear * motors_[j].ctrl_upper;
+    pd.tau_lower[j] = std::min(a, b);
+    pd.tau_upper[j] = std::max(a, b);
+  }
+  pd.gravity_compensation = true;
+  pd_ = std::make_unique<PdController>(pd);
+}
+
+void Reacher5::Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& contexts,
+                        const Eigen::Ref<const Eigen::MatrixXd>& theta, TaskOutcome* out) const {
+  Reacher5Worker worker(*this);
+  worker.Evaluate(contexts, theta, out);
+}
+
+std::unique_ptr<TaskWorker> Reacher5::MakeWorker() const { return std::make_unique<Reacher5Worker>(*this); }
+
+double Reacher5::BareLoop(const Eigen::Ref<const Eigen::VectorXd>& theta, int episodes) const {
+  MOEPS_REQUIRE(theta.size() == parameter_dim(), "theta.size()", theta.size(),
+                "must be " + std::to_string(parameter_dim()));
+  Eigen::MatrixXd qdes, qddes;
+  DesiredTrajectory(theta, &qdes, &qddes);
+  const mjModel* m = model_->raw();
+  mjData* d = mj_makeData(m);
+  const int T = options_.steps, skip = options_.frame_skip;
+  const double kp = options_.kp, kd = options_.kd;
+  int qa[kJoints], da[kJoints], act[kJoints];
+  double gear[kJoints], lo[kJoints], hi[kJoints];
+  for (int j = 0; j < kJoints; ++j) {
+    qa[j] = motors_[j].qpos_adr;
+    da[j] = motors_[j].dof_adr;
+    act[j] = motors_[j].actuator;
+    gear[j] = motors_[j].gear;
+    lo[j] = motors_[j].ctrl_lower;
+    hi[j] = motors_[j].ctrl_upper;
+  }
+  double checksum = 0.0;
+  for (int e = 0; e < episodes; ++e) {
+    mj_resetData(m, d);
+    for (int j = 0; j < kJoints; ++j) d->qpos[qa[j]] = q0_[j];
+    for (int k = 0; k < T; ++k) {
+      for (int j = 0; j < kJoints; ++j) {
+        const double t = kp * (qdes(k + 1, j) - d->qpos[qa[j]]) + kd * (qddes(k + 1, j) - d->qvel[da[j]]) +
+                         d->qfrc_bias[da[j]];
+        double c = t / gear[j];
+        c = c < lo[j] ? lo[j] : (c > hi[j] ? hi[j] : c);
+        d->ctrl[act[j]] = c;
+      }
+      for (int s = 0; s < skip; ++s) mj_step(m, d);
+    }
+    checksum += d->qpos[qa[kJoints - 1]];
+  }
+  mj_deleteData(d);
+  return checksum;
+}
+
+}  // namespace moeps
