@@ -1,5 +1,6 @@
 #include "moeps/models/mixture.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -179,6 +180,8 @@ Eigen::VectorXd Mixture::LogContextMarginal(const Eigen::Ref<const Eigen::Matrix
 }
 
 namespace {
+constexpr Eigen::Index kBlockRows = 2048;
+
 int DrawFromLogRow(const Eigen::Ref<const Eigen::RowVectorXd>& log_p, Rng& rng) {
   const double u = rng.Uniform();
   double acc = 0;
@@ -197,11 +200,13 @@ Eigen::MatrixXd Mixture::Act(const Eigen::Ref<const Eigen::MatrixXd>& contexts, 
                              std::vector<int>* components) const {
   MOEPS_REQUIRE(size() >= 1, "mixture.size()", size(), "must be >= 1 to act");
   RequireFinite("contexts", contexts);
-  const Eigen::MatrixXd gating = LogGating(contexts);
   Eigen::MatrixXd theta(contexts.rows(), parameter_dim_);
   if (components) components->assign(contexts.rows(), 0);
+  Eigen::MatrixXd gating;
   for (Eigen::Index n = 0; n < contexts.rows(); ++n) {
-    const int o = DrawFromLogRow(gating.row(n), rng);
+    // The gating in blocks of kBlockRows rows: memory O(block x K), not O(N x K), for large batches.
+    if (n % kBlockRows == 0) gating = LogGating(contexts.middleRows(n, std::min(kBlockRows, contexts.rows() - n)));
+    const int o = DrawFromLogRow(gating.row(n % kBlockRows), rng);
     MOEPS_CHECK(o >= 0, "gating row without a finite entry");
     if (components) (*components)[n] = o;
     const LinearGaussian& e = experts_[o];
@@ -242,7 +247,12 @@ double Mixture::ExpectedMixtureEntropy(const Eigen::Ref<const Eigen::MatrixXd>& 
   Eigen::MatrixXd rep(contexts.rows() * draws, context_dim_);
   for (int k = 0; k < draws; ++k) rep.middleRows(k * contexts.rows(), contexts.rows()) = contexts;
   const Eigen::MatrixXd theta = Act(rep, rng, /*use_mean=*/false);
-  return -LogDensity(rep, theta).mean();
+  double sum = 0;
+  for (Eigen::Index n = 0; n < rep.rows(); n += kBlockRows) {
+    const Eigen::Index b = std::min(kBlockRows, rep.rows() - n);
+    sum += LogDensity(rep.middleRows(n, b), theta.middleRows(n, b)).sum();
+  }
+  return -sum / static_cast<double>(rep.rows());
 }
 
 // ---- text format ----------------------------------------------------------------------------------------
