@@ -245,6 +245,7 @@ int Main(int argc, char** argv) {
     if (what == "duals") return bench::RunDuals(Rest(argc, argv, 3));
     if (what == "step") return bench::RunStep(Rest(argc, argv, 3));
     if (what == "reacher-optimum") return bench::RunReacherOptimum(Rest(argc, argv, 3));
+    if (what == "rollouts") return bench::RunRollouts(Rest(argc, argv, 3));
     ThrowInvalid("bench", "'" + what + "'", "must be duals, step or reacher-optimum");
   }
 #endif

@@ -16,5 +16,8 @@ int RunStep(const std::vector<std::string>& args);
 // moeps bench reacher-optimum [--grid G] [--starts S] [--budget EVALS] [--model FILE] [--json FILE]: the planar
 // reacher's per-context reward optimum (how close to the target a reward-maximising policy gets).
 int RunReacherOptimum(const std::vector<std::string>& args);
+// moeps bench rollouts [--task NAME] [--threads N] [--episodes E] [--repeats R] [--json FILE]: episodes/s and
+// MuJoCo steps/s of a simulated task against a bare mj_step loop on the same model, and 1 -> N thread scaling.
+int RunRollouts(const std::vector<std::string>& args);
 
 }  // namespace moeps::bench

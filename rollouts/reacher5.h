@@ -136,12 +136,13 @@ class Reacher5 : public Task {
   const PdController& controller() const { return *pd_; }
   int tip_site() const { return tip_site_; }
 
-  // The benchmark floor (bench/rollouts.cc): `episodes` episodes of the same length as Evaluate's as a bare
-  // MuJoCo loop on the same model: mj_resetData, qpos = start, then per control step the same PD law written
-  // inline on MuJoCo's arrays (with the bias forces of the last mj_step) and frame_skip mj_step calls. No
-  // instability checks, no rewards; the desired trajectory of theta is computed once, outside the loop.
-  // Returns a checksum of the final states so that the work is not optimised away.
-  double BareLoop(const Eigen::Ref<const Eigen::VectorXd>& theta, int episodes) const;
+  // The benchmark floor (bench/rollouts.cc): one episode per row of theta (N x 25), of the same length as
+  // Evaluate's, as a bare MuJoCo loop on the same model: mj_resetData, qpos = start, then per control step the
+  // same PD law written inline on MuJoCo's arrays (with the bias forces of the last mj_step instead of a fresh
+  // mj_step1) and frame_skip mj_step calls. No instability checks, no rewards, no validity test; the desired
+  // trajectories are computed before the timed loop. Returns the loop's wall-clock seconds; *checksum (if
+  // given) sums the final states so that the work is not optimised away.
+  double BareLoop(const Eigen::Ref<const Eigen::MatrixXd>& theta, double* checksum = nullptr) const;
 
  private:
   friend class Reacher5Worker;

@@ -2,11 +2,13 @@
 #include <mujoco/mujoco.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <memory>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 
 #include "moeps/rollouts/reacher5.h"
 #include "moeps/solvers/check.h"
@@ -218,11 +220,13 @@ void Reacher5::Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& contexts,
 
 std::unique_ptr<TaskWorker> Reacher5::MakeWorker() const { return std::make_unique<Reacher5Worker>(*this); }
 
-double Reacher5::BareLoop(const Eigen::Ref<const Eigen::VectorXd>& theta, int episodes) const {
-  MOEPS_REQUIRE(theta.size() == parameter_dim(), "theta.size()", theta.size(),
-                "must be " + std::to_string(parameter_dim()));
-  Eigen::MatrixXd qdes, qddes;
-  DesiredTrajectory(theta, &qdes, &qddes);
+double Reacher5::BareLoop(const Eigen::Ref<const Eigen::MatrixXd>& theta, double* checksum) const {
+  MOEPS_REQUIRE(theta.cols() == parameter_dim(), "theta", Shape(theta.rows(), theta.cols()),
+                "must have " + std::to_string(parameter_dim()) + " columns");
+  RequireFinite(theta, "theta");
+  const Eigen::Index n = theta.rows();
+  std::vector<Eigen::MatrixXd> qdes(n), qddes(n);
+  for (Eigen::Index r = 0; r < n; ++r) DesiredTrajectory(theta.row(r).transpose(), &qdes[r], &qddes[r]);
   const mjModel* m = model_->raw();
   mjData* d = mj_makeData(m);
   const int T = options_.steps, skip = options_.frame_skip;
@@ -237,13 +241,16 @@ double Reacher5::BareLoop(const Eigen::Ref<const Eigen::VectorXd>& theta, int ep
     lo[j] = motors_[j].ctrl_lower;
     hi[j] = motors_[j].ctrl_upper;
   }
-  double checksum = 0.0;
-  for (int e = 0; e < episodes; ++e) {
+  double sum = 0.0;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (Eigen::Index e = 0; e < n; ++e) {
+    const Eigen::MatrixXd& q = qdes[e];
+    const Eigen::MatrixXd& qd = qddes[e];
     mj_resetData(m, d);
     for (int j = 0; j < kJoints; ++j) d->qpos[qa[j]] = q0_[j];
     for (int k = 0; k < T; ++k) {
       for (int j = 0; j < kJoints; ++j) {
-        const double t = kp * (qdes(k + 1, j) - d->qpos[qa[j]]) + kd * (qddes(k + 1, j) - d->qvel[da[j]]) +
+        const double t = kp * (q(k + 1, j) - d->qpos[qa[j]]) + kd * (qd(k + 1, j) - d->qvel[da[j]]) +
                          d->qfrc_bias[da[j]];
         double c = t / gear[j];
         c = c < lo[j] ? lo[j] : (c > hi[j] ? hi[j] : c);
@@ -251,10 +258,12 @@ double Reacher5::BareLoop(const Eigen::Ref<const Eigen::VectorXd>& theta, int ep
       }
       for (int s = 0; s < skip; ++s) mj_step(m, d);
     }
-    checksum += d->qpos[qa[kJoints - 1]];
+    sum += d->qpos[qa[kJoints - 1]];
   }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   mj_deleteData(d);
-  return checksum;
+  if (checksum) *checksum = sum;
+  return seconds;
 }
 
 }  // namespace moeps

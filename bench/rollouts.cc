@@ -1,0 +1,216 @@
+// moeps bench rollouts: what a simulated episode costs through the task interface, against a bare MuJoCo loop
+// on the same model in the same run, and how the rollout engine scales from 1 to N threads.
+//
+// Batch: E episodes (--episodes, default 256) with goals drawn uniformly from the task's context box and
+// theta ~ N(0, 0.3^2) per entry (seeded; far inside the joint limits, so every row is simulated: the bench
+// checks it). Four timings, alternated in one loop (--repeats R rounds, one warm-up round first) and compared by
+// their medians, so that the ratios do not depend on how busy the shared machine was during one of them:
+//   ours     one TaskWorker::Evaluate over the batch (trajectory generation, validity test, PD law through
+//            MujocoEnv::StepPd, instability checks, rewards): the whole per-episode cost of the task;
+//   bare     Reacher5::BareLoop over the same thetas: mj_resetData, then per control step the same PD law written
+//            inline on mjData and frame_skip mj_step calls, trajectories computed before the timed loop;
+//   engine1  RolloutEngine with 1 thread over the batch;
+//   engineN  RolloutEngine with N threads (--threads, default 2).
+// Reported: episodes/s and MuJoCo steps/s of ours (1 thread), bare steps/s, overhead = (ours seconds per step) /
+// (bare seconds per step) - 1, thread_efficiency = t(engine1) / (N t(engineN)), and whether the N-thread outcome
+// equals the 1-thread outcome bit for bit (the exit code is 1 if it does not, or if a row was not simulated).
+// Also: the CPU time of the engine runs (1 thread / N threads: 1 if threading adds no work), the cores the N-thread
+// run actually got (CPU seconds per wall second) and the load average, because on a shared machine the
+// wall-clock efficiency measures the neighbours as much as the engine.
+// Targets (issue 4): overhead <= 5 %, 2-thread efficiency >= 90 %; reported, not enforced (the machine is shared).
+#include <Eigen/Core>
+#include <chrono>
+#include <cstdio>
+#include <ctime>
+#include <cstdlib>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "moeps/bench/bench.h"
+#include "moeps/bench/bench_util.h"
+#include "moeps/models/random.h"
+#include "moeps/rollouts/reacher5.h"
+#include "moeps/rollouts/rollout_engine.h"
+#include "moeps/rollouts/task.h"
+#include "moeps/solvers/check.h"
+
+namespace moeps::bench {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using util::JsonNumber;
+using util::JsonString;
+using util::Median;
+
+double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+
+// CPU seconds of the whole process (all threads).
+double CpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+// The 1-minute load average (-1 if unknown): the machine is shared, so this says how many cores we really had.
+double LoadAverage() {
+  double l[1] = {-1.0};
+  return getloadavg(l, 1) == 1 ? l[0] : -1.0;
+}
+
+int ParseInt(const std::string& flag, const std::string& v, int lo, int hi) {
+  char* end = nullptr;
+  const long r = std::strtol(v.c_str(), &end, 10);
+  if (v.empty() || *end != '\0' || r < lo || r > hi)
+    ThrowInvalid(flag, "'" + v + "'", "must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  return static_cast<int>(r);
+}
+
+bool SameOutcome(const TaskOutcome& a, const TaskOutcome& b) {
+  return a.reward == b.reward && a.distance == b.distance && a.simulated == b.simulated && a.unstable == b.unstable &&
+         a.context_valid == b.context_valid && a.collision == b.collision;
+}
+
+}  // namespace
+
+int RunRollouts(const std::vector<std::string>& args) {
+  std::string task_name = "reacher5-sparse", json;
+  int threads = 2, episodes = 256, repeats = 7;
+  for (size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (i + 1 >= args.size()) ThrowInvalid(a, "(missing)", "needs a value");
+    const std::string v = args[++i];
+    if (a == "--task") {
+      task_name = v;
+    } else if (a == "--threads") {
+      threads = ParseInt(a, v, 1, 256);
+    } else if (a == "--episodes") {
+      episodes = ParseInt(a, v, 1, 1000000);
+    } else if (a == "--repeats") {
+      repeats = ParseInt(a, v, 1, 1000);
+    } else if (a == "--json") {
+      json = v;
+      if (json.empty()) ThrowInvalid("--json", "''", "needs a file name");
+    } else {
+      ThrowInvalid("bench rollouts argument", "'" + a + "'",
+                   "unknown (allowed: --task NAME, --threads N, --episodes E, --repeats R, --json FILE)");
+    }
+  }
+  const std::unique_ptr<Task> task = MakeTask(task_name);
+  const auto* reacher = dynamic_cast<const Reacher5*>(task.get());
+  MOEPS_REQUIRE(reacher != nullptr, "--task", "'" + task_name + "'",
+                "must be a MuJoCo reacher task (reacher5-*): the bare loop is written for its model");
+  const int d = task->parameter_dim(), m = task->context_dim();
+  const long steps_per_episode = static_cast<long>(reacher->options().steps) * reacher->options().frame_skip;
+
+  Rng rng(20240601);
+  Eigen::MatrixXd contexts(episodes, m), theta(episodes, d);
+  for (int r = 0; r < episodes; ++r) {
+    for (int j = 0; j < m; ++j)
+      contexts(r, j) = task->context_lower()[j] + (task->context_upper()[j] - task->context_lower()[j]) * rng.Uniform();
+    for (int j = 0; j < d; ++j) theta(r, j) = 0.3 * rng.Normal();
+  }
+
+  std::printf("bench rollouts: task %s, %d episodes x %d control steps x %d MuJoCo steps, %d threads, %d repeats "
+              "(MuJoCo %s, %u hardware threads)\n",
+              task_name.c_str(), episodes, reacher->options().steps, reacher->options().frame_skip, threads, repeats,
+              MujocoVersion().c_str(), std::thread::hardware_concurrency());
+
+  std::unique_ptr<TaskWorker> worker = task->MakeWorker();
+  RolloutEngine engine1(*task, 1), engineN(*task, threads);
+  TaskOutcome ours_out, e1_out, eN_out;
+  std::vector<double> t_ours, t_bare, t_e1, t_eN, cpu_e1, cpu_eN;
+  const double load_before = LoadAverage();
+  double checksum = 0.0;
+  bool identical = true;
+  for (int rep = -1; rep < repeats; ++rep) {  // rep -1: warm-up, not recorded
+    auto a = Clock::now();
+    worker->Evaluate(contexts, theta, &ours_out);
+    auto b = Clock::now();
+    double cs = 0.0;
+    const double bare = reacher->BareLoop(theta, &cs);
+    checksum += cs;
+    const double cpu0 = CpuSeconds();
+    auto c = Clock::now();
+    engine1.Evaluate(contexts, theta, &e1_out);
+    auto e = Clock::now();
+    const double cpu1 = CpuSeconds();
+    engineN.Evaluate(contexts, theta, &eN_out);
+    auto f = Clock::now();
+    const double cpu2 = CpuSeconds();
+    identical = identical && SameOutcome(e1_out, eN_out) && SameOutcome(ours_out, e1_out);
+    if (rep < 0) continue;
+    t_ours.push_back(Seconds(a, b));
+    t_bare.push_back(bare);
+    t_e1.push_back(Seconds(c, e));
+    t_eN.push_back(Seconds(e, f));
+    cpu_e1.push_back(cpu1 - cpu0);
+    cpu_eN.push_back(cpu2 - cpu1);
+  }
+  const double load_after = LoadAverage();
+  const long simulated_rows = ours_out.simulated.sum();
+  const long unstable_rows = ours_out.unstable.sum();
+  const long ours_steps = simulated_rows * steps_per_episode;  // no row was cut short (checked below)
+  const long bare_steps = static_cast<long>(episodes) * steps_per_episode;
+  const double ours = Median(t_ours), bare = Median(t_bare), e1 = Median(t_e1), eN = Median(t_eN);
+  const double episodes_per_second = episodes / ours;
+  const double steps_per_second = ours_steps / ours;
+  const double bare_steps_per_second = bare_steps / bare;
+  const double overhead = (ours / ours_steps) / (bare / bare_steps) - 1.0;
+  const double efficiency = e1 / (threads * eN);
+  // CPU time per batch, 1 thread over N threads: 1 if threading adds no work. With fewer free cores than
+  // threads (a busy shared machine) the wall-clock efficiency drops while this one stays near 1.
+  const double cpu_efficiency = Median(cpu_e1) / Median(cpu_eN);
+  const double cores_used = Median(cpu_eN) / eN;  // CPU seconds per wall second of the N-thread run
+  const double success = static_cast<double>((ours_out.distance.array() <= task->success_distance()).count()) / episodes;
+  const bool all_simulated = simulated_rows == episodes && unstable_rows == 0;
+
+  std::printf("  %-34s %12s %14s %12s\n", "", "median s", "episodes/s", "MuJoCo steps/s");
+  std::printf("  %-34s %12.5f %14.1f %12.0f\n", "ours (TaskWorker, 1 thread)", ours, episodes / ours, steps_per_second);
+  std::printf("  %-34s %12.5f %14.1f %12.0f\n", "bare mj_step loop (same PD law)", bare, episodes / bare,
+              bare_steps_per_second);
+  std::printf("  %-34s %12.5f %14.1f %12.0f\n", "RolloutEngine, 1 thread", e1, episodes / e1, bare_steps / e1);
+  std::printf("  RolloutEngine, %-2d threads%9s %12.5f %14.1f %12.0f\n", threads, "", eN, episodes / eN,
+              bare_steps / eN);
+  std::printf("  overhead (ours/bare - 1)          %+8.2f %%   (target <= 5 %%: %s)\n", 100 * overhead,
+              overhead <= 0.05 ? "met" : "NOT met");
+  std::printf("  thread efficiency 1 -> %d          %8.1f %%   (target >= 90 %%: %s)\n", threads, 100 * efficiency,
+              efficiency >= 0.9 ? "met" : "NOT met");
+  std::printf("  CPU work 1 -> %d threads          %8.1f %%   (CPU time of 1 thread / of %d; %.2f cores busy in "
+              "the %d-thread run; load average %.2f before, %.2f after)\n",
+              threads, 100 * cpu_efficiency, threads, cores_used, threads, load_before, load_after);
+  std::printf("  rows simulated %ld / %d, unstable %ld, success rate of the random batch %.3f, outcome identical "
+              "for 1 and %d threads: %s (checksum %.6g)\n",
+              simulated_rows, episodes, unstable_rows, success, threads, identical ? "yes" : "NO", checksum);
+
+  if (!json.empty()) {
+    std::ostringstream js;
+    js << "{\"task\": " << JsonString(task_name) << ", \"mujoco\": " << JsonString(MujocoVersion())
+       << ", \"episodes\": " << episodes << ", \"control_steps_per_episode\": " << reacher->options().steps
+       << ", \"mujoco_steps_per_episode\": " << steps_per_episode << ", \"threads\": " << threads
+       << ", \"hardware_threads\": " << std::thread::hardware_concurrency() << ", \"repeats\": " << repeats
+       << ", \"seconds_ours\": " << JsonNumber(ours) << ", \"seconds_bare\": " << JsonNumber(bare)
+       << ", \"seconds_engine_1\": " << JsonNumber(e1) << ", \"seconds_engine_threads\": " << JsonNumber(eN)
+       << ", \"episodes_per_second\": " << JsonNumber(episodes_per_second)
+       << ", \"steps_per_second\": " << JsonNumber(steps_per_second)
+       << ", \"bare_steps_per_second\": " << JsonNumber(bare_steps_per_second)
+       << ", \"overhead\": " << JsonNumber(overhead)
+       << ", \"episodes_per_second_threads\": " << JsonNumber(episodes / eN)
+       << ", \"thread_efficiency\": " << JsonNumber(efficiency)
+       << ", \"overhead_target_met\": " << (overhead <= 0.05 ? "true" : "false")
+       << ", \"cpu_efficiency\": " << JsonNumber(cpu_efficiency)
+       << ", \"cores_used_threads\": " << JsonNumber(cores_used)
+       << ", \"load_average_before\": " << JsonNumber(load_before)
+       << ", \"load_average_after\": " << JsonNumber(load_after)
+       << ", \"efficiency_target_met\": " << (efficiency >= 0.9 ? "true" : "false")
+       << ", \"identical_across_threads\": " << (identical ? "true" : "false")
+       << ", \"simulated_rows\": " << simulated_rows << ", \"unstable_rows\": " << unstable_rows
+       << ", \"bare_controls\": \"same PD law, bias of the last mj_step\"}\n";
+    util::WriteFileAtomically(json, js.str());
+  }
+  return identical && all_simulated ? 0 : 1;
+}
+
+}  // namespace moeps::bench
