@@ -29,11 +29,14 @@ find_package(Ceres QUIET)
 set_package_properties(Ceres PROPERTIES TYPE RECOMMENDED PURPOSE "robust / concave surrogate fitting")
 find_package(mujoco QUIET)
 set_package_properties(mujoco PROPERTIES TYPE OPTIONAL PURPOSE "MuJoCo 2.2 simulated tasks")
+find_package(MPI QUIET COMPONENTS CXX)
+set_package_properties(MPI PROPERTIES TYPE OPTIONAL PURPOSE "rollouts distributed over processes (mpirun)")
 
 option(MOEPS_WITH_NLOPT "Build the NLopt dual-solver backend" ${NLopt_FOUND})
 option(MOEPS_WITH_IPOPT "Build the Ipopt dual-solver backend" ${IPOPT_FOUND})
 option(MOEPS_WITH_CERES "Build the Ceres surrogate fitter" ${Ceres_FOUND})
 option(MOEPS_WITH_MUJOCO "Build the MuJoCo tasks" ${mujoco_FOUND})
+option(MOEPS_WITH_MPI "Build the MPI-distributed rollouts" ${MPI_CXX_FOUND})
 option(BUILD_TESTING "Build the Boost.Test suite" ON)
 option(MOEPS_NATIVE_ARCH "Compile for this machine's instruction set (-march=native; AVX2/FMA make the fits ~2x faster). \
 Applied PUBLIC so every user of moeps::moeps compiles Eigen with the same alignment." ON)
@@ -42,9 +45,10 @@ add_feature_info(MOEPS_WITH_NLOPT MOEPS_WITH_NLOPT "NLopt backend")
 add_feature_info(MOEPS_WITH_IPOPT MOEPS_WITH_IPOPT "Ipopt backend")
 add_feature_info(MOEPS_WITH_CERES MOEPS_WITH_CERES "Ceres surrogate fitter")
 add_feature_info(MOEPS_WITH_MUJOCO MOEPS_WITH_MUJOCO "MuJoCo tasks")
+add_feature_info(MOEPS_WITH_MPI MOEPS_WITH_MPI "MPI-distributed rollouts")
 add_feature_info(MOEPS_NATIVE_ARCH MOEPS_NATIVE_ARCH "-march=native")
 
-foreach(b NLOPT IPOPT CERES MUJOCO)
+foreach(b NLOPT IPOPT CERES MUJOCO MPI)
   if(MOEPS_WITH_${b})
     set(MOEPS_HAVE_${b} 1)
   else()
@@ -63,6 +67,9 @@ endif()
 if(MOEPS_WITH_MUJOCO AND NOT mujoco_FOUND)
   message(FATAL_ERROR "MOEPS_WITH_MUJOCO=ON but MuJoCo was not found (apt-get install libmujoco-dev libqhull-dev)")
 endif()
+if(MOEPS_WITH_MPI AND NOT MPI_CXX_FOUND)
+  message(FATAL_ERROR "MOEPS_WITH_MPI=ON but MPI (C++) was not found (apt-get install libopenmpi-dev openmpi-bin)")
+endif()
 
 # Headers are included as "moeps/<folder>/<file>.h". In the build tree that prefix is a link to the
 # source root; installed, it is a real directory.
@@ -75,14 +82,15 @@ configure_file(cmake/config.h.in ${MOEPS_BUILD_INCLUDE}/moeps_config/config.h @O
 
 # ---------------------------------------------------------------- sources
 # Backend files follow a naming rule so that nobody edits this list to add one:
-#   *_nlopt.cc / no_nlopt.cc, *_ipopt.cc / no_ipopt.cc, *_ceres.cc / no_ceres.cc, *_mujoco.cc / no_mujoco.cc
+#   *_nlopt.cc / no_nlopt.cc, *_ipopt.cc / no_ipopt.cc, *_ceres.cc / no_ceres.cc, *_mujoco.cc / no_mujoco.cc,
+#   *_mpi.cc / no_mpi.cc
 # are compiled only with / only without the backend.
 function(moeps_filter_backends out)
   set(kept)
   foreach(f ${ARGN})
     get_filename_component(n ${f} NAME_WE)
     set(keep TRUE)
-    foreach(b nlopt ipopt ceres mujoco)
+    foreach(b nlopt ipopt ceres mujoco mpi)
       string(TOUPPER ${b} B)
       if(n MATCHES "_${b}$" AND NOT n MATCHES "^no_${b}$" AND NOT MOEPS_WITH_${B})
         set(keep FALSE)
@@ -125,6 +133,9 @@ if(MOEPS_WITH_CERES)
 endif()
 if(MOEPS_WITH_MUJOCO)
   target_link_libraries(moeps PRIVATE mujoco::mujoco)
+endif()
+if(MOEPS_WITH_MPI)
+  target_link_libraries(moeps PRIVATE MPI::MPI_CXX)
 endif()
 
 # validation/: problems with known answers and the numerical checks; uses the library, never used by it.
@@ -169,6 +180,18 @@ if(BUILD_TESTING)
   set_tests_properties(install_consumer PROPERTIES TIMEOUT 600)
   add_test(NAME cli_smoke COMMAND ${CMAKE_COMMAND} -DMOEPS=$<TARGET_FILE:moeps_cli>
            -P ${PROJECT_SOURCE_DIR}/tests/cli_smoke.cmake)
+  if(MOEPS_WITH_MPI)
+    # test_mpi as 2 ranks (rank 0 runs the cases, rank 1 serves), and a 2-rank `moeps train` against a single
+    # process. CI runs as root: OpenMPI needs both the flag and the environment to allow it.
+    set(MOEPS_MPIRUN ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 --oversubscribe --allow-run-as-root --bind-to none)
+    add_test(NAME test_mpi_2ranks COMMAND ${MOEPS_MPIRUN} $<TARGET_FILE:test_mpi> --log_level=test_suite
+             --report_level=short)
+    add_test(NAME train_mpi_2ranks COMMAND ${CMAKE_COMMAND} -DMOEPS=$<TARGET_FILE:moeps_cli>
+             "-DMPIRUN=${MOEPS_MPIRUN}" -DWORK=${PROJECT_BINARY_DIR}/train_mpi_2ranks
+             -P ${PROJECT_SOURCE_DIR}/tests/train_mpi.cmake)
+    set_tests_properties(test_mpi_2ranks train_mpi_2ranks PROPERTIES TIMEOUT 300
+                         ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+  endif()
 endif()
 
 # ---------------------------------------------------------------- install + package config

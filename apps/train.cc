@@ -14,7 +14,9 @@
 #include "cli.h"
 #include "moeps/models/text_io.h"
 #include "moeps/objectives/svsl_trainer.h"
+#include "moeps/rollouts/mpi_rollouts.h"
 #include "moeps/rollouts/planar_reacher.h"
+#include "moeps/rollouts/rollout_engine.h"
 #include "moeps/rollouts/skill_eval.h"
 #include "moeps/rollouts/task.h"
 #include "moeps/solvers/check.h"
@@ -35,10 +37,18 @@ double PeakMemoryMb() {
   return u.ru_maxrss / 1024.0;  // Linux: KiB
 }
 
-SampleEvaluator MakeEvaluator(const Task& task) {
-  return [&task](const Eigen::MatrixXd& c, const Eigen::MatrixXd& th, SampleEvaluation* out) {
+// The rollouts of a train run: this process's RolloutEngine (--threads threads, one task worker each) behind a
+// DistributedEvaluator (under mpirun, rank 0 splits every batch over the ranks; otherwise this process alone).
+struct TrainRollouts {
+  TrainRollouts(const Task& task, int threads) : engine(task, threads), distributed(&engine) {}
+  RolloutEngine engine;
+  DistributedEvaluator distributed;
+};
+
+SampleEvaluator MakeEvaluator(const Task& task, TrainRollouts* rollouts) {
+  return [&task, rollouts](const Eigen::MatrixXd& c, const Eigen::MatrixXd& th, SampleEvaluation* out) {
     TaskOutcome o;
-    task.Evaluate(c, th, &o);
+    rollouts->distributed.Evaluate(c, th, &o);
     out->reward = o.reward;
     out->success.resize(o.reward.size());
     for (Eigen::Index i = 0; i < o.reward.size(); ++i)
@@ -134,6 +144,8 @@ SkillEvalReport EvaluateAndDraw(const Mixture& model, const Task& task, const Sk
 }
 
 int CmdTrain(const std::vector<std::string>& raw) {
+  // Under mpirun every rank runs this; rank 0 trains, the others serve its rollouts (a no-op without mpirun).
+  const mpi::Session mpi_session;
   std::vector<std::string> args, sets;
   for (std::size_t i = 0; i < raw.size(); ++i) {
     if (raw[i] == "--set") {
@@ -146,12 +158,22 @@ int CmdTrain(const std::vector<std::string>& raw) {
   Args a(args, {"task", "out", "config", "seed", "threads", "checkpoint-every"}, {"resume", "quiet", "no-pictures"});
   const std::string task_name = a.Get("task", "planar-reacher");
   const std::unique_ptr<Task> task = MakeTask(task_name);
+  // Before any check only rank 0 makes: from here on an exception on rank 0 releases the servers (Stop()).
+  TrainRollouts rollouts(*task, static_cast<int>(a.GetInt("threads", 1)));
+  if (mpi::Rank() > 0) {
+    std::signal(SIGINT, SIG_IGN);  // a server ends when rank 0 stops it (rank 0 checkpoints on SIGINT/SIGTERM)
+    std::signal(SIGTERM, SIG_IGN);
+    rollouts.distributed.Serve();
+    return 0;
+  }
+  if (mpi::Size() > 1)
+    std::printf("rollouts: %d MPI ranks x %d threads\n", mpi::Size(), rollouts.engine.threads());
   MOEPS_REQUIRE(a.Has("out"), "--out", "(missing)", "train needs an output directory");
   const std::string dir = a.Get("out", "");
   MakeDirectories(dir);
   const std::string ckpt = dir + "/checkpoint.txt";
   const bool resume = a.Has("resume");
-  const SampleEvaluator evaluator = MakeEvaluator(*task);
+  const SampleEvaluator evaluator = MakeEvaluator(*task, &rollouts);
 
   std::unique_ptr<SvslTrainer> trainer;
   if (resume) {

@@ -119,14 +119,7 @@ void RolloutEngine::RunChunks(int worker) {
 void RolloutEngine::Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& contexts,
                              const Eigen::Ref<const Eigen::MatrixXd>& theta, TaskOutcome* out) {
   MOEPS_REQUIRE(out != nullptr, "out", "null", "must point to a TaskOutcome");
-  MOEPS_REQUIRE(contexts.cols() == task_.context_dim(), "contexts", Shape(contexts.rows(), contexts.cols()),
-                "must have the task's " + std::to_string(task_.context_dim()) + " columns");
-  MOEPS_REQUIRE(theta.cols() == task_.parameter_dim(), "theta", Shape(theta.rows(), theta.cols()),
-                "must have the task's " + std::to_string(task_.parameter_dim()) + " columns");
-  MOEPS_REQUIRE(theta.rows() == contexts.rows(), "theta.rows()", theta.rows(),
-                "must equal contexts.rows() = " + std::to_string(contexts.rows()));
-  RequireFinite(contexts, "contexts");
-  RequireFinite(theta, "theta");
+  RequireBatch(task_, contexts, theta);
 
   std::lock_guard<std::mutex> call(call_mutex_);
   const Eigen::Index n = contexts.rows();
@@ -168,6 +161,18 @@ void RolloutEngine::Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& contexts,
   counters_.simulated += out->simulated.cast<std::int64_t>().sum();
   counters_.unstable += out->unstable.cast<std::int64_t>().sum();
   counters_.batches += 1;
+}
+
+void RolloutEngine::RequireBatch(const Task& task, const Eigen::Ref<const Eigen::MatrixXd>& contexts,
+                                 const Eigen::Ref<const Eigen::MatrixXd>& theta) {
+  MOEPS_REQUIRE(contexts.cols() == task.context_dim(), "contexts", Shape(contexts.rows(), contexts.cols()),
+                "must have the task's " + std::to_string(task.context_dim()) + " columns");
+  MOEPS_REQUIRE(theta.cols() == task.parameter_dim(), "theta", Shape(theta.rows(), theta.cols()),
+                "must have the task's " + std::to_string(task.parameter_dim()) + " columns");
+  MOEPS_REQUIRE(theta.rows() == contexts.rows(), "theta.rows()", theta.rows(),
+                "must equal contexts.rows() = " + std::to_string(contexts.rows()));
+  RequireFinite(contexts, "contexts");
+  RequireFinite(theta, "theta");
 }
 
 RolloutCounters RolloutEngine::counters() const {

@@ -4,7 +4,8 @@
 set -euo pipefail
 packages=(build-essential cmake pkg-config
           libeigen3-dev libnlopt-cxx-dev coinor-libipopt-dev libsuitesparse-dev libceres-dev
-          libboost-test-dev libmujoco-dev libqhull-dev gnuplot-nox)
+          libboost-test-dev libmujoco-dev libqhull-dev gnuplot-nox
+          libopenmpi-dev openmpi-bin)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
