@@ -92,6 +92,11 @@ const std::vector<Entry>& Entries() {
       MOEPS_INT(prior_component_samples),
       MOEPS_STR(context_step_samples),
       MOEPS_BOOL(context_step_first),
+      MOEPS_STR(component_kl_contexts),
+      MOEPS_DBL(component_stale_weight),
+      MOEPS_BOOL(warm_start),
+      MOEPS_BOOL(component_fit_in_box),
+      MOEPS_BOOL(context_control_variate),
       MOEPS_DBL(init_context_mean_spread),
       MOEPS_DBL(init_context_std),
       MOEPS_DBL(init_expert_mean_std),
@@ -225,6 +230,10 @@ bool SvslConfig::IsValid(std::string* why) const {
   if (prior_component_samples < 0) return fail("prior_component_samples", "must be >= 0");
   if (context_step_samples != "shared" && context_step_samples != "own")
     return fail("context_step_samples", "must be shared or own");
+  if (component_kl_contexts != "buffer" && component_kl_contexts != "fresh")
+    return fail("component_kl_contexts", "must be buffer or fresh");
+  if (!(component_stale_weight > 0 && component_stale_weight <= 1))
+    return fail("component_stale_weight", "must be in (0, 1]");
   if (!(delete_margin >= 0)) return fail("delete_margin", "must be >= 0");
   if (threads < 1 || threads > 256) return fail("threads", "must be in [1, 256]");
   if (checkpoint_every < 0) return fail("checkpoint_every", "must be >= 0");

@@ -45,6 +45,28 @@ struct SvslConfig {
   // the component buffer (the public reference code keeps one buffer per component for both steps, so its
   // context surrogate sees ~buffer_component samples); "own" = the context buffer alone.
   std::string context_step_samples = "shared";
+  // Component step (Eq. 5), implementation details (3-seed means on planar-reacher-reference, success within
+  // 0.1 / within 0.25 / covered: 0.649 / 0.930 / 0.666 with neither of the next two; 0.748 / 0.967 / 0.772 with
+  // component_fit_in_box alone; 0.659 / 0.947 / 0.685 with stale weight 0.3 alone; 0.779 / 0.974 / 0.809 both).
+  // component_fit_in_box: fit the surrogate without the buffer rows whose context lies outside the task's box
+  // (they carry the task's out-of-box punishment, a step in c the quadratic cannot represent and that distorts
+  // the theta terms; the context step still sees them). Falls back to all rows when fewer than 3/4 are inside.
+  bool component_fit_in_box = true;
+  // component_stale_weight: regression weight of buffer rows drawn in earlier updates (older versions of the
+  // expert and of pi(c|o)); this update's fresh rows weigh 1 (1 = unweighted; 0.1 measured worse than 0.3).
+  double component_stale_weight = 0.3;
+  // component_kl_contexts: the contexts on which the expected KL (and entropy) bound is evaluated: "buffer" =
+  // the surrogate's buffer contexts; "fresh" = only this update's fresh contexts from the current pi(c|o)
+  // (measured: no gain, 0.636 / 0.934 / 0.666 without the two options above).
+  std::string component_kl_contexts = "buffer";
+  // Context step (Eq. 6): replace each sample's task reward R(c, theta) by R - q(c, theta) + E_theta q(c, theta),
+  // q the component step's surrogate of this iteration (a control variate for the theta noise; needs the
+  // component step first). Raises the context fit's R2 from ~0.2 to ~0.6-0.9 but measured worse (0.585 / 0.946 /
+  // 0.608 without the two options above), so off.
+  bool context_control_variate = false;
+  // Warm-start the dual solvers from the previous step's multipliers (only changes the solver's path: the steps
+  // reach the same bound either way; off measured 0.668 / 0.932 / 0.693, within seed noise).
+  bool warm_start = true;
   // Order within an iteration: false = component step, then context step (Algorithm 1); true = the reverse
   // (the reference code's order; no measurable difference, but slower: no reuse of the expert densities).
   bool context_step_first = false;

@@ -11,6 +11,7 @@
 #include "moeps/models/text_io.h"
 #include "moeps/objectives/more_step.h"
 #include "moeps/objectives/reps_step.h"
+#include "moeps/objectives/surrogate.h"
 #include "moeps/objectives/surrogate_ceres.h"
 #include "moeps/objectives/surrogate_ridge.h"
 #include "moeps/solvers/check.h"
@@ -184,6 +185,7 @@ struct Work {
   Gaussian context;
   double mean_reward = 0, success = 0, seconds_sampling = 0, seconds_evaluation = 0, seconds_resp = 0;
   int fresh = 0;
+  ContextualQuadraticModel surrogate;  // component step: its fitted surrogate
   Eigen::MatrixXd log_expert;  // component step: log expert densities of the buffer (before the step)
 };
 
@@ -200,9 +202,10 @@ void Account(const Work& w, TrainerTimings* t, long* env_samples) {
 
 void SvslTrainer::UpdateComponents(const std::vector<int>& which, IterationMetrics* metrics) {
   const SvslCoefficients coef{config_.alpha, config_.beta, config_.use_responsibilities};
+  const std::shared_ptr<const QuadraticFitter> step_fitter = MakeFitter(config_.fitter);
   const ContextualMoreStep step(
       MakeStepOptions(config_, config_.epsilon_component, config_.alpha, config_.component_entropy_bound),
-      MakeFitter(config_.fitter));
+      step_fitter);
   std::vector<Work> work(which.size());
   ForEach(which, [&](std::size_t i) {
     const int o = which[i];
@@ -227,9 +230,39 @@ void SvslTrainer::UpdateComponents(const std::vector<int>& which, IterationMetri
                            coef);
     }
     w.seconds_resp = Since(t0);
+    const Multipliers* warm = config_.warm_start && s.updates > 0 && s.warm_component.eta > 0 ? &s.warm_component
+                                                                                               : nullptr;
+    // Rows of this iteration's fresh samples in the FIFO buffer (the last w.fresh pushed, ending before head).
+    Eigen::VectorXd weights;
+    if (config_.component_stale_weight != 1.0 && b.count > w.fresh) {
+      weights = Eigen::VectorXd::Constant(b.count, config_.component_stale_weight);
+      for (int j = 0; j < std::min(w.fresh, b.count); ++j)
+        weights((b.head - 1 - j + b.capacity()) % b.capacity()) = 1.0;
+    }
+    if (config_.component_fit_in_box) {
+      // Rows whose context lies outside the task's box carry the task's punishment, a step in c the quadratic
+      // cannot represent; leave them out of the fit (weight 0) unless too few rows would remain.
+      Eigen::VectorXd inbox(b.count);
+      for (int j = 0; j < b.count; ++j) {
+        const Eigen::VectorXd cj = b.contexts.row(j).transpose();
+        inbox(j) = (cj.array() >= box_lo_.array()).all() && (cj.array() <= box_hi_.array()).all() ? 1.0 : 0.0;
+      }
+      if (inbox.sum() < b.count && inbox.sum() >= 0.75 * b.count) {
+        if (weights.size() == 0) weights = Eigen::VectorXd::Ones(b.count);
+        weights = weights.cwiseProduct(inbox);
+      }
+    }
+    const auto tf = Clock::now();
+    ContextualQuadraticFit fit = FitContextualSurrogate(*step_fitter, model_.expert(o), b.contexts.topRows(b.count),
+                                                        b.theta.topRows(b.count), r, weights);
+    const double seconds_fit = Since(tf);
     StepResult<LinearGaussian> res =
-        step.Update(model_.expert(o), b.contexts.topRows(b.count), b.theta.topRows(b.count), r, Eigen::VectorXd(),
-                    s.updates > 0 && s.warm_component.eta > 0 ? &s.warm_component : nullptr);
+        config_.component_kl_contexts == "fresh"
+            ? step.Update(model_.expert(o), fit.model, c, warm)
+            : step.Update(model_.expert(o), fit.model, b.contexts.topRows(b.count), warm);
+    res.summary.surrogate = fit.diagnostics;
+    res.summary.seconds_fit = seconds_fit;
+    w.surrogate = std::move(fit.model);
     w.summary = res.summary;
     w.accepted = res.summary.accepted;
     w.expert = std::move(res.distribution);
@@ -252,6 +285,7 @@ void SvslTrainer::UpdateComponents(const std::vector<int>& which, IterationMetri
     success += w.success * w.fresh;
     fresh += w.fresh;
     Log("component", o, w.summary);
+    if (config_.context_control_variate) component_surrogates_.emplace_back(o, std::move(w.surrogate));
     if (w.accepted) {
       model_.SetExpert(o, w.expert);
       s.warm_component = w.summary.multipliers();
@@ -298,6 +332,24 @@ void SvslTrainer::UpdateContexts(const std::vector<int>& which) {
       ths.bottomRows(nc) = cb.theta.topRows(nc);
       rs.tail(nc) = cb.rewards.head(nc);
     }
+    if (config_.context_control_variate) {
+      // R(c, theta) - q(c, theta) + E_{theta ~ pi(theta|c,o)} q(c, theta) with q this iteration's component
+      // surrogate: the same expectation over theta, less of the theta noise in the context step's fit.
+      for (const auto& cs_model : component_surrogates_) {
+        if (cs_model.first != o) continue;
+        const ContextualQuadraticModel& q = cs_model.second;
+        const LinearGaussian& ex = model_.expert(o);
+        const Eigen::MatrixXd mu = ex.Mean(cs);
+        const double tr = (q.A * ex.covariance()).trace();
+        for (int j = 0; j < nb + nc; ++j) {
+          const Eigen::VectorXd lin = q.B * cs.row(j).transpose() + q.a;
+          const Eigen::VectorXd t = ths.row(j).transpose(), mj = mu.row(j).transpose();
+          const double at = -0.5 * t.dot(q.A * t) + t.dot(lin);
+          const double am = -0.5 * mj.dot(q.A * mj) - 0.5 * tr + mj.dot(lin);
+          rs(j) += am - at;
+        }
+      }
+    }
     const auto t0 = Clock::now();
     Eigen::VectorXd r;
     if (nc > 0 && coef.use_responsibilities && cached_component_ == o && cached_log_expert_.rows() == nc) {
@@ -312,7 +364,7 @@ void SvslTrainer::UpdateContexts(const std::vector<int>& which) {
     }
     w.seconds_resp = Since(t0);
     StepResult<Gaussian> res = step.Update(model_.context(o), cs, r, Eigen::VectorXd(),
-                                           s.warm_context.eta > 0 ? &s.warm_context : nullptr);
+                                           config_.warm_start && s.warm_context.eta > 0 ? &s.warm_context : nullptr);
     w.summary = res.summary;
     w.accepted = res.summary.accepted;
     w.context = std::move(res.distribution);
@@ -416,7 +468,8 @@ void SvslTrainer::PriorStep(IterationMetrics* metrics) {
         SvslCoefficients{config_.alpha, config_.beta, config_.use_responsibilities});
   const Eigen::VectorXd r = prior_objective_->Rewards(model_);
   const RepsStep step(MakeStepOptions(config_, config_.epsilon_prior, config_.beta_w, false));
-  StepResult<Categorical> res = step.Update(model_.prior(), r, warm_prior_.eta > 0 ? &warm_prior_ : nullptr);
+  StepResult<Categorical> res =
+      step.Update(model_.prior(), r, config_.warm_start && warm_prior_.eta > 0 ? &warm_prior_ : nullptr);
   Log("prior", -1, res.summary);
   if (res.summary.accepted) {
     model_.SetPrior(res.distribution);
@@ -481,6 +534,7 @@ IterationMetrics SvslTrainer::Step() {
       UpdateContexts(which);
     }
     cached_component_ = -1;
+    component_surrogates_.clear();
     double ce = 0;
     for (int o : which) ce += model_.context(o).Entropy();
     m.context_entropy = ce / which.size();

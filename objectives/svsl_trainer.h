@@ -22,6 +22,7 @@
 
 #include "moeps/models/mixture.h"
 #include "moeps/objectives/step.h"
+#include "moeps/objectives/surrogate.h"
 #include "moeps/objectives/svsl.h"
 #include "moeps/objectives/svsl_config.h"
 
@@ -147,6 +148,9 @@ class SvslTrainer {
   // Step() only (never checkpointed).
   int cached_component_ = -1;
   Eigen::MatrixXd cached_log_expert_;
+  // This iteration's component surrogates (component, model) for the context step's control variate (config
+  // context_control_variate); within one Step() only.
+  std::vector<std::pair<int, ContextualQuadraticModel>> component_surrogates_;
 };
 
 // The seed of the random stream for (seed, iteration, component, purpose): splitmix64 over the four.
