@@ -47,14 +47,17 @@ struct SvslConfig {
   std::string context_step_samples = "shared";
   // Component step (Eq. 5), implementation details (3-seed means on planar-reacher-reference, success within
   // 0.1 / within 0.25 / covered: 0.649 / 0.930 / 0.666 with neither of the next two; 0.748 / 0.967 / 0.772 with
-  // component_fit_in_box alone; 0.659 / 0.947 / 0.685 with stale weight 0.3 alone; 0.779 / 0.974 / 0.809 both).
+  // component_fit_in_box alone; 0.659 / 0.947 / 0.685 with stale weight 0.3 alone; both: 0.779 / 0.974 / 0.809
+  // with stale weight 0.3, 0.790 / 0.977 / 0.820 with 0.5, 0.771 / 0.971 / 0.797 with 0.7).
   // component_fit_in_box: fit the surrogate without the buffer rows whose context lies outside the task's box
   // (they carry the task's out-of-box punishment, a step in c the quadratic cannot represent and that distorts
-  // the theta terms; the context step still sees them). Falls back to all rows when fewer than 3/4 are inside.
+  // the theta terms; the context step still sees them). Falls back to all rows when fewer than 3/4 (or fewer
+  // than the quadratic's terms) are inside; dropping them whenever the fit stays determined measured worse
+  // (0.760 / 0.965 / 0.780).
   bool component_fit_in_box = true;
   // component_stale_weight: regression weight of buffer rows drawn in earlier updates (older versions of the
-  // expert and of pi(c|o)); this update's fresh rows weigh 1 (1 = unweighted; 0.1 measured worse than 0.3).
-  double component_stale_weight = 0.3;
+  // expert and of pi(c|o)); this update's fresh rows weigh 1 (1 = unweighted; 0.1 measured worse).
+  double component_stale_weight = 0.5;
   // component_kl_contexts: the contexts on which the expected KL (and entropy) bound is evaluated: "buffer" =
   // the surrogate's buffer contexts; "fresh" = only this update's fresh contexts from the current pi(c|o)
   // (measured: no gain, 0.636 / 0.934 / 0.666 without the two options above).

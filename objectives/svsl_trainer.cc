@@ -247,7 +247,9 @@ void SvslTrainer::UpdateComponents(const std::vector<int>& which, IterationMetri
         const Eigen::VectorXd cj = b.contexts.row(j).transpose();
         inbox(j) = (cj.array() >= box_lo_.array()).all() && (cj.array() <= box_hi_.array()).all() ? 1.0 : 0.0;
       }
-      if (inbox.sum() < b.count && inbox.sum() >= 0.75 * b.count) {
+      const int dims = model_.context_dim() + parameter_dim_;
+      const double needed = std::max(0.75 * b.count, 0.5 * (dims + 1) * (dims + 2));  // the quadratic's terms
+      if (inbox.sum() < b.count && inbox.sum() >= needed) {
         if (weights.size() == 0) weights = Eigen::VectorXd::Ones(b.count);
         weights = weights.cwiseProduct(inbox);
       }
