@@ -140,6 +140,30 @@ SvslConfig SvslConfig::Preset(const std::string& name) {
     c.preset = name;
     return c;
   }
+  if (name.rfind("reacher5-", 0) == 0) {
+    // The MuJoCo 5-link reacher (issue 4): SVSL App. C.4.1, Table 4 (alpha, beta, beta_w, N, K, H per reward);
+    // reacher5-sparse (Di-SkilL's sparse reward, no SVSL table) takes the Eq. 17 row, the other last-step reward.
+    // Not in the tables, our choices: buffers 1.5 x features of the 27-D (c, theta) quadratic (0 = automatic,
+    // 609 and 9), 0.6 x the buffer fresh samples per component update (as 81 / 136 on the planar reacher).
+    c.preset = name;
+    c.buffer_component = 0;
+    c.buffer_context = 0;
+    c.samples_component = 365;
+    c.samples_context = 5;
+    c.finetune_every = 50;
+    c.components = 40;
+    c.prior_iterations = 100;
+    if (name == "reacher5-svsl-eq15") {
+      c.alpha = 1e-6, c.beta = 15, c.beta_w = 15, c.iterations_per_component = 250;
+    } else if (name == "reacher5-svsl-eq16") {
+      c.alpha = 0.01, c.beta = 1, c.beta_w = 2.5, c.iterations_per_component = 250;
+    } else if (name == "reacher5-svsl" || name == "reacher5-sparse") {
+      c.alpha = 1, c.beta = 25, c.beta_w = 25, c.iterations_per_component = 800;
+    } else {
+      c.preset = "";
+    }
+    if (!c.preset.empty()) return c;
+  }
   if (name == "planar-reacher-small") {
     // A short run for tests and the smoke check: 4 components of 150 iterations.
     c.preset = name;
@@ -153,7 +177,8 @@ SvslConfig SvslConfig::Preset(const std::string& name) {
   throw std::invalid_argument("preset = '" + name + "': unknown (known presets: " + known + ")");
 }
 
-std::vector<std::string> SvslConfig::PresetNames() { return {"planar-reacher", "planar-reacher-reference", "planar-reacher-small"}; }
+std::vector<std::string> SvslConfig::PresetNames() { return {"planar-reacher",     "planar-reacher-reference", "planar-reacher-small", "reacher5-sparse",
+          "reacher5-svsl",      "reacher5-svsl-eq15",       "reacher5-svsl-eq16"}; }
 
 void SvslConfig::Set(const std::string& key, const std::string& value) {
   if (key == "preset") {

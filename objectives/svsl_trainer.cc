@@ -124,6 +124,7 @@ void SvslTrainer::Sample(int o, int n, std::uint64_t purpose, Eigen::MatrixXd* c
                 "must equal the number of samples " + std::to_string(n));
   RequireFinite("evaluator reward", ev->reward);
   if (ev->success.size() != n) ev->success = Eigen::VectorXi::Zero(n);
+  if (ev->simulated.size() != n) ev->simulated = Eigen::VectorXi::Ones(n);
 }
 
 template <typename F>
@@ -172,9 +173,10 @@ void SvslTrainer::AddComponent() {
   SampleEvaluation ev;
   Sample(o, state_[o].component_buffer.capacity(), kFillComponent, &c, &th, &ev);
   state_[o].component_buffer.Push(c, th, ev.reward);
+  env_samples_ += ev.simulated.sum();
   Sample(o, state_[o].context_buffer.capacity(), kFillContext, &c, &th, &ev);
   state_[o].context_buffer.Push(c, th, ev.reward);
-  env_samples_ += state_[o].component_buffer.capacity() + state_[o].context_buffer.capacity();
+  env_samples_ += ev.simulated.sum();
 }
 
 namespace {
@@ -185,6 +187,7 @@ struct Work {
   Gaussian context;
   double mean_reward = 0, success = 0, seconds_sampling = 0, seconds_evaluation = 0, seconds_resp = 0;
   int fresh = 0;
+  long counted = 0;  // fresh rows that count as environment samples
   ContextualQuadraticModel surrogate;  // component step: its fitted surrogate
   Eigen::MatrixXd log_expert;  // component step: log expert densities of the buffer (before the step)
 };
@@ -196,7 +199,7 @@ void Account(const Work& w, TrainerTimings* t, long* env_samples) {
   t->fit += w.summary.seconds_fit;
   t->dual += w.summary.seconds_dual;
   t->update += w.summary.seconds_update;
-  *env_samples += w.fresh;
+  *env_samples += w.counted;
 }
 }  // namespace
 
@@ -215,6 +218,7 @@ void SvslTrainer::UpdateComponents(const std::vector<int>& which, IterationMetri
     SampleEvaluation ev;
     Sample(o, config_.samples_component, kComponentSamples, &c, &th, &ev, &w.seconds_sampling, &w.seconds_evaluation);
     w.fresh = static_cast<int>(c.rows());
+    w.counted = ev.simulated.sum();
     w.mean_reward = ev.reward.mean();
     w.success = ev.success.cast<double>().mean();
     s.component_buffer.Push(c, th, ev.reward);
@@ -320,6 +324,7 @@ void SvslTrainer::UpdateContexts(const std::vector<int>& which) {
     SampleEvaluation ev;
     Sample(o, config_.samples_context, kContextSamples, &c, &th, &ev, &w.seconds_sampling, &w.seconds_evaluation);
     w.fresh = static_cast<int>(c.rows());
+    w.counted = ev.simulated.sum();
     s.context_buffer.Push(c, th, ev.reward);
     const ReplayBuffer& b = s.context_buffer;
     const ReplayBuffer& cb = s.component_buffer;
@@ -421,13 +426,13 @@ void SvslTrainer::StartPriorPhase() {
     Sample(o, state_[o].context_buffer.capacity(), kPriorSamples, &c, &th, &ev);
     state_[o].context_buffer.Reset(state_[o].context_buffer.capacity(), m, parameter_dim_);
     state_[o].context_buffer.Push(c, th, ev.reward);
-    env_samples_ += ev.reward.size();
+    env_samples_ += ev.simulated.sum();
     const int extra = std::min(config_.prior_component_samples, state_[o].component_buffer.capacity());
     if (extra > 0) {
       Sample(o, extra, kPriorComponentSamples, &c, &th, &ev);
       state_[o].component_buffer.Reset(state_[o].component_buffer.capacity(), m, parameter_dim_);
       state_[o].component_buffer.Push(c, th, ev.reward);
-      env_samples_ += ev.reward.size();
+      env_samples_ += ev.simulated.sum();
     }
   }
   frozen_prior_ = model_.prior();

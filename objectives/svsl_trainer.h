@@ -32,6 +32,9 @@ namespace moeps {
 struct SampleEvaluation {
   Eigen::VectorXd reward;
   Eigen::VectorXi success;
+  // 1 if the row counts as an environment sample (a simulated task that rejects a trajectory before simulating
+  // it sets 0; the row still gets its punished reward). Empty = every row counts.
+  Eigen::VectorXi simulated;
 };
 // contexts N x m, theta N x d. Must be thread-safe (called concurrently for different components).
 using SampleEvaluator = std::function<void(const Eigen::MatrixXd& contexts, const Eigen::MatrixXd& theta,
