@@ -1,6 +1,7 @@
 #include "moeps/rollouts/skill_eval.h"
 
 #include <cstdio>
+#include <limits>
 #include <set>
 #include <sstream>
 
@@ -60,8 +61,18 @@ SkillEvalReport EvaluateSkillLibrary(const Mixture& model, const Task& task, con
   double succ = 0, succ025 = 0, coll = 0;
   std::vector<std::set<int>> used(n_ctx);
   Eigen::VectorXd ctx_success = Eigen::VectorXd::Zero(n_ctx);
+  // Grid contexts outside the task's valid region (e.g. the corners of a disk's bounding square) are left out.
+  std::vector<char> valid(n_ctx, 1);
+  for (int r = 0; r < n_ctx; ++r) valid[r] = out.context_valid.size() == 0 || out.context_valid(r) != 0;
+  double reward_sum = 0, distance_sum = 0;
+  int n_valid = 0;
+  for (int c = 0; c < n_ctx; ++c) n_valid += valid[c];
+  MOEPS_REQUIRE(n_valid > 0, "eval grid", g, "no grid context lies in the task's valid region");
   for (int r = 0; r < n_ctx * draws; ++r) {
     const int c = r % n_ctx;
+    if (!valid[c]) continue;
+    reward_sum += out.reward(r);
+    distance_sum += out.distance(r);
     const bool ok = !out.collision(r);
     const bool s = ok && out.distance(r) <= task.success_distance();
     succ += s;
@@ -70,26 +81,33 @@ SkillEvalReport EvaluateSkillLibrary(const Mixture& model, const Task& task, con
     ctx_success(c) += s;
     used[c].insert(comp[r]);
   }
-  const double total = static_cast<double>(n_ctx) * draws;
-  rep.mean_reward = out.reward.mean();
-  rep.mean_distance = out.distance.mean();
+  const double total = static_cast<double>(n_valid) * draws;
+  rep.mean_reward = reward_sum / total;
+  rep.mean_distance = distance_sum / total;
   rep.success_rate = succ / total;
   rep.success_rate_025 = succ025 / total;
   rep.collision_rate = coll / total;
   int covered = 0;
   double cpc = 0;
   for (int c = 0; c < n_ctx; ++c) {
+    if (!valid[c]) {
+      rep.success_grid(c / g, c % g) = std::numeric_limits<double>::quiet_NaN();  // drawn empty
+      continue;
+    }
     const double rate = ctx_success(c) / draws;
     covered += rate >= 0.5;
     cpc += static_cast<double>(used[c].size());
     rep.success_grid(c / g, c % g) = rate;
     rep.components_grid(c / g, c % g) = static_cast<double>(used[c].size());
   }
-  rep.covered_fraction = static_cast<double>(covered) / n_ctx;
-  rep.components_per_context = cpc / n_ctx;
+  rep.covered_fraction = static_cast<double>(covered) / n_valid;
+  rep.components_per_context = cpc / n_valid;
   Rng erng(options.seed ^ 0x5eedULL);
-  rep.mixture_entropy = model.ExpectedMixtureEntropy(grid, options.entropy_draws, erng);
-  rep.contexts = n_ctx;
+  Eigen::MatrixXd valid_grid(n_valid, m);
+  for (int c = 0, k = 0; c < n_ctx; ++c)
+    if (valid[c]) valid_grid.row(k++) = grid.row(c);
+  rep.mixture_entropy = model.ExpectedMixtureEntropy(valid_grid, options.entropy_draws, erng);
+  rep.contexts = n_valid;
   rep.draws = draws;
   rep.components = model.size();
   return rep;

@@ -5,6 +5,8 @@
 // covered_fraction: the fraction of grid contexts whose success rate (within the task's distance) is >= 50 %.
 // components_per_context: distinct components drawn per context, averaged. mixture_entropy: the expected
 // entropy E_c H[pi(theta|c)] over the grid contexts (Monte Carlo, entropy_draws samples per context).
+// Grid contexts the task reports as outside its valid region (TaskOutcome::context_valid = 0, e.g. the corners
+// of a disk's bounding square) are left out of every number (their success_grid cell is NaN).
 #pragma once
 
 #include <cstdint>
