@@ -298,7 +298,7 @@ int CmdTrain(const std::vector<std::string>& raw) {
               rep.Table().c_str());
   WriteTextAtomically(dir + "/eval.json", rep.Json() + "\n");
   if (!a.Has("no-pictures"))
-    PlotLearningCurve(dir + "/learning_curve", dir + "/metrics.csv", "iteration", {"mean_reward", "success_rate"});
+    PlotLearningCurve(dir + "/learning_curve", dir + "/metrics.csv", "env_samples", {"mean_reward", "success_rate"});
   std::ostringstream js;
   js.precision(10);
   js << "{\"task\": " << JsonString(task_name) << ", \"iterations\": " << total

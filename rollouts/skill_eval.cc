@@ -128,7 +128,7 @@ std::string SkillEvalReport::Table() const {
   char buf[1024];
   std::snprintf(buf, sizeof buf,
                 "mean_reward             %10.4f\n"
-                "success_rate (0.1)      %10.4f\n"
+                "success_rate            %10.4f\n"
                 "success_rate_025        %10.4f\n"
                 "covered_fraction        %10.4f\n"
                 "components_per_context  %10.4f\n"
