@@ -441,12 +441,18 @@ bool PlotLearningCurve(const std::string& out_prefix, const std::string& csv_pat
   const size_t slash = csv_path.find_last_of('/');
   g << "set title " << Q(what + " vs " + x_column + " (" + csv_path.substr(slash == std::string::npos ? 0 : slash + 1) + ")")
     << "\n";
-  g << "set xlabel " << Q(x_column) << "\nset ylabel " << Q(y_columns.size() == 1 ? y_columns[0] : "value") << "\n";
+  // The first column on the left axis, the others (rates, entropies: other scales) on the right axis.
+  g << "set xlabel " << Q(x_column) << "\nset ylabel " << Q(y_columns[0]) << "\n";
+  if (y_columns.size() > 1) {
+    std::string right;
+    for (size_t i = 1; i < y_columns.size(); ++i) right += (i > 1 ? ", " : "") + y_columns[i];
+    g << "set y2label " << Q(right) << "\nset y2tics\nset ytics nomirror\n";
+  }
   g << "set grid back lt 1 lc rgb '#dddddd' lw 1 dt 1\nset key bottom right box opaque\nset autoscale xfixmin\nset autoscale xfixmax\n";
   g << "plot ";
   for (size_t i = 0; i < ycs.size(); ++i) {
-    g << (i ? ", \\\n     " : "") << Q(csv_path) << " skip 1 using " << xc << ":" << ycs[i] << " with lines lt "
-      << i + 1 << " lw 2 title " << Q(y_columns[i]);
+    g << (i ? ", \\\n     " : "") << Q(csv_path) << " skip 1 using " << xc << ":" << ycs[i] << " axes "
+      << (i == 0 ? "x1y1" : "x1y2") << " with lines lt " << i + 1 << " lw 2 title " << Q(y_columns[i]);
   }
   g << "\n";
   return Render(out_prefix, g.str(), 900, 560);
