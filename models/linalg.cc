@@ -9,6 +9,7 @@
 namespace moeps {
 
 void RequireFinite(const std::string& field, const Eigen::Ref<const Eigen::MatrixXd>& m) {
+  if (m.allFinite()) return;
   for (Eigen::Index j = 0; j < m.cols(); ++j)
     for (Eigen::Index i = 0; i < m.rows(); ++i)
       if (!std::isfinite(m(i, j))) {
@@ -16,6 +17,12 @@ void RequireFinite(const std::string& field, const Eigen::Ref<const Eigen::Matri
         os << field << "(" << i << ", " << j << ")";
         ThrowInvalid(os.str(), m(i, j), "must be finite");
       }
+}
+
+std::string ShapeString(Eigen::Index rows, Eigen::Index cols) {
+  std::ostringstream os;
+  os << rows << " x " << cols;
+  return os.str();
 }
 
 void RequireRows(const std::string& field, const Eigen::Ref<const Eigen::MatrixXd>& m, Eigen::Index rows,

@@ -13,6 +13,8 @@ constexpr double kLog2Pi = 1.8378770664093454835606594728112;
 
 // Throws std::invalid_argument naming `field` and the first non-finite entry's position.
 void RequireFinite(const std::string& field, const Eigen::Ref<const Eigen::MatrixXd>& m);
+// "rows x cols", for messages.
+std::string ShapeString(Eigen::Index rows, Eigen::Index cols);
 void RequireRows(const std::string& field, const Eigen::Ref<const Eigen::MatrixXd>& m, Eigen::Index rows,
                  Eigen::Index cols);
 

@@ -4,6 +4,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "moeps/models/linalg.h"
 #include "moeps/solvers/check.h"
 
 namespace moeps {
@@ -50,23 +51,6 @@ inline bool SegmentBox(double ax, double ay, double bx, double by, const Box& bo
   return true;
 }
 
-std::string Shape(Eigen::Index r, Eigen::Index c) {
-  std::ostringstream os;
-  os << r << " x " << c;
-  return os.str();
-}
-
-// The first non-finite entry of m, named as field(i, j).
-void RequireFinite(const Eigen::Ref<const Eigen::MatrixXd>& m, const char* field) {
-  if (m.allFinite()) return;
-  for (Eigen::Index j = 0; j < m.cols(); ++j)
-    for (Eigen::Index i = 0; i < m.rows(); ++i)
-      if (!std::isfinite(m(i, j))) {
-        std::ostringstream name;
-        name << field << "(" << i << ", " << j << ")";
-        ThrowInvalid(name.str(), m(i, j), "must be finite");
-      }
-}
 
 }  // namespace
 
@@ -95,7 +79,7 @@ double PlanarReacher::WrapAngle(double angle) { return Wrap(angle); }
 
 Eigen::Matrix2Xd PlanarReacher::JointPositions(const Eigen::Ref<const Eigen::VectorXd>& theta) const {
   MOEPS_REQUIRE(theta.size() == kLinks, "theta.size()", theta.size(), "must be 10 (one angle per link)");
-  RequireFinite(theta, "theta");
+  RequireFinite("theta", theta);
   Eigen::Matrix2Xd p(2, kLinks + 1);
   double x = 0.0, y = 0.0, phi = 0.0;
   p.col(0).setZero();
@@ -112,14 +96,14 @@ Eigen::Matrix2Xd PlanarReacher::JointPositions(const Eigen::Ref<const Eigen::Vec
 void PlanarReacher::Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& contexts,
                              const Eigen::Ref<const Eigen::MatrixXd>& theta, TaskOutcome* out) const {
   MOEPS_REQUIRE(out != nullptr, "out", "null", "must point to a TaskOutcome");
-  MOEPS_REQUIRE(contexts.cols() == 2, "contexts", Shape(contexts.rows(), contexts.cols()),
+  MOEPS_REQUIRE(contexts.cols() == 2, "contexts", ShapeString(contexts.rows(), contexts.cols()),
                 "must have 2 columns (target x, y)");
-  MOEPS_REQUIRE(theta.cols() == kLinks, "theta", Shape(theta.rows(), theta.cols()),
+  MOEPS_REQUIRE(theta.cols() == kLinks, "theta", ShapeString(theta.rows(), theta.cols()),
                 "must have 10 columns (one angle per link)");
-  MOEPS_REQUIRE(theta.rows() == contexts.rows(), "theta", Shape(theta.rows(), theta.cols()),
+  MOEPS_REQUIRE(theta.rows() == contexts.rows(), "theta", ShapeString(theta.rows(), theta.cols()),
                 "must have as many rows as contexts (" + std::to_string(contexts.rows()) + ")");
-  RequireFinite(contexts, "contexts");
-  RequireFinite(theta, "theta");
+  RequireFinite("contexts", contexts);
+  RequireFinite("theta", theta);
 
   const Eigen::Index n = contexts.rows();
   out->Resize(n);

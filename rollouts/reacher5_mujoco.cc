@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "moeps/rollouts/reacher5.h"
+#include "moeps/models/linalg.h"
 #include "moeps/solvers/check.h"
 #include "moeps_config/mjcf_reacher5.h"
 
@@ -21,22 +22,6 @@ namespace {
 constexpr double kPi = 3.141592653589793238462643383279;
 constexpr int kJoints = 5;
 
-std::string Shape(Eigen::Index r, Eigen::Index c) {
-  std::ostringstream os;
-  os << r << " x " << c;
-  return os.str();
-}
-
-void RequireFinite(const Eigen::Ref<const Eigen::MatrixXd>& m, const char* field) {
-  if (m.allFinite()) return;
-  for (Eigen::Index j = 0; j < m.cols(); ++j)
-    for (Eigen::Index i = 0; i < m.rows(); ++i)
-      if (!std::isfinite(m(i, j))) {
-        std::ostringstream name;
-        name << field << "(" << i << ", " << j << ")";
-        ThrowInvalid(name.str(), m(i, j), "must be finite");
-      }
-}
 
 }  // namespace
 
@@ -49,14 +34,14 @@ class Reacher5Worker final : public TaskWorker {
                 TaskOutcome* out) override {
     MOEPS_REQUIRE(out != nullptr, "out", "null", "must point to a TaskOutcome");
     const int d = task_.parameter_dim();
-    MOEPS_REQUIRE(contexts.cols() == 2, "contexts", Shape(contexts.rows(), contexts.cols()),
+    MOEPS_REQUIRE(contexts.cols() == 2, "contexts", ShapeString(contexts.rows(), contexts.cols()),
                   "must have 2 columns (goal x, y)");
-    MOEPS_REQUIRE(theta.cols() == d, "theta", Shape(theta.rows(), theta.cols()),
+    MOEPS_REQUIRE(theta.cols() == d, "theta", ShapeString(theta.rows(), theta.cols()),
                   "must have " + std::to_string(d) + " columns (ProMP weights)");
-    MOEPS_REQUIRE(theta.rows() == contexts.rows(), "theta", Shape(theta.rows(), theta.cols()),
+    MOEPS_REQUIRE(theta.rows() == contexts.rows(), "theta", ShapeString(theta.rows(), theta.cols()),
                   "must have as many rows as contexts (" + std::to_string(contexts.rows()) + ")");
-    RequireFinite(contexts, "contexts");
-    RequireFinite(theta, "theta");
+    RequireFinite("contexts", contexts);
+    RequireFinite("theta", theta);
     const Eigen::Index n = contexts.rows();
     out->Resize(n);
     for (Eigen::Index r = 0; r < n; ++r) Row(contexts(r, 0), contexts(r, 1), theta.row(r).transpose(), out, r);
@@ -221,9 +206,9 @@ void Reacher5::Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& contexts,
 std::unique_ptr<TaskWorker> Reacher5::MakeWorker() const { return std::make_unique<Reacher5Worker>(*this); }
 
 double Reacher5::BareLoop(const Eigen::Ref<const Eigen::MatrixXd>& theta, double* checksum) const {
-  MOEPS_REQUIRE(theta.cols() == parameter_dim(), "theta", Shape(theta.rows(), theta.cols()),
+  MOEPS_REQUIRE(theta.cols() == parameter_dim(), "theta", ShapeString(theta.rows(), theta.cols()),
                 "must have " + std::to_string(parameter_dim()) + " columns");
-  RequireFinite(theta, "theta");
+  RequireFinite("theta", theta);
   const Eigen::Index n = theta.rows();
   std::vector<Eigen::MatrixXd> qdes(n), qddes(n);
   for (Eigen::Index r = 0; r < n; ++r) DesiredTrajectory(theta.row(r).transpose(), &qdes[r], &qddes[r]);

@@ -6,26 +6,13 @@
 #include <stdexcept>
 #include <string>
 
+#include "moeps/models/linalg.h"
 #include "moeps/solvers/check.h"
 
 namespace moeps {
 
 namespace {
 
-std::string Shape(Eigen::Index r, Eigen::Index c) {
-  std::ostringstream os;
-  os << r << " x " << c;
-  return os.str();
-}
-
-void RequireFinite(const Eigen::Ref<const Eigen::MatrixXd>& m, const char* field) {
-  if (m.allFinite()) return;
-  for (Eigen::Index j = 0; j < m.cols(); ++j)
-    for (Eigen::Index i = 0; i < m.rows(); ++i)
-      if (!std::isfinite(m(i, j)))
-        ThrowInvalid(std::string(field) + "(" + std::to_string(i) + ", " + std::to_string(j) + ")", m(i, j),
-                     "must be finite");
-}
 
 template <typename V>
 void RequireLength(const V& v, Eigen::Index n, const char* field) {
@@ -165,14 +152,14 @@ void RolloutEngine::Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& contexts,
 
 void RolloutEngine::RequireBatch(const Task& task, const Eigen::Ref<const Eigen::MatrixXd>& contexts,
                                  const Eigen::Ref<const Eigen::MatrixXd>& theta) {
-  MOEPS_REQUIRE(contexts.cols() == task.context_dim(), "contexts", Shape(contexts.rows(), contexts.cols()),
+  MOEPS_REQUIRE(contexts.cols() == task.context_dim(), "contexts", ShapeString(contexts.rows(), contexts.cols()),
                 "must have the task's " + std::to_string(task.context_dim()) + " columns");
-  MOEPS_REQUIRE(theta.cols() == task.parameter_dim(), "theta", Shape(theta.rows(), theta.cols()),
+  MOEPS_REQUIRE(theta.cols() == task.parameter_dim(), "theta", ShapeString(theta.rows(), theta.cols()),
                 "must have the task's " + std::to_string(task.parameter_dim()) + " columns");
   MOEPS_REQUIRE(theta.rows() == contexts.rows(), "theta.rows()", theta.rows(),
                 "must equal contexts.rows() = " + std::to_string(contexts.rows()));
-  RequireFinite(contexts, "contexts");
-  RequireFinite(theta, "theta");
+  RequireFinite("contexts", contexts);
+  RequireFinite("theta", theta);
 }
 
 RolloutCounters RolloutEngine::counters() const {
