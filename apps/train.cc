@@ -289,7 +289,15 @@ int CmdTrain(const std::vector<std::string>& raw) {
   std::printf("time: sampling %.2f s, evaluation %.2f s, responsibilities %.2f s, fits %.2f s, duals %.2f s, "
               "updates %.2f s, prior %.2f s\n",
               t.sampling, t.evaluation, t.responsibilities, t.fit, t.dual, t.update, t.prior);
-  for (const std::string& d : trainer->deleted_log()) std::printf("  %s\n", d.c_str());
+  {
+    // Deleted and pruned components: all into removed.txt, the first few on the screen.
+    const std::vector<std::string> removed = trainer->deleted_log();
+    std::string text;
+    for (const std::string& d : removed) text += d + "\n";
+    if (!removed.empty()) WriteTextAtomically(dir + "/removed.txt", text);
+    for (std::size_t i = 0; i < removed.size() && i < 3; ++i) std::printf("  %s\n", removed[i].c_str());
+    if (removed.size() > 3) std::printf("  ... %zu components removed in all (list in %s/removed.txt)\n", removed.size(), dir.c_str());
+  }
 
   SkillEvalOptions eo;
   eo.seed = trainer->config().seed;
