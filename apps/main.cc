@@ -32,7 +32,7 @@ const char* kUsage =
     "  train     --out DIR [--task planar-reacher] [--config FILE] [--set key=value]... [--seed N]\n"
     "            [--threads N] [--checkpoint-every N] [--resume] [--quiet] [--no-pictures]\n"
     "            train an SVSL skill library (paper Algorithm 1); progress, metrics.csv, model.txt, pictures\n"
-    "  eval      --model FILE [--task NAME] [--grid 30] [--draws 100] [--json FILE] [--out DIR]\n"
+    "  eval      --model FILE [--task NAME] [--grid 30] [--draws 100] [--json FILE] [--out DIR] [--threads N]\n"
     "            evaluate a skill library on a context grid (success rates, coverage, versatility)\n"
     "  optimize  [--function sphere|rosenbrock] [--dim N] [--seed N] [--budget EVALS] [--target F]\n"
     "            [--sigma0 S] [--kl EPS] [--solver exact|nlopt|ipopt] [--out DIR]\n"

@@ -40,8 +40,16 @@ double PeakMemoryMb() {
 // The rollouts of a train run: this process's RolloutEngine (--threads threads, one task worker each) behind a
 // DistributedEvaluator (under mpirun, rank 0 splits every batch over the ranks; otherwise this process alone).
 struct TrainRollouts {
-  TrainRollouts(const Task& task, int threads) : engine(task, threads), distributed(&engine) {}
-  RolloutEngine engine;
+  TrainRollouts(const Task& task, int threads)
+      : engine(std::make_unique<RolloutEngine>(task, threads)), distributed(engine.get()) {}
+  // Rank 0, before the first evaluation: the config's thread count (a config file or --set threads=N).
+  void SetThreads(int threads) {
+    if (threads == engine->threads()) return;
+    auto e = std::make_unique<RolloutEngine>(engine->task(), threads);
+    distributed.SetEngine(e.get());
+    engine = std::move(e);
+  }
+  std::unique_ptr<RolloutEngine> engine;
   DistributedEvaluator distributed;
 };
 
@@ -168,7 +176,7 @@ int CmdTrain(const std::vector<std::string>& raw) {
     return 0;
   }
   if (mpi::Size() > 1)
-    std::printf("rollouts: %d MPI ranks x %d threads\n", mpi::Size(), rollouts.engine.threads());
+    std::printf("rollouts: %d MPI ranks x %d threads\n", mpi::Size(), rollouts.engine->threads());
   MOEPS_REQUIRE(a.Has("out"), "--out", "(missing)", "train needs an output directory");
   const std::string dir = a.Get("out", "");
   MakeDirectories(dir);
@@ -217,6 +225,7 @@ int CmdTrain(const std::vector<std::string>& raw) {
     WriteTextAtomically(dir + "/metrics.csv", std::string(kCsvHeader) + "\n");
     WriteTextAtomically(dir + "/steps.log", "");
   }
+  rollouts.SetThreads(trainer->config().threads);
   WriteTextAtomically(dir + "/config.txt", trainer->config().Serialize());
   if (resume) {
     TruncateLog(dir + "/metrics.csv", trainer->iteration(), true);
@@ -301,6 +310,7 @@ int CmdTrain(const std::vector<std::string>& raw) {
 
   SkillEvalOptions eo;
   eo.seed = trainer->config().seed;
+  eo.threads = trainer->config().threads;
   const SkillEvalReport rep = EvaluateAndDraw(trainer->model(), *task, eo, dir, !a.Has("no-pictures"));
   std::printf("evaluation (grid %d x %d, %d draws per context, component means):\n%s", eo.grid, eo.grid, eo.draws,
               rep.Table().c_str());
@@ -325,7 +335,7 @@ int CmdTrain(const std::vector<std::string>& raw) {
 }
 
 int CmdEval(const std::vector<std::string>& args) {
-  Args a(args, {"model", "task", "grid", "draws", "json", "seed", "out"});
+  Args a(args, {"model", "task", "grid", "draws", "json", "seed", "out", "threads"});
   MOEPS_REQUIRE(a.Has("model"), "--model", "(missing)", "eval needs a model file");
   const Mixture model = Mixture::Load(a.Get("model", ""));
   const std::unique_ptr<Task> task = MakeTask(a.Get("task", "planar-reacher"));
@@ -333,6 +343,7 @@ int CmdEval(const std::vector<std::string>& args) {
   eo.grid = static_cast<int>(a.GetInt("grid", 30));
   eo.draws = static_cast<int>(a.GetInt("draws", 100));
   eo.seed = static_cast<std::uint64_t>(a.GetInt("seed", 0));
+  eo.threads = static_cast<int>(a.GetInt("threads", 1));
   const bool pictures = a.Has("out");
   if (pictures) MakeDirectories(a.Get("out", ""));
   const SkillEvalReport rep = EvaluateAndDraw(model, *task, eo, a.Get("out", "."), pictures);

@@ -78,6 +78,9 @@ class DistributedEvaluator {
   RolloutCounters counters() const;
 
   RolloutEngine& engine() { return *engine_; }
+  // Rank 0: evaluate this rank's blocks with another engine from now on (e.g. once the config's thread count is
+  // known). The engine must outlive the evaluator; not while an Evaluate() is running.
+  void SetEngine(RolloutEngine* engine);
 
  private:
   RolloutEngine* engine_;

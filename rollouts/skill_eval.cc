@@ -5,6 +5,7 @@
 #include <set>
 #include <sstream>
 
+#include "moeps/rollouts/rollout_engine.h"
 #include "moeps/solvers/check.h"
 
 namespace moeps {
@@ -18,6 +19,7 @@ bool SkillEvalOptions::IsValid(std::string* why) const {
   if (draws < 1) return fail("draws", draws, "must be >= 1");
   if (entropy_draws < 1) return fail("entropy_draws", entropy_draws, "must be >= 1");
   if (!(loose_distance > 0)) return fail("loose_distance", loose_distance, "must be > 0");
+  if (threads < 1 || threads > 256) return fail("threads", threads, "must be in [1, 256]");
   return true;
 }
 
@@ -55,7 +57,12 @@ SkillEvalReport EvaluateSkillLibrary(const Mixture& model, const Task& task, con
   std::vector<int> comp;
   const Eigen::MatrixXd theta = model.Act(contexts, rng, /*use_mean=*/true, &comp);
   TaskOutcome out;
-  task.Evaluate(contexts, theta, &out);
+  if (options.threads > 1) {
+    RolloutEngine engine(task, options.threads);
+    engine.Evaluate(contexts, theta, &out);
+  } else {
+    task.Evaluate(contexts, theta, &out);
+  }
   rep.success_grid.setZero(gy, g);
   rep.components_grid.setZero(gy, g);
   double succ = 0, succ025 = 0, coll = 0;

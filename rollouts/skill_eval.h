@@ -25,6 +25,7 @@ struct SkillEvalOptions {
   int entropy_draws = 10;
   double loose_distance = 0.25;
   std::uint64_t seed = 0;
+  int threads = 1;  // rollout engine workers (results do not depend on it)
   bool IsValid(std::string* why) const;
 };
 
