@@ -179,8 +179,7 @@ void SvslTrainer::AddComponent() {
   env_samples_ += ev.simulated.sum();
 }
 
-namespace {
-struct Work {
+struct SvslTrainer::Work {
   StepSummary summary;
   bool accepted = false;
   LinearGaussian expert;
@@ -192,16 +191,25 @@ struct Work {
   Eigen::MatrixXd log_expert;  // component step: log expert densities of the buffer (before the step)
 };
 
-void Account(const Work& w, TrainerTimings* t, long* env_samples) {
-  t->sampling += w.seconds_sampling;
-  t->evaluation += w.seconds_evaluation;
-  t->responsibilities += w.seconds_resp;
-  t->fit += w.summary.seconds_fit;
-  t->dual += w.summary.seconds_dual;
-  t->update += w.summary.seconds_update;
-  *env_samples += w.counted;
+// The bookkeeping every step's result goes through, in component order: counters, timings, the step log, and
+// the warm start; true if the caller should keep the new distribution.
+bool SvslTrainer::Settle(const char* kind, int o, const Work& w, ComponentState* s, Multipliers* warm) {
+  ++s->updates;
+  timings_.sampling += w.seconds_sampling;
+  timings_.evaluation += w.seconds_evaluation;
+  timings_.responsibilities += w.seconds_resp;
+  timings_.fit += w.summary.seconds_fit;
+  timings_.dual += w.summary.seconds_dual;
+  timings_.update += w.summary.seconds_update;
+  env_samples_ += w.counted;
+  Log(kind, o, w.summary);
+  if (!w.accepted) {
+    ++s->rejected;
+    return false;
+  }
+  *warm = w.summary.multipliers();
+  return true;
 }
-}  // namespace
 
 void SvslTrainer::UpdateComponents(const std::vector<int>& which, IterationMetrics* metrics) {
   const SvslCoefficients coef{config_.alpha, config_.beta, config_.use_responsibilities};
@@ -247,10 +255,11 @@ void SvslTrainer::UpdateComponents(const std::vector<int>& which, IterationMetri
       // Rows whose context lies outside the task's box carry the task's punishment, a step in c the quadratic
       // cannot represent; leave them out of the fit (weight 0) unless too few rows would remain.
       Eigen::VectorXd inbox(b.count);
-      for (int j = 0; j < b.count; ++j) {
-        const Eigen::VectorXd cj = b.contexts.row(j).transpose();
-        inbox(j) = (cj.array() >= box_lo_.array()).all() && (cj.array() <= box_hi_.array()).all() ? 1.0 : 0.0;
-      }
+      for (int j = 0; j < b.count; ++j)
+        inbox(j) = (b.contexts.row(j).array() >= box_lo_.transpose().array()).all() &&
+                           (b.contexts.row(j).array() <= box_hi_.transpose().array()).all()
+                       ? 1.0
+                       : 0.0;
       const int dims = model_.context_dim() + parameter_dim_;
       const double needed = std::max(0.75 * b.count, 0.5 * (dims + 1) * (dims + 2));  // the quadratic's terms
       if (inbox.sum() < b.count && inbox.sum() >= needed) {
@@ -284,20 +293,12 @@ void SvslTrainer::UpdateComponents(const std::vector<int>& which, IterationMetri
     const int o = which[i];
     Work& w = work[i];
     ComponentState& s = state_[o];
-    ++s.updates;
-    Account(w, &timings_, &env_samples_);
     s.last_reward = w.mean_reward;
     reward += w.mean_reward * w.fresh;
     success += w.success * w.fresh;
     fresh += w.fresh;
-    Log("component", o, w.summary);
     if (config_.context_control_variate) component_surrogates_.emplace_back(o, std::move(w.surrogate));
-    if (w.accepted) {
-      model_.SetExpert(o, w.expert);
-      s.warm_component = w.summary.multipliers();
-    } else {
-      ++s.rejected;
-    }
+    if (Settle("component", o, w, &s, &s.warm_component)) model_.SetExpert(o, w.expert);
     kl += w.summary.kl;
     eta += w.summary.eta;
     ent += model_.expert(o).Entropy();
@@ -380,15 +381,7 @@ void SvslTrainer::UpdateContexts(const std::vector<int>& which) {
     const int o = which[i];
     Work& w = work[i];
     ComponentState& s = state_[o];
-    ++s.updates;
-    Account(w, &timings_, &env_samples_);
-    Log("context", o, w.summary);
-    if (w.accepted) {
-      model_.SetContext(o, w.context);
-      s.warm_context = w.summary.multipliers();
-    } else {
-      ++s.rejected;
-    }
+    if (Settle("context", o, w, &s, &s.warm_context)) model_.SetContext(o, w.context);
   }
 }
 

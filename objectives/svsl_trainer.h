@@ -112,7 +112,8 @@ class SvslTrainer {
                                     int parameter_dim, SampleEvaluator evaluator);
 
  private:
-  struct ComponentUpdate;  // the result of one component's step, applied after all are computed
+  struct Work;  // the result of one step, computed (possibly in parallel), then settled in component order
+  bool Settle(const char* kind, int o, const Work& w, ComponentState* s, Multipliers* warm);
   void AddComponent();
   void UpdateComponents(const std::vector<int>& which, IterationMetrics* m);
   void UpdateContexts(const std::vector<int>& which);

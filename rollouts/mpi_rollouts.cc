@@ -13,6 +13,12 @@ void DistributedEvaluator::Block(Eigen::Index n, int ranks, int r, Eigen::Index*
   *end = n * (r + 1) / ranks;
 }
 
+void DistributedEvaluator::SetEngine(RolloutEngine* engine) {
+  MOEPS_REQUIRE(engine != nullptr, "engine", "null", "must point to a RolloutEngine");
+  std::lock_guard<std::mutex> lock(mutex_);
+  engine_ = engine;
+}
+
 RolloutCounters DistributedEvaluator::counters() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return counters_;

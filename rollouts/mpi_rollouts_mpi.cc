@@ -104,12 +104,6 @@ std::string What(const std::exception_ptr& e) {
 
 }  // namespace
 
-void DistributedEvaluator::SetEngine(RolloutEngine* engine) {
-  MOEPS_REQUIRE(engine != nullptr, "engine", "null", "must point to a RolloutEngine");
-  std::lock_guard<std::mutex> lock(mutex_);
-  engine_ = engine;
-}
-
 DistributedEvaluator::DistributedEvaluator(RolloutEngine* engine) : engine_(engine) {
   MOEPS_REQUIRE(engine != nullptr, "engine", "null", "must point to a RolloutEngine");
   rank_ = mpi::Rank();

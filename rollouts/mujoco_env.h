@@ -26,6 +26,7 @@
 // Without MuJoCo (MOEPS_WITH_MUJOCO=OFF) every function here but MujocoAvailable() throws std::runtime_error.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -168,6 +169,10 @@ class MujocoEnv {
  private:
   SimStatus Check(int warnings_before);
   SimStatus Fail(SimStatus s);
+  // `steps` mj_step calls, each followed by Check().
+  SimStatus Substeps(int steps, int warnings_before);
+  // Runs f; a MuJoCo error (thrown by our handler) ends the episode with kError instead of propagating.
+  SimStatus Guarded(const std::function<SimStatus()>& f);
 
   std::shared_ptr<const MujocoModel> model_;
   MujocoEnvOptions options_;

@@ -270,12 +270,21 @@ SimStatus MujocoEnv::Step(const Eigen::Ref<const Eigen::VectorXd>& ctrl, int sub
   if (!ctrl.allFinite()) return Fail(SimStatus::kNonFinite);
   for (int i = 0; i < m->nu; ++i) data_->ctrl[i] = ctrl[i];
   const int warnings = WarningCount();
+  return Guarded([&] { return Substeps(substeps, warnings); });
+}
+
+SimStatus MujocoEnv::Substeps(int steps, int warnings_before) {
+  for (int s = 0; s < steps; ++s) {
+    mj_step(model_->raw(), data_);
+    const SimStatus st = Check(warnings_before);
+    if (st != SimStatus::kOk) return st;
+  }
+  return SimStatus::kOk;
+}
+
+SimStatus MujocoEnv::Guarded(const std::function<SimStatus()>& f) {
   try {
-    for (int s = 0; s < substeps; ++s) {
-      mj_step(m, data_);
-      const SimStatus st = Check(warnings);
-      if (st != SimStatus::kOk) return st;
-    }
+    return f();
   } catch (const std::exception& e) {
     last_error_ = e.what();
     return Fail(SimStatus::kError);
@@ -283,7 +292,6 @@ SimStatus MujocoEnv::Step(const Eigen::Ref<const Eigen::VectorXd>& ctrl, int sub
     last_error_ = "unknown exception from MuJoCo";
     return Fail(SimStatus::kError);
   }
-  return SimStatus::kOk;
 }
 
 SimStatus MujocoEnv::StepPd(const PdController& pd, const std::vector<MujocoModel::JointMotor>& motors,
@@ -303,7 +311,7 @@ SimStatus MujocoEnv::StepPd(const PdController& pd, const std::vector<MujocoMode
   MOEPS_REQUIRE(n <= kMax, "motors.size()", n, "must be <= 64");
   double q[kMax], qd[kMax], bias[kMax];
   const int warnings = WarningCount();
-  try {
+  return Guarded([&] {
     mj_step1(m, data_);  // positions, velocities, bias forces of the current state
     if (WarningCount() > warnings) return Fail(SimStatus::kWarning);
     for (int j = 0; j < n; ++j) {
@@ -322,21 +330,10 @@ SimStatus MujocoEnv::StepPd(const PdController& pd, const std::vector<MujocoMode
       if (ctrl) (*ctrl)[j] = c;
     }
     mj_step2(m, data_);
-    SimStatus st = Check(warnings);
+    const SimStatus st = Check(warnings);
     if (st != SimStatus::kOk) return st;
-    for (int s = 1; s < substeps; ++s) {
-      mj_step(m, data_);
-      st = Check(warnings);
-      if (st != SimStatus::kOk) return st;
-    }
-  } catch (const std::exception& e) {
-    last_error_ = e.what();
-    return Fail(SimStatus::kError);
-  } catch (...) {  // e.g. the XML compiler's own error type if another thread is loading a model right now
-    last_error_ = "unknown exception from MuJoCo";
-    return Fail(SimStatus::kError);
-  }
-  return SimStatus::kOk;
+    return Substeps(substeps - 1, warnings);
+  });
 }
 
 void MujocoEnv::UpdateKinematics() {

@@ -18,12 +18,6 @@ void Abort(int) {}
 
 }  // namespace mpi
 
-void DistributedEvaluator::SetEngine(RolloutEngine* engine) {
-  MOEPS_REQUIRE(engine != nullptr, "engine", "null", "must point to a RolloutEngine");
-  std::lock_guard<std::mutex> lock(mutex_);
-  engine_ = engine;
-}
-
 DistributedEvaluator::DistributedEvaluator(RolloutEngine* engine) : engine_(engine) {
   MOEPS_REQUIRE(engine != nullptr, "engine", "null", "must point to a RolloutEngine");
 }
