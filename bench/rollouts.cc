@@ -10,7 +10,12 @@
 //   bare     Reacher5::BareLoop over the same thetas: mj_resetData, then per control step the same PD law written
 //            inline on mjData and frame_skip mj_step calls, trajectories computed before the timed loop;
 //   engine1  RolloutEngine with 1 thread over the batch;
-//   engineN  RolloutEngine with N threads (--threads, default 2).
+//   engineN  RolloutEngine with N threads (--threads, default 2);
+//   bareN    N plain std::threads, each running the bare loop over its share of the batch (own mjData): what
+//            N cores of this machine give to code with no engine at all. machine_efficiency = t(bare) /
+//            (N t(bareN)) is the ceiling any thread pool can reach here (on a guest whose vCPUs share a physical
+//            core, or a host with neighbours, it is below 1), and engine_vs_machine = thread_efficiency /
+//            machine_efficiency says how much of that ceiling the engine reaches.
 // Reported: episodes/s and MuJoCo steps/s of ours (1 thread), bare steps/s, overhead = (ours seconds per step) /
 // (bare seconds per step) - 1, thread_efficiency = t(engine1) / (N t(engineN)), and whether the N-thread outcome
 // equals the 1-thread outcome bit for bit (the exit code is 1 if it does not, or if a row was not simulated).
@@ -19,6 +24,7 @@
 // wall-clock efficiency measures the neighbours as much as the engine.
 // Targets (issue 4): overhead <= 5 %, 2-thread efficiency >= 90 %; reported, not enforced (the machine is shared).
 #include <Eigen/Core>
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <ctime>
@@ -77,7 +83,7 @@ bool SameOutcome(const TaskOutcome& a, const TaskOutcome& b) {
 
 int RunRollouts(const std::vector<std::string>& args) {
   std::string task_name = "reacher5-sparse", json;
-  int threads = 2, episodes = 256, repeats = 7;
+  int threads = 2, episodes = 256, repeats = 15;
   for (size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     if (i + 1 >= args.size()) ThrowInvalid(a, "(missing)", "needs a value");
@@ -121,7 +127,20 @@ int RunRollouts(const std::vector<std::string>& args) {
   std::unique_ptr<TaskWorker> worker = task->MakeWorker();
   RolloutEngine engine1(*task, 1), engineN(*task, threads);
   TaskOutcome ours_out, e1_out, eN_out;
-  std::vector<double> t_ours, t_bare, t_e1, t_eN, cpu_e1, cpu_eN;
+  std::vector<double> t_ours, t_bare, t_e1, t_eN, t_bareN, cpu_e1, cpu_eN;
+  // The bare loop split over `threads` plain threads (contiguous shares, like the engine's chunks).
+  auto bare_parallel = [&]() {
+    std::vector<std::thread> pool;
+    const Eigen::Index share = (episodes + threads - 1) / threads;
+    const auto t0 = Clock::now();
+    for (int t = 0; t < threads; ++t) {
+      const Eigen::Index begin = std::min<Eigen::Index>(t * share, episodes);
+      const Eigen::Index rows = std::min<Eigen::Index>(share, episodes - begin);
+      if (rows > 0) pool.emplace_back([&, begin, rows] { reacher->BareLoop(theta.middleRows(begin, rows)); });
+    }
+    for (std::thread& th : pool) th.join();
+    return Seconds(t0, Clock::now());
+  };
   const double load_before = LoadAverage();
   double checksum = 0.0;
   bool identical = true;
@@ -140,12 +159,14 @@ int RunRollouts(const std::vector<std::string>& args) {
     engineN.Evaluate(contexts, theta, &eN_out);
     auto f = Clock::now();
     const double cpu2 = CpuSeconds();
+    const double bareN = bare_parallel();
     identical = identical && SameOutcome(e1_out, eN_out) && SameOutcome(ours_out, e1_out);
     if (rep < 0) continue;
     t_ours.push_back(Seconds(a, b));
     t_bare.push_back(bare);
     t_e1.push_back(Seconds(c, e));
     t_eN.push_back(Seconds(e, f));
+    t_bareN.push_back(bareN);
     cpu_e1.push_back(cpu1 - cpu0);
     cpu_eN.push_back(cpu2 - cpu1);
   }
@@ -160,6 +181,12 @@ int RunRollouts(const std::vector<std::string>& args) {
   const double bare_steps_per_second = bare_steps / bare;
   const double overhead = (ours / ours_steps) / (bare / bare_steps) - 1.0;
   const double efficiency = e1 / (threads * eN);
+  const double bareN = Median(t_bareN);
+  // The bare loop times only its simulation loop, the parallel run includes thread start and trajectory set-up
+  // of each share; both are small against 0.1 s of simulation, and they count against the machine, i.e. make
+  // engine_vs_machine look better by at most that much.
+  const double machine_efficiency = bare / (threads * bareN);
+  const double engine_vs_machine = efficiency / machine_efficiency;
   // CPU time per batch, 1 thread over N threads: 1 if threading adds no work. With fewer free cores than
   // threads (a busy shared machine) the wall-clock efficiency drops while this one stays near 1.
   const double cpu_efficiency = Median(cpu_e1) / Median(cpu_eN);
@@ -178,6 +205,9 @@ int RunRollouts(const std::vector<std::string>& args) {
               overhead <= 0.05 ? "met" : "NOT met");
   std::printf("  thread efficiency 1 -> %d          %8.1f %%   (target >= 90 %%: %s)\n", threads, 100 * efficiency,
               efficiency >= 0.9 ? "met" : "NOT met");
+  std::printf("  bare loop on %d plain threads      %8.1f %%   (the machine's own 1 -> %d scaling; the engine reaches "
+              "%.1f %% of it)\n",
+              threads, 100 * machine_efficiency, threads, 100 * engine_vs_machine);
   std::printf("  CPU work 1 -> %d threads          %8.1f %%   (CPU time of 1 thread / of %d; %.2f cores busy in "
               "the %d-thread run; load average %.2f before, %.2f after)\n",
               threads, 100 * cpu_efficiency, threads, cores_used, threads, load_before, load_after);
@@ -204,6 +234,9 @@ int RunRollouts(const std::vector<std::string>& args) {
        << ", \"cores_used_threads\": " << JsonNumber(cores_used)
        << ", \"load_average_before\": " << JsonNumber(load_before)
        << ", \"load_average_after\": " << JsonNumber(load_after)
+       << ", \"seconds_bare_threads\": " << JsonNumber(bareN)
+       << ", \"machine_efficiency\": " << JsonNumber(machine_efficiency)
+       << ", \"engine_vs_machine\": " << JsonNumber(engine_vs_machine)
        << ", \"efficiency_target_met\": " << (efficiency >= 0.9 ? "true" : "false")
        << ", \"identical_across_threads\": " << (identical ? "true" : "false")
        << ", \"simulated_rows\": " << simulated_rows << ", \"unstable_rows\": " << unstable_rows
