@@ -5,7 +5,10 @@
 // optimum found to the target bounds what any reward-maximising skill library can reach in `moeps eval`'s
 // success rate within 0.1: a policy that puts its mean at the reward optimum misses by that distance. With
 // --model FILE the trained library's reward at the same contexts (component means, drawn from the gating as in
-// moeps eval) is compared with the optimum (the optimality gap).
+// moeps eval) is compared with the optimum (the optimality gap). With --model FILE --polish B each of the
+// library's postures is also moved to its nearest local reward optimum (the MORE optimizer started at the
+// component mean with sigma 0.02, B evaluations): if the polished postures succeed much more often than the
+// library's own, the library is not converged; if not, the precision its local optima allow is the limit.
 #include <chrono>
 #include <cstdio>
 #include <sstream>
@@ -21,7 +24,7 @@ namespace moeps::bench {
 int RunReacherOptimum(const std::vector<std::string>& args) {
   std::string json, model_path;
   int grid = 10, starts = 6;
-  long budget = 20000;
+  long budget = 20000, polish = 0;
   PlanarReacherOptions task_options;
   for (size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
@@ -33,6 +36,9 @@ int RunReacherOptimum(const std::vector<std::string>& args) {
     const std::string v = args[++i];
     if (a == "--json") {
       json = v;
+    } else if (a == "--polish") {
+      polish = std::atol(v.c_str());
+      if (polish < 100) ThrowInvalid("--polish", v, "must be >= 100");
     } else if (a == "--model") {
       model_path = v;
     } else if (a == "--grid") {
@@ -45,7 +51,7 @@ int RunReacherOptimum(const std::vector<std::string>& args) {
       budget = std::atol(v.c_str());
       if (budget < 100) ThrowInvalid("--budget", v, "must be >= 100");
     } else {
-      ThrowInvalid("option", a, "unknown; known: --json --model --grid --starts --budget --first-joint-free");
+      ThrowInvalid("option", a, "unknown; known: --json --model --polish --grid --starts --budget --first-joint-free");
     }
   }
   const PlanarReacher task(task_options);
@@ -61,6 +67,8 @@ int RunReacherOptimum(const std::vector<std::string>& args) {
   const auto t0 = std::chrono::steady_clock::now();
   int within01 = 0, within025 = 0, collided = 0, n = 0;
   double dist_sum = 0, reward_sum = 0, gap_sum = 0, model_reward_sum = 0;
+  long draws_total = 0, model_within01 = 0, polished_within01 = 0;
+  double polished_reward_sum = 0, polished_dist_sum = 0, model_dist_sum = 0;
   std::ostringstream js;
   js.precision(10);
   js << "{\"penalize_first_joint\": " << (task_options.penalize_first_joint ? "true" : "false") << ", \"grid\": " << grid << ", \"starts\": " << starts << ", \"budget\": " << budget << ", \"contexts\": [";
@@ -106,6 +114,25 @@ int RunReacherOptimum(const std::vector<std::string>& args) {
         model_reward = o.reward.mean();
         model_reward_sum += model_reward;
         gap_sum += best - model_reward;
+        const int polish_draws = polish > 0 ? 10 : 0;  // the first 10 draws of the 100
+        for (int k = 0; k < polish_draws; ++k) {
+          ++draws_total;
+          model_within01 += o.distance(k) <= 0.1 && !o.collision(k);
+          model_dist_sum += o.distance(k);
+          TaskOutcome po;
+          auto f = [&](const Eigen::VectorXd& t) {
+            task.Evaluate(c, t.transpose(), &po);
+            return -po.reward(0);
+          };
+          MoreOptimizerOptions opt;
+          opt.max_evaluations = polish;
+          opt.seed = 991 + k;
+          const MinimizeResult r = Minimize(f, th.row(k).transpose(), 0.02, opt);
+          task.Evaluate(c, r.x.transpose(), &po);
+          polished_within01 += po.distance(0) <= 0.1 && !po.collision(0);
+          polished_dist_sum += po.distance(0);
+          polished_reward_sum += po.reward(0);
+        }
       }
       js << (n > 1 ? ", " : "") << "{\"c\": [" << c(0, 0) << ", " << c(0, 1) << "], \"reward\": " << best
          << ", \"distance\": " << best_d << ", \"collision\": " << best_col;
@@ -123,6 +150,12 @@ int RunReacherOptimum(const std::vector<std::string>& args) {
   if (with_model)
     std::printf("model %s: mean reward %.4f at the same contexts, optimality gap %.4f\n", model_path.c_str(),
                 model_reward_sum / n, gap_sum / n);
+  if (draws_total > 0)
+    std::printf("  %ld postures of the library (10 draws per context): within 0.1 %.3f, mean distance %.4f; polished to "
+                "their local optimum (%ld evaluations): within 0.1 %.3f, mean distance %.4f, mean reward %.4f\n",
+                draws_total, static_cast<double>(model_within01) / draws_total, model_dist_sum / draws_total, polish,
+                static_cast<double>(polished_within01) / draws_total, polished_dist_sum / draws_total,
+                polished_reward_sum / draws_total);
   std::printf("(%.1f s)\n", secs);
   js << "], \"fraction_within_01\": " << static_cast<double>(within01) / n
      << ", \"fraction_within_025\": " << static_cast<double>(within025) / n << ", \"mean_distance\": " << dist_sum / n

@@ -1,6 +1,8 @@
 #include "moeps/objectives/svsl.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "moeps/models/linalg.h"
 #include "moeps/solvers/check.h"
@@ -117,12 +119,29 @@ PriorObjective::PriorObjective(const Mixture& model, const Categorical& frozen_p
     log_gating_hat_ = OwnColumn(joint, value_samples_.component);
   }
   const Eigen::Index n = samples_.contexts.rows(), mv = value_samples_.contexts.rows();
-  kernel_.resize(n, mv);
+  for (const PriorSamples* ps : {&samples_, &value_samples_})
+    MOEPS_REQUIRE(ps->in_region.empty() || static_cast<Eigen::Index>(ps->in_region.size()) == ps->contexts.rows(),
+                  "prior_samples.in_region.size()", ps->in_region.size(),
+                  "must be 0 or the number of samples " + std::to_string(ps->contexts.rows()));
+  // V is regressed on the in-region value samples (all of them if none is in the region). Each row of the
+  // kernel is scaled by exp(+min_j d2_ij / bandwidth), which leaves the Nadaraya-Watson ratio unchanged and
+  // keeps it defined for a context far from every value sample (an unscaled row would underflow to 0).
+  std::vector<bool> use(mv, true);
+  if (!value_samples_.in_region.empty() &&
+      std::find(value_samples_.in_region.begin(), value_samples_.in_region.end(), true) !=
+          value_samples_.in_region.end())
+    use = value_samples_.in_region;
+  Eigen::MatrixXd d2(n, mv);
   for (Eigen::Index j = 0; j < mv; ++j)
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const double d2 = (samples_.contexts.row(i) - value_samples_.contexts.row(j)).squaredNorm();
-      kernel_(i, j) = std::exp(-d2 / bandwidth);
-    }
+    for (Eigen::Index i = 0; i < n; ++i)
+      d2(i, j) = (samples_.contexts.row(i) - value_samples_.contexts.row(j)).squaredNorm();
+  kernel_.resize(n, mv);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    double nearest = std::numeric_limits<double>::infinity();
+    for (Eigen::Index j = 0; j < mv; ++j)
+      if (use[j]) nearest = std::min(nearest, d2(i, j));
+    for (Eigen::Index j = 0; j < mv; ++j) kernel_(i, j) = use[j] ? std::exp(-(d2(i, j) - nearest) / bandwidth) : 0.0;
+  }
 }
 
 bool PriorObjective::SameComponents(const Mixture& current) const {

@@ -10,7 +10,11 @@
 //                                  + beta H[pi(c|o)]                                      tau_H = beta_w
 // with V(c) a Nadaraya-Watson regression of the task reward over all samples, each sample j (drawn from
 // component o_j) importance-weighted by pi(o_j|c_j) / pi_hat(o_j|c_j) (pi_hat: the gating frozen when the
-// prior phase starts). With use_responsibilities = false the log pi~ terms are dropped (the paper's ablation,
+// prior phase starts). Samples whose context lies outside the task's context region (PriorSamples::in_region)
+// are left out of V's regression, and V at any context is regressed on the in-region samples nearest to it:
+// a baseline regressed on them would subtract the task's out-of-range punishment from the only component
+// that lives there, which then looks as good as any and can collect most of pi(o) (measured: a component
+// whose contexts had walked out of the box held pi(o) = 0.28-0.62 in 5 of 30 runs before this rule). With use_responsibilities = false the log pi~ terms are dropped (the paper's ablation,
 // Fig. 1d/f).
 #pragma once
 
@@ -58,6 +62,8 @@ struct PriorSamples {
   Eigen::MatrixXd contexts;    // N x m
   Eigen::MatrixXd theta;       // N x d
   Eigen::VectorXd rewards;     // task rewards R_j
+  // in_region[j]: c_j lies in the task's context region (empty = every sample does). Only these enter V(c).
+  std::vector<bool> in_region;
 };
 
 // Eq. 14's value baseline and rewards. Construct once when the prior phase starts (freezes pi_hat = the

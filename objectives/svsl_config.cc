@@ -92,6 +92,7 @@ const std::vector<Entry>& Entries() {
       MOEPS_INT(prior_component_samples),
       MOEPS_STR(context_step_samples),
       MOEPS_BOOL(context_step_first),
+      MOEPS_INT(context_warmup),
       MOEPS_STR(component_kl_contexts),
       MOEPS_DBL(component_stale_weight),
       MOEPS_BOOL(warm_start),
@@ -259,6 +260,7 @@ bool SvslConfig::IsValid(std::string* why) const {
     return fail("component_kl_contexts", "must be buffer or fresh");
   if (!(component_stale_weight > 0 && component_stale_weight <= 1))
     return fail("component_stale_weight", "must be in (0, 1]");
+  if (context_warmup < 0) return fail("context_warmup", "must be >= 0");
   if (!(delete_margin >= 0)) return fail("delete_margin", "must be >= 0");
   if (threads < 1 || threads > 256) return fail("threads", "must be in [1, 256]");
   if (checkpoint_every < 0) return fail("checkpoint_every", "must be >= 0");

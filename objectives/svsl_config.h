@@ -73,6 +73,16 @@ struct SvslConfig {
   // Order within an iteration: false = component step, then context step (Algorithm 1); true = the reverse
   // (the reference code's order; no measurable difference, but slower: no reuse of the expert densities).
   bool context_step_first = false;
+  // The first context_warmup iterations of a new component update only its expert (fine-tuning iterations
+  // update both). Motivation: a new expert is random (mean reward ~ -200 on the planar reacher), and the
+  // context step then chases wherever its tip happens to point, across the box edge: in about a third of the
+  // runs one new component walked out of the box for good (its contexts then all carry the -10 punishment).
+  // With 100-150 no component left the box in 20 runs, but quality did not change beyond seed noise (10 seeds
+  // on planar-reacher-reference, success within 0.1 / 0.25 / covered / comps per context: 0 -> 0.779 / 0.973
+  // / 0.810 / 3.97, 150 -> 0.796 / 0.977 / 0.822 / 4.12; 5 seeds on planar-reacher: 0 -> 0.660, 100 -> 0.664,
+  // 150 -> 0.639), so off by default; the prior phase's value baseline already takes an escaped component's
+  // weight away (svsl.h).
+  int context_warmup = 0;
   // Initialisation of a new component (context box centre and range from the task).
   double init_context_mean_spread = 0.1;  // mean ~ centre + spread * range * N(0, 1) per axis
   double init_context_std = 0.25;         // Gamma = diag((std * range)^2)

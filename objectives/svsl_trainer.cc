@@ -56,6 +56,11 @@ StepOptions MakeStepOptions(const SvslConfig& c, double epsilon, double tau, boo
   return o;
 }
 
+// True if the context (a row) lies in the task's box [lo, hi].
+bool InBox(const Eigen::Ref<const Eigen::RowVectorXd>& c, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi) {
+  return (c.transpose().array() >= lo.array()).all() && (c.transpose().array() <= hi.array()).all();
+}
+
 int BufferSize(int configured, int dim) { return configured > 0 ? configured : RecommendedSampleCount(dim); }
 
 }  // namespace
@@ -256,10 +261,7 @@ void SvslTrainer::UpdateComponents(const std::vector<int>& which, IterationMetri
       // cannot represent; leave them out of the fit (weight 0) unless too few rows would remain.
       Eigen::VectorXd inbox(b.count);
       for (int j = 0; j < b.count; ++j)
-        inbox(j) = (b.contexts.row(j).array() >= box_lo_.transpose().array()).all() &&
-                           (b.contexts.row(j).array() <= box_hi_.transpose().array()).all()
-                       ? 1.0
-                       : 0.0;
+        inbox(j) = InBox(b.contexts.row(j), box_lo_, box_hi_) ? 1.0 : 0.0;
       const int dims = model_.context_dim() + parameter_dim_;
       const double needed = std::max(0.75 * b.count, 0.5 * (dims + 1) * (dims + 2));  // the quadratic's terms
       if (inbox.sum() < b.count && inbox.sum() >= needed) {
@@ -435,7 +437,8 @@ void SvslTrainer::StartPriorPhase() {
 namespace {
 // The context buffers (with_component = false), or each component's context buffer followed by the first
 // `component_rows` rows of its component buffer.
-PriorSamples CollectPriorSamples(const std::vector<ComponentState>& state, int m, int d, int component_rows) {
+PriorSamples CollectPriorSamples(const std::vector<ComponentState>& state, int m, int d, int component_rows,
+                                 const Eigen::VectorXd& box_lo, const Eigen::VectorXd& box_hi) {
   PriorSamples ps;
   auto extra = [&](const ComponentState& s) { return std::min(component_rows, s.component_buffer.count); };
   int total = 0;
@@ -450,7 +453,10 @@ PriorSamples CollectPriorSamples(const std::vector<ComponentState>& state, int m
       ps.contexts.middleRows(row, n) = b->contexts.topRows(n);
       ps.theta.middleRows(row, n) = b->theta.topRows(n);
       ps.rewards.segment(row, n) = b->rewards.head(n);
-      for (int j = 0; j < n; ++j) ps.component.push_back(static_cast<int>(o));
+      for (int j = 0; j < n; ++j) {
+        ps.component.push_back(static_cast<int>(o));
+        ps.in_region.push_back(InBox(b->contexts.row(j), box_lo, box_hi));
+      }
       row += n;
     }
   }
@@ -463,8 +469,9 @@ void SvslTrainer::PriorStep(IterationMetrics* metrics) {
   if (!prior_objective_)
     prior_objective_ = std::make_unique<PriorObjective>(
         model_, frozen_prior_,
-        CollectPriorSamples(state_, model_.context_dim(), parameter_dim_, config_.prior_component_samples),
-        CollectPriorSamples(state_, model_.context_dim(), parameter_dim_, 0), config_.value_bandwidth,
+        CollectPriorSamples(state_, model_.context_dim(), parameter_dim_, config_.prior_component_samples, box_lo_,
+                            box_hi_),
+        CollectPriorSamples(state_, model_.context_dim(), parameter_dim_, 0, box_lo_, box_hi_), config_.value_bandwidth,
         SvslCoefficients{config_.alpha, config_.beta, config_.use_responsibilities});
   const Eigen::VectorXd r = prior_objective_->Rewards(model_);
   const RepsStep step(MakeStepOptions(config_, config_.epsilon_prior, config_.beta_w, false));
@@ -526,13 +533,10 @@ IterationMetrics SvslTrainer::Step() {
       which.push_back(newest);
       m.trained = newest;
     }
-    if (config_.context_step_first) {
-      UpdateContexts(which);
-      UpdateComponents(which, &m);
-    } else {
-      UpdateComponents(which, &m);
-      UpdateContexts(which);
-    }
+    const bool contexts_too = m.phase == "finetune" || i > config_.context_warmup;
+    if (config_.context_step_first && contexts_too) UpdateContexts(which);
+    UpdateComponents(which, &m);
+    if (!config_.context_step_first && contexts_too) UpdateContexts(which);
     cached_component_ = -1;
     component_surrogates_.clear();
     double ce = 0;

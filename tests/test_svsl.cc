@@ -211,6 +211,43 @@ BOOST_AUTO_TEST_CASE(value_is_a_hand_computed_nadaraya_watson_regression) {
   BOOST_TEST(rewards(1) == r1, tt::tolerance(1e-12));
 }
 
+// Two equal, well separated components: one in the task's region (reward -1), one far outside it (reward -11,
+// the task's -10 punishment included). Regressed on all samples, V(c) equals each component's own reward and
+// both look alike; regressed on the in-region samples only, the outside component keeps its punishment.
+BOOST_AUTO_TEST_CASE(value_baseline_keeps_the_out_of_region_punishment) {
+  Mixture model(2, 1);
+  const Eigen::MatrixXd gain = Eigen::MatrixXd::Zero(1, 2);
+  model.Add(LinearGaussian(gain, Eigen::VectorXd::Zero(1), Eigen::MatrixXd::Identity(1, 1)),
+            Gaussian(Eigen::Vector2d(5.0, 0.0), Eigen::Matrix2d::Identity() * 0.1));
+  model.Add(LinearGaussian(gain, Eigen::VectorXd::Zero(1), Eigen::MatrixXd::Identity(1, 1)),
+            Gaussian(Eigen::Vector2d(-30.0, 0.0), Eigen::Matrix2d::Identity() * 0.1));
+  PriorSamples s;
+  s.component = {0, 0, 0, 1, 1, 1};
+  s.contexts.resize(6, 2);
+  s.contexts << 5.0, 0.0, 5.2, 0.1, 4.9, -0.2, -30.0, 0.0, -30.1, 0.2, -29.8, 0.1;
+  s.theta = Eigen::MatrixXd::Zero(6, 1);
+  s.rewards.resize(6);
+  s.rewards << -1.0, -1.0, -1.0, -11.0, -11.0, -11.0;
+  const Categorical frozen = Categorical::Uniform(2);
+  const SvslCoefficients k{0.0, 1.0, true};
+  const PriorObjective all(model, frozen, s, 0.5, k);
+  Eigen::VectorXd r = all.Rewards(model);
+  BOOST_TEST(r(0) == r(1), tt::tolerance(1e-9));  // the punishment is baselined away
+
+  s.in_region = {true, true, true, false, false, false};
+  const PriorObjective in_region(model, frozen, s, 0.5, k);
+  // V at the outside contexts (35 away from every in-region sample: an unscaled kernel row would underflow) is
+  // the in-region value -1, so the outside component's r_o is 10 lower.
+  const Eigen::VectorXd v = in_region.Values(model);
+  for (int j = 0; j < 6; ++j) BOOST_TEST(v(j) == -1.0, tt::tolerance(1e-12));
+  r = in_region.Rewards(model);
+  BOOST_TEST(r(0) - r(1) == 10.0, tt::tolerance(1e-9));
+
+  s.in_region = {true, false};
+  BOOST_CHECK_EXCEPTION(PriorObjective(model, frozen, s, 0.5, k), std::invalid_argument,
+                        MessageHas({"prior_samples.in_region.size()", "2"}));
+}
+
 BOOST_AUTO_TEST_SUITE_END()
 
 BOOST_AUTO_TEST_SUITE(augmented_rewards)
