@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Recorded SVSL training runs (issue 3 Sec. 6-7): the paper's preset on a task for seeds 0 1 2, with and
-# without the responsibility terms (the ablation), one core each, evaluated with `moeps eval`'s protocol.
+# Recorded SVSL training runs (issue 3 Sec. 6-7): the paper's preset on a task for seeds 0-4 (SEEDS), and
+# without the responsibility terms (the ablation) for seeds 0-2 (ABLATION_SEEDS), one core each, evaluated
+# with `moeps eval`'s protocol.
 # Usage: bash bench/svsl_runs.sh [TASK] [OUT]   (default planar-reacher, bench/results/<TASK>)
 # The whole runs go to out/svsl-runs/<TASK>/<variant>-seed<N>/; OUT keeps what is recorded in the repository:
 # table.md, runs.json, and per run eval.json, summary.json, config.txt (+ the PNG pictures of seed 0).
@@ -19,7 +20,9 @@ table="$out/table.md.tmp"
   echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
 } > "$table"
 for variant in svsl ablation; do
-  for seed in 0 1 2; do
+  seeds=${SEEDS:-0 1 2 3 4}
+  [ "$variant" = ablation ] && seeds=${ABLATION_SEEDS:-0 1 2}
+  for seed in $seeds; do
     dir="out/svsl-runs/$task/$variant-seed$seed"
     rm -rf "$dir"
     mkdir -p "$(dirname "$dir")"

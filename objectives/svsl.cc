@@ -131,17 +131,17 @@ PriorObjective::PriorObjective(const Mixture& model, const Categorical& frozen_p
       std::find(value_samples_.in_region.begin(), value_samples_.in_region.end(), true) !=
           value_samples_.in_region.end())
     use = value_samples_.in_region;
-  Eigen::MatrixXd d2(n, mv);
+  // kernel_ first holds the squared distances, then (in place) the scaled kernel.
+  kernel_.resize(n, mv);
   for (Eigen::Index j = 0; j < mv; ++j)
     for (Eigen::Index i = 0; i < n; ++i)
-      d2(i, j) = (samples_.contexts.row(i) - value_samples_.contexts.row(j)).squaredNorm();
-  kernel_.resize(n, mv);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    double nearest = std::numeric_limits<double>::infinity();
-    for (Eigen::Index j = 0; j < mv; ++j)
-      if (use[j]) nearest = std::min(nearest, d2(i, j));
-    for (Eigen::Index j = 0; j < mv; ++j) kernel_(i, j) = use[j] ? std::exp(-(d2(i, j) - nearest) / bandwidth) : 0.0;
-  }
+      kernel_(i, j) = (samples_.contexts.row(i) - value_samples_.contexts.row(j)).squaredNorm();
+  Eigen::VectorXd nearest = Eigen::VectorXd::Constant(n, std::numeric_limits<double>::infinity());
+  for (Eigen::Index j = 0; j < mv; ++j)
+    if (use[j]) nearest = nearest.cwiseMin(kernel_.col(j));
+  for (Eigen::Index j = 0; j < mv; ++j)
+    kernel_.col(j) = use[j] ? Eigen::VectorXd((-(kernel_.col(j) - nearest) / bandwidth).array().exp())
+                            : Eigen::VectorXd::Zero(n);
 }
 
 bool PriorObjective::SameComponents(const Mixture& current) const {
