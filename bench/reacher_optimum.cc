@@ -20,6 +20,26 @@
 #include "moeps/rollouts/planar_reacher.h"
 
 namespace moeps::bench {
+namespace {
+
+// Maximises the task reward at context c from x0 (MORE optimizer, initial sigma, `budget` evaluations) and
+// returns the task's outcome at the point found.
+TaskOutcome RewardOptimum(const PlanarReacher& task, const Eigen::MatrixXd& c, const Eigen::VectorXd& x0, double sigma,
+                          long budget, std::uint64_t seed) {
+  TaskOutcome o;
+  auto f = [&](const Eigen::VectorXd& th) {
+    task.Evaluate(c, th.transpose(), &o);
+    return -o.reward(0);
+  };
+  MoreOptimizerOptions opt;
+  opt.max_evaluations = budget;
+  opt.seed = seed;
+  const MinimizeResult r = Minimize(f, x0, sigma, opt);
+  task.Evaluate(c, r.x.transpose(), &o);
+  return o;
+}
+
+}  // namespace
 
 int RunReacherOptimum(const std::vector<std::string>& args) {
   std::string json, model_path;
@@ -82,16 +102,7 @@ int RunReacherOptimum(const std::vector<std::string>& args) {
         Rng rng(1000 * (j * grid + i) + s);
         Eigen::VectorXd x0(10);
         for (int k = 0; k < 10; ++k) x0(k) = 0.7 * rng.Normal();
-        TaskOutcome o;
-        auto f = [&](const Eigen::VectorXd& th) {
-          task.Evaluate(c, th.transpose(), &o);
-          return -o.reward(0);
-        };
-        MoreOptimizerOptions opt;
-        opt.max_evaluations = budget;
-        opt.seed = 77 + s;
-        const MinimizeResult r = Minimize(f, x0, 0.5, opt);
-        task.Evaluate(c, r.x.transpose(), &o);
+        const TaskOutcome o = RewardOptimum(task, c, x0, 0.5, budget, 77 + s);
         if (o.reward(0) > best) {
           best = o.reward(0);
           best_d = o.distance(0);
@@ -119,16 +130,7 @@ int RunReacherOptimum(const std::vector<std::string>& args) {
           ++draws_total;
           model_within01 += o.distance(k) <= 0.1 && !o.collision(k);
           model_dist_sum += o.distance(k);
-          TaskOutcome po;
-          auto f = [&](const Eigen::VectorXd& t) {
-            task.Evaluate(c, t.transpose(), &po);
-            return -po.reward(0);
-          };
-          MoreOptimizerOptions opt;
-          opt.max_evaluations = polish;
-          opt.seed = 991 + k;
-          const MinimizeResult r = Minimize(f, th.row(k).transpose(), 0.02, opt);
-          task.Evaluate(c, r.x.transpose(), &po);
+          const TaskOutcome po = RewardOptimum(task, c, th.row(k).transpose(), 0.02, polish, 991 + k);
           polished_within01 += po.distance(0) <= 0.1 && !po.collision(0);
           polished_dist_sum += po.distance(0);
           polished_reward_sum += po.reward(0);
