@@ -13,7 +13,7 @@
 //   engineN  RolloutEngine with N threads (--threads, default 2);
 //   bareN    N plain std::threads, each running the bare loop over its share of the batch (own mjData): what
 //            N cores of this machine give to code with no engine at all. machine_efficiency = t(bare) /
-//            (N t(bareN)) is the ceiling any thread pool can reach here (on a guest whose vCPUs share a physical
+//            (N t(bareN)) is about the most any thread pool can get here (on a guest whose vCPUs share a physical
 //            core, or a host with neighbours, it is below 1), and engine_vs_machine = thread_efficiency /
 //            machine_efficiency says how much of that ceiling the engine reaches.
 // Reported: episodes/s and MuJoCo steps/s of ours (1 thread), bare steps/s, overhead = (ours seconds per step) /
@@ -129,17 +129,20 @@ int RunRollouts(const std::vector<std::string>& args) {
   TaskOutcome ours_out, e1_out, eN_out;
   std::vector<double> t_ours, t_bare, t_e1, t_eN, t_bareN, cpu_e1, cpu_eN;
   // The bare loop split over `threads` plain threads (contiguous shares, like the engine's chunks).
+  // Its time is the slowest thread's simulation loop (BareLoop's own timer, like `bare`: trajectory set-up and
+  // thread start are left out on both sides).
   auto bare_parallel = [&]() {
     std::vector<std::thread> pool;
+    std::vector<double> loop_seconds(threads, 0.0);
     const Eigen::Index share = (episodes + threads - 1) / threads;
-    const auto t0 = Clock::now();
     for (int t = 0; t < threads; ++t) {
       const Eigen::Index begin = std::min<Eigen::Index>(t * share, episodes);
       const Eigen::Index rows = std::min<Eigen::Index>(share, episodes - begin);
-      if (rows > 0) pool.emplace_back([&, begin, rows] { reacher->BareLoop(theta.middleRows(begin, rows)); });
+      if (rows > 0)
+        pool.emplace_back([&, t, begin, rows] { loop_seconds[t] = reacher->BareLoop(theta.middleRows(begin, rows)); });
     }
     for (std::thread& th : pool) th.join();
-    return Seconds(t0, Clock::now());
+    return *std::max_element(loop_seconds.begin(), loop_seconds.end());
   };
   const double load_before = LoadAverage();
   double checksum = 0.0;
@@ -182,9 +185,6 @@ int RunRollouts(const std::vector<std::string>& args) {
   const double overhead = (ours / ours_steps) / (bare / bare_steps) - 1.0;
   const double efficiency = e1 / (threads * eN);
   const double bareN = Median(t_bareN);
-  // The bare loop times only its simulation loop, the parallel run includes thread start and trajectory set-up
-  // of each share; both are small against 0.1 s of simulation, and they count against the machine, i.e. make
-  // engine_vs_machine look better by at most that much.
   const double machine_efficiency = bare / (threads * bareN);
   const double engine_vs_machine = efficiency / machine_efficiency;
   // CPU time per batch, 1 thread over N threads: 1 if threading adds no work. With fewer free cores than
