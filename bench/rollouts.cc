@@ -125,7 +125,6 @@ int RunRollouts(const std::vector<std::string>& args) {
               MujocoVersion().c_str(), std::thread::hardware_concurrency());
 
   std::unique_ptr<TaskWorker> worker = task->MakeWorker();
-  RolloutEngine engine1(*task, 1), engineN(*task, threads);
   TaskOutcome ours_out, e1_out, eN_out;
   std::vector<double> t_ours, t_bare, t_e1, t_eN, t_bareN, cpu_e1, cpu_eN;
   // The bare loop split over `threads` plain threads (contiguous shares, like the engine's chunks).
@@ -148,6 +147,16 @@ int RunRollouts(const std::vector<std::string>& args) {
   double checksum = 0.0;
   bool identical = true;
   for (int rep = -1; rep < repeats; ++rep) {  // rep -1: warm-up, not recorded
+    // Memory placement: within one process the allocator hands every mjData the same addresses, and how those
+    // addresses fall in the caches moved the bare loop's time by +-7 % from one process to the next (while the
+    // task worker's stayed within 2 %), i.e. the overhead of one run measured the placement. So every repeat
+    // gets a fresh worker and fresh engines behind a heap spacer of a different size, and the medians are over
+    // placements as well as over time.
+    const std::size_t spacer_bytes = 4096 * static_cast<std::size_t>((rep + 1) % 8) + 64 * static_cast<std::size_t>(rep + 1) + 64;
+    std::unique_ptr<char[]> spacer(new char[spacer_bytes]);
+    spacer[spacer_bytes - 1] = 1;
+    worker = task->MakeWorker();
+    RolloutEngine engine1(*task, 1), engineN(*task, threads);
     auto a = Clock::now();
     worker->Evaluate(contexts, theta, &ours_out);
     auto b = Clock::now();
