@@ -308,6 +308,22 @@ int CmdTrain(const std::vector<std::string>& raw) {
     if (removed.size() > 3) std::printf("  ... %zu components removed in all (list in %s/removed.txt)\n", removed.size(), dir.c_str());
   }
 
+  // Components whose context distribution lives outside the task's box: they cover no valid context (a new
+  // component's context step can follow its random expert out of the box; bench/RESULTS.md, issue 3). Reported,
+  // not removed: the prior phase already gives them almost no weight.
+  int outside = 0;
+  for (int o = 0; o < trainer->model().size(); ++o) {
+    const Eigen::VectorXd& mu = trainer->model().context(o).mean();
+    if ((mu.array() >= task->context_lower().array()).all() && (mu.array() <= task->context_upper().array()).all())
+      continue;
+    ++outside;
+    std::ostringstream os;
+    os << "  component " << o << ": context mean (";
+    for (Eigen::Index i = 0; i < mu.size(); ++i) os << (i ? ", " : "") << mu(i);
+    os << ") lies outside the task's context box, pi(o) = " << trainer->model().prior().probabilities()(o);
+    std::printf("%s\n", os.str().c_str());
+  }
+
   SkillEvalOptions eo;
   eo.seed = trainer->config().seed;
   eo.threads = trainer->config().threads;
@@ -321,7 +337,8 @@ int CmdTrain(const std::vector<std::string>& raw) {
   js.precision(10);
   js << "{\"task\": " << JsonString(task_name) << ", \"iterations\": " << total
      << ", \"components\": " << trainer->model().size() << ", \"env_samples\": " << trainer->env_samples()
-     << ", \"rejected_steps\": " << trainer->rejected_total() << ", \"seconds\": " << run_seconds
+     << ", \"rejected_steps\": " << trainer->rejected_total() << ", \"components_outside_box\": " << outside
+     << ", \"seconds\": " << run_seconds
      << ", \"resumed_from\": " << start_it << ", \"peak_memory_mb\": " << PeakMemoryMb()
      << ", \"seconds_sampling\": " << t.sampling << ", \"seconds_evaluation\": " << t.evaluation
      << ", \"seconds_responsibilities\": " << t.responsibilities << ", \"seconds_fit\": " << t.fit

@@ -14,7 +14,10 @@
 // are left out of V's regression, and V at any context is regressed on the in-region samples nearest to it:
 // a baseline regressed on them would subtract the task's out-of-range punishment from the only component
 // that lives there, which then looks as good as any and can collect most of pi(o) (measured: a component
-// whose contexts had walked out of the box held pi(o) = 0.28-0.62 in 5 of 30 runs before this rule). With use_responsibilities = false the log pi~ terms are dropped (the paper's ablation,
+// whose contexts had walked out of the box held pi(o) = 0.05-0.62 in 16 of 35 runs before this rule). The
+// trainer marks a sample in-region when its context lies in the task's box (context_lower/upper): exactly the
+// valid region of the planar reacher; for the MuJoCo reacher (a disk or half-disk in its bounding box) the
+// corners count as in-region, where that task's punishment grows smoothly with the distance to the disk. With use_responsibilities = false the log pi~ terms are dropped (the paper's ablation,
 // Fig. 1d/f).
 #pragma once
 
