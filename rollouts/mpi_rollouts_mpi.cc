@@ -130,7 +130,7 @@ void DistributedEvaluator::Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& con
                                     const Eigen::Ref<const Eigen::MatrixXd>& theta, TaskOutcome* out) {
   if (rank_ != 0) throw std::logic_error("DistributedEvaluator::Evaluate is for rank 0 (ranks > 0 call Serve)");
   MOEPS_REQUIRE(out != nullptr, "out", "null", "must point to a TaskOutcome");
-  RolloutEngine::RequireBatch(engine_->task(), contexts, theta);
+  engine_->task().RequireBatch(contexts, theta);
   std::lock_guard<std::mutex> lock(mutex_);
   const Eigen::Index n = contexts.rows();
   const int ranks = (stopped_ || !mpi::Initialized()) ? 1 : size_;

@@ -96,14 +96,7 @@ Eigen::Matrix2Xd PlanarReacher::JointPositions(const Eigen::Ref<const Eigen::Vec
 void PlanarReacher::Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& contexts,
                              const Eigen::Ref<const Eigen::MatrixXd>& theta, TaskOutcome* out) const {
   MOEPS_REQUIRE(out != nullptr, "out", "null", "must point to a TaskOutcome");
-  MOEPS_REQUIRE(contexts.cols() == 2, "contexts", ShapeString(contexts.rows(), contexts.cols()),
-                "must have 2 columns (target x, y)");
-  MOEPS_REQUIRE(theta.cols() == kLinks, "theta", ShapeString(theta.rows(), theta.cols()),
-                "must have 10 columns (one angle per link)");
-  MOEPS_REQUIRE(theta.rows() == contexts.rows(), "theta", ShapeString(theta.rows(), theta.cols()),
-                "must have as many rows as contexts (" + std::to_string(contexts.rows()) + ")");
-  RequireFinite("contexts", contexts);
-  RequireFinite("theta", theta);
+  RequireBatch(contexts, theta);
 
   const Eigen::Index n = contexts.rows();
   out->Resize(n);

@@ -33,15 +33,7 @@ class Reacher5Worker final : public TaskWorker {
   void Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& contexts, const Eigen::Ref<const Eigen::MatrixXd>& theta,
                 TaskOutcome* out) override {
     MOEPS_REQUIRE(out != nullptr, "out", "null", "must point to a TaskOutcome");
-    const int d = task_.parameter_dim();
-    MOEPS_REQUIRE(contexts.cols() == 2, "contexts", ShapeString(contexts.rows(), contexts.cols()),
-                  "must have 2 columns (goal x, y)");
-    MOEPS_REQUIRE(theta.cols() == d, "theta", ShapeString(theta.rows(), theta.cols()),
-                  "must have " + std::to_string(d) + " columns (ProMP weights)");
-    MOEPS_REQUIRE(theta.rows() == contexts.rows(), "theta", ShapeString(theta.rows(), theta.cols()),
-                  "must have as many rows as contexts (" + std::to_string(contexts.rows()) + ")");
-    RequireFinite("contexts", contexts);
-    RequireFinite("theta", theta);
+    task_.RequireBatch(contexts, theta);
     const Eigen::Index n = contexts.rows();
     out->Resize(n);
     for (Eigen::Index r = 0; r < n; ++r) Row(contexts(r, 0), contexts(r, 1), theta.row(r).transpose(), out, r);

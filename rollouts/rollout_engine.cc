@@ -106,7 +106,7 @@ void RolloutEngine::RunChunks(int worker) {
 void RolloutEngine::Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& contexts,
                              const Eigen::Ref<const Eigen::MatrixXd>& theta, TaskOutcome* out) {
   MOEPS_REQUIRE(out != nullptr, "out", "null", "must point to a TaskOutcome");
-  RequireBatch(task_, contexts, theta);
+  task_.RequireBatch(contexts, theta);
 
   std::lock_guard<std::mutex> call(call_mutex_);
   const Eigen::Index n = contexts.rows();
@@ -148,18 +148,6 @@ void RolloutEngine::Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& contexts,
   counters_.simulated += out->simulated.cast<std::int64_t>().sum();
   counters_.unstable += out->unstable.cast<std::int64_t>().sum();
   counters_.batches += 1;
-}
-
-void RolloutEngine::RequireBatch(const Task& task, const Eigen::Ref<const Eigen::MatrixXd>& contexts,
-                                 const Eigen::Ref<const Eigen::MatrixXd>& theta) {
-  MOEPS_REQUIRE(contexts.cols() == task.context_dim(), "contexts", ShapeString(contexts.rows(), contexts.cols()),
-                "must have the task's " + std::to_string(task.context_dim()) + " columns");
-  MOEPS_REQUIRE(theta.cols() == task.parameter_dim(), "theta", ShapeString(theta.rows(), theta.cols()),
-                "must have the task's " + std::to_string(task.parameter_dim()) + " columns");
-  MOEPS_REQUIRE(theta.rows() == contexts.rows(), "theta.rows()", theta.rows(),
-                "must equal contexts.rows() = " + std::to_string(contexts.rows()));
-  RequireFinite("contexts", contexts);
-  RequireFinite("theta", theta);
 }
 
 RolloutCounters RolloutEngine::counters() const {

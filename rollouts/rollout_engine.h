@@ -52,10 +52,6 @@ class RolloutEngine {
   RolloutCounters counters() const;
   void ResetCounters();
 
-  // The input rules of Evaluate() for a batch of this task (std::invalid_argument naming the field and row).
-  static void RequireBatch(const Task& task, const Eigen::Ref<const Eigen::MatrixXd>& contexts,
-                           const Eigen::Ref<const Eigen::MatrixXd>& theta);
-
   // Rows per chunk for a batch of n rows: about four chunks per thread (load balance for episodes of uneven
   // length), at least one row.
   Eigen::Index ChunkRows(Eigen::Index n) const;

@@ -5,6 +5,7 @@
 
 #include "moeps/rollouts/planar_reacher.h"
 #include "moeps/rollouts/reacher5.h"
+#include "moeps/models/linalg.h"
 #include "moeps/solvers/check.h"
 
 namespace moeps {
@@ -63,6 +64,19 @@ bool Task::InContextBox(const Eigen::Ref<const Eigen::VectorXd>& c) const {
                 "must equal the task's context dimension " + std::to_string(context_dim()));
   // NaN compares false, so a non-finite context is outside.
   return (c.array() >= context_lower().array()).all() && (c.array() <= context_upper().array()).all();
+}
+
+void Task::RequireBatch(const Eigen::Ref<const Eigen::MatrixXd>& contexts,
+                        const Eigen::Ref<const Eigen::MatrixXd>& theta) const {
+  MOEPS_REQUIRE(contexts.cols() == context_dim(), "contexts", ShapeString(contexts.rows(), contexts.cols()),
+                "must have the task's " + std::to_string(context_dim()) + " columns");
+  MOEPS_REQUIRE(theta.cols() == parameter_dim(), "theta", ShapeString(theta.rows(), theta.cols()),
+                "must have the task's " + std::to_string(parameter_dim()) + " columns");
+  MOEPS_REQUIRE(theta.rows() == contexts.rows(), "theta", ShapeString(theta.rows(), theta.cols()),
+                "must have as many rows as contexts (theta.rows() = " + std::to_string(theta.rows()) +
+                    ", contexts.rows() = " + std::to_string(contexts.rows()) + ")");
+  RequireFinite("contexts", contexts);
+  RequireFinite("theta", theta);
 }
 
 std::unique_ptr<Task> MakeTask(const std::string& name) {

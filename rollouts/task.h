@@ -55,6 +55,10 @@ class Task {
                         const Eigen::Ref<const Eigen::MatrixXd>& theta, TaskOutcome* out) const = 0;
 
   bool InContextBox(const Eigen::Ref<const Eigen::VectorXd>& c) const;
+  // The input rules of Evaluate() for a batch (m and d columns, as many theta rows as contexts, all finite):
+  // std::invalid_argument naming the field, its shape or first non-finite entry, and the rule. Every task
+  // evaluator (the tasks, their workers, the rollout engine, the MPI evaluator) checks its input with this.
+  void RequireBatch(const Eigen::Ref<const Eigen::MatrixXd>& contexts, const Eigen::Ref<const Eigen::MatrixXd>& theta) const;
 
   // A worker for one thread. The default forwards to Evaluate() (analytic tasks are stateless).
   virtual std::unique_ptr<TaskWorker> MakeWorker() const;
