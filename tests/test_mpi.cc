@@ -8,7 +8,6 @@
 
 #include <cstdio>
 #include <memory>
-#include <random>
 #include <stdexcept>
 
 #include <Eigen/Core>
@@ -57,19 +56,6 @@ const PlanarReacher* g_task = nullptr;
 DistributedEvaluator* g_eval = nullptr;
 DistributedEvaluator* g_eval_throwing = nullptr;
 
-void Batch(int n, unsigned seed, Eigen::MatrixXd* c, Eigen::MatrixXd* th) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> x(4.0, 7.5), y(-6.5, 6.5);
-  std::normal_distribution<double> a(0.0, 0.6);
-  c->resize(n, 2);
-  th->resize(n, 10);
-  for (int i = 0; i < n; ++i) {
-    (*c)(i, 0) = x(rng);
-    (*c)(i, 1) = y(rng);
-    for (int j = 0; j < 10; ++j) (*th)(i, j) = a(rng);
-  }
-}
-
 }  // namespace
 
 BOOST_AUTO_TEST_CASE(ranks) {
@@ -97,7 +83,7 @@ BOOST_AUTO_TEST_CASE(blocks_cover_the_batch_in_order) {
 BOOST_AUTO_TEST_CASE(distributed_equals_single_process) {
   for (int n : {1000, 3, 1, 0}) {
     Eigen::MatrixXd c, th;
-    Batch(n, 11 + n, &c, &th);
+    moeps_test::ReacherBatch(n, 11 + n, &c, &th);
     TaskOutcome expect, got;
     g_task->Evaluate(c, th, &expect);
     g_eval->Evaluate(c, th, &got);
@@ -115,7 +101,7 @@ BOOST_AUTO_TEST_CASE(distributed_equals_single_process) {
 
 BOOST_AUTO_TEST_CASE(errors_reach_rank_0_and_the_protocol_stays_in_step) {
   Eigen::MatrixXd c, th;
-  Batch(10, 3, &c, &th);
+  moeps_test::ReacherBatch(10, 3, &c, &th);
   th(9, 4) = std::nan("");  // the last row: on rank 1 when distributed; named by its global index
   TaskOutcome out;
   BOOST_CHECK_EXCEPTION(g_eval->Evaluate(c, th, &out), std::invalid_argument, MessageHas({"theta(9, 4)"}));

@@ -4,7 +4,6 @@
 #include <boost/test/unit_test.hpp>
 
 #include <atomic>
-#include <random>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -23,19 +22,6 @@ using moeps_test::MessageHas;
 
 namespace {
 
-// n rows: targets around the box (some outside it), angles of all sizes (some collide).
-void Batch(int n, unsigned seed, Eigen::MatrixXd* c, Eigen::MatrixXd* th) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> x(4.0, 7.5), y(-6.5, 6.5);
-  std::normal_distribution<double> a(0.0, 0.6);
-  c->resize(n, 2);
-  th->resize(n, 10);
-  for (int i = 0; i < n; ++i) {
-    (*c)(i, 0) = x(rng);
-    (*c)(i, 1) = y(rng);
-    for (int j = 0; j < 10; ++j) (*th)(i, j) = a(rng);
-  }
-}
 
 void RequireIdentical(const TaskOutcome& a, const TaskOutcome& b) {
   BOOST_REQUIRE(a.reward.size() == b.reward.size());
@@ -92,7 +78,7 @@ class ThrowingTask : public moeps::Task {
 BOOST_AUTO_TEST_CASE(identical_results_for_1_2_and_3_threads) {
   const PlanarReacher task;
   Eigen::MatrixXd c, th;
-  Batch(1000, 7, &c, &th);
+  moeps_test::ReacherBatch(1000, 7, &c, &th);
   TaskOutcome direct;
   task.Evaluate(c, th, &direct);
   BOOST_TEST(direct.collision.sum() > 0);       // the batch exercises collisions
@@ -129,7 +115,7 @@ BOOST_AUTO_TEST_CASE(concurrent_callers_get_their_own_results) {
   std::vector<Eigen::MatrixXd> cs(callers), ths(callers);
   std::vector<TaskOutcome> expect(callers), got(callers);
   for (int i = 0; i < callers; ++i) {
-    Batch(300 + 37 * i, 100 + i, &cs[i], &ths[i]);
+    moeps_test::ReacherBatch(300 + 37 * i, 100 + i, &cs[i], &ths[i]);
     task.Evaluate(cs[i], ths[i], &expect[i]);
   }
   std::vector<std::thread> ts;

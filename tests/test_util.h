@@ -1,11 +1,12 @@
-// Helpers shared by the moeps tests: relative errors of matrices, exception-message predicates, and the
-// list of backends that the per-backend suites run over.
+// Helpers shared by the moeps tests: relative errors of matrices, exception-message predicates, a seeded
+// planar-reacher batch, and the list of backends that the per-backend suites run over.
 #pragma once
 
 #include <cmath>
 #include <initializer_list>
 #include <iostream>
 #include <limits>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -14,6 +15,20 @@
 #include "moeps/solvers/solver.h"
 
 namespace moeps_test {
+
+// n planar-reacher rows (seeded): targets around the box (some outside it), angles of all sizes (some collide).
+inline void ReacherBatch(int n, unsigned seed, Eigen::MatrixXd* c, Eigen::MatrixXd* th) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> x(4.0, 7.5), y(-6.5, 6.5);
+  std::normal_distribution<double> a(0.0, 0.6);
+  c->resize(n, 2);
+  th->resize(n, 10);
+  for (int i = 0; i < n; ++i) {
+    (*c)(i, 0) = x(rng);
+    (*c)(i, 1) = y(rng);
+    for (int j = 0; j < 10; ++j) (*th)(i, j) = a(rng);
+  }
+}
 
 // ||a - b||_F / ||b||_F (the absolute error if b is zero); +inf if the shapes differ or a is not finite.
 inline double RelativeError(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
