@@ -314,8 +314,7 @@ int CmdTrain(const std::vector<std::string>& raw) {
   int outside = 0;
   for (int o = 0; o < trainer->model().size(); ++o) {
     const Eigen::VectorXd& mu = trainer->model().context(o).mean();
-    if ((mu.array() >= task->context_lower().array()).all() && (mu.array() <= task->context_upper().array()).all())
-      continue;
+    if (task->InContextBox(mu)) continue;
     ++outside;
     std::ostringstream os;
     os << "  component " << o << ": context mean (";
