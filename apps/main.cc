@@ -37,15 +37,20 @@ const char* kUsage =
     "  optimize  [--function sphere|rosenbrock] [--dim N] [--seed N] [--budget EVALS] [--target F]\n"
     "            [--sigma0 S] [--kl EPS] [--solver exact|nlopt|ipopt] [--out DIR]\n"
     "            minimise a test function with the stand-alone MORE optimizer\n"
-    "  demo      [--out DIR] [--seed N]   the main job for now: MORE optimizer on 10-D sphere and Rosenbrock,\n"
-    "            the dual-solver comparison and the core checks, with results and pictures in DIR\n"
+    "  demo      [--out DIR] [--seed N]   the numerical core on its own: MORE optimizer on 10-D sphere and\n"
+    "            Rosenbrock, the dual-solver comparison and the core checks, with results and pictures in DIR\n"
     "  validate  [--model FILE] [--json FILE] [--seed N]   the numerical checks: the core's (dual = primal,\n"
     "            backends agree, ...) and the SVSL objective's (Eq. 3 = Eq. 4, Eq. 11, monotone improvement) on\n"
     "            the model FILE or a random mixture\n"
     "  bench duals [--json FILE] [--repeats N]   dual solvers: backend x problem\n"
     "  bench step  [--json FILE] [--repeats N]   cost of whole steps vs their linear-algebra floor\n"
-    "  bench reacher-optimum [--grid G] [--starts S] [--model FILE] [--json FILE]   the reacher's reward optimum\n"
-    "  backends                           the dual-solver backends of this build\n";
+    "  bench reacher-optimum [--first-joint-free] [--grid G] [--starts S] [--budget EVALS] [--json FILE]\n"
+    "            [--model FILE [--polish EVALS]]   the planar reacher's reward optimum per context; --polish:\n"
+    "            the library's postures moved to their nearest local optimum\n"
+    "  bench rollouts [--task reacher5-sparse] [--threads N] [--episodes N] [--repeats N] [--json FILE]\n"
+    "            the rollout engine against a bare mj_step loop, and its thread scaling\n"
+    "  backends                           the dual-solver backends of this build\n"
+    "  <command> ... --help               this text\n";
 
 std::vector<std::string> Rest(int argc, char** argv, int from) {
   std::vector<std::string> v;
@@ -229,6 +234,13 @@ int Main(int argc, char** argv) {
     return argc < 2 ? 2 : 0;
   }
   const std::string cmd = argv[1];
+  for (int i = 2; i < argc; ++i) {  // `moeps <command> ... --help`: the usage of every command, exit 0
+    const std::string arg = argv[i];
+    if (arg == "--help" || arg == "-h") {
+      std::printf("%s", kUsage);
+      return 0;
+    }
+  }
   if (cmd == "--version" || cmd == "version") {
     std::printf("moeps %s\n", MOEPS_VERSION);
     return 0;
@@ -246,7 +258,7 @@ int Main(int argc, char** argv) {
     if (what == "step") return bench::RunStep(Rest(argc, argv, 3));
     if (what == "reacher-optimum") return bench::RunReacherOptimum(Rest(argc, argv, 3));
     if (what == "rollouts") return bench::RunRollouts(Rest(argc, argv, 3));
-    ThrowInvalid("bench", "'" + what + "'", "must be duals, step or reacher-optimum");
+    ThrowInvalid("bench", "'" + what + "'", "must be duals, step, reacher-optimum or rollouts");
   }
 #endif
   ThrowInvalid("command", "'" + cmd + "'", "unknown (see moeps help)");

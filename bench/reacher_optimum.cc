@@ -89,6 +89,10 @@ int RunReacherOptimum(const std::vector<std::string>& args) {
   double dist_sum = 0, reward_sum = 0, gap_sum = 0, model_reward_sum = 0;
   long draws_total = 0, model_within01 = 0, polished_within01 = 0;
   double polished_reward_sum = 0, polished_dist_sum = 0, model_dist_sum = 0;
+  // The best posture known per context: the starts' best or, when it is better, a polished library posture
+  // (the starts are local searches too, so they can miss the global optimum that a library posture sits near).
+  int known_within01 = 0, known_from_library = 0;
+  double known_reward_sum = 0;
   std::ostringstream js;
   js.precision(10);
   js << "{\"penalize_first_joint\": " << (task_options.penalize_first_joint ? "true" : "false") << ", \"grid\": " << grid << ", \"starts\": " << starts << ", \"budget\": " << budget << ", \"contexts\": [";
@@ -126,6 +130,8 @@ int RunReacherOptimum(const std::vector<std::string>& args) {
         model_reward_sum += model_reward;
         gap_sum += best - model_reward;
         const int polish_draws = polish > 0 ? 10 : 0;  // the first 10 draws of the 100
+        double known = best;
+        bool known_ok = best_d <= 0.1 && !best_col, from_library = false;
         for (int k = 0; k < polish_draws; ++k) {
           ++draws_total;
           model_within01 += o.distance(k) <= 0.1 && !o.collision(k);
@@ -134,6 +140,16 @@ int RunReacherOptimum(const std::vector<std::string>& args) {
           polished_within01 += po.distance(0) <= 0.1 && !po.collision(0);
           polished_dist_sum += po.distance(0);
           polished_reward_sum += po.reward(0);
+          if (po.reward(0) > known) {
+            known = po.reward(0);
+            known_ok = po.distance(0) <= 0.1 && !po.collision(0);
+            from_library = true;
+          }
+        }
+        if (polish_draws > 0) {
+          known_within01 += known_ok;
+          known_from_library += from_library;
+          known_reward_sum += known;
         }
       }
       js << (n > 1 ? ", " : "") << "{\"c\": [" << c(0, 0) << ", " << c(0, 1) << "], \"reward\": " << best
@@ -158,11 +174,22 @@ int RunReacherOptimum(const std::vector<std::string>& args) {
                 draws_total, static_cast<double>(model_within01) / draws_total, model_dist_sum / draws_total, polish,
                 static_cast<double>(polished_within01) / draws_total, polished_dist_sum / draws_total,
                 polished_reward_sum / draws_total);
+  if (draws_total > 0)
+    std::printf("  best posture known per context (the starts' best or a better polished library posture): mean reward "
+                "%.4f, within 0.1 (no collision) at %.3f of the contexts; a library posture was better at %.3f\n",
+                known_reward_sum / n, static_cast<double>(known_within01) / n,
+                static_cast<double>(known_from_library) / n);
   std::printf("(%.1f s)\n", secs);
   js << "], \"fraction_within_01\": " << static_cast<double>(within01) / n
      << ", \"fraction_within_025\": " << static_cast<double>(within025) / n << ", \"mean_distance\": " << dist_sum / n
      << ", \"mean_reward\": " << reward_sum / n;
   if (with_model) js << ", \"model_mean_reward\": " << model_reward_sum / n << ", \"optimality_gap\": " << gap_sum / n;
+  if (draws_total > 0)
+    js << ", \"polished_fraction_within_01\": " << static_cast<double>(polished_within01) / draws_total
+       << ", \"polished_mean_reward\": " << polished_reward_sum / draws_total
+       << ", \"best_known_mean_reward\": " << known_reward_sum / n
+       << ", \"best_known_fraction_within_01\": " << static_cast<double>(known_within01) / n
+       << ", \"best_known_from_library\": " << static_cast<double>(known_from_library) / n;
   js << "}\n";
   if (!json.empty()) util::WriteFileAtomically(json, js.str());
   return 0;

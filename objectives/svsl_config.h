@@ -83,11 +83,19 @@ struct SvslConfig {
   // 150 -> 0.639), so off by default; the prior phase's value baseline already takes an escaped component's
   // weight away (svsl.h).
   int context_warmup = 0;
-  // Initialisation of a new component (context box centre and range from the task).
+  // Initialisation of a new component (context box centre and range from the task). Not fixed by the paper
+  // ("randomly add a component") nor by the preset. The expert's spread decides how much of a component's K
+  // iterations goes into shrinking its search distribution, since each step may move it by KL = epsilon only:
+  // from Sigma = I (the first version) a new planar-reacher component spent ~200 of its 350 iterations climbing
+  // from a mean reward of -20..-100 to -1..-11. Measured with k std 1 -> 0.3 and Sigma std 1 -> 0.5 (planar
+  // reacher, seeds 0-4 / held-out 5-9, bench/RESULTS.md): mean eval reward -0.906 -> -0.795 / -0.934 -> -0.786
+  // on the reference code's reward, -1.187 -> -1.135 / -1.146 -> -1.129 on the paper's; success within 0.1 rises
+  // on the first (0.771 -> 0.833 / 0.788 -> 0.815) and falls on the second (0.660 -> 0.560 / 0.654 -> 0.545).
+  // The reacher5 presets keep 1 / 1 (their ProMP weights have another scale; not re-measured).
   double init_context_mean_spread = 0.1;  // mean ~ centre + spread * range * N(0, 1) per axis
   double init_context_std = 0.25;         // Gamma = diag((std * range)^2)
-  double init_expert_mean_std = 1.0;      // k ~ N(0, std^2 I), K = 0
-  double init_expert_std = 1.0;           // Sigma = std^2 I
+  double init_expert_mean_std = 0.3;      // k ~ N(0, std^2 I), K = 0
+  double init_expert_std = 0.5;           // Sigma = std^2 I
   double init_expert_std_first = 0.0;     // std of the first parameter (0 = init_expert_std)
   // Optional deletion of a newly trained component stuck in a local optimum (Algorithm 1, line 13): delete it
   // if its mean task reward over its buffer is below the median of the other components' by more than margin.

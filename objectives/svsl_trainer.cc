@@ -517,7 +517,6 @@ void SvslTrainer::Finish() {
 
 IterationMetrics SvslTrainer::Step() {
   MOEPS_REQUIRE(!done(), "iteration", iteration_, "training is complete");
-  const auto t0 = Clock::now();
   IterationMetrics m;
   const long add_iterations = static_cast<long>(config_.components) * config_.iterations_per_component;
   if (iteration_ < add_iterations) {
@@ -554,8 +553,6 @@ IterationMetrics SvslTrainer::Step() {
   m.components = model_.size();
   m.rejected_total = rejected_total();
   m.env_samples = env_samples_;
-  timings_.other += 0.0;
-  (void)t0;
   return m;
 }
 

@@ -78,7 +78,7 @@ struct IterationMetrics {
 
 // Cumulative wall time per part.
 struct TrainerTimings {
-  double sampling = 0, evaluation = 0, responsibilities = 0, fit = 0, dual = 0, update = 0, prior = 0, other = 0;
+  double sampling = 0, evaluation = 0, responsibilities = 0, fit = 0, dual = 0, update = 0, prior = 0;
 };
 
 class SvslTrainer {

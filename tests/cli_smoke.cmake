@@ -12,3 +12,8 @@ execute_process(COMMAND ${MOEPS} optimize --function sphere --dim 5 --target 1e-
 if(NOT rc EQUAL 0 OR NOT out MATCHES "target value reached")
   message(FATAL_ERROR "optimize on the 5-D sphere did not reach 1e-8: rc=${rc}: ${out}")
 endif()
+# `--help` after any command prints the usage and exits 0 (not "unknown option").
+execute_process(COMMAND ${MOEPS} train --help RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 0 OR NOT out MATCHES "usage: moeps")
+  message(FATAL_ERROR "moeps train --help: expected the usage and exit 0, got rc=${rc}: ${out}${err}")
+endif()

@@ -298,10 +298,11 @@ BOOST_AUTO_TEST_CASE(small_training_on_the_planar_reacher_improves) {
                                  << ", trained " << after.mean_reward << " (success " << after.success_rate
                                  << ", within 0.25 " << after.success_rate_025 << ", components "
                                  << after.components << ")");
-  // Measured with this seed (grid 20 x 20, 20 draws): untrained -97.2, trained -9.85 (the prior phase keeps one of
-  // the four components). Asserted with margin: > -15 and an improvement of more than 30.
+  // Measured with this seed (grid 20 x 20, 20 draws): untrained -55.1, trained -3.15 (three of the four components
+  // kept; with the wider initialisation of the first version, Sigma = I: -97.2 -> -9.85). Asserted with margin:
+  // > -8 and an improvement of more than 30.
   BOOST_TEST(after.mean_reward > before.mean_reward + 30.0);
-  BOOST_TEST(after.mean_reward > -15.0);
+  BOOST_TEST(after.mean_reward > -8.0);
   BOOST_TEST(trainer.model().size() >= 1);
 }
 
