@@ -74,9 +74,11 @@ struct SvslConfig {
   // (the reference code's order; no measurable difference, but slower: no reuse of the expert densities).
   bool context_step_first = false;
   // The first context_warmup iterations of a new component update only its expert (fine-tuning iterations
-  // update both). Motivation: a new expert is random (mean reward ~ -200 on the planar reacher), and the
-  // context step then chases wherever its tip happens to point, across the box edge: in about a third of the
-  // runs one new component walked out of the box for good (its contexts then all carry the -10 punishment).
+  // update both). Motivation (measured with the first version's initialisation, Sigma = I): a new expert was
+  // random (mean reward ~ -200 on the planar reacher), and the context step then chased wherever its tip
+  // happened to point, across the box edge: in about a third of the runs one new component walked out of the
+  // box for good (its contexts then all carry the -10 punishment). With the narrower initialisation below no
+  // component left the box in 79 runs (Sigma std 0.2-0.5, k std 0-0.3), against 4 of 21 with std 1.
   // With 100-150 no component left the box in 20 runs, but quality did not change beyond seed noise (10 seeds
   // on planar-reacher-reference, success within 0.1 / 0.25 / covered / comps per context: 0 -> 0.779 / 0.973
   // / 0.810 / 3.97, 150 -> 0.796 / 0.977 / 0.822 / 4.12; 5 seeds on planar-reacher: 0 -> 0.660, 100 -> 0.664,
@@ -86,12 +88,13 @@ struct SvslConfig {
   // Initialisation of a new component (context box centre and range from the task). Not fixed by the paper
   // ("randomly add a component") nor by the preset. The expert's spread decides how much of a component's K
   // iterations goes into shrinking its search distribution, since each step may move it by KL = epsilon only:
-  // from Sigma = I (the first version) a new planar-reacher component spent ~200 of its 350 iterations climbing
-  // from a mean reward of -20..-100 to -1..-11. Measured with k std 1 -> 0.3 and Sigma std 1 -> 0.5 (planar
-  // reacher, seeds 0-4 / held-out 5-9, bench/RESULTS.md): mean eval reward -0.906 -> -0.795 / -0.934 -> -0.786
-  // on the reference code's reward, -1.187 -> -1.135 / -1.146 -> -1.129 on the paper's; success within 0.1 rises
-  // on the first (0.771 -> 0.833 / 0.788 -> 0.815) and falls on the second (0.660 -> 0.560 / 0.654 -> 0.545).
-  // The reacher5 presets keep 1 / 1 (their ProMP weights have another scale; not re-measured).
+  // from Sigma = I (the first version) the median planar-reacher component's fresh samples still had a mean
+  // reward of -42 after 49 of its 350 iterations and -3.2 after 199 (now -14 and -1.4). Measured with k std
+  // 1 -> 0.3 and Sigma std 1 -> 0.5 (planar reacher, seeds 0-4 / held-out 5-9, bench/RESULTS.md): mean eval
+  // reward -0.906 -> -0.795 / -0.934 -> -0.786 on the reference code's reward, -1.187 -> -1.135 / -1.146 ->
+  // -1.129 on the paper's; success within 0.1 rises on the first (0.771 -> 0.833 / 0.788 -> 0.815) and falls
+  // on the second (0.660 -> 0.560 / 0.654 -> 0.545). The reacher5 presets keep 1 / 1 (their ProMP weights have
+  // another scale; not re-measured).
   double init_context_mean_spread = 0.1;  // mean ~ centre + spread * range * N(0, 1) per axis
   double init_context_std = 0.25;         // Gamma = diag((std * range)^2)
   double init_expert_mean_std = 0.3;      // k ~ N(0, std^2 I), K = 0
