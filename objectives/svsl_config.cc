@@ -36,7 +36,9 @@ double ParseDouble(const std::string& key, const std::string& v) {
   errno = 0;
   char* end = nullptr;
   const double x = std::strtod(v.c_str(), &end);
-  if (v.empty() || *end != '\0' || errno == ERANGE || !std::isfinite(x)) Bad(key, v, "must be a finite number");
+  // ERANGE with a non-zero finite result is a subnormal number, which is exact (the config writer produces them).
+  if (v.empty() || *end != '\0' || (errno == ERANGE && x == 0.0) || !std::isfinite(x))
+    Bad(key, v, "must be a finite number within double range");
   return x;
 }
 
@@ -46,9 +48,14 @@ bool ParseBool(const std::string& key, const std::string& v) {
   Bad(key, v, "must be true or false");
 }
 
+// The shortest decimal that reads back as exactly x (0.3, not 0.29999999999999999): config files stay
+// readable and still reproduce the run bit for bit.
 std::string Num(double x) {
   char buf[40];
-  std::snprintf(buf, sizeof buf, "%.17g", x);
+  for (int digits = 15; digits <= 17; ++digits) {
+    std::snprintf(buf, sizeof buf, "%.*g", digits, x);
+    if (std::strtod(buf, nullptr) == x) break;
+  }
   return buf;
 }
 

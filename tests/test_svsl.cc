@@ -362,6 +362,10 @@ BOOST_AUTO_TEST_CASE(malformed_config_is_rejected_clearly) {
                         (MessageHas{"line 3", "components", "'2.5'", "integer"}));
   BOOST_CHECK_EXCEPTION(c.ApplyText("use_responsibilities = maybe\n", "run.cfg"), std::invalid_argument,
                         (MessageHas{"use_responsibilities", "'maybe'", "true or false"}));
+  BOOST_CHECK_EXCEPTION(c.ApplyText("alpha = 1e-400\n", "run.cfg"), std::invalid_argument,  // underflows to 0
+                        (MessageHas{"alpha", "'1e-400'", "finite number"}));
+  BOOST_CHECK_EXCEPTION(c.ApplyText("alpha = 1e400\n", "run.cfg"), std::invalid_argument,
+                        (MessageHas{"alpha", "'1e400'", "finite number"}));
   BOOST_CHECK_EXCEPTION(c.ApplyText("alpha 0.1\n", "run.cfg"), std::invalid_argument,
                         (MessageHas{"line 1", "key = value"}));
   BOOST_CHECK_EXCEPTION(c.Set("preset", "nope"), std::invalid_argument, (MessageHas{"preset", "nope", "planar-reacher"}));
@@ -375,9 +379,17 @@ BOOST_AUTO_TEST_CASE(malformed_config_is_rejected_clearly) {
   // A serialized config reproduces itself.
   SvslConfig d = SvslConfig::Preset("planar-reacher-small");
   d.alpha = 1.0 / 3.0;
+  d.beta = 0.1 + 0.2;            // 0.30000000000000004: needs all 17 digits
+  d.epsilon_prior = 4.9e-324;    // the smallest subnormal
+  d.init_expert_mean_std = 0.3;  // written as the shortest decimal that reads back exactly
   SvslConfig e;
   e.ApplyText(d.Serialize(), "d");
   BOOST_TEST(e.Serialize() == d.Serialize());
+  BOOST_TEST(e.alpha == d.alpha);
+  BOOST_TEST(e.beta == d.beta);
+  BOOST_TEST(e.epsilon_prior == d.epsilon_prior);
+  BOOST_TEST(d.Get("init_expert_mean_std") == "0.3");
+  BOOST_TEST(d.Get("beta") == "0.30000000000000004");
 }
 
 BOOST_AUTO_TEST_CASE(malformed_checkpoint_is_rejected_clearly) {
