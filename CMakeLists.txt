@@ -180,6 +180,12 @@ if(BUILD_TESTING)
   set_tests_properties(install_consumer PROPERTIES TIMEOUT 600)
   add_test(NAME cli_smoke COMMAND ${CMAKE_COMMAND} -DMOEPS=$<TARGET_FILE:moeps_cli>
            -P ${PROJECT_SOURCE_DIR}/tests/cli_smoke.cmake)
+  find_program(MOEPS_TIMEOUT timeout)  # coreutils
+  if(MOEPS_TIMEOUT)
+    add_test(NAME cli_resume COMMAND ${CMAKE_COMMAND} -DMOEPS=$<TARGET_FILE:moeps_cli> -DTIMEOUT=${MOEPS_TIMEOUT}
+             -DWORK=${PROJECT_BINARY_DIR}/cli_resume -P ${PROJECT_SOURCE_DIR}/tests/cli_resume.cmake)
+    set_tests_properties(cli_resume PROPERTIES TIMEOUT 300)
+  endif()
   if(MOEPS_WITH_MPI)
     # test_mpi as 2 ranks (rank 0 runs the cases, rank 1 serves), and a 2-rank `moeps train` against a single
     # process. CI runs as root: OpenMPI needs both the flag and the environment to allow it.

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <fstream>
@@ -78,10 +79,12 @@ std::string CsvRow(const IterationMetrics& m) {
 }
 
 // Keeps the header and the lines whose first field (an iteration number) is <= last; rewrites atomically.
-void TruncateLog(const std::string& path, long last, bool has_header) {
-  if (!FileExists(path)) return;
+// Keeps the lines of iterations <= last (and the header); returns the last line kept after the header ("" if
+// none).
+std::string TruncateLog(const std::string& path, long last, bool has_header) {
+  if (!FileExists(path)) return "";
   std::istringstream in(ReadTextFile(path));
-  std::string line, out;
+  std::string line, out, kept;
   bool first = true;
   while (std::getline(in, line)) {
     if (first && has_header) {
@@ -90,9 +93,22 @@ void TruncateLog(const std::string& path, long last, bool has_header) {
       continue;
     }
     first = false;
-    if (std::strtol(line.c_str(), nullptr, 10) <= last) out += line + "\n";
+    if (std::strtol(line.c_str(), nullptr, 10) <= last) {
+      out += line + "\n";
+      kept = line;
+    }
   }
   WriteTextAtomically(path, out);
+  return kept;
+}
+
+// The cumulative training seconds of a metrics.csv row (its last column; 0 for no row or an unreadable one).
+double RowSeconds(const std::string& row) {
+  const std::size_t comma = row.rfind(',');
+  if (comma == std::string::npos) return 0.0;
+  char* end = nullptr;
+  const double s = std::strtod(row.c_str() + comma + 1, &end);
+  return std::isfinite(s) && s >= 0 ? s : 0.0;
 }
 
 std::string FormatSeconds(double s) {
@@ -227,8 +243,10 @@ int CmdTrain(const std::vector<std::string>& raw) {
   }
   rollouts.SetThreads(trainer->config().threads);
   WriteTextAtomically(dir + "/config.txt", trainer->config().Serialize());
+  double earlier_seconds = 0;  // training time of the sessions before this one (the wall clock is not in the
+                                // checkpoint, which stays a function of the seed alone)
   if (resume) {
-    TruncateLog(dir + "/metrics.csv", trainer->iteration(), true);
+    earlier_seconds = RowSeconds(TruncateLog(dir + "/metrics.csv", trainer->iteration(), true));
     TruncateLog(dir + "/steps.log", trainer->iteration(), false);
   }
   std::FILE* csv = std::fopen((dir + "/metrics.csv").c_str(), "a");
@@ -253,7 +271,7 @@ int CmdTrain(const std::vector<std::string>& raw) {
   while (!trainer->done()) {
     m = trainer->Step();
     run_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    m.seconds = run_seconds;
+    m.seconds = earlier_seconds + run_seconds;  // cumulative over sessions
     std::fputs((CsvRow(m) + "\n").c_str(), csv);
     const long done_now = trainer->iteration() - start_it;
     const double eta = done_now > 0 ? run_seconds / done_now * (total - trainer->iteration()) : 0;
@@ -291,11 +309,11 @@ int CmdTrain(const std::vector<std::string>& raw) {
   trainer->model().Save(dir + "/model.txt");
 
   const TrainerTimings& t = trainer->timings();
-  std::printf("trained %d components in %ld iterations (%.1f s this session), %ld environment samples, %ld rejected "
-              "steps, peak memory %.0f MB\n",
-              trainer->model().size(), total, run_seconds, trainer->env_samples(), trainer->rejected_total(),
-              PeakMemoryMb());
-  std::printf("time: sampling %.2f s, evaluation %.2f s, responsibilities %.2f s, fits %.2f s, duals %.2f s, "
+  std::printf("trained %d components in %ld iterations (%.1f s this session, %.1f s in all), %ld environment "
+              "samples, %ld rejected steps, peak memory %.0f MB\n",
+              trainer->model().size(), total, run_seconds, earlier_seconds + run_seconds, trainer->env_samples(),
+              trainer->rejected_total(), PeakMemoryMb());
+  std::printf("time this session: sampling %.2f s, evaluation %.2f s, responsibilities %.2f s, fits %.2f s, duals %.2f s, "
               "updates %.2f s, prior %.2f s\n",
               t.sampling, t.evaluation, t.responsibilities, t.fit, t.dual, t.update, t.prior);
   {
@@ -337,7 +355,7 @@ int CmdTrain(const std::vector<std::string>& raw) {
   js << "{\"task\": " << JsonString(task_name) << ", \"iterations\": " << total
      << ", \"components\": " << trainer->model().size() << ", \"env_samples\": " << trainer->env_samples()
      << ", \"rejected_steps\": " << trainer->rejected_total() << ", \"components_outside_box\": " << outside
-     << ", \"seconds\": " << run_seconds
+     << ", \"seconds\": " << earlier_seconds + run_seconds << ", \"seconds_this_session\": " << run_seconds
      << ", \"resumed_from\": " << start_it << ", \"peak_memory_mb\": " << PeakMemoryMb()
      << ", \"seconds_sampling\": " << t.sampling << ", \"seconds_evaluation\": " << t.evaluation
      << ", \"seconds_responsibilities\": " << t.responsibilities << ", \"seconds_fit\": " << t.fit
