@@ -1,6 +1,7 @@
 # ctest cli_resume: `moeps train` stopped by SIGTERM mid-run and continued with --resume writes the same model.txt
 # as an uninterrupted run, cuts metrics.csv back to the checkpoint, and counts the training time of both sessions.
 # -DMOEPS=<moeps> -DTIMEOUT=<coreutils timeout> -DWORK=<scratch directory>
+include(${CMAKE_CURRENT_LIST_DIR}/script_util.cmake)
 file(REMOVE_RECURSE ${WORK})
 set(args train --set preset=planar-reacher-small --set components=8 --seed 3 --quiet --no-pictures)
 execute_process(COMMAND ${MOEPS} ${args} --out ${WORK}/full RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
@@ -27,11 +28,7 @@ execute_process(COMMAND ${MOEPS} train --out ${WORK}/cut --resume --quiet --no-p
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "resume failed (rc=${rc}): ${out} ${err}")
 endif()
-file(READ ${WORK}/full/model.txt a)
-file(READ ${WORK}/cut/model.txt b)
-if(NOT a STREQUAL b)
-  message(FATAL_ERROR "model.txt after interrupt at ${cut_at} + resume differs from the uninterrupted run (${WORK})")
-endif()
+moeps_require_same_file(${WORK}/full/model.txt ${WORK}/cut/model.txt "interrupt at ${cut_at} + resume")
 # metrics.csv: one row per iteration, 1..1250, no duplicates from the cut.
 file(STRINGS ${WORK}/cut/metrics.csv rows)
 list(LENGTH rows n)
@@ -45,11 +42,7 @@ string(REGEX REPLACE ",[^,;]*(;|$)" "\\1" b "${rows}")
 if(NOT a STREQUAL b)
   message(FATAL_ERROR "metrics.csv after the resume differs from the uninterrupted run's (beyond seconds)")
 endif()
-file(READ ${WORK}/full/steps.log a)
-file(READ ${WORK}/cut/steps.log b)
-if(NOT a STREQUAL b)
-  message(FATAL_ERROR "steps.log after the resume differs from the uninterrupted run's")
-endif()
+moeps_require_same_file(${WORK}/full/steps.log ${WORK}/cut/steps.log "steps.log after the resume")
 # summary.json: seconds (all sessions) >= seconds_this_session, resumed_from = the cut.
 file(READ ${WORK}/cut/summary.json s)
 string(JSON total GET "${s}" seconds)

@@ -1,5 +1,6 @@
 # ctest train_mpi_2ranks: a short `moeps train` as 2 MPI ranks gives the same model.txt as a single process.
 # -DMOEPS=<moeps> -DMPIRUN="<mpirun -n 2 ...>" (a ;-list) -DWORK=<scratch directory>
+include(${CMAKE_CURRENT_LIST_DIR}/script_util.cmake)
 file(REMOVE_RECURSE ${WORK})
 set(args train --set preset=planar-reacher-small
     --seed 5 --threads 2 --quiet --no-pictures)
@@ -12,11 +13,7 @@ execute_process(COMMAND ${MPIRUN} ${MOEPS} ${args} --out ${WORK}/ranks2 RESULT_V
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "2-rank train failed (rc=${rc}): ${out} ${err}")
 endif()
-file(READ ${WORK}/single/model.txt a)
-file(READ ${WORK}/ranks2/model.txt b)
-if(NOT a STREQUAL b)
-  message(FATAL_ERROR "model.txt of the 2-rank run differs from the single-process run (${WORK})")
-endif()
+moeps_require_same_file(${WORK}/single/model.txt ${WORK}/ranks2/model.txt "model.txt of the 2-rank run")
 if(NOT out MATCHES "2 MPI ranks")
   message(FATAL_ERROR "the 2-rank run did not report 2 MPI ranks: ${out}")
 endif()
