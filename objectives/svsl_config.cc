@@ -161,6 +161,10 @@ SvslConfig SvslConfig::Preset(const std::string& name) {
     c.finetune_every = 50;
     c.components = 40;
     c.prior_iterations = 100;
+    // The wider start of the issue-4 recordings: the planar reacher's narrower one measured mixed here
+    // (svsl_config.h), so not taken over.
+    c.init_expert_mean_std = 1.0;
+    c.init_expert_std = 1.0;
     if (name == "reacher5-svsl-eq15") {
       c.alpha = 1e-6, c.beta = 15, c.beta_w = 15, c.iterations_per_component = 250;
     } else if (name == "reacher5-svsl-eq16") {

@@ -93,9 +93,9 @@ struct SvslConfig {
   // 1 -> 0.3 and Sigma std 1 -> 0.5 (planar reacher, seeds 0-4 / held-out 5-9, bench/RESULTS.md): mean eval
   // reward -0.906 -> -0.795 / -0.934 -> -0.786 on the reference code's reward, -1.187 -> -1.135 / -1.146 ->
   // -1.129 on the paper's; success within 0.1 rises on the first (0.771 -> 0.833 / 0.788 -> 0.815) and falls
-  // on the second (0.660 -> 0.560 / 0.654 -> 0.545). The reacher5 presets share it: reacher5-sparse, 4
-  // components x 150 iterations, seeds 0 / 1: success within 0.05 0.063 / 0.271 -> 0.349 / 0.379, mean eval
-  // reward -39.1 / -21.8 -> -19.0 / -16.1.
+  // on the second (0.660 -> 0.560 / 0.654 -> 0.545). The reacher5 presets keep 1 / 1: there the narrower start
+  // measured mixed (reacher5-sparse success within 0.05, seed 0: 4 x 150 iterations 0.063 -> 0.349, seed 1
+  // 0.271 -> 0.379; 8 x 300 0.339 -> 0.460; but 16 x 500 0.826 -> 0.760, the budget nearest the preset's).
   double init_context_mean_spread = 0.1;  // mean ~ centre + spread * range * N(0, 1) per axis
   double init_context_std = 0.25;         // Gamma = diag((std * range)^2)
   double init_expert_mean_std = 0.3;      // k ~ N(0, std^2 I), K = 0

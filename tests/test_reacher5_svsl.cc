@@ -50,8 +50,7 @@ BOOST_AUTO_TEST_CASE(short_run_improves_the_reward) {
   std::printf("reacher5-sparse, 1 component, 40 iterations: fresh-sample reward %.2f (iterations 1-3) -> %.2f "
               "(last 5); %ld of %ld rows simulated; %ld rejected steps\n",
               first, last, simulated, rows, trainer.rejected_total());
-  // Measured: -110 -> -59 (seed 2, 47 % better; every row simulated). With the first version's wider start
-  // (k ~ N(0, I), Sigma = I): -208 -> -143 (31 %; 72 of 5618 rows rejected before simulation). Asserted: >= 25 %.
+  // Measured: -208 -> -143 (seed 2, 31 % better; 72 of 5618 rows rejected before simulation). Asserted: >= 25 %.
   BOOST_TEST(last > first + 0.25 * std::abs(first));
   BOOST_TEST(trainer.rejected_total() == 0);
   BOOST_TEST(trainer.env_samples() == simulated);
