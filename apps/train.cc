@@ -79,8 +79,7 @@ std::string CsvRow(const IterationMetrics& m) {
 }
 
 // Keeps the header and the lines whose first field (an iteration number) is <= last; rewrites atomically.
-// Keeps the lines of iterations <= last (and the header); returns the last line kept after the header ("" if
-// none).
+// Returns the last line kept after the header ("" if none).
 std::string TruncateLog(const std::string& path, long last, bool has_header) {
   if (!FileExists(path)) return "";
   std::istringstream in(ReadTextFile(path));
@@ -313,8 +312,8 @@ int CmdTrain(const std::vector<std::string>& raw) {
               "samples, %ld rejected steps, peak memory %.0f MB\n",
               trainer->model().size(), total, run_seconds, earlier_seconds + run_seconds, trainer->env_samples(),
               trainer->rejected_total(), PeakMemoryMb());
-  std::printf("time this session: sampling %.2f s, evaluation %.2f s, responsibilities %.2f s, fits %.2f s, duals %.2f s, "
-              "updates %.2f s, prior %.2f s\n",
+  std::printf("time this session: sampling %.2f s, evaluation %.2f s, responsibilities %.2f s, fits %.2f s, "
+              "duals %.2f s, updates %.2f s, prior %.2f s\n",
               t.sampling, t.evaluation, t.responsibilities, t.fit, t.dual, t.update, t.prior);
   {
     // Deleted and pruned components: all into removed.txt, the first few on the screen.

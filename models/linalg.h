@@ -25,6 +25,15 @@ Eigen::MatrixXd CholeskyOrThrow(const std::string& field, const Eigen::Ref<const
 // log det(L L^T) for a lower-triangular L with a positive diagonal.
 inline double LogDetFromCholesky(const Eigen::MatrixXd& L) { return 2.0 * L.diagonal().array().log().sum(); }
 
+// True if the vector c (a row or a column, any stride) lies in the box [lo, hi], bounds included; a NaN
+// entry compares false, so a non-finite c is outside. No temporaries: it runs per buffer row in the steps.
+template <typename Derived>
+bool InBox(const Eigen::DenseBase<Derived>& c, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi) {
+  for (Eigen::Index i = 0; i < c.size(); ++i)
+    if (!(c(i) >= lo(i) && c(i) <= hi(i))) return false;
+  return true;
+}
+
 // Row-wise log-sum-exp with the per-row maximum subtracted (rows may contain -inf).
 Eigen::VectorXd LogSumExpRows(const Eigen::Ref<const Eigen::MatrixXd>& m);
 double LogSumExp(const Eigen::Ref<const Eigen::VectorXd>& v);

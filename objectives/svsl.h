@@ -17,8 +17,8 @@
 // whose contexts had walked out of the box held pi(o) = 0.05-0.62 in 16 of 35 runs before this rule). The
 // trainer marks a sample in-region when its context lies in the task's box (context_lower/upper): exactly the
 // valid region of the planar reacher; for the MuJoCo reacher (a disk or half-disk in its bounding box) the
-// corners count as in-region, where that task's punishment grows smoothly with the distance to the disk. With use_responsibilities = false the log pi~ terms are dropped (the paper's ablation,
-// Fig. 1d/f).
+// corners count as in-region, where that task's punishment grows smoothly with the distance to the disk.
+// With use_responsibilities = false the log pi~ terms are dropped (the paper's ablation, Fig. 1d/f).
 #pragma once
 
 #include <vector>

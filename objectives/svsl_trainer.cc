@@ -56,11 +56,6 @@ StepOptions MakeStepOptions(const SvslConfig& c, double epsilon, double tau, boo
   return o;
 }
 
-// True if the context (a row) lies in the task's box [lo, hi].
-bool InBox(const Eigen::Ref<const Eigen::RowVectorXd>& c, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi) {
-  return (c.transpose().array() >= lo.array()).all() && (c.transpose().array() <= hi.array()).all();
-}
-
 int BufferSize(int configured, int dim) { return configured > 0 ? configured : RecommendedSampleCount(dim); }
 
 }  // namespace

@@ -62,8 +62,7 @@ std::unique_ptr<TaskWorker> Task::MakeWorker() const { return std::make_unique<F
 bool Task::InContextBox(const Eigen::Ref<const Eigen::VectorXd>& c) const {
   MOEPS_REQUIRE(c.size() == context_dim(), "context.size()", c.size(),
                 "must equal the task's context dimension " + std::to_string(context_dim()));
-  // NaN compares false, so a non-finite context is outside.
-  return (c.array() >= context_lower().array()).all() && (c.array() <= context_upper().array()).all();
+  return InBox(c, context_lower(), context_upper());
 }
 
 void Task::RequireBatch(const Eigen::Ref<const Eigen::MatrixXd>& contexts,
