@@ -107,7 +107,7 @@ function(moeps_filter_backends out)
 endfunction()
 
 file(GLOB MOEPS_SOURCES CONFIGURE_DEPENDS
-     solvers/*.cc models/*.cc objectives/*.cc rollouts/*.cc)
+     common/*.cc solvers/*.cc models/*.cc objectives/*.cc objectives/svsl/*.cc rollouts/*.cc)
 moeps_filter_backends(MOEPS_SOURCES ${MOEPS_SOURCES})
 include(cmake/embed_mjcf.cmake)
 
@@ -205,7 +205,7 @@ install(TARGETS moeps moeps_validation moeps_cli EXPORT moepsTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-foreach(dir solvers models objectives rollouts validation)
+foreach(dir common solvers models objectives rollouts validation)
   install(DIRECTORY ${dir}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/moeps/${dir} FILES_MATCHING PATTERN "*.h")
 endforeach()
 install(FILES ${MOEPS_BUILD_INCLUDE}/moeps_config/config.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/moeps_config)

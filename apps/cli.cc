@@ -9,7 +9,7 @@
 #include <fstream>
 #include <stdexcept>
 
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 
 namespace moeps::cli {
 

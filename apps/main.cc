@@ -13,7 +13,7 @@
 #include "cli.h"
 #include "train.h"
 #include "moeps/objectives/more_optimizer.h"
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 #include "moeps/solvers/solver.h"
 #include "moeps/validation/checks.h"
 #include "moeps/validation/svsl_checks.h"

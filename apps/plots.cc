@@ -12,7 +12,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "cli.h"
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 
 namespace moeps::cli {
 

@@ -14,13 +14,13 @@
 
 #include "cli.h"
 #include "moeps/models/text_io.h"
-#include "moeps/objectives/svsl_trainer.h"
+#include "moeps/objectives/svsl/trainer.h"
 #include "moeps/rollouts/mpi_rollouts.h"
 #include "moeps/rollouts/planar_reacher.h"
 #include "moeps/rollouts/rollout_engine.h"
 #include "moeps/rollouts/skill_eval.h"
 #include "moeps/rollouts/task.h"
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 #include "plots.h"
 
 namespace moeps::cli {

@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "moeps/models/random.h"
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 
 namespace moeps::bench::util {
 

@@ -30,7 +30,7 @@
 #include "moeps/objectives/more_step.h"
 #include "moeps/objectives/surrogate.h"
 #include "moeps/objectives/surrogate_ridge.h"
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 #include "moeps/solvers/solver.h"
 #include "moeps/validation/known_problems.h"
 

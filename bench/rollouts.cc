@@ -41,7 +41,7 @@
 #include "moeps/rollouts/reacher5.h"
 #include "moeps/rollouts/rollout_engine.h"
 #include "moeps/rollouts/task.h"
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 
 namespace moeps::bench {
 namespace {

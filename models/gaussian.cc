@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "moeps/models/linalg.h"
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 
 namespace moeps {
 

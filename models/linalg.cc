@@ -4,7 +4,7 @@
 #include <limits>
 #include <sstream>
 
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 
 namespace moeps {
 

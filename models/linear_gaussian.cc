@@ -2,7 +2,7 @@
 
 #include "moeps/models/gaussian.h"
 #include "moeps/models/linalg.h"
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 
 namespace moeps {
 

@@ -12,7 +12,7 @@
 
 #include "moeps/models/linalg.h"
 #include "moeps/models/text_io.h"
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 
 namespace moeps {
 

@@ -12,7 +12,7 @@
 
 #include "moeps/objectives/surrogate_ceres.h"
 #include "moeps/objectives/surrogate_ridge.h"
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 
 namespace moeps {
 

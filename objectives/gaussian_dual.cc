@@ -4,7 +4,7 @@
 #include <limits>
 
 #include "moeps/models/linalg.h"
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 
 #include <Eigen/Eigenvalues>
 

@@ -5,7 +5,7 @@
 #include <limits>
 
 #include "moeps/objectives/surrogate_ridge.h"
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 
 namespace moeps {
 

@@ -1,6 +1,6 @@
 // Stub used when moeps is built with MOEPS_WITH_CERES=OFF: CeresQuadratic exists but cannot be constructed.
 #include "moeps/objectives/surrogate_ceres.h"
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 
 namespace moeps {
 

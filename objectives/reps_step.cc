@@ -6,7 +6,7 @@
 #include "moeps/models/linalg.h"
 #include "moeps/objectives/gaussian_dual.h"
 #include "moeps/objectives/more_step.h"
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 
 namespace moeps {
 

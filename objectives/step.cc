@@ -3,7 +3,7 @@
 #include <cmath>
 #include <sstream>
 
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 
 namespace moeps {
 

@@ -16,7 +16,7 @@
 #include <utility>
 
 #include "moeps/objectives/surrogate.h"
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 
 namespace moeps {
 

@@ -7,7 +7,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 
 namespace moeps {
 

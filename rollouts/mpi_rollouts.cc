@@ -2,7 +2,7 @@
 // single-process fallbacks in no_mpi.cc).
 #include "moeps/rollouts/mpi_rollouts.h"
 
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 
 namespace moeps {
 

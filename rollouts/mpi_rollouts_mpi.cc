@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "moeps/rollouts/mpi_rollouts.h"
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 
 namespace moeps {
 namespace mpi {

@@ -10,7 +10,7 @@
 #include <string>
 
 #include "moeps/rollouts/mujoco_env.h"
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 
 namespace moeps {
 

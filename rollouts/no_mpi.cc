@@ -3,7 +3,7 @@
 #include <stdexcept>
 
 #include "moeps/rollouts/mpi_rollouts.h"
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 
 namespace moeps {
 namespace mpi {

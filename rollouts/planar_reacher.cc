@@ -5,7 +5,7 @@
 #include <stdexcept>
 
 #include "moeps/models/linalg.h"
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 
 namespace moeps {
 

@@ -7,7 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 
 namespace moeps {
 

@@ -12,7 +12,7 @@
 
 #include "moeps/rollouts/reacher5.h"
 #include "moeps/models/linalg.h"
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 #include "moeps_config/mjcf_reacher5.h"
 
 namespace moeps {

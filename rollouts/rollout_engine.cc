@@ -7,7 +7,7 @@
 #include <string>
 
 #include "moeps/models/linalg.h"
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 
 namespace moeps {
 

@@ -6,7 +6,7 @@
 #include <sstream>
 
 #include "moeps/rollouts/rollout_engine.h"
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 
 namespace moeps {
 

@@ -6,7 +6,7 @@
 #include "moeps/rollouts/planar_reacher.h"
 #include "moeps/rollouts/reacher5.h"
 #include "moeps/models/linalg.h"
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 
 namespace moeps {
 

@@ -19,7 +19,7 @@
 #include <string>
 #include <vector>
 
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 #include "moeps/solvers/ipopt_backend.h"
 #include "moeps/solvers/ipopt_util.h"
 #include "moeps/solvers/projected_gradient.h"

@@ -5,7 +5,7 @@
 #include <exception>
 #include <vector>
 
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 #include "moeps/solvers/nlopt_backend.h"
 #include "moeps/solvers/projected_gradient.h"
 

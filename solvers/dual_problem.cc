@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 
 namespace moeps {
 

@@ -6,7 +6,7 @@
 #include <limits>
 #include <sstream>
 
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 
 namespace moeps {
 namespace {

@@ -9,7 +9,7 @@
 #include <sstream>
 #include <string>
 
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 
 namespace moeps::internal {
 

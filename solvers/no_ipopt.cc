@@ -1,5 +1,5 @@
 // Stub used when moeps is built with MOEPS_WITH_IPOPT=OFF.
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 #include "moeps/solvers/ipopt_backend.h"
 
 namespace moeps {

@@ -1,5 +1,5 @@
 // Stub used when moeps is built with MOEPS_WITH_NLOPT=OFF.
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 #include "moeps/solvers/nlopt_backend.h"
 
 namespace moeps {

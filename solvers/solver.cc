@@ -5,7 +5,7 @@
 #include <cmath>
 #include <sstream>
 
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 #include "moeps/solvers/exact_newton.h"
 #include "moeps/solvers/ipopt_backend.h"
 #include "moeps/solvers/nlopt_backend.h"

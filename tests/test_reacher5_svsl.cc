@@ -6,7 +6,7 @@
 #include <cstdio>
 #include <memory>
 
-#include "moeps/objectives/svsl_trainer.h"
+#include "moeps/objectives/svsl/trainer.h"
 #include "moeps/rollouts/task.h"
 #include "moeps_config/config.h"
 

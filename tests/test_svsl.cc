@@ -1,4 +1,4 @@
-// Tests of the SVSL objectives and trainer (objectives/svsl.h, svsl_config.h, svsl_trainer.h) and of the skill
+// Tests of the SVSL objectives and trainer (objectives/svsl/: svsl.h, config.h, trainer.h) and of the skill
 // evaluation (rollouts/skill_eval.h): prior-phase importance weights aligned with their samples, the value
 // baseline, the augmented rewards, a small training run on the planar reacher, resume and thread determinism,
 // malformed configs and checkpoints, an evaluation with a known answer, and the SVSL validation checks.
@@ -21,9 +21,9 @@
 #include "moeps/models/gaussian.h"
 #include "moeps/models/linear_gaussian.h"
 #include "moeps/models/mixture.h"
-#include "moeps/objectives/svsl.h"
-#include "moeps/objectives/svsl_config.h"
-#include "moeps/objectives/svsl_trainer.h"
+#include "moeps/objectives/svsl/svsl.h"
+#include "moeps/objectives/svsl/config.h"
+#include "moeps/objectives/svsl/trainer.h"
 #include "moeps/rollouts/planar_reacher.h"
 #include "moeps/rollouts/skill_eval.h"
 #include "moeps/validation/svsl_checks.h"

@@ -4,7 +4,7 @@
 
 #include <Eigen/QR>
 
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 
 namespace moeps::validation {
 

@@ -1,5 +1,5 @@
 // Stub of primal.h used when moeps is built with MOEPS_WITH_IPOPT=OFF: the primal solves need Ipopt.
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 #include "moeps/validation/primal.h"
 
 namespace moeps::validation {

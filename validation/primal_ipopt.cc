@@ -21,7 +21,7 @@
 
 
 #include "moeps/objectives/more_step.h"
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 #include "moeps/solvers/ipopt_util.h"
 #include "moeps/validation/primal.h"
 

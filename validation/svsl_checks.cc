@@ -26,11 +26,11 @@
 
 #include "moeps/models/categorical.h"
 #include "moeps/models/random.h"
-#include "moeps/objectives/svsl.h"
-#include "moeps/objectives/svsl_config.h"
-#include "moeps/objectives/svsl_trainer.h"
+#include "moeps/objectives/svsl/svsl.h"
+#include "moeps/objectives/svsl/config.h"
+#include "moeps/objectives/svsl/trainer.h"
 #include "moeps/rollouts/planar_reacher.h"
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 
 namespace moeps::validation {
 namespace {

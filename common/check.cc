@@ -1,4 +1,4 @@
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 
 #include <cstdio>
 #include <cstdlib>

@@ -1,4 +1,4 @@
-#include "moeps/objectives/svsl_config.h"
+#include "moeps/objectives/svsl/config.h"
 
 #include <cerrno>
 #include <cmath>
@@ -8,7 +8,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 
 namespace moeps {
 
@@ -162,7 +162,7 @@ SvslConfig SvslConfig::Preset(const std::string& name) {
     c.components = 40;
     c.prior_iterations = 100;
     // The wider start of the issue-4 recordings: the planar reacher's narrower one measured mixed here
-    // (svsl_config.h), so not taken over.
+    // (svsl/config.h), so not taken over.
     c.init_expert_mean_std = 1.0;
     c.init_expert_std = 1.0;
     if (name == "reacher5-svsl-eq15") {

@@ -1,11 +1,11 @@
-#include "moeps/objectives/svsl.h"
+#include "moeps/objectives/svsl/svsl.h"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
 #include "moeps/models/linalg.h"
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 
 namespace moeps {
 

@@ -23,8 +23,8 @@
 #include "moeps/models/mixture.h"
 #include "moeps/objectives/step.h"
 #include "moeps/objectives/surrogate.h"
-#include "moeps/objectives/svsl.h"
-#include "moeps/objectives/svsl_config.h"
+#include "moeps/objectives/svsl/svsl.h"
+#include "moeps/objectives/svsl/config.h"
 
 namespace moeps {
 

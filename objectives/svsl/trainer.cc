@@ -1,4 +1,4 @@
-#include "moeps/objectives/svsl_trainer.h"
+#include "moeps/objectives/svsl/trainer.h"
 
 #include <algorithm>
 #include <chrono>
@@ -14,7 +14,7 @@
 #include "moeps/objectives/surrogate.h"
 #include "moeps/objectives/surrogate_ceres.h"
 #include "moeps/objectives/surrogate_ridge.h"
-#include "moeps/solvers/check.h"
+#include "moeps/common/check.h"
 
 namespace moeps {
 
