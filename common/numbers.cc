@@ -1,0 +1,76 @@
+#include "moeps/common/numbers.h"
+
+#include <cmath>
+#include <cstdio>
+
+namespace moeps {
+
+std::string QuoteValue(std::string_view text) {
+  std::string out = "'";
+  const std::size_t shown = text.size() > kMaxQuoted ? kMaxQuoted : text.size();
+  for (std::size_t i = 0; i < shown; ++i) {
+    const unsigned char ch = static_cast<unsigned char>(text[i]);
+    if (ch < 0x20 || ch == 0x7f) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02x", ch);
+      out += buf;
+    } else {
+      out += static_cast<char>(ch);
+    }
+  }
+  if (shown < text.size()) {
+    out += "...' (" + std::to_string(text.size()) + " characters)";
+  } else {
+    out += "'";
+  }
+  return out;
+}
+
+void ThrowBadNumber(std::string_view field, std::string_view text, std::string_view rule) {
+  throw std::invalid_argument(std::string(field) + " = " + QuoteValue(text) + ": " + std::string(rule));
+}
+
+void AppendDouble(std::string& out, double x) {
+  if (std::isnan(x)) {
+    out += "nan";  // never "-nan": the sign of a NaN carries no meaning here
+    return;
+  }
+  if (std::isinf(x)) {
+    out += x > 0 ? "inf" : "-inf";
+    return;
+  }
+  char buf[32];  // the longest shortest form is 24 characters ("-2.2250738585072014e-308")
+  const std::to_chars_result r = std::to_chars(buf, buf + sizeof buf, x);
+  out.append(buf, r.ptr);
+}
+
+std::string FormatDouble(double x) {
+  std::string s;
+  AppendDouble(s, x);
+  return s;
+}
+
+double ParseDouble(std::string_view field, std::string_view text, NonFinite non_finite) {
+  if (text == "nan" || text == "inf" || text == "-inf") {
+    if (non_finite == NonFinite::kReject) ThrowBadNumber(field, text, "must be a finite number");
+    if (text == "nan") return std::numeric_limits<double>::quiet_NaN();
+    return text == "inf" ? std::numeric_limits<double>::infinity() : -std::numeric_limits<double>::infinity();
+  }
+  std::string_view digits = text;
+  if (digits.size() > 1 && digits[0] == '+' && digits[1] != '+' && digits[1] != '-') digits.remove_prefix(1);
+  const char* first = digits.data();
+  const char* last = digits.data() + digits.size();
+  double value = 0;
+  const std::from_chars_result r = std::from_chars(first, last, value, std::chars_format::general);
+  if (r.ec == std::errc::result_out_of_range && r.ptr == last)
+    ThrowBadNumber(field, text, "is outside the range of a double (magnitudes 4.9e-324 to 1.8e308, or 0)");
+  if (digits.empty() || r.ec != std::errc() || r.ptr != last) ThrowBadNumber(field, text, "must be a number");
+  // from_chars also reads other spellings of the non-finite values ("infinity", "nan(1)", "INF").
+  if (!std::isfinite(value)) {
+    if (non_finite == NonFinite::kReject) ThrowBadNumber(field, text, "must be a finite number");
+    ThrowBadNumber(field, text, "must be a number (non-finite values are written nan, inf or -inf)");
+  }
+  return value;
+}
+
+}  // namespace moeps
