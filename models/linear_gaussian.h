@@ -1,5 +1,5 @@
 // Linear-conditional Gaussian pi(theta | c) = N(theta | K c + k, Sigma), K d x m, Sigma by its lower
-// Cholesky factor. SVSL's component pi(theta|c,o) (paper Sec. 3, math.md Sec. 1); contextual MORE's q.
+// Cholesky factor. SVSL's component pi(theta|c,o) (paper Sec. 3, docs/formulas.md Sec. 1); contextual MORE's q.
 // Contexts and parameters are rows: C is N x m, Theta is N x d.
 #pragma once
 

@@ -1,4 +1,4 @@
-// The SVSL skill library (math.md Sec. 1; paper Sec. 3): a mixture of K experts
+// The SVSL skill library (docs/formulas.md Sec. 1; paper Sec. 3): a mixture of K experts
 //   pi(theta | c) = sum_o pi(o | c) pi(theta | c, o),   pi(theta | c, o) = N(K_o c + k_o, Sigma_o)
 // with a Gaussian context distribution pi(c | o) = N(mu_o, Gamma_o) per component and a categorical prior pi(o).
 // Gating and responsibilities follow from Bayes' rule and are computed in log space with a per-row

@@ -1,4 +1,4 @@
-// The dual of one (contextual) MORE step (math.md Sec. 2a/2b) as a DualProblem in (eta[, omega]).
+// The dual of one (contextual) MORE step (docs/formulas.md Sec. 2a/2b) as a DualProblem in (eta[, omega]).
 //
 // Old distribution N(theta | K c + k, Sigma = L L^T) (K has zero columns for plain MORE), surrogate
 // r(c, theta) = -1/2 theta^T A theta + theta^T (B c + a) + f(c), context batch moments cbar = E[c], S = E[c c^T].
@@ -77,7 +77,7 @@ class GaussianStepDual final : public DualProblem {
   double value_offset_;
 };
 
-// The dual of one REPS step on a categorical (math.md Sec. 2c):
+// The dual of one REPS step on a categorical (docs/formulas.md Sec. 2c):
 //   g = eta eps - omega H_min + T LSE_o[(eta log q_old(o) + r_o) / T],  q_new(o) ~ q_old(o)^{eta/T} exp(r_o/T).
 // Outcomes with q_old(o) = 0 stay at probability 0.
 class CategoricalStepDual final : public DualProblem {

@@ -1,4 +1,4 @@
-// MORE steps (Abdolmaleki et al. 2015; math.md Sec. 2a/2b): one KL-bounded, entropy-regularised update of
+// MORE steps (Abdolmaleki et al. 2015; docs/formulas.md Sec. 2a/2b): one KL-bounded, entropy-regularised update of
 // a Gaussian (MoreStep) or a linear-conditional Gaussian (ContextualMoreStep) against a quadratic surrogate
 // of the reward, solved through the dual in gaussian_dual.h. SVSL uses ContextualMoreStep for pi(theta|c,o)
 // (paper Eq. 5, tau_H = alpha) and MoreStep for pi(c|o) (Eq. 6, tau_H = beta).

@@ -1,4 +1,4 @@
-// REPS steps (Peters et al. 2010; math.md Sec. 2c).
+// REPS steps (Peters et al. 2010; docs/formulas.md Sec. 2c).
 //
 // RepsStep: the exact update of a categorical q against one reward per outcome,
 //   q_new(o) ~ q_old(o)^{eta/T} exp(r_o / T), T = eta + omega + tau_H — SVSL's prior step (paper Eq. 7/14).

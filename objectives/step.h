@@ -1,4 +1,4 @@
-// What every information-theoretic step shares (math.md Sec. 2): maximise E_q[r] + tau_H H(q) subject to
+// What every information-theoretic step shares (docs/formulas.md Sec. 2): maximise E_q[r] + tau_H H(q) subject to
 // KL(q || q_old) <= epsilon and, optionally, H(q) >= H_min with H_min = gamma (H_old - h0) + h0.
 // The options, the summary of one step, and the step's result.
 #pragma once

@@ -99,7 +99,7 @@ QuadraticModel ModelFromCoefficients(int dim, const Eigen::Ref<const Eigen::Vect
 
 namespace {
 
-// The model in z = W (x - t) mapped back to x (math.md Sec. 3): A_x = W^T A_z W, a_x = W^T a_z + A_x t,
+// The model in z = W (x - t) mapped back to x (docs/formulas.md Sec. 3): A_x = W^T A_z W, a_x = W^T a_z + A_x t,
 // a0_x = a0 - a_z^T W t - 1/2 t^T A_x t. (Coefficient-based products: at these sizes Eigen's blocked GEMM
 // costs more in packing than in arithmetic.)
 QuadraticModel Unwhiten(const QuadraticModel& mz, const Eigen::MatrixXd& W, const Eigen::VectorXd& t) {

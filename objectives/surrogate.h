@@ -1,7 +1,7 @@
 // Quadratic surrogate models fitted from samples: the "model" of model-based REPS (MORE).
 //
 // A fitter works in whitened coordinates z (rows of an N x D matrix) and returns y ~ -1/2 z^T A z + a^T z + a0.
-// FitGaussianSurrogate / FitContextualSurrogate whiten by the old distribution (math.md Sec. 3), call a
+// FitGaussianSurrogate / FitContextualSurrogate whiten by the old distribution (docs/formulas.md Sec. 3), call a
 // fitter, and undo the whitening, so the models they return are in the caller's coordinates and reward
 // units. Two fitters exist: QuadraticRidge (surrogate_ridge.h, closed-form weighted ridge with Eigen) and
 // CeresQuadratic (surrogate_ceres.h: robust losses, A = L L^T for a concave model).
@@ -27,7 +27,7 @@ struct QuadraticModel {
   Eigen::VectorXd Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& x) const;
 };
 
-// r(c, theta) = -1/2 theta^T A theta + theta^T (B c + a) - 1/2 c^T F c + f^T c + f0   (math.md Sec. 2b).
+// r(c, theta) = -1/2 theta^T A theta + theta^T (B c + a) - 1/2 c^T F c + f^T c + f0   (docs/formulas.md Sec. 2b).
 struct ContextualQuadraticModel {
   Eigen::MatrixXd A;  // d x d
   Eigen::MatrixXd B;  // d x m
@@ -65,7 +65,7 @@ struct ContextualQuadraticFit {
 
 // The number of features of a full quadratic in D dimensions: D(D+1)/2 + D + 1.
 int QuadraticFeatureCount(int dim);
-// The reference buffer size floor(1.5 * features) (math.md Sec. 3).
+// The reference buffer size floor(1.5 * features) (docs/formulas.md Sec. 3).
 int RecommendedSampleCount(int dim);
 
 // Interface of a quadratic fitter in whitened coordinates. Fit() validates the input (sizes, finite values,

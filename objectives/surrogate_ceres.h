@@ -1,7 +1,7 @@
 // CeresQuadratic: the quadratic surrogate of QuadraticRidge (same features, same standardisation, same ridge)
 // fitted by Ceres, so that (i) a robust loss can discount the -30 punishment outliers and (ii) the model can be
 // made concave by construction, A = L L^T with L lower triangular, instead of clamping eigenvalues afterwards
-// (math.md Sec. 3). No Ceres header here: the backend lives in fitter_ceres.cc; without Ceres (no_ceres.cc)
+// (docs/formulas.md Sec. 3). No Ceres header here: the backend lives in fitter_ceres.cc; without Ceres (no_ceres.cc)
 // constructing a CeresQuadratic throws std::invalid_argument.
 //
 // The concave fit is a nonconvex least-squares problem in L although convex in A. Where the best concave

@@ -1,4 +1,4 @@
-// QuadraticRidge: closed-form weighted ridge regression of a full quadratic (math.md Sec. 3): features
+// QuadraticRidge: closed-form weighted ridge regression of a full quadratic (docs/formulas.md Sec. 3): features
 // [z_i z_j (i <= j), z_i] are z-scored (weighted), the targets too, the normal equations
 // (F W F^T + lambda I) beta = F W y are solved by Cholesky, and the scalings are undone.
 #pragma once

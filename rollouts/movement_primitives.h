@@ -1,4 +1,4 @@
-// Movement primitives (math.md Sec. 8; SVSL App. C.4, Di-SkilL App. B/C): a parameter vector theta becomes a
+// Movement primitives (docs/formulas.md Sec. 8; SVSL App. C.4, Di-SkilL App. B/C): a parameter vector theta becomes a
 // desired joint trajectory (positions and velocities) that a controller tracks in simulation.
 //
 // Two primitives share one interface:

@@ -1,4 +1,4 @@
-// Rollouts distributed over MPI processes (issue 4, Sec. 3): `mpirun -n P moeps train ...`.
+// Rollouts distributed over MPI processes: `mpirun -n P moeps train ...`.
 //
 // Rank 0 runs the solver; ranks > 0 serve rollout requests. Every rank builds the same task and its own
 // RolloutEngine (its own threads, --threads each) and a DistributedEvaluator over them:

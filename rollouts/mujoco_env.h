@@ -1,4 +1,4 @@
-// A small wrapper over MuJoCo 2.2 (issue 4, math.md Sec. 8): one immutable model shared by all workers, one
+// A small wrapper over MuJoCo 2.2 (docs/formulas.md Sec. 8): one immutable model shared by all workers, one
 // simulation state (mjData) per worker, and steps that report instabilities instead of propagating them.
 //
 //   auto model = MujocoModel::FromString(moeps::mjcf::reacher5);   // or MujocoModel::FromFile("arm.xml")

@@ -1,4 +1,4 @@
-// PD tracking with gravity compensation and torque limits (issue 4, math.md Sec. 8), independent of the
+// PD tracking with gravity compensation and torque limits (docs/formulas.md Sec. 8), independent of the
 // simulator: per joint j,
 //
 //   tau_j = clip( Kp_j (q_des_j - q_j) + Kd_j (qd_des_j - qd_j) + b_j,  tau_lower_j, tau_upper_j ),

@@ -1,4 +1,4 @@
-// The planar reacher (SVSL paper App. C.1; math.md Sec. 6): a 10-link planar arm must put its tip on a target
+// The planar reacher (SVSL paper App. C.1; docs/formulas.md Sec. 6): a 10-link planar arm must put its tip on a target
 // while avoiding three box obstacles.
 //
 //   theta  = the 10 relative joint angles (d = 10), each wrapped to [-pi, pi] before use;

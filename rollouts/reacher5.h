@@ -1,4 +1,4 @@
-// The planar 5-link reacher in MuJoCo (issue 4; SVSL App. C.4, Di-SkilL App. C.2; model rollouts/models/
+// The planar 5-link reacher in MuJoCo (SVSL App. C.4, Di-SkilL App. C.2; model rollouts/models/
 // reacher5.xml, embedded into the library at build time).
 //
 // Episode (both variants): the arm starts at rest, straight to the right (qpos = 0, Di-SkilL) or straight to the

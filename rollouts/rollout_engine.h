@@ -1,4 +1,4 @@
-// Batched evaluation of (c, theta) rows over a persistent thread pool (issue 4, Sec. 3).
+// Batched evaluation of (c, theta) rows over a persistent thread pool.
 //
 // One TaskWorker per thread (Task::MakeWorker(): e.g. one MuJoCo mjData each). A batch is cut into contiguous
 // row chunks that the threads take in turn; rows are independent and workers deterministic, so the outcome is

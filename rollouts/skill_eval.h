@@ -1,4 +1,4 @@
-// The evaluation protocol of a skill library on a task (`moeps eval`; issue 3 Sec. 5):
+// The evaluation protocol of a skill library on a task (`moeps eval`; README "Evaluation protocol"):
 // on a grid x grid of contexts over the task's valid box, draw a component from the gating pi(o|c) `draws`
 // times and execute its mean K_o c + k_o. A draw succeeds if the task distance is <= the task's success
 // distance (0.1 for the planar reacher) and nothing collided; success_rate_025 uses 0.25 instead.

@@ -16,7 +16,7 @@ namespace {
 const std::vector<std::pair<std::string, std::function<std::unique_ptr<Task>()>>>& Registry() {
   static const std::vector<std::pair<std::string, std::function<std::unique_ptr<Task>()>>> tasks = {
       {"planar-reacher", [] { return std::unique_ptr<Task>(new PlanarReacher()); }},
-      // The public reference code's variant: the first joint is left out of |theta|^2 (math.md Sec. 6).
+      // The public reference code's variant: the first joint is left out of |theta|^2 (docs/formulas.md Sec. 6).
       {"planar-reacher-reference",
        [] {
          PlanarReacherOptions o;

@@ -1,6 +1,6 @@
 // A contextual episodic task: given contexts c (N x m) and parameters theta (N x d), one reward per row and
-// per-sample facts. The task owns its context box and its punishment for contexts outside it (math.md Sec. 4:
-// "a property of the task, exposed by the task, not hard-coded in the algorithm").
+// per-sample facts. The task owns its context box and its punishment for contexts outside it: the punishment is
+// part of the task's reward, not of the algorithm (docs/formulas.md Sec. 4).
 //
 // Evaluate() is deterministic (no random draws) and thread-safe (const). Rows are independent, so a caller may
 // split a batch over threads; the result does not depend on the split.
@@ -20,7 +20,7 @@ struct TaskOutcome {
   Eigen::VectorXd distance;           // task distance to the goal (end effector to target for reachers)
   Eigen::VectorXi collision;          // 1 if the episode collided (e.g. a link hit an obstacle), else 0
   Eigen::VectorXi context_valid;      // 1 if c lies inside the task's context box, else 0
-  // Simulated tasks (issue 4): 1 if the row was simulated and counts as an environment sample (a trajectory
+  // Simulated tasks: 1 if the row was simulated and counts as an environment sample (a trajectory
   // rejected before simulation gets the task's punishment and 0 here); 1 everywhere for analytic tasks.
   Eigen::VectorXi simulated;
   // 1 if the simulation became unstable (NaN/Inf, divergence, a MuJoCo warning) and the episode was ended with

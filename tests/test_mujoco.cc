@@ -1,4 +1,4 @@
-// Tests of the simulation layer (issue 4): the MuJoCo wrapper (rollouts/mujoco_env.h), PD tracking with gravity
+// Tests of the simulation layer: the MuJoCo wrapper (rollouts/mujoco_env.h), PD tracking with gravity
 // compensation (rollouts/pd_control.h) and the 5-link reacher tasks (rollouts/reacher5.h).
 #define BOOST_TEST_MODULE mujoco
 #include <boost/test/unit_test.hpp>

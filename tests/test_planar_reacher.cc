@@ -1,4 +1,4 @@
-// Tests of the planar reacher task (math.md Sec. 6) and the task registry (rollouts/task.h).
+// Tests of the planar reacher task (docs/formulas.md Sec. 6) and the task registry (rollouts/task.h).
 #define BOOST_TEST_MODULE planar_reacher
 #include <boost/test/unit_test.hpp>
 

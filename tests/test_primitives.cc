@@ -1,5 +1,5 @@
-// Tests of the movement primitives (rollouts/movement_primitives.h; math.md Sec. 8): ProMP basis, fit of a known
-// trajectory, zero start, analytic velocities, duration/delay validity; ProDMP initial conditions, the ODE itself
+// Tests of the movement primitives (rollouts/movement_primitives.h; docs/formulas.md Sec. 8): ProMP basis, fit of
+// a known trajectory, zero start, analytic velocities, duration/delay validity; ProDMP initial conditions, the ODE itself
 // (against an independent RK4 integration) and convergence to the goal.
 #define BOOST_TEST_MODULE primitives
 #include <boost/test/unit_test.hpp>

@@ -1,4 +1,4 @@
-// A short SVSL run on the MuJoCo 5-link reacher improves its reward (issue 4 Sec. 6), and the trainer counts
+// A short SVSL run on the MuJoCo 5-link reacher improves its reward (SVSL App. C.4), and the trainer counts
 // only simulated rows as environment samples.
 #define BOOST_TEST_MODULE reacher5_svsl
 #include <boost/test/unit_test.hpp>

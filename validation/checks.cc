@@ -1,4 +1,4 @@
-// RunCoreChecks (checks.h): the core's numerical checks of math.md Sec. 7 (items 4-6) on the known-answer
+// RunCoreChecks (checks.h): the core's numerical checks of docs/formulas.md Sec. 7 (items 4-6) on the known-answer
 // problems of known_problems.h. Each named check is the worst case over a few problems (sizes, seeds, tau_H > 0,
 // an active entropy bound); its detail lists the cases.
 #include "moeps/validation/checks.h"

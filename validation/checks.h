@@ -1,4 +1,4 @@
-// The library's numerical checks (math.md Sec. 7), run by `moeps validate` and by the tests.
+// The library's numerical checks (docs/formulas.md Sec. 7), run by `moeps validate` and by the tests.
 // Each check returns its measured value, the tolerance it must stay within, and whether it passed.
 #pragma once
 

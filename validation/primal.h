@@ -1,4 +1,5 @@
-// The primal of a (contextual) MORE step solved directly (math.md Sec. 7.4), for checking the dual's closed form:
+// The primal of a (contextual) MORE step solved directly (docs/formulas.md Sec. 7, item 4), for checking the
+// dual's closed form:
 //
 //   maximise  E_c E_{q(.|c)}[r(c, theta)] + tau_H H(q)
 //   s.t.      E_c KL(q(.|c) || q_old(.|c)) <= epsilon,   and, if options.entropy_bound.enabled,  H(q) >= H_min,

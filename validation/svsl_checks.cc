@@ -1,7 +1,7 @@
-// RunSvslChecks (svsl_checks.h): math.md Sec. 7 items 1-3 on a mixture and on a short training run.
+// RunSvslChecks (svsl_checks.h): docs/formulas.md Sec. 7 items 1-3 on a mixture and on a short training run.
 //
 // Notation per joint sample i = (o_i, c_i, theta_i) ~ pi(o) pi(c|o) pi(theta|c,o); r = pi(o|c,theta) (responsibility),
-// g = pi(o|c) (gating), both rows over o. The derivations (math.md Sec. 4):
+// g = pi(o|c) (gating), both rows over o. The derivations (docs/formulas.md Sec. 4):
 //   log pi(theta|c) = log pi(theta|c,o) + log g_o - log r_o   and   log pi(c) = log pi(c|o) + log pi(o) - log g_o
 // hold for EVERY o, so Eq. 3's integrand  R - alpha log pi(theta|c) - beta log pi(c)  equals
 //   R + alpha log r_o + (beta - alpha) log g_o - alpha log pi(theta|c,o) - beta log pi(c|o) - beta log pi(o)

@@ -1,4 +1,4 @@
-// The SVSL objective checks of math.md Sec. 7, items 1-3 (paper Eqs. 3, 4, 11), run by `moeps validate` and by
+// The SVSL objective checks of docs/formulas.md Sec. 7, items 1-3 (paper Eqs. 3, 4, 11), run by `moeps validate` and by
 // the tests.
 //
 //   svsl.eq3_eq4.per_sample     Eq. 3's integrand R - alpha log pi(theta|c) - beta log pi(c) equals Eq. 4's
