@@ -52,7 +52,8 @@ class TextReader {
       std::istringstream ls(line);
       std::vector<std::string> tokens;
       for (std::string t; ls >> t;) tokens.push_back(t);
-      return tokens;
+      // A line of other blanks (e.g. a vertical tab) has no token: blank too, never an empty token list.
+      if (!tokens.empty()) return tokens;
     }
     ++line_no_;
     Fail("unexpected end of file (truncated?): expected " + expecting);
