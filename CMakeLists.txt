@@ -217,3 +217,8 @@ install(FILES ${PROJECT_BINARY_DIR}/moepsConfig.cmake ${PROJECT_BINARY_DIR}/moep
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/moeps)
 
 feature_summary(WHAT ALL)
+
+option(MOEPS_FUZZ "Build the libFuzzer targets in fuzz/ (clang; see scripts/ci_fuzz.sh)" OFF)
+if(MOEPS_FUZZ)
+  add_subdirectory(fuzz)
+endif()
