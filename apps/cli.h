@@ -1,35 +1,103 @@
-// Small helpers of the moeps command line: argument parsing with clear errors, atomic file writes,
-// and gnuplot for pictures (a missing gnuplot degrades to data files plus a message).
+// Small helpers of the moeps command line: the exit codes and the errors that carry them, the parsed options of
+// each command, atomic file writes, and gnuplot for pictures (a missing gnuplot degrades to data files plus a
+// message).
 #pragma once
 
-#include <map>
+#include <cstdint>
+#include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace moeps::cli {
 
-// "--key value" and "--flag" arguments. Unknown keys are an error (std::invalid_argument).
-class Args {
- public:
-  // value_keys take a value, flag_keys do not.
-  Args(const std::vector<std::string>& args, const std::vector<std::string>& value_keys,
-       const std::vector<std::string>& flag_keys = {});
-  bool Has(const std::string& key) const { return values_.count(key) > 0; }
-  std::string Get(const std::string& key, const std::string& fallback) const;
-  long GetInt(const std::string& key, long fallback) const;
-  double GetDouble(const std::string& key, double fallback) const;
-
- private:
-  std::map<std::string, std::string> values_;
+// Process exit codes (listed by `moeps --help`).
+enum ExitCode : int {
+  kExitOk = 0,
+  kExitFailed = 1,        // the run failed: a write failed, a solver crashed, ...
+  kExitUsage = 2,         // the command line is wrong
+  kExitBadInput = 3,      // a config, model or checkpoint file is missing, unreadable or malformed
+  kExitInterrupted = 130  // SIGINT / SIGTERM; the checkpoint was written
 };
 
-// Writes `text` to path.tmp, then renames it over `path` (a reader never sees half a file).
+// An error that knows its exit code. Run prints what() and returns code().
+class ExitError : public std::runtime_error {
+ public:
+  ExitError(int code, const std::string& message) : std::runtime_error(message), code_(code) {}
+  int code() const { return code_; }
+
+ private:
+  int code_;
+};
+
+// A usage error "field = value: rule" (exit 2); value is shortened by Shorten.
+[[noreturn]] void ThrowUsage(const std::string& field, const std::string& value, const std::string& rule);
+
+// Runs f; a std::invalid_argument it throws becomes an ExitError with `code` (the same message).
+template <class F>
+decltype(auto) WithExitCode(int code, F&& f) {
+  try {
+    return f();
+  } catch (const std::invalid_argument& e) {
+    throw ExitError(code, e.what());
+  }
+}
+
+// A value for a message: itself when short, else its first 60 characters + "... (N characters)".
+std::string Shorten(const std::string& value);
+// Shortens, in an error message, every maximal run of non-blank characters longer than 200 characters and
+// every occurrence of one of `long_values` (command-line words longer than 60 characters).
+std::string ShortenMessage(std::string message, const std::vector<std::string>& long_values);
+
+// An input file named by `option` must exist, be a regular file and be readable: else ExitError(3) naming it
+// ("PATH: is a directory", "PATH: no such file", ...).
+void RequireInputFile(const std::string& option, const std::string& path);
+
+// Backends compiled out of this build: ExitError(2) "FIELD = 'NAME': not built into this moeps ...". The
+// same exit code whatever the backend (a solver, the Ceres fitter, a MuJoCo task).
+void RequireSolverBuilt(const std::string& field, const std::string& name);
+void RequireFitterBuilt(const std::string& field, const std::string& name);
+void RequireTaskBuilt(const std::string& field, const std::string& name);
+
+// ---------------------------------------------------------------- the parsed options of each command
+
+struct TrainOptions {
+  std::string task = "planar-reacher";
+  std::string out;
+  std::string config;                                // empty: none
+  std::string preset;                                // --set preset=NAME (the first --set); empty: the task's
+  std::vector<std::pair<std::string, std::string>> sets;  // the other --set key=value, in order
+  bool has_seed = false, has_threads = false, has_checkpoint_every = false;
+  std::int64_t seed = 0;
+  int threads = 1;
+  int checkpoint_every = 0;
+  bool resume = false, quiet = false, no_pictures = false;
+};
+
+struct EvalOptions {
+  std::string model, task = "planar-reacher", json, out;  // json, out: empty = none
+  int grid = 30, draws = 100, threads = 1;
+  std::int64_t seed = 0;
+};
+
+// Limit of the evaluation protocol's rollouts, grid^2 * draws (the default 30 x 30 x 100 = 90,000).
+constexpr std::int64_t kMaxEvalRollouts = 10'000'000;
+
+// ---------------------------------------------------------------- files and pictures
+
+// Writes `text` to path.tmp, then renames it over `path` (a reader never sees half a file). On failure the
+// .tmp file is removed and a std::runtime_error names the path and the reason (exit 1).
 void WriteFileAtomically(const std::string& path, const std::string& text);
-// Creates the directory (and parents); throws std::invalid_argument naming it if impossible.
+// Creates the directory (and parents); a std::runtime_error names it and the reason if impossible.
 void MakeDirectories(const std::string& dir);
-// Runs gnuplot on `script` (written next to the output as script_path). Returns false, with a message on
-// stderr, if gnuplot is not installed or fails — never throws.
+// Runs gnuplot on `script` (written next to the output as script_path), without a shell: gnuplot gets the
+// script path as its one argument. Returns false, with a message on stderr, if gnuplot is not installed or
+// fails — never throws for that.
 bool RunGnuplot(const std::string& script_path, const std::string& script);
+// Runs a program (looked up in PATH) with argv, stdin from /dev/null and its stdout + stderr captured into
+// *output (if not null; else stderr goes to the file err_path when not empty). Returns its exit status, or
+// -1 if it could not be started (e.g. not installed).
+int RunProgram(const std::vector<std::string>& argv, std::string* output, const std::string& err_path = "");
 // JSON string escaping.
 std::string JsonString(const std::string& s);
 

@@ -16,14 +16,17 @@
 
 namespace moeps::cli {
 
-namespace {
-
-// A gnuplot single-quoted string ('' stands for one quote inside).
-std::string Q(const std::string& s) {
+std::string GnuplotString(const std::string& s) {
+  MOEPS_REQUIRE(s.find_first_of("\n\r") == std::string::npos, "gnuplot string", "'" + s + "'",
+                "must not contain a line break");
   std::string out = "'";
   for (char c : s) out += (c == '\'') ? std::string("''") : std::string(1, c);
   return out + "'";
 }
+
+namespace {
+
+std::string Q(const std::string& s) { return GnuplotString(s); }
 
 // A gnuplot double-quoted string (for titles with line breaks: "\n" breaks the line).
 std::string QQ(const std::string& s) {
@@ -57,14 +60,8 @@ Terminals DetectTerminals() {
   static bool known = false;
   static Terminals cached;
   if (known) return cached;
-  if (std::system("command -v gnuplot > /dev/null 2>&1") != 0) return Terminals{};
   std::string listing;
-  if (FILE* p = popen("gnuplot -e 'set terminal' 2>&1 < /dev/null", "r")) {
-    char buf[512];
-    size_t n;
-    while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) listing.append(buf, n);
-    pclose(p);
-  }
+  if (RunProgram({"gnuplot", "-e", "set terminal"}, &listing) < 0) return Terminals{};  // no gnuplot
   auto has = [&](const std::string& term) {
     std::istringstream in(listing);
     std::string line;
@@ -93,6 +90,7 @@ void MakeParentDirectory(const std::string& out_prefix) {
 bool Render(const std::string& prefix, const std::string& body, int width, int height) {
   const Terminals t = DetectTerminals();
   std::ostringstream s;
+  Q(prefix);  // throws for a line break before the path reaches the comment line below
   s << "# moeps picture script: `gnuplot " << prefix << ".gp` writes " << prefix << ".png"
     << (t.svg ? " and " + prefix + ".svg" : std::string()) << "\n";
   if (t.pngcairo)

@@ -21,6 +21,10 @@
 
 namespace moeps::cli {
 
+// A gnuplot single-quoted string: '' stands for one quote inside, every other character (" and \ included) is
+// itself, so any path can be quoted. A line break would end the script line: std::invalid_argument.
+std::string GnuplotString(const std::string& s);
+
 // Context coverage of the components: for every component o the 2-sigma ellipse of pi(c|o) = N(means[o],
 // covariances[o]) ((c - mu)^T Gamma^-1 (c - mu) = 4), a dot at its mean, the valid context box [box_lo, box_hi]
 // (2 each) as a dashed rectangle. Colour = component index, line width grows with weights[o] (relative to

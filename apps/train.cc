@@ -7,10 +7,13 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <cstring>
 #include <cstdio>
 #include <fstream>
 #include <set>
 #include <sstream>
+
+#include <nlohmann/json.hpp>
 
 #include "cli.h"
 #include "moeps/models/text_io.h"
@@ -97,7 +100,7 @@ std::string TruncateLog(const std::string& path, long last, bool has_header) {
       kept = line;
     }
   }
-  WriteTextAtomically(path, out);
+  WriteFileAtomically(path, out);
   return kept;
 }
 
@@ -108,6 +111,12 @@ double RowSeconds(const std::string& row) {
   char* end = nullptr;
   const double s = std::strtod(row.c_str() + comma + 1, &end);
   return std::isfinite(s) && s >= 0 ? s : 0.0;
+}
+
+// The solver and fitter of a config must be in this build (exit 2 like --solver on the command line).
+void RequireBackendsBuilt(const SvslConfig& c) {
+  RequireSolverBuilt("solver", c.solver);
+  RequireFitterBuilt("fitter", c.fitter);
 }
 
 std::string FormatSeconds(double s) {
@@ -122,6 +131,18 @@ std::string FormatSeconds(double s) {
 }
 
 }  // namespace
+
+void RequireModelFitsTask(const Mixture& model, const Task& task, const std::string& model_path,
+                          const std::string& task_name) {
+  if (model.context_dim() != task.context_dim() || model.parameter_dim() != task.parameter_dim())
+    throw ExitError(kExitBadInput,
+                    "--model = '" + Shorten(model_path) + "': a model with " + std::to_string(model.context_dim()) +
+                        "-D contexts and " + std::to_string(model.parameter_dim()) +
+                        "-D parameters does not fit --task = '" + task_name + "' (" +
+                        std::to_string(task.context_dim()) + "-D contexts, " + std::to_string(task.parameter_dim()) +
+                        "-D parameters): a model for another task?");
+  if (model.size() < 1) throw ExitError(kExitBadInput, "--model = '" + Shorten(model_path) + "': has no component");
+}
 
 SkillEvalReport EvaluateAndDraw(const Mixture& model, const Task& task, const SkillEvalOptions& eo,
                                 const std::string& dir, bool pictures) {
@@ -167,23 +188,15 @@ SkillEvalReport EvaluateAndDraw(const Mixture& model, const Task& task, const Sk
   return rep;
 }
 
-int CmdTrain(const std::vector<std::string>& raw) {
+int CmdTrain(const TrainOptions& a) {
   // Under mpirun every rank runs this; rank 0 trains, the others serve its rollouts (a no-op without mpirun).
+  // The command line was validated before (the same on every rank), --threads among it: no thread starts for
+  // an absurd value.
   const mpi::Session mpi_session;
-  std::vector<std::string> args, sets;
-  for (std::size_t i = 0; i < raw.size(); ++i) {
-    if (raw[i] == "--set") {
-      if (i + 1 >= raw.size()) ThrowInvalid("--set", "(missing)", "needs key=value");
-      sets.push_back(raw[++i]);
-    } else {
-      args.push_back(raw[i]);
-    }
-  }
-  Args a(args, {"task", "out", "config", "seed", "threads", "checkpoint-every"}, {"resume", "quiet", "no-pictures"});
-  const std::string task_name = a.Get("task", "planar-reacher");
-  const std::unique_ptr<Task> task = MakeTask(task_name);
+  const std::string& task_name = a.task;
+  const std::unique_ptr<Task> task = WithExitCode(kExitUsage, [&] { return MakeTask(task_name); });
   // Before any check only rank 0 makes: from here on an exception on rank 0 releases the servers (Stop()).
-  TrainRollouts rollouts(*task, static_cast<int>(a.GetInt("threads", 1)));
+  TrainRollouts rollouts(*task, a.threads);
   if (mpi::Rank() > 0) {
     std::signal(SIGINT, SIG_IGN);  // a server ends when rank 0 stops it (rank 0 checkpoints on SIGINT/SIGTERM)
     std::signal(SIGTERM, SIG_IGN);
@@ -191,57 +204,67 @@ int CmdTrain(const std::vector<std::string>& raw) {
     return 0;
   }
   if (mpi::Size() > 1)
-    std::printf("rollouts: %d MPI ranks x %d threads\n", mpi::Size(), rollouts.engine->threads());
-  MOEPS_REQUIRE(a.Has("out"), "--out", "(missing)", "train needs an output directory");
-  const std::string dir = a.Get("out", "");
-  MakeDirectories(dir);
+    std::fprintf(stderr, "rollouts: %d MPI ranks x %d threads\n", mpi::Size(), rollouts.engine->threads());
+  const std::string& dir = a.out;
   const std::string ckpt = dir + "/checkpoint.txt";
-  const bool resume = a.Has("resume");
+  const bool resume = a.resume;
   const SampleEvaluator evaluator = MakeEvaluator(*task, &rollouts);
 
+  // Bad input data (exit 3) first, before anything is written.
   std::unique_ptr<SvslTrainer> trainer;
   if (resume) {
-    MOEPS_REQUIRE(FileExists(ckpt), "--resume", dir, "no checkpoint.txt in this directory to resume from");
-    MOEPS_REQUIRE(!a.Has("config") && sets.empty() && !a.Has("seed"), "--resume", "with --config/--set/--seed",
-                  "a resumed run takes its config from the checkpoint (only --threads may change)");
-    trainer = std::make_unique<SvslTrainer>(SvslTrainer::LoadCheckpoint(
-        ckpt, task->context_lower(), task->context_upper(), task->parameter_dim(), evaluator));
-    if (a.Has("threads") || a.Has("checkpoint-every")) {
+    RequireInputFile("--resume: " + dir + "/checkpoint.txt", ckpt);
+    trainer = WithExitCode(kExitBadInput, [&] {
+      return std::make_unique<SvslTrainer>(SvslTrainer::LoadCheckpoint(
+          ckpt, task->context_lower(), task->context_upper(), task->parameter_dim(), evaluator));
+    });
+    RequireBackendsBuilt(trainer->config());
+  } else {
+    if (FileExists(ckpt))
+      ThrowUsage("--out", "'" + dir + "'",
+                 "already holds a run (checkpoint.txt); use --resume to continue it or choose another directory");
+    SvslConfig config = SvslConfig::Preset(a.preset.empty() ? task_name : a.preset);
+    if (!a.config.empty()) {
+      RequireInputFile("--config", a.config);
+      WithExitCode(kExitBadInput, [&] {
+        config.ApplyText(ReadTextFile(a.config), a.config);
+        config.Validate();
+      });
+    }
+    WithExitCode(kExitUsage, [&] {
+      for (const auto& kv : a.sets) config.Set(kv.first, kv.second);
+      if (a.has_seed) config.Set("seed", std::to_string(a.seed));
+      if (a.has_threads) config.Set("threads", std::to_string(a.threads));
+      if (a.has_checkpoint_every) config.Set("checkpoint_every", std::to_string(a.checkpoint_every));
+      config.Validate();
+    });
+    RequireBackendsBuilt(config);
+    trainer = std::make_unique<SvslTrainer>(config, task->context_lower(), task->context_upper(),
+                                            task->parameter_dim(), evaluator);
+  }
+  MakeDirectories(dir);
+  if (resume) {
+    if (a.has_threads || a.has_checkpoint_every) {
       // Thread count and checkpoint spacing do not change results; rebuild the trainer's config with them.
       SvslConfig c = trainer->config();
-      if (a.Has("threads")) c.threads = static_cast<int>(a.GetInt("threads", 1));
-      if (a.Has("checkpoint-every")) c.checkpoint_every = static_cast<int>(a.GetInt("checkpoint-every", 0));
-      c.Validate();
+      if (a.has_threads) c.threads = a.threads;
+      if (a.has_checkpoint_every) c.checkpoint_every = a.checkpoint_every;
+      WithExitCode(kExitUsage, [&] { c.Validate(); });
       std::string text = trainer->SerializeCheckpoint();
       const std::string old_cfg = trainer->config().Serialize(), new_cfg = c.Serialize();
       text.replace(text.find(old_cfg), old_cfg.size(), new_cfg);
-      WriteTextAtomically(ckpt, text);
+      WriteFileAtomically(ckpt, text);
       trainer = std::make_unique<SvslTrainer>(SvslTrainer::LoadCheckpoint(
           ckpt, task->context_lower(), task->context_upper(), task->parameter_dim(), evaluator));
     }
-    std::printf("resuming %s at iteration %ld of %ld\n", dir.c_str(), trainer->iteration(),
-                trainer->total_iterations());
+    std::fprintf(stderr, "resuming %s at iteration %ld of %ld\n", dir.c_str(), trainer->iteration(),
+                 trainer->total_iterations());
   } else {
-    MOEPS_REQUIRE(!FileExists(ckpt), "--out", dir,
-                  "already holds a run (checkpoint.txt); use --resume to continue it or choose another directory");
-    SvslConfig config = SvslConfig::Preset(task_name);
-    if (a.Has("config")) config.ApplyText(ReadTextFile(a.Get("config", "")), a.Get("config", ""));
-    for (const std::string& s : sets) {
-      const auto eq = s.find('=');
-      MOEPS_REQUIRE(eq != std::string::npos, "--set", s, "must be key=value");
-      config.Set(s.substr(0, eq), s.substr(eq + 1));
-    }
-    if (a.Has("seed")) config.Set("seed", a.Get("seed", "0"));
-    if (a.Has("threads")) config.Set("threads", a.Get("threads", "1"));
-    if (a.Has("checkpoint-every")) config.Set("checkpoint_every", a.Get("checkpoint-every", "0"));
-    config.Validate();
-    trainer = std::make_unique<SvslTrainer>(config, task->context_lower(), task->context_upper(),
-                                            task->parameter_dim(), evaluator);
-    WriteTextAtomically(dir + "/metrics.csv", std::string(kCsvHeader) + "\n");
-    WriteTextAtomically(dir + "/steps.log", "");
+    WriteFileAtomically(dir + "/metrics.csv", std::string(kCsvHeader) + "\n");
+    WriteFileAtomically(dir + "/steps.log", "");
   }
   rollouts.SetThreads(trainer->config().threads);
-  WriteTextAtomically(dir + "/config.txt", trainer->config().Serialize());
+  WriteFileAtomically(dir + "/config.txt", trainer->config().Serialize());
   double earlier_seconds = 0;  // training time of the sessions before this one (the wall clock is not in the
                                 // checkpoint, which stays a function of the seed alone)
   if (resume) {
@@ -250,7 +273,9 @@ int CmdTrain(const std::vector<std::string>& raw) {
   }
   std::FILE* csv = std::fopen((dir + "/metrics.csv").c_str(), "a");
   std::FILE* steps = std::fopen((dir + "/steps.log").c_str(), "a");
-  if (!csv || !steps) throw std::runtime_error("cannot open metrics.csv / steps.log in " + dir);
+  if (!csv || !steps)
+    throw std::runtime_error("cannot open '" + dir + "/" + (csv ? "steps.log" : "metrics.csv") + "' for appending: " +
+                             std::strerror(errno));
   trainer->set_step_log([steps](const std::string& line) {
     std::fputs(line.c_str(), steps);
     std::fputc('\n', steps);
@@ -259,7 +284,7 @@ int CmdTrain(const std::vector<std::string>& raw) {
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
   std::signal(SIGPIPE, SIG_IGN);  // a closed stdout must not kill a training run
-  const bool tty = isatty(fileno(stderr)) && !a.Has("quiet");
+  const bool tty = isatty(fileno(stderr)) && !a.quiet;
   const long total = trainer->total_iterations();
   const long start_it = trainer->iteration();
   const int every = trainer->config().checkpoint_every;
@@ -285,8 +310,8 @@ int CmdTrain(const std::vector<std::string>& raw) {
       if (tty)
         std::fprintf(stderr, "\r%s   ", line);
       else
-        std::printf("%s\n", line);
-      std::fflush(tty ? stderr : stdout);
+        std::fprintf(stderr, "%s\n", line);
+      std::fflush(stderr);
     }
     if ((every > 0 && trainer->iteration() % every == 0) || g_interrupted) {
       std::fflush(csv);
@@ -320,7 +345,7 @@ int CmdTrain(const std::vector<std::string>& raw) {
     const std::vector<std::string> removed = trainer->deleted_log();
     std::string text;
     for (const std::string& d : removed) text += d + "\n";
-    if (!removed.empty()) WriteTextAtomically(dir + "/removed.txt", text);
+    if (!removed.empty()) WriteFileAtomically(dir + "/removed.txt", text);
     for (std::size_t i = 0; i < removed.size() && i < 3; ++i) std::printf("  %s\n", removed[i].c_str());
     if (removed.size() > 3) std::printf("  ... %zu components removed in all (list in %s/removed.txt)\n", removed.size(), dir.c_str());
   }
@@ -343,45 +368,59 @@ int CmdTrain(const std::vector<std::string>& raw) {
   SkillEvalOptions eo;
   eo.seed = trainer->config().seed;
   eo.threads = trainer->config().threads;
-  const SkillEvalReport rep = EvaluateAndDraw(trainer->model(), *task, eo, dir, !a.Has("no-pictures"));
+  const SkillEvalReport rep = EvaluateAndDraw(trainer->model(), *task, eo, dir, !a.no_pictures);
   std::printf("evaluation (grid %d x %d, %d draws per context, component means):\n%s", eo.grid, eo.grid, eo.draws,
               rep.Table().c_str());
-  WriteTextAtomically(dir + "/eval.json", rep.Json() + "\n");
-  if (!a.Has("no-pictures"))
+  WriteFileAtomically(dir + "/eval.json", rep.Json() + "\n");
+  if (!a.no_pictures)
     PlotLearningCurve(dir + "/learning_curve", dir + "/metrics.csv", "env_samples", {"mean_reward", "success_rate"});
-  std::ostringstream js;
-  js.precision(10);
-  js << "{\"task\": " << JsonString(task_name) << ", \"iterations\": " << total
-     << ", \"components\": " << trainer->model().size() << ", \"env_samples\": " << trainer->env_samples()
-     << ", \"rejected_steps\": " << trainer->rejected_total() << ", \"components_outside_box\": " << outside
-     << ", \"seconds\": " << earlier_seconds + run_seconds << ", \"seconds_this_session\": " << run_seconds
-     << ", \"resumed_from\": " << start_it << ", \"peak_memory_mb\": " << PeakMemoryMb()
-     << ", \"seconds_sampling\": " << t.sampling << ", \"seconds_evaluation\": " << t.evaluation
-     << ", \"seconds_responsibilities\": " << t.responsibilities << ", \"seconds_fit\": " << t.fit
-     << ", \"seconds_dual\": " << t.dual << ", \"seconds_update\": " << t.update << ", \"seconds_prior\": " << t.prior
-     << ", \"eval\": " << rep.Json() << "}\n";
-  WriteTextAtomically(dir + "/summary.json", js.str());
+  nlohmann::ordered_json eval_js = nlohmann::ordered_json::parse(rep.Json(), nullptr, false);
+  if (eval_js.is_discarded()) {
+    std::fprintf(stderr, "moeps: the evaluation's JSON is not valid JSON; summary.json has \"eval\": null\n");
+    eval_js = nullptr;
+  }
+  const nlohmann::ordered_json js = {
+      {"task", task_name},
+      {"iterations", total},
+      {"components", trainer->model().size()},
+      {"env_samples", trainer->env_samples()},
+      {"rejected_steps", trainer->rejected_total()},
+      {"components_outside_box", outside},
+      {"seconds", earlier_seconds + run_seconds},
+      {"seconds_this_session", run_seconds},
+      {"resumed_from", start_it},
+      {"peak_memory_mb", PeakMemoryMb()},
+      {"seconds_sampling", t.sampling},
+      {"seconds_evaluation", t.evaluation},
+      {"seconds_responsibilities", t.responsibilities},
+      {"seconds_fit", t.fit},
+      {"seconds_dual", t.dual},
+      {"seconds_update", t.update},
+      {"seconds_prior", t.prior},
+      {"eval", eval_js}};
+  WriteFileAtomically(dir + "/summary.json",
+                      js.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n");
   std::printf("results in %s/: model.txt, metrics.csv, steps.log, eval.json, summary.json, config.txt, "
               "checkpoint.txt, pictures (*.png, *.svg)\n",
               dir.c_str());
   return 0;
 }
 
-int CmdEval(const std::vector<std::string>& args) {
-  Args a(args, {"model", "task", "grid", "draws", "json", "seed", "out", "threads"});
-  MOEPS_REQUIRE(a.Has("model"), "--model", "(missing)", "eval needs a model file");
-  const Mixture model = Mixture::Load(a.Get("model", ""));
-  const std::unique_ptr<Task> task = MakeTask(a.Get("task", "planar-reacher"));
+int CmdEval(const EvalOptions& a) {
+  RequireInputFile("--model", a.model);
+  const std::unique_ptr<Task> task = WithExitCode(kExitUsage, [&] { return MakeTask(a.task); });
+  const Mixture model = WithExitCode(kExitBadInput, [&] { return Mixture::Load(a.model); });
+  RequireModelFitsTask(model, *task, a.model, a.task);
   SkillEvalOptions eo;
-  eo.grid = static_cast<int>(a.GetInt("grid", 30));
-  eo.draws = static_cast<int>(a.GetInt("draws", 100));
-  eo.seed = static_cast<std::uint64_t>(a.GetInt("seed", 0));
-  eo.threads = static_cast<int>(a.GetInt("threads", 1));
-  const bool pictures = a.Has("out");
-  if (pictures) MakeDirectories(a.Get("out", ""));
-  const SkillEvalReport rep = EvaluateAndDraw(model, *task, eo, a.Get("out", "."), pictures);
+  eo.grid = a.grid;
+  eo.draws = a.draws;
+  eo.seed = static_cast<std::uint64_t>(a.seed);
+  eo.threads = a.threads;
+  const bool pictures = !a.out.empty();
+  if (pictures) MakeDirectories(a.out);
+  const SkillEvalReport rep = EvaluateAndDraw(model, *task, eo, pictures ? a.out : ".", pictures);
   std::printf("%s", rep.Table().c_str());
-  if (a.Has("json")) WriteTextAtomically(a.Get("json", ""), rep.Json() + "\n");
+  if (!a.json.empty()) WriteFileAtomically(a.json, rep.Json() + "\n");
   return 0;
 }
 

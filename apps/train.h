@@ -4,14 +4,18 @@
 #include <string>
 #include <vector>
 
+#include "cli.h"
 #include "moeps/models/mixture.h"
 #include "moeps/rollouts/skill_eval.h"
 #include "moeps/rollouts/task.h"
 
 namespace moeps::cli {
 
-int CmdTrain(const std::vector<std::string>& args);
-int CmdEval(const std::vector<std::string>& args);
+int CmdTrain(const TrainOptions& options);
+int CmdEval(const EvalOptions& options);
+// A model whose sizes do not match the task (a model trained for another task): ExitError(3) naming both.
+void RequireModelFitsTask(const Mixture& model, const Task& task, const std::string& model_path,
+                          const std::string& task_name);
 // The evaluation protocol plus the pictures (coverage, success heat map, postures for the planar reacher) in dir.
 SkillEvalReport EvaluateAndDraw(const Mixture& model, const Task& task, const SkillEvalOptions& options,
                                 const std::string& dir, bool pictures);
