@@ -186,6 +186,12 @@ if(BUILD_TESTING)
              -DWORK=${PROJECT_BINARY_DIR}/cli_resume -P ${PROJECT_SOURCE_DIR}/tests/cli_resume.cmake)
     set_tests_properties(cli_resume PROPERTIES TIMEOUT 300)
   endif()
+  # ---- command line (helper cli): the bad-input corpus (tests/bad_input/)
+  add_test(NAME cli_bad_input COMMAND ${CMAKE_COMMAND} -DMOEPS=$<TARGET_FILE:moeps_cli>
+           -DDATA=${PROJECT_SOURCE_DIR}/tests/bad_input -DWORK=${PROJECT_BINARY_DIR}/cli_bad_input
+           -P ${PROJECT_SOURCE_DIR}/tests/cli_bad_input.cmake)
+  set_tests_properties(cli_bad_input PROPERTIES TIMEOUT 600)
+  # ---- end of the command-line block
   if(MOEPS_WITH_MPI)
     # test_mpi as 2 ranks (rank 0 runs the cases, rank 1 serves), and a 2-rank `moeps train` against a single
     # process. CI runs as root: OpenMPI needs both the flag and the environment to allow it.

@@ -231,6 +231,15 @@ CommandLine::CommandLine() {
 void CommandLine::Parse(const std::vector<std::string>& args) {
   std::vector<std::string> reversed(args.rbegin(), args.rend());  // CLI11 takes them last first
   if (!reversed.empty() && reversed.back() == "help") reversed.back() = "--help";  // `moeps help`
+  if (!reversed.empty() && !reversed.back().empty() && reversed.back()[0] != '-') {
+    std::vector<std::string> names;
+    for (const CLI::App* sub : app_.get_subcommands({})) names.push_back(sub->get_name());
+    if (std::find(names.begin(), names.end(), reversed.back()) == names.end()) {
+      std::string known;
+      for (const std::string& n : names) known += (known.empty() ? "" : ", ") + n;
+      ThrowUsage("command", "'" + reversed.back() + "'", "unknown; commands: " + known);
+    }
+  }
   app_.parse(reversed);
   Validate();
 }

@@ -204,7 +204,7 @@ int CmdTrain(const TrainOptions& a) {
     return 0;
   }
   if (mpi::Size() > 1)
-    std::fprintf(stderr, "rollouts: %d MPI ranks x %d threads\n", mpi::Size(), rollouts.engine->threads());
+    std::printf("rollouts: %d MPI ranks x %d threads\n", mpi::Size(), rollouts.engine->threads());
   const std::string& dir = a.out;
   const std::string ckpt = dir + "/checkpoint.txt";
   const bool resume = a.resume;
