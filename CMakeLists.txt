@@ -179,7 +179,7 @@ if(BUILD_TESTING)
            -DSOURCE=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/tests/install_consumer.cmake)
   set_tests_properties(install_consumer PROPERTIES TIMEOUT 600)
   add_test(NAME cli_smoke COMMAND ${CMAKE_COMMAND} -DMOEPS=$<TARGET_FILE:moeps_cli>
-           -P ${PROJECT_SOURCE_DIR}/tests/cli_smoke.cmake)
+           -DWORK=${PROJECT_BINARY_DIR}/cli_smoke -P ${PROJECT_SOURCE_DIR}/tests/cli_smoke.cmake)
   find_program(MOEPS_TIMEOUT timeout)  # coreutils
   if(MOEPS_TIMEOUT)
     add_test(NAME cli_resume COMMAND ${CMAKE_COMMAND} -DMOEPS=$<TARGET_FILE:moeps_cli> -DTIMEOUT=${MOEPS_TIMEOUT}

@@ -1,6 +1,6 @@
 # CLI smoke test (ctest): bad input gives a clear error and exit code 2; optimize reaches its target.
 execute_process(COMMAND ${MOEPS} optimize --dim 0 RESULT_VARIABLE rc ERROR_VARIABLE err OUTPUT_QUIET)
-if(NOT rc EQUAL 2 OR NOT err MATCHES "--dim = 0")
+if(NOT rc EQUAL 2 OR NOT err MATCHES "--dim: Value 0 not in range")
   message(FATAL_ERROR "expected exit 2 and a message naming --dim, got rc=${rc}: ${err}")
 endif()
 execute_process(COMMAND ${MOEPS} optimize --bogus 1 RESULT_VARIABLE rc ERROR_VARIABLE err OUTPUT_QUIET)
@@ -14,6 +14,43 @@ if(NOT rc EQUAL 0 OR NOT out MATCHES "target value reached")
 endif()
 # `--help` after any command prints the usage and exits 0 (not "unknown option").
 execute_process(COMMAND ${MOEPS} train --help RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-if(NOT rc EQUAL 0 OR NOT out MATCHES "usage: moeps")
+if(NOT rc EQUAL 0 OR NOT out MATCHES "Usage: moeps train")
   message(FATAL_ERROR "moeps train --help: expected the usage and exit 0, got rc=${rc}: ${out}${err}")
+endif()
+# -h and --help for every command and subcommand: its own options, exit 0, on stdout.
+foreach(cmd "train" "eval" "optimize" "demo" "validate" "backends" "bench" "bench duals" "bench step"
+        "bench reacher-optimum" "bench rollouts")
+  separate_arguments(words UNIX_COMMAND "${cmd}")
+  foreach(flag -h --help)
+    execute_process(COMMAND ${MOEPS} ${words} ${flag} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+    if(NOT rc EQUAL 0 OR NOT out MATCHES "Usage: moeps ${cmd}" OR NOT out MATCHES "exit codes: 0 success")
+      message(FATAL_ERROR "moeps ${cmd} ${flag}: expected its usage and exit 0, got rc=${rc}: ${out}${err}")
+    endif()
+  endforeach()
+endforeach()
+execute_process(COMMAND ${MOEPS} eval --help RESULT_VARIABLE rc OUTPUT_VARIABLE out)
+if(NOT out MATCHES "--grid" OR NOT out MATCHES "--draws")
+  message(FATAL_ERROR "moeps eval --help does not list its options: ${out}")
+endif()
+# --key=value is accepted like --key value.
+execute_process(COMMAND ${MOEPS} optimize --function=sphere --dim=3 --budget=20000 RESULT_VARIABLE rc OUTPUT_VARIABLE out
+                ERROR_QUIET)
+if(NOT rc EQUAL 0 OR NOT out MATCHES "target value reached")
+  message(FATAL_ERROR "optimize with --key=value: rc=${rc}: ${out}")
+endif()
+# Pictures without a shell: a path with quotes, spaces and a command substitution runs nothing and still gets
+# its pictures (gnuplot quoting of the path).
+if(DEFINED WORK)
+  file(REMOVE_RECURSE ${WORK})
+  file(MAKE_DIRECTORY ${WORK})
+  execute_process(COMMAND ${MOEPS} optimize --function sphere --dim 3 --budget 20000
+                  "--out=${WORK}/a'$(touch ${WORK}/INJECTED)'b \"q\" c" RESULT_VARIABLE rc OUTPUT_VARIABLE out
+                  ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0 OR EXISTS ${WORK}/INJECTED)
+    message(FATAL_ERROR "optimize --out with quotes: rc=${rc}, injected: ${out}${err}")
+  endif()
+  find_program(GNUPLOT gnuplot)
+  if(GNUPLOT AND NOT EXISTS "${WORK}/a'$(touch ${WORK}/INJECTED)'b \"q\" c/convergence.png")
+    message(FATAL_ERROR "optimize --out with quotes: no picture: ${out}${err}")
+  endif()
 endif()
