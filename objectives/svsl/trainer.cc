@@ -8,12 +8,12 @@
 #include <thread>
 
 #include "moeps/models/linalg.h"
-#include "moeps/models/text_io.h"
 #include "moeps/objectives/more_step.h"
 #include "moeps/objectives/reps_step.h"
 #include "moeps/objectives/surrogate.h"
 #include "moeps/objectives/surrogate_ceres.h"
 #include "moeps/objectives/surrogate_ridge.h"
+#include "moeps/objectives/svsl/streams.h"
 #include "moeps/common/check.h"
 
 namespace moeps {
@@ -22,23 +22,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 double Since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-
-enum Purpose : std::uint64_t {
-  kComponentSamples = 1,
-  kContextSamples = 2,
-  kFillComponent = 3,
-  kFillContext = 4,
-  kInit = 5,
-  kPriorSamples = 6,
-  kPriorComponentSamples = 7
-};
-
-std::uint64_t Mix(std::uint64_t z) {
-  z += 0x9e3779b97f4a7c15ULL;
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
 
 std::shared_ptr<const QuadraticFitter> MakeFitter(const std::string& name) {
   if (name == "ceres") return std::make_shared<CeresQuadratic>();
@@ -59,27 +42,6 @@ StepOptions MakeStepOptions(const SvslConfig& c, double epsilon, double tau, boo
 int BufferSize(int configured, int dim) { return configured > 0 ? configured : RecommendedSampleCount(dim); }
 
 }  // namespace
-
-std::uint64_t StreamSeed(std::uint64_t seed, std::uint64_t iteration, std::uint64_t component, std::uint64_t purpose) {
-  return Mix(Mix(Mix(Mix(seed) ^ iteration) ^ component) ^ purpose);
-}
-
-void ReplayBuffer::Reset(int capacity, int m, int d) {
-  contexts.setZero(capacity, m);
-  theta.setZero(capacity, d);
-  rewards.setZero(capacity);
-  count = head = 0;
-}
-
-void ReplayBuffer::Push(const Eigen::MatrixXd& c, const Eigen::MatrixXd& th, const Eigen::VectorXd& r) {
-  for (Eigen::Index i = 0; i < r.size(); ++i) {
-    contexts.row(head) = c.row(i);
-    theta.row(head) = th.row(i);
-    rewards(head) = r(i);
-    head = (head + 1) % capacity();
-    count = std::min(count + 1, capacity());
-  }
-}
 
 SvslTrainer::SvslTrainer(SvslConfig config, Eigen::VectorXd box_lo, Eigen::VectorXd box_hi, int parameter_dim,
                          SampleEvaluator evaluator)
@@ -549,167 +511,6 @@ IterationMetrics SvslTrainer::Step() {
   m.rejected_total = rejected_total();
   m.env_samples = env_samples_;
   return m;
-}
-
-// ---- checkpoints ----------------------------------------------------------------------------------------
-
-namespace {
-constexpr const char* kCheckpointMagic = "moeps-svsl-checkpoint";
-constexpr int kCheckpointVersion = 1;
-
-void AppendBuffer(std::ostringstream& os, const char* name, const ReplayBuffer& b) {
-  os << name << ' ' << b.capacity() << ' ' << b.count << ' ' << b.head << '\n';
-  AppendNumbers(os, "contexts", b.contexts);
-  AppendNumbers(os, "theta", b.theta);
-  AppendNumbers(os, "rewards", b.rewards.transpose());
-}
-
-void ReadBuffer(TextReader& r, const char* name, int m, int d, ReplayBuffer* b) {
-  const std::vector<std::string> t = r.Expect(name, 3);
-  const long cap = r.Integer(name, t[0]), count = r.Integer(name, t[1]), head = r.Integer(name, t[2]);
-  if (cap < 1 || cap > 10000000 || count < 0 || count > cap || head < 0 || head >= cap)
-    r.Fail(std::string(name) + ": capacity/count/head out of range");
-  b->Reset(static_cast<int>(cap), m, d);
-  b->count = static_cast<int>(count);
-  b->head = static_cast<int>(head);
-  b->contexts = r.ExpectMatrix("contexts", static_cast<int>(cap), m);
-  b->theta = r.ExpectMatrix("theta", static_cast<int>(cap), d);
-  b->rewards = r.ExpectMatrix("rewards", 1, static_cast<int>(cap)).transpose();
-}
-}  // namespace
-
-std::string SvslTrainer::SerializeCheckpoint() const {
-  std::ostringstream os;
-  os << kCheckpointMagic << ' ' << kCheckpointVersion << '\n';
-  const std::string cfg = config_.Serialize();
-  int cfg_lines = 0;
-  for (char ch : cfg) cfg_lines += ch == '\n';
-  os << "config " << cfg_lines << '\n' << cfg;
-  os << "iteration " << iteration_ << '\n';
-  os << "env_samples " << env_samples_ << '\n';
-  os << "removed_rejected " << removed_rejected_ << '\n';
-  os << "components_created " << components_created_ << '\n';
-  os << "prior_started " << (prior_started_ ? 1 : 0) << '\n';
-  os << "finished " << (finished_ ? 1 : 0) << '\n';
-  AppendNumbers(os, "warm_prior", Eigen::RowVector2d(warm_prior_.eta, warm_prior_.omega));
-  AppendNumbers(os, "frozen_prior", prior_started_ ? Eigen::MatrixXd(frozen_prior_.log_probabilities().transpose())
-                                                   : Eigen::MatrixXd(1, 0));
-  os << "deleted " << deleted_.size() << '\n';
-  for (const std::string& d : deleted_) os << "# " << d << '\n';
-  const std::string model = model_.Serialize();
-  int model_lines = 0;
-  for (char ch : model) model_lines += ch == '\n';
-  os << "model " << model_lines << '\n' << model;
-  for (std::size_t o = 0; o < state_.size(); ++o) {
-    const ComponentState& s = state_[o];
-    os << "state " << o << ' ' << s.updates << ' ' << s.rejected << '\n';
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "%.17g", s.last_reward);
-    os << "last_reward " << buf << '\n';
-    AppendNumbers(os, "warm", Eigen::RowVector4d(s.warm_component.eta, s.warm_component.omega, s.warm_context.eta,
-                                                 s.warm_context.omega));
-    AppendBuffer(os, "component_buffer", s.component_buffer);
-    AppendBuffer(os, "context_buffer", s.context_buffer);
-  }
-  os << "end\n";
-  return os.str();
-}
-
-void SvslTrainer::SaveCheckpoint(const std::string& path) const { WriteTextAtomically(path, SerializeCheckpoint()); }
-
-SvslTrainer SvslTrainer::LoadCheckpoint(const std::string& path, Eigen::VectorXd box_lo, Eigen::VectorXd box_hi,
-                                        int parameter_dim, SampleEvaluator evaluator) {
-  const std::string text = ReadTextFile(path);
-  std::istringstream in(text);
-  std::string line;
-  std::getline(in, line);
-  if (line != std::string(kCheckpointMagic) + " " + std::to_string(kCheckpointVersion))
-    throw std::invalid_argument(path + ": line 1: not a moeps SVSL checkpoint of version " +
-                                std::to_string(kCheckpointVersion) + " (found '" + line.substr(0, 60) + "')");
-  // The embedded config and model are read by their own parsers; everything else by a TextReader.
-  auto take_block = [&](const std::string& key) {
-    std::getline(in, line);
-    std::istringstream ls(line);
-    std::string k;
-    long n = -1;
-    ls >> k >> n;
-    if (k != key || n < 0) throw std::invalid_argument(path + ": expected '" + key + " <lines>', found '" + line + "'");
-    std::string block;
-    for (long i = 0; i < n; ++i) {
-      if (!std::getline(in, line)) throw std::invalid_argument(path + ": truncated inside the " + key + " block");
-      block += line + '\n';
-    }
-    return block;
-  };
-  SvslConfig config;
-  config.ApplyText(take_block("config"), path + " (config)");
-  SvslTrainer t(config, std::move(box_lo), std::move(box_hi), parameter_dim, std::move(evaluator));
-  std::string rest;
-  {
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    rest = ss.str();
-  }
-  // Everything up to "model" is small; parse it, then the model block, then the states.
-  TextReader r(rest, path);
-  t.iteration_ = r.ExpectInteger("iteration", 0, 1L << 40);
-  t.env_samples_ = r.ExpectInteger("env_samples", 0, 1L << 60);
-  t.removed_rejected_ = r.ExpectInteger("removed_rejected", 0, 1L << 60);
-  t.components_created_ = static_cast<std::uint64_t>(r.ExpectInteger("components_created", 0, 1L << 40));
-  t.prior_started_ = r.ExpectInteger("prior_started", 0, 1) == 1;
-  t.finished_ = r.ExpectInteger("finished", 0, 1) == 1;
-  const Eigen::MatrixXd wp = r.ExpectMatrix("warm_prior", 1, 2);
-  t.warm_prior_ = {wp(0, 0), wp(0, 1)};
-  const std::vector<std::string> fp = r.Expect("frozen_prior", -1);
-  Eigen::VectorXd frozen(fp.size());
-  for (std::size_t i = 0; i < fp.size(); ++i) frozen(i) = r.Number("frozen_prior", fp[i]);
-  const long ndel = r.ExpectInteger("deleted", 0, 1L << 30);
-  (void)ndel;  // the messages are comments (skipped by the reader); the count is informative only
-  const long model_lines = r.ExpectInteger("model", 0, 1L << 40);
-  // Hand the next model_lines lines to the mixture parser: rebuild them from `rest`.
-  {
-    std::istringstream rs(rest);
-    std::string l;
-    int skip = r.line();
-    for (int i = 0; i < skip; ++i) std::getline(rs, l);
-    std::string model_text;
-    for (long i = 0; i < model_lines; ++i) {
-      if (!std::getline(rs, l)) throw std::invalid_argument(path + ": truncated inside the model block");
-      model_text += l + '\n';
-    }
-    t.model_ = Mixture::Parse(model_text, path + " (model)");
-    std::ostringstream tail;
-    tail << rs.rdbuf();
-    TextReader r2(tail.str(), path + " (component states)");
-    const int m = t.model_.context_dim(), d = t.model_.parameter_dim();
-    if (m != t.box_lo_.size() || d != parameter_dim)
-      throw std::invalid_argument(path + ": the model's dimensions (" + std::to_string(m) + ", " + std::to_string(d) +
-                                  ") do not match the task's (" + std::to_string(t.box_lo_.size()) + ", " +
-                                  std::to_string(parameter_dim) + ")");
-    for (int o = 0; o < t.model_.size(); ++o) {
-      const std::vector<std::string> st = r2.Expect("state", 3);
-      if (r2.Integer("state", st[0]) != o) r2.Fail("expected 'state " + std::to_string(o) + "'");
-      ComponentState s;
-      s.updates = r2.Integer("state", st[1]);
-      s.rejected = r2.Integer("state", st[2]);
-      s.last_reward = r2.Number("last_reward", r2.Expect("last_reward", 1)[0]);
-      const Eigen::MatrixXd w = r2.ExpectMatrix("warm", 1, 4);
-      s.warm_component = {w(0, 0), w(0, 1)};
-      s.warm_context = {w(0, 2), w(0, 3)};
-      ReadBuffer(r2, "component_buffer", m, d, &s.component_buffer);
-      ReadBuffer(r2, "context_buffer", m, d, &s.context_buffer);
-      t.state_.push_back(std::move(s));
-    }
-    r2.Expect("end", 0);
-  }
-  if (t.prior_started_) {
-    if (frozen.size() != t.model_.size()) throw std::invalid_argument(path + ": frozen_prior has the wrong size");
-    t.frozen_prior_ = Categorical::FromLogProbabilities(frozen);
-  }
-  if (t.iteration_ > t.total_iterations())
-    throw std::invalid_argument(path + ": iteration " + std::to_string(t.iteration_) + " is beyond the run's " +
-                                std::to_string(t.total_iterations()));
-  return t;
 }
 
 }  // namespace moeps

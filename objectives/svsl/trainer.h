@@ -25,6 +25,8 @@
 #include "moeps/objectives/surrogate.h"
 #include "moeps/objectives/svsl/svsl.h"
 #include "moeps/objectives/svsl/config.h"
+#include "moeps/objectives/svsl/replay_buffer.h"
+#include "moeps/objectives/svsl/streams.h"
 
 namespace moeps {
 
@@ -39,17 +41,6 @@ struct SampleEvaluation {
 // contexts N x m, theta N x d. Must be thread-safe (called concurrently for different components).
 using SampleEvaluator = std::function<void(const Eigen::MatrixXd& contexts, const Eigen::MatrixXd& theta,
                                            SampleEvaluation* out)>;
-
-// A FIFO replay buffer of (c, theta, R); rows [0, count) are valid, `head` is the next row to overwrite.
-struct ReplayBuffer {
-  Eigen::MatrixXd contexts, theta;
-  Eigen::VectorXd rewards;
-  int count = 0, head = 0;
-  void Reset(int capacity, int m, int d);
-  int capacity() const { return static_cast<int>(rewards.size()); }
-  void Push(const Eigen::MatrixXd& c, const Eigen::MatrixXd& th, const Eigen::VectorXd& r);
-  bool full() const { return count == capacity(); }
-};
 
 struct ComponentState {
   ReplayBuffer component_buffer, context_buffer;
@@ -156,8 +147,5 @@ class SvslTrainer {
   // context_control_variate); within one Step() only.
   std::vector<std::pair<int, ContextualQuadraticModel>> component_surrogates_;
 };
-
-// The seed of the random stream for (seed, iteration, component, purpose): splitmix64 over the four.
-std::uint64_t StreamSeed(std::uint64_t seed, std::uint64_t iteration, std::uint64_t component, std::uint64_t purpose);
 
 }  // namespace moeps
