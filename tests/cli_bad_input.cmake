@@ -131,8 +131,23 @@ expect(model_cholesky_upper 3 "context_cholesky.*0.5" eval --model ${DATA}/model
 expect(model_nan 3 "context_mean.*nan" eval --model ${DATA}/model_nan.txt)
 expect(model_dim_wrap 3 "parameter_dim.*4294967306" eval --model ${DATA}/model_dim_wrap.txt)
 expect(model_version_unknown 3 "version 99" eval --model ${DATA}/model_version_unknown.txt)
-expect(model_other_task 3 "--model = '.*model_good.txt': .*does not fit --task = 'reacher5-sparse'" eval
-       --model ${DATA}/model_good.txt --task reacher5-sparse --grid 2)
+# A planar model evaluated on the MuJoCo reacher; in a build without MuJoCo the task is refused first (exit 2,
+# the same code and wording as a solver backend that is not built).
+execute_process(COMMAND ${MOEPS} backends OUTPUT_VARIABLE backends)
+if(backends MATCHES "mujoco +available")
+  expect(model_other_task 3 "--model = '.*model_good.txt': .*does not fit --task = 'reacher5-sparse'" eval
+         --model ${DATA}/model_good.txt --task reacher5-sparse --grid 2)
+else()
+  expect(task_not_built 2 "--task = 'reacher5-sparse': not built into this moeps" eval
+         --model ${DATA}/model_good.txt --task reacher5-sparse --grid 2)
+endif()
+foreach(solver nlopt ipopt)
+  if(NOT backends MATCHES "${solver} +available")
+    expect(solver_${solver}_not_built 2 "--solver = '${solver}': not built into this moeps" optimize --solver ${solver})
+    expect(set_solver_${solver}_not_built 2 "--set solver = '${solver}': not built into this moeps" train
+           --out ${WORK}/nb_${solver} --set solver=${solver})
+  endif()
+endforeach()
 
 # ---------------------------------------------------------------- checkpoints (exit 3)
 # Truncated, and one digit of the iteration counter / the embedded config altered: refused, naming the line.
