@@ -4,6 +4,7 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -78,21 +79,31 @@ std::string CsvRow(const IterationMetrics& m) {
   return buf;
 }
 
-// Keeps the header and the lines whose first field (an iteration number) is <= last; rewrites atomically.
-// Returns the last line kept after the header ("" if none).
+// Keeps the header and the complete lines whose first field (an iteration number, ended by ',' or ' ') is
+// <= last; rewrites atomically. A run killed while writing leaves a torn last line (no '\n', possibly cut inside
+// its iteration number, so that its prefix reads as an earlier iteration): it is dropped, as is any line whose
+// first field is not a whole number. Returns the last line kept after the header ("" if none).
 std::string TruncateLog(const std::string& path, long last, bool has_header) {
   if (!FileExists(path)) return "";
-  std::istringstream in(ReadTextFile(path));
-  std::string line, out, kept;
+  const std::string text = ReadTextFile(path);
+  std::string out, kept;
   bool first = true;
-  while (std::getline(in, line)) {
+  for (std::size_t pos = 0; pos < text.size();) {
+    const std::size_t nl = text.find('\n', pos);
+    if (nl == std::string::npos) break;  // torn last line
+    const std::string line = text.substr(pos, nl - pos);
+    pos = nl + 1;
     if (first && has_header) {
       out += line + "\n";
       first = false;
       continue;
     }
     first = false;
-    if (std::strtol(line.c_str(), nullptr, 10) <= last) {
+    char* end = nullptr;
+    errno = 0;
+    const long it = std::strtol(line.c_str(), &end, 10);
+    const bool whole = end != line.c_str() && errno == 0 && (*end == ',' || *end == ' ');
+    if (whole && it <= last) {
       out += line + "\n";
       kept = line;
     }
