@@ -198,6 +198,10 @@ if(BUILD_TESTING)
     set_tests_properties(test_mpi_2ranks train_mpi_2ranks PROPERTIES TIMEOUT 300
                          ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
   endif()
+  # ---- crash safety and faults: SIGKILL + resume, a full disk (root only, else skipped)
+  add_test(NAME cli_kill9 COMMAND ${CMAKE_COMMAND} -DMOEPS=$<TARGET_FILE:moeps_cli>
+           -DWORK=${PROJECT_BINARY_DIR}/cli_kill9 -P ${PROJECT_SOURCE_DIR}/tests/cli_kill9.cmake)
+  set_tests_properties(cli_kill9 PROPERTIES TIMEOUT 300)
 endif()
 
 # ---------------------------------------------------------------- install + package config

@@ -35,13 +35,8 @@ list(LENGTH rows n)
 if(NOT n EQUAL 1251)
   message(FATAL_ERROR "metrics.csv has ${n} lines after the resume, expected the header + 1250 iterations")
 endif()
-# ... and equal to the uninterrupted run's apart from the wall-clock seconds (the last column); steps.log equal.
-file(STRINGS ${WORK}/full/metrics.csv full_rows)
-string(REGEX REPLACE ",[^,;]*(;|$)" "\\1" a "${full_rows}")
-string(REGEX REPLACE ",[^,;]*(;|$)" "\\1" b "${rows}")
-if(NOT a STREQUAL b)
-  message(FATAL_ERROR "metrics.csv after the resume differs from the uninterrupted run's (beyond seconds)")
-endif()
+# ... and equal to the uninterrupted run's apart from the wall-clock seconds columns; steps.log equal.
+moeps_require_same_csv_but_seconds(${WORK}/full/metrics.csv ${WORK}/cut/metrics.csv "metrics.csv after the resume")
 moeps_require_same_file(${WORK}/full/steps.log ${WORK}/cut/steps.log "steps.log after the resume")
 # summary.json: seconds (all sessions) >= seconds_this_session, resumed_from = the cut.
 file(READ ${WORK}/cut/summary.json s)
