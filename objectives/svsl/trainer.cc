@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <memory>
 #include <sstream>
 #include <thread>
@@ -134,12 +135,21 @@ void SvslTrainer::ForEach(const std::vector<int>& which, F&& f) {
     for (std::size_t i = 0; i < which.size(); ++i) f(i);
     return;
   }
+  // An exception thrown on a worker thread is carried to the caller (the first worker's, in worker order) after
+  // every worker has stopped; an escaping one would end the process.
+  std::vector<std::exception_ptr> errors(threads);
   std::vector<std::thread> pool;
   for (int t = 0; t < threads; ++t)
     pool.emplace_back([&, t] {
-      for (std::size_t i = t; i < which.size(); i += threads) f(i);
+      try {
+        for (std::size_t i = t; i < which.size(); i += threads) f(i);
+      } catch (...) {
+        errors[t] = std::current_exception();
+      }
     });
   for (std::thread& th : pool) th.join();
+  for (const std::exception_ptr& e : errors)
+    if (e) std::rethrow_exception(e);
 }
 
 void SvslTrainer::Log(const std::string& kind, int o, const StepSummary& s) {
@@ -511,7 +521,11 @@ void SvslTrainer::Finish() {
 }
 
 IterationMetrics SvslTrainer::Step() {
+  if (failed_)
+    throw std::logic_error("SvslTrainer::Step(): an earlier Step() failed part-way through iteration " +
+                           std::to_string(iteration_ + 1) + "; load the last checkpoint to continue");
   MOEPS_REQUIRE(!done(), "iteration", iteration_, "training is complete");
+  failed_ = true;  // until the iteration completes: an exception leaves it set
   IterationMetrics m;
   const long add_iterations = static_cast<long>(config_.components) * config_.iterations_per_component;
   if (iteration_ < add_iterations) {
@@ -548,6 +562,7 @@ IterationMetrics SvslTrainer::Step() {
   m.components = model_.size();
   m.rejected_total = rejected_total();
   m.env_samples = env_samples_;
+  failed_ = false;
   return m;
 }
 
@@ -579,6 +594,9 @@ void ReadBuffer(TextReader& r, const char* name, int m, int d, ReplayBuffer* b) 
 }  // namespace
 
 std::string SvslTrainer::SerializeCheckpoint() const {
+  if (failed_)
+    throw std::logic_error("SvslTrainer::SerializeCheckpoint(): an earlier Step() failed part-way through iteration " +
+                           std::to_string(iteration_ + 1) + ", its state is no checkpoint; load the last checkpoint");
   std::ostringstream os;
   os << kCheckpointMagic << ' ' << kCheckpointVersion << '\n';
   const std::string cfg = config_.Serialize();

@@ -94,7 +94,13 @@ class SvslTrainer {
   bool done() const { return iteration_ >= total_iterations(); }
 
   // Runs one iteration of the schedule (the final pruning happens after the last one). Returns its metrics.
+  // An exception from the evaluator (or std::invalid_argument for a non-finite reward or a wrong batch size)
+  // propagates, also from parallel fine-tuning. The trainer may then be partway through the iteration (buffers,
+  // counters, step log), so it stops: model() stays readable (and finite), failed() is true, and Step() and
+  // SerializeCheckpoint() / SaveCheckpoint() throw std::logic_error. Continue from the last checkpoint
+  // (LoadCheckpoint), which gives the uninterrupted run's result.
   IterationMetrics Step();
+  bool failed() const { return failed_; }
 
   // Every step's StepSummary as a line ("iteration component kind accepted ... message"), flushed by the caller.
   void set_step_log(std::function<void(const std::string&)> log) { step_log_ = std::move(log); }
@@ -144,6 +150,7 @@ class SvslTrainer {
   Multipliers warm_prior_;
   std::unique_ptr<PriorObjective> prior_objective_;
   bool finished_ = false;
+  bool failed_ = false;  // a Step() threw part-way (see Step())
   std::vector<std::string> deleted_;
   TrainerTimings timings_;
   std::function<void(const std::string&)> step_log_;
