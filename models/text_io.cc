@@ -1,8 +1,13 @@
 #include "moeps/models/text_io.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <thread>
 
@@ -10,7 +15,7 @@ namespace moeps {
 
 namespace {
 // Test hook of the crash test (ctest cli_kill9): with MOEPS_TEST_PAUSE_WRITE=<file name> in the environment, a
-// write of a file of that name stops half-way through its .tmp (the first half written and flushed) and waits
+// write of a file of that name stops half-way through its .tmp (the first half written) and waits
 // there for up to a minute (saying so on stderr), so that a test can kill the process inside the write. The
 // variable is read once; unset, the hook costs one empty-string test per write.
 const std::string& PauseWriteName() {
@@ -30,24 +35,37 @@ bool PauseHere(const std::string& path) {
 }  // namespace
 
 void WriteTextAtomically(const std::string& path, const std::string& text) {
+  // POSIX calls, so that a failure (a full disk: ENOSPC) is reported with its reason; the .tmp is removed.
   const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) throw std::runtime_error("cannot open '" + tmp + "' for writing");
-    if (PauseHere(path)) {
-      f.write(text.data(), static_cast<std::streamsize>(text.size() / 2));
-      f.flush();
-      std::fprintf(stderr, "MOEPS_TEST_PAUSE_WRITE: paused inside the write of %s\n", tmp.c_str());
-      std::this_thread::sleep_for(std::chrono::seconds(60));
-      f.write(text.data() + text.size() / 2, static_cast<std::streamsize>(text.size() - text.size() / 2));
-    } else {
-      f << text;
+  auto fail = [&](int err, bool written) {
+    if (written) ::unlink(tmp.c_str());
+    throw std::runtime_error(path + ": cannot be written: " + std::strerror(err));
+  };
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) fail(errno, false);
+  auto put = [&](const char* p, std::size_t left) {
+    while (left > 0) {
+      const ssize_t n = ::write(fd, p, left);
+      if (n < 0 && errno == EINTR) continue;
+      if (n < 0) {
+        const int err = errno;
+        ::close(fd);
+        fail(err, true);
+      }
+      p += n;
+      left -= static_cast<std::size_t>(n);
     }
-    f.flush();
-    if (!f) throw std::runtime_error("cannot write '" + tmp + "' (disk full?)");
+  };
+  if (PauseHere(path)) {
+    put(text.data(), text.size() / 2);
+    std::fprintf(stderr, "MOEPS_TEST_PAUSE_WRITE: paused inside the write of %s\n", tmp.c_str());
+    std::this_thread::sleep_for(std::chrono::seconds(60));
+    put(text.data() + text.size() / 2, text.size() - text.size() / 2);
+  } else {
+    put(text.data(), text.size());
   }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0)
-    throw std::runtime_error("cannot rename '" + tmp + "' to '" + path + "'");
+  if (::close(fd) != 0) fail(errno, true);
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) fail(errno, true);
 }
 
 std::string ReadTextFile(const std::string& path) {

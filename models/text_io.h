@@ -16,7 +16,8 @@
 
 namespace moeps {
 
-// Writes path.tmp, then renames it over path (a reader never sees half a file). std::runtime_error on failure.
+// Writes path.tmp, then renames it over path (a reader never sees half a file). On failure std::runtime_error
+// "path: cannot be written: <reason>" (e.g. "No space left on device"), and no .tmp is left.
 void WriteTextAtomically(const std::string& path, const std::string& text);
 // The whole file; std::invalid_argument naming the path if it cannot be read.
 std::string ReadTextFile(const std::string& path);
