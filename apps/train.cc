@@ -9,6 +9,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -130,6 +131,21 @@ std::string FormatSeconds(double s) {
   else
     std::snprintf(buf, sizeof buf, "%.1f h", s / 3600);
   return buf;
+}
+
+// metrics.csv and steps.log are appended line by line; a write that fails (a full disk) stops the run naming
+// the file, before a checkpoint could claim lines that never reached the disk.
+void AppendLine(std::FILE* f, const std::string& path, const std::string& line) {
+  if (std::fputs(line.c_str(), f) == EOF || std::fputc('\n', f) == EOF)
+    throw std::runtime_error(path + ": cannot be written: " + std::strerror(errno));
+}
+void FlushLog(std::FILE* f, const std::string& path) {
+  if (std::fflush(f) != 0 || std::ferror(f))
+    throw std::runtime_error(path + ": cannot be written: " + std::strerror(errno));
+}
+void CloseLog(std::FILE* f, const std::string& path) {
+  const bool bad = std::ferror(f) != 0;
+  if (std::fclose(f) != 0 || bad) throw std::runtime_error(path + ": cannot be written: " + std::strerror(errno));
 }
 
 }  // namespace
@@ -259,13 +275,11 @@ int CmdTrain(const std::vector<std::string>& raw) {
     earlier_seconds = RowSeconds(TruncateLog(dir + "/metrics.csv", trainer->iteration(), true));
     TruncateLog(dir + "/steps.log", trainer->iteration(), false);
   }
-  std::FILE* csv = std::fopen((dir + "/metrics.csv").c_str(), "a");
-  std::FILE* steps = std::fopen((dir + "/steps.log").c_str(), "a");
+  const std::string csv_path = dir + "/metrics.csv", steps_path = dir + "/steps.log";
+  std::FILE* csv = std::fopen(csv_path.c_str(), "a");
+  std::FILE* steps = std::fopen(steps_path.c_str(), "a");
   if (!csv || !steps) throw std::runtime_error("cannot open metrics.csv / steps.log in " + dir);
-  trainer->set_step_log([steps](const std::string& line) {
-    std::fputs(line.c_str(), steps);
-    std::fputc('\n', steps);
-  });
+  trainer->set_step_log([steps, &steps_path](const std::string& line) { AppendLine(steps, steps_path, line); });
 
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
@@ -282,7 +296,7 @@ int CmdTrain(const std::vector<std::string>& raw) {
     m = trainer->Step();
     run_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     m.seconds = earlier_seconds + run_seconds;  // cumulative over sessions
-    std::fputs((CsvRow(m) + "\n").c_str(), csv);
+    AppendLine(csv, csv_path, CsvRow(m));
     const long done_now = trainer->iteration() - start_it;
     const double eta = done_now > 0 ? run_seconds / done_now * (total - trainer->iteration()) : 0;
     if (tty ? run_seconds - last_print > 0.25 || trainer->done()
@@ -300,21 +314,21 @@ int CmdTrain(const std::vector<std::string>& raw) {
       std::fflush(tty ? stderr : stdout);
     }
     if ((every > 0 && trainer->iteration() % every == 0) || g_interrupted) {
-      std::fflush(csv);
-      std::fflush(steps);
+      FlushLog(csv, csv_path);
+      FlushLog(steps, steps_path);
       trainer->SaveCheckpoint(ckpt);
     }
     if (g_interrupted) {
-      std::fclose(csv);
-      std::fclose(steps);
+      CloseLog(csv, csv_path);
+      CloseLog(steps, steps_path);
       std::fprintf(stderr, "\ninterrupted at iteration %ld; checkpoint written, continue with --resume\n",
                    trainer->iteration());
       return 130;
     }
   }
   if (tty) std::fprintf(stderr, "\n");
-  std::fclose(csv);
-  std::fclose(steps);
+  CloseLog(csv, csv_path);
+  CloseLog(steps, steps_path);
   trainer->SaveCheckpoint(ckpt);
   trainer->model().Save(dir + "/model.txt");
 
