@@ -202,6 +202,9 @@ if(BUILD_TESTING)
   add_test(NAME cli_kill9 COMMAND ${CMAKE_COMMAND} -DMOEPS=$<TARGET_FILE:moeps_cli>
            -DWORK=${PROJECT_BINARY_DIR}/cli_kill9 -P ${PROJECT_SOURCE_DIR}/tests/cli_kill9.cmake)
   set_tests_properties(cli_kill9 PROPERTIES TIMEOUT 300)
+  add_test(NAME cli_disk_full COMMAND sh ${PROJECT_SOURCE_DIR}/tests/cli_disk_full.sh $<TARGET_FILE:moeps_cli>
+           ${PROJECT_BINARY_DIR}/cli_disk_full)
+  set_tests_properties(cli_disk_full PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 endif()
 
 # ---------------------------------------------------------------- install + package config
