@@ -4,11 +4,12 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <csignal>
-#include <cstring>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -81,21 +82,31 @@ std::string CsvRow(const IterationMetrics& m) {
   return buf;
 }
 
-// Keeps the header and the lines whose first field (an iteration number) is <= last; rewrites atomically.
-// Returns the last line kept after the header ("" if none).
+// Keeps the header and the complete lines whose first field (an iteration number, ended by ',' or ' ') is
+// <= last; rewrites atomically. A run killed while writing leaves a torn last line (no '\n', possibly cut inside
+// its iteration number, so that its prefix reads as an earlier iteration): it is dropped, as is any line whose
+// first field is not a whole number. Returns the last line kept after the header ("" if none).
 std::string TruncateLog(const std::string& path, long last, bool has_header) {
   if (!FileExists(path)) return "";
-  std::istringstream in(ReadTextFile(path));
-  std::string line, out, kept;
+  const std::string text = ReadTextFile(path);
+  std::string out, kept;
   bool first = true;
-  while (std::getline(in, line)) {
+  for (std::size_t pos = 0; pos < text.size();) {
+    const std::size_t nl = text.find('\n', pos);
+    if (nl == std::string::npos) break;  // torn last line
+    const std::string line = text.substr(pos, nl - pos);
+    pos = nl + 1;
     if (first && has_header) {
       out += line + "\n";
       first = false;
       continue;
     }
     first = false;
-    if (std::strtol(line.c_str(), nullptr, 10) <= last) {
+    char* end = nullptr;
+    errno = 0;
+    const long it = std::strtol(line.c_str(), &end, 10);
+    const bool whole = end != line.c_str() && errno == 0 && (*end == ',' || *end == ' ');
+    if (whole && it <= last) {
       out += line + "\n";
       kept = line;
     }
@@ -128,6 +139,21 @@ std::string FormatSeconds(double s) {
   else
     std::snprintf(buf, sizeof buf, "%.1f h", s / 3600);
   return buf;
+}
+
+// metrics.csv and steps.log are appended line by line; a write that fails (a full disk) stops the run naming
+// the file, before a checkpoint could claim lines that never reached the disk.
+void AppendLine(std::FILE* f, const std::string& path, const std::string& line) {
+  if (std::fputs(line.c_str(), f) == EOF || std::fputc('\n', f) == EOF)
+    throw std::runtime_error(path + ": cannot be written: " + std::strerror(errno));
+}
+void FlushLog(std::FILE* f, const std::string& path) {
+  if (std::fflush(f) != 0 || std::ferror(f))
+    throw std::runtime_error(path + ": cannot be written: " + std::strerror(errno));
+}
+void CloseLog(std::FILE* f, const std::string& path) {
+  const bool bad = std::ferror(f) != 0;
+  if (std::fclose(f) != 0 || bad) throw std::runtime_error(path + ": cannot be written: " + std::strerror(errno));
 }
 
 }  // namespace
@@ -271,15 +297,13 @@ int CmdTrain(const TrainOptions& a) {
     earlier_seconds = RowSeconds(TruncateLog(dir + "/metrics.csv", trainer->iteration(), true));
     TruncateLog(dir + "/steps.log", trainer->iteration(), false);
   }
-  std::FILE* csv = std::fopen((dir + "/metrics.csv").c_str(), "a");
-  std::FILE* steps = std::fopen((dir + "/steps.log").c_str(), "a");
+  const std::string csv_path = dir + "/metrics.csv", steps_path = dir + "/steps.log";
+  std::FILE* csv = std::fopen(csv_path.c_str(), "a");
+  std::FILE* steps = std::fopen(steps_path.c_str(), "a");
   if (!csv || !steps)
-    throw std::runtime_error("cannot open '" + dir + "/" + (csv ? "steps.log" : "metrics.csv") + "' for appending: " +
+    throw std::runtime_error("cannot open '" + (csv ? steps_path : csv_path) + "' for appending: " +
                              std::strerror(errno));
-  trainer->set_step_log([steps](const std::string& line) {
-    std::fputs(line.c_str(), steps);
-    std::fputc('\n', steps);
-  });
+  trainer->set_step_log([steps, &steps_path](const std::string& line) { AppendLine(steps, steps_path, line); });
 
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
@@ -296,7 +320,7 @@ int CmdTrain(const TrainOptions& a) {
     m = trainer->Step();
     run_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     m.seconds = earlier_seconds + run_seconds;  // cumulative over sessions
-    std::fputs((CsvRow(m) + "\n").c_str(), csv);
+    AppendLine(csv, csv_path, CsvRow(m));
     const long done_now = trainer->iteration() - start_it;
     const double eta = done_now > 0 ? run_seconds / done_now * (total - trainer->iteration()) : 0;
     if (tty ? run_seconds - last_print > 0.25 || trainer->done()
@@ -314,21 +338,21 @@ int CmdTrain(const TrainOptions& a) {
       std::fflush(stderr);
     }
     if ((every > 0 && trainer->iteration() % every == 0) || g_interrupted) {
-      std::fflush(csv);
-      std::fflush(steps);
+      FlushLog(csv, csv_path);
+      FlushLog(steps, steps_path);
       trainer->SaveCheckpoint(ckpt);
     }
     if (g_interrupted) {
-      std::fclose(csv);
-      std::fclose(steps);
+      CloseLog(csv, csv_path);
+      CloseLog(steps, steps_path);
       std::fprintf(stderr, "\ninterrupted at iteration %ld; checkpoint written, continue with --resume\n",
                    trainer->iteration());
       return 130;
     }
   }
   if (tty) std::fprintf(stderr, "\n");
-  std::fclose(csv);
-  std::fclose(steps);
+  CloseLog(csv, csv_path);
+  CloseLog(steps, steps_path);
   trainer->SaveCheckpoint(ckpt);
   trainer->model().Save(dir + "/model.txt");
 
