@@ -179,13 +179,19 @@ if(BUILD_TESTING)
            -DSOURCE=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/tests/install_consumer.cmake)
   set_tests_properties(install_consumer PROPERTIES TIMEOUT 600)
   add_test(NAME cli_smoke COMMAND ${CMAKE_COMMAND} -DMOEPS=$<TARGET_FILE:moeps_cli>
-           -P ${PROJECT_SOURCE_DIR}/tests/cli_smoke.cmake)
+           -DWORK=${PROJECT_BINARY_DIR}/cli_smoke -P ${PROJECT_SOURCE_DIR}/tests/cli_smoke.cmake)
   find_program(MOEPS_TIMEOUT timeout)  # coreutils
   if(MOEPS_TIMEOUT)
     add_test(NAME cli_resume COMMAND ${CMAKE_COMMAND} -DMOEPS=$<TARGET_FILE:moeps_cli> -DTIMEOUT=${MOEPS_TIMEOUT}
              -DWORK=${PROJECT_BINARY_DIR}/cli_resume -P ${PROJECT_SOURCE_DIR}/tests/cli_resume.cmake)
     set_tests_properties(cli_resume PROPERTIES TIMEOUT 300)
   endif()
+  # ---- command line (helper cli): the bad-input corpus (tests/bad_input/)
+  add_test(NAME cli_bad_input COMMAND ${CMAKE_COMMAND} -DMOEPS=$<TARGET_FILE:moeps_cli>
+           -DDATA=${PROJECT_SOURCE_DIR}/tests/bad_input -DWORK=${PROJECT_BINARY_DIR}/cli_bad_input
+           -P ${PROJECT_SOURCE_DIR}/tests/cli_bad_input.cmake)
+  set_tests_properties(cli_bad_input PROPERTIES TIMEOUT 600)
+  # ---- end of the command-line block
   if(MOEPS_WITH_MPI)
     # test_mpi as 2 ranks (rank 0 runs the cases, rank 1 serves), and a 2-rank `moeps train` against a single
     # process. CI runs as root: OpenMPI needs both the flag and the environment to allow it.
@@ -198,6 +204,13 @@ if(BUILD_TESTING)
     set_tests_properties(test_mpi_2ranks train_mpi_2ranks PROPERTIES TIMEOUT 300
                          ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
   endif()
+  # ---- crash safety and faults: SIGKILL + resume, a full disk (root only, else skipped)
+  add_test(NAME cli_kill9 COMMAND ${CMAKE_COMMAND} -DMOEPS=$<TARGET_FILE:moeps_cli>
+           -DWORK=${PROJECT_BINARY_DIR}/cli_kill9 -P ${PROJECT_SOURCE_DIR}/tests/cli_kill9.cmake)
+  set_tests_properties(cli_kill9 PROPERTIES TIMEOUT 300)
+  add_test(NAME cli_disk_full COMMAND sh ${PROJECT_SOURCE_DIR}/tests/cli_disk_full.sh $<TARGET_FILE:moeps_cli>
+           ${PROJECT_BINARY_DIR}/cli_disk_full)
+  set_tests_properties(cli_disk_full PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 endif()
 
 # ---------------------------------------------------------------- install + package config
