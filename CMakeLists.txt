@@ -12,6 +12,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)  # for clang-tidy (scripts/check_format.sh)
 
 # ---------------------------------------------------------------- dependencies
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -38,9 +39,12 @@ option(MOEPS_WITH_CERES "Build the Ceres surrogate fitter" ${Ceres_FOUND})
 option(MOEPS_WITH_MUJOCO "Build the MuJoCo tasks" ${mujoco_FOUND})
 option(MOEPS_WITH_MPI "Build the MPI-distributed rollouts" ${MPI_CXX_FOUND})
 option(BUILD_TESTING "Build the Boost.Test suite" ON)
-option(MOEPS_NATIVE_ARCH "Compile for this machine's instruction set (-march=native; AVX2/FMA make the fits ~2x faster). \
-Applied PUBLIC so every user of moeps::moeps compiles Eigen with the same alignment." ON)
+option(BUILD_SHARED_LIBS "Build the moeps libraries as shared libraries" OFF)
+option(MOEPS_NATIVE_ARCH "Compile moeps' own targets for this machine's instruction set (-march=native). \
+Never passed to consumers; see cmake/moeps_flags.cmake for what it implies." OFF)
 option(MOEPS_BUILD_BENCH "Build the benchmarks into the moeps executable" ON)
+option(MOEPS_WERROR "Treat compiler warnings as errors in moeps' own targets" OFF)
+set(MOEPS_SANITIZE "" CACHE STRING "Sanitizers for moeps' own targets: 'address;undefined', 'thread' or empty")
 add_feature_info(MOEPS_WITH_NLOPT MOEPS_WITH_NLOPT "NLopt backend")
 add_feature_info(MOEPS_WITH_IPOPT MOEPS_WITH_IPOPT "Ipopt backend")
 add_feature_info(MOEPS_WITH_CERES MOEPS_WITH_CERES "Ceres surrogate fitter")
@@ -106,48 +110,77 @@ function(moeps_filter_backends out)
   set(${out} ${kept} PARENT_SCOPE)
 endfunction()
 
-file(GLOB MOEPS_SOURCES CONFIGURE_DEPENDS
-     common/*.cc solvers/*.cc models/*.cc objectives/*.cc objectives/svsl/*.cc rollouts/*.cc)
-moeps_filter_backends(MOEPS_SOURCES ${MOEPS_SOURCES})
+include(cmake/moeps_flags.cmake)
 include(cmake/embed_mjcf.cmake)
 
-add_library(moeps ${MOEPS_SOURCES})
-add_library(moeps::moeps ALIAS moeps)
-target_compile_features(moeps PUBLIC cxx_std_17)
-target_include_directories(moeps PUBLIC
-  $<BUILD_INTERFACE:${MOEPS_BUILD_INCLUDE}>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(moeps PUBLIC Eigen3::Eigen Threads::Threads)
-if(MOEPS_NATIVE_ARCH)
-  target_compile_options(moeps PUBLIC -march=native)
+# Shared builds: the installed moeps executable and libraries find the libraries next to them.
+if(BUILD_SHARED_LIBS)
+  file(RELATIVE_PATH moeps_bin_to_lib ${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_BINDIR}
+       ${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_LIBDIR})
+  set(CMAKE_INSTALL_RPATH "$ORIGIN" "$ORIGIN/${moeps_bin_to_lib}")
+  set(CMAKE_INSTALL_RPATH_USE_LINK_PATH ON)
 endif()
-target_compile_options(moeps PRIVATE -Wall -Wextra -Wno-unused-parameter -Wno-maybe-uninitialized)
+
+# The libraries, one per component (target moeps_<c>, exported and aliased as moeps::<c>, file libmoeps_<c>):
+#   core        common/ solvers/ models/ objectives/*.cc   PUBLIC Eigen only; NLopt, Ipopt, Ceres private
+#   svsl        objectives/svsl/                           core
+#   rollouts    rollouts/                                  core; MuJoCo, MPI private
+#   validation  validation/ (known answers, primal solves) core, svsl, rollouts; Ipopt private
+# and moeps::moeps, an INTERFACE target linking all four (what `moeps::moeps` always meant).
+function(moeps_add_component c)
+  cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
+  moeps_filter_backends(srcs ${ARG_SOURCES})
+  add_library(moeps_${c} ${srcs})
+  add_library(moeps::${c} ALIAS moeps_${c})
+  set_target_properties(moeps_${c} PROPERTIES EXPORT_NAME ${c} VERSION ${PROJECT_VERSION}
+                        SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+  target_compile_features(moeps_${c} PUBLIC cxx_std_17)
+  target_link_libraries(moeps_${c} PUBLIC ${ARG_PUBLIC} PRIVATE ${ARG_PRIVATE})
+  moeps_use_build_flags(moeps_${c})
+endfunction()
+
+file(GLOB MOEPS_CORE_SOURCES CONFIGURE_DEPENDS common/*.cc solvers/*.cc models/*.cc objectives/*.cc)
+set(core_private Threads::Threads)
 if(MOEPS_WITH_NLOPT)
-  target_link_libraries(moeps PRIVATE NLopt::nlopt)
+  list(APPEND core_private NLopt::nlopt)
 endif()
 if(MOEPS_WITH_IPOPT)
-  target_link_libraries(moeps PRIVATE PkgConfig::IPOPT)
+  list(APPEND core_private PkgConfig::IPOPT)
 endif()
 if(MOEPS_WITH_CERES)
-  target_link_libraries(moeps PRIVATE Ceres::ceres)
+  list(APPEND core_private Ceres::ceres)
 endif()
+moeps_add_component(core SOURCES ${MOEPS_CORE_SOURCES} PUBLIC Eigen3::Eigen PRIVATE ${core_private})
+target_include_directories(moeps_core PUBLIC
+  $<BUILD_INTERFACE:${MOEPS_BUILD_INCLUDE}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_definitions(moeps_core PUBLIC ${MOEPS_ABI_DEFINITIONS})
+
+file(GLOB MOEPS_SVSL_SOURCES CONFIGURE_DEPENDS objectives/svsl/*.cc)
+moeps_add_component(svsl SOURCES ${MOEPS_SVSL_SOURCES} PUBLIC moeps_core PRIVATE Threads::Threads)
+
+file(GLOB MOEPS_ROLLOUTS_SOURCES CONFIGURE_DEPENDS rollouts/*.cc)
+set(rollouts_private Threads::Threads)
 if(MOEPS_WITH_MUJOCO)
-  target_link_libraries(moeps PRIVATE mujoco::mujoco)
+  list(APPEND rollouts_private mujoco::mujoco)
 endif()
 if(MOEPS_WITH_MPI)
-  target_link_libraries(moeps PRIVATE MPI::MPI_CXX)
+  list(APPEND rollouts_private MPI::MPI_CXX)
 endif()
+moeps_add_component(rollouts SOURCES ${MOEPS_ROLLOUTS_SOURCES} PUBLIC moeps_core PRIVATE ${rollouts_private})
 
 # validation/: problems with known answers and the numerical checks; uses the library, never used by it.
 file(GLOB MOEPS_VALIDATION_SOURCES CONFIGURE_DEPENDS validation/*.cc)
-moeps_filter_backends(MOEPS_VALIDATION_SOURCES ${MOEPS_VALIDATION_SOURCES})
-add_library(moeps_validation ${MOEPS_VALIDATION_SOURCES})
-add_library(moeps::validation ALIAS moeps_validation)
-target_link_libraries(moeps_validation PUBLIC moeps)
-target_compile_options(moeps_validation PRIVATE -Wall -Wextra -Wno-unused-parameter -Wno-maybe-uninitialized)
+set(validation_private)
 if(MOEPS_WITH_IPOPT)
-  target_link_libraries(moeps_validation PRIVATE PkgConfig::IPOPT)
+  list(APPEND validation_private PkgConfig::IPOPT)
 endif()
+moeps_add_component(validation SOURCES ${MOEPS_VALIDATION_SOURCES} PUBLIC moeps_core moeps_svsl moeps_rollouts
+                    PRIVATE ${validation_private})
+
+add_library(moeps INTERFACE)
+add_library(moeps::moeps ALIAS moeps)
+target_link_libraries(moeps INTERFACE moeps_core moeps_svsl moeps_rollouts moeps_validation)
 
 # The moeps executable (apps/) and the benchmarks it runs (bench/).
 file(GLOB MOEPS_APP_SOURCES CONFIGURE_DEPENDS apps/*.cc)
@@ -158,8 +191,8 @@ endif()
 add_executable(moeps_cli ${MOEPS_APP_SOURCES})
 set_target_properties(moeps_cli PROPERTIES OUTPUT_NAME moeps)
 target_compile_definitions(moeps_cli PRIVATE MOEPS_BUILD_BENCH=$<BOOL:${MOEPS_BUILD_BENCH}>)
-target_link_libraries(moeps_cli PRIVATE moeps moeps_validation)
-target_compile_options(moeps_cli PRIVATE -Wall -Wextra -Wno-unused-parameter -Wno-maybe-uninitialized)
+target_link_libraries(moeps_cli PRIVATE moeps Threads::Threads)
+moeps_use_build_flags(moeps_cli)
 
 # ---------------------------------------------------------------- tests
 if(BUILD_TESTING)
@@ -169,15 +202,22 @@ if(BUILD_TESTING)
   foreach(t ${MOEPS_TESTS})
     get_filename_component(name ${t} NAME_WE)
     add_executable(${name} ${t})
-    target_link_libraries(${name} PRIVATE moeps moeps_validation Boost::unit_test_framework)
+    target_link_libraries(${name} PRIVATE moeps Boost::unit_test_framework Threads::Threads)
     target_compile_definitions(${name} PRIVATE BOOST_TEST_DYN_LINK)
-    target_compile_options(${name} PRIVATE -Wall -Wextra -Wno-unused-parameter -Wno-maybe-uninitialized)
+    moeps_use_build_flags(${name})
     add_test(NAME ${name} COMMAND ${name} --log_level=test_suite --report_level=short)
     set_tests_properties(${name} PROPERTIES TIMEOUT 600)
   endforeach()
+  # Install into a scratch prefix, then build against it, each as a separate CMake project: tests/consumer
+  # (moeps::core only, with MuJoCo/MPI/Ceres/NLopt/Ipopt invisible to it), examples/ (every example, run), and
+  # every installed header compiled on its own. A sanitized build passes its sanitizer flags to the consumers
+  # (a sanitized static library needs the sanitizer runtime in the program); otherwise they get no flags.
+  string(REPLACE ";" " " moeps_consumer_flags "${MOEPS_SANITIZE_FLAGS}")
   add_test(NAME install_consumer COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR}
-           -DSOURCE=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/tests/install_consumer.cmake)
-  set_tests_properties(install_consumer PROPERTIES TIMEOUT 600)
+           -DSOURCE=${PROJECT_SOURCE_DIR} "-DFLAGS=${moeps_consumer_flags}" -DCXX=${CMAKE_CXX_COMPILER}
+           -DSHARED=${BUILD_SHARED_LIBS}
+           -P ${PROJECT_SOURCE_DIR}/tests/install_consumer.cmake)
+  set_tests_properties(install_consumer PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
   add_test(NAME cli_smoke COMMAND ${CMAKE_COMMAND} -DMOEPS=$<TARGET_FILE:moeps_cli>
            -P ${PROJECT_SOURCE_DIR}/tests/cli_smoke.cmake)
   find_program(MOEPS_TIMEOUT timeout)  # coreutils
@@ -201,19 +241,13 @@ if(BUILD_TESTING)
 endif()
 
 # ---------------------------------------------------------------- install + package config
-install(TARGETS moeps moeps_validation moeps_cli EXPORT moepsTargets
-        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
-        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
-        RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-foreach(dir common solvers models objectives rollouts validation)
-  install(DIRECTORY ${dir}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/moeps/${dir} FILES_MATCHING PATTERN "*.h")
-endforeach()
-install(FILES ${MOEPS_BUILD_INCLUDE}/moeps_config/config.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/moeps_config)
-install(EXPORT moepsTargets NAMESPACE moeps:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/moeps)
-configure_package_config_file(cmake/moepsConfig.cmake.in ${PROJECT_BINARY_DIR}/moepsConfig.cmake
-  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/moeps)
-write_basic_package_version_file(${PROJECT_BINARY_DIR}/moepsConfigVersion.cmake COMPATIBILITY SameMinorVersion)
-install(FILES ${PROJECT_BINARY_DIR}/moepsConfig.cmake ${PROJECT_BINARY_DIR}/moepsConfigVersion.cmake
-        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/moeps)
+include(cmake/moeps_install.cmake)
+
+# Doxygen API documentation from the installed (public) headers: cmake --build build --target docs
+find_package(Doxygen QUIET)
+if(DOXYGEN_FOUND)
+  include(cmake/docs.cmake)
+endif()
+
 
 feature_summary(WHAT ALL)

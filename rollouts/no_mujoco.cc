@@ -1,8 +1,9 @@
 // Stand-ins for the MuJoCo parts of rollouts/ (mujoco_env_mujoco.cc, reacher5_mujoco.cc) in a build without
-// MuJoCo (MOEPS_WITH_MUJOCO=OFF): everything links, and every use throws std::runtime_error saying so.
-#include <stdexcept>
+// MuJoCo (MOEPS_WITH_MUJOCO=OFF): everything links, and every use throws std::invalid_argument
+// "<what> = mujoco: this build of moeps has no MuJoCo (...)", the same shape as a missing NLopt, Ipopt or Ceres.
 #include <string>
 
+#include "moeps/common/check.h"
 #include "moeps/rollouts/mujoco_env.h"
 #include "moeps/rollouts/reacher5.h"
 
@@ -10,8 +11,9 @@ namespace moeps {
 
 namespace {
 [[noreturn]] void NoMujoco(const std::string& what) {
-  throw std::runtime_error(what + " needs MuJoCo, and this moeps was built without it (MOEPS_WITH_MUJOCO=OFF; "
-                           "apt-get install libmujoco-dev libqhull-dev and reconfigure)");
+  ThrowInvalid(what, "mujoco",
+               "this build of moeps has no MuJoCo (configure with MOEPS_WITH_MUJOCO=ON; apt-get install "
+               "libmujoco-dev libqhull-dev)");
 }
 }  // namespace
 

@@ -78,7 +78,7 @@ bool SolverOptions::IsValid(std::string* why) const {
     return fail(FieldMessage("solver.polish_iterations", polish_iterations, "must be in [0, 100]"));
   if (lbfgs_memory < 1 || lbfgs_memory > 1000)
     return fail(FieldMessage("solver.lbfgs_memory", lbfgs_memory, "must be in [1, 1000]"));
-  if (backend == SolverBackend::kNlopt && !IsNloptAlgorithmName(nlopt_algorithm))
+  if (backend == SolverBackend::kNlopt && IsBackendAvailable(backend) && !IsNloptAlgorithmName(nlopt_algorithm))
     return fail(FieldMessage("solver.nlopt_algorithm", "'" + nlopt_algorithm + "'",
                              "is not an NLopt gradient-based algorithm this build knows (e.g. LD_LBFGS, LD_MMA, "
                              "LD_SLSQP, LD_TNEWTON, LD_VAR2)"));

@@ -99,7 +99,7 @@ BOOST_AUTO_TEST_SUITE_END()
 
 BOOST_AUTO_TEST_CASE(without_mujoco_the_tasks_say_so) {
   BOOST_TEST(!moeps::MujocoAvailable());
-  BOOST_CHECK_EXCEPTION(moeps::MakeTask("reacher5-sparse"), std::runtime_error, (MessageHas{"MuJoCo"}));
+  BOOST_CHECK_EXCEPTION(moeps::MakeTask("reacher5-sparse"), std::invalid_argument, (MessageHas{"has no MuJoCo"}));
 }
 
 #else

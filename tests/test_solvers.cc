@@ -237,7 +237,12 @@ BOOST_AUTO_TEST_CASE(names_round_trip) {
 BOOST_AUTO_TEST_CASE(unavailable_backends_say_so) {
   for (SolverBackend b : {SolverBackend::kNlopt, SolverBackend::kIpopt}) {
     if (moeps::IsBackendAvailable(b)) continue;
-    BOOST_CHECK_EXCEPTION(moeps::MakeSolver(b), std::invalid_argument, (MessageHas{"solver.backend"}));
+    BOOST_CHECK_EXCEPTION(moeps::MakeSolver(b), std::invalid_argument,
+                          (MessageHas{"solver.backend", "this build of moeps has no"}));
+    SolverOptions o;  // the backend's absence is the error, not its (default) settings
+    o.backend = b;
+    std::string why;
+    BOOST_TEST(o.IsValid(&why), why);
   }
   BOOST_TEST(moeps::IsNloptAlgorithmName("LD_LBFGS") == (MOEPS_HAVE_NLOPT != 0));
   BOOST_TEST(!moeps::IsNloptAlgorithmName("LN_COBYLA"));  // derivative-free: not accepted

@@ -1,6 +1,46 @@
-# A C++ user's project: find_package(moeps) from an installed moeps, then one MORE step.
+# A C++ user's project that needs only moeps::core: find_package(moeps COMPONENTS core) from an installed moeps
+# (or a build tree), one MORE optimisation, and — with -DCHECK_HEADERS=ON — every installed header compiled on
+# its own (a public header that includes an internal, uninstalled one fails here).
+# ctest install_consumer configures it with MuJoCo and MPI (rollouts' backends) made invisible, and with a shared
+# moeps also NLopt, Ipopt and Ceres: core must not need them.
 cmake_minimum_required(VERSION 3.16)
 project(moeps_consumer LANGUAGES CXX)
-find_package(moeps REQUIRED)
+option(CHECK_HEADERS "Compile every installed moeps header on its own" OFF)
+find_package(moeps 0.1 REQUIRED COMPONENTS core)
+if(TARGET moeps::rollouts OR TARGET moeps::svsl OR TARGET moeps::validation)
+  message(FATAL_ERROR "find_package(moeps COMPONENTS core) defined more than moeps::core")
+endif()
 add_executable(consumer main.cc)
-target_link_libraries(consumer PRIVATE moeps::moeps)
+target_link_libraries(consumer PRIVATE moeps::core)
+
+if(CHECK_HEADERS)
+  get_target_property(inc moeps::core INTERFACE_INCLUDE_DIRECTORIES)
+  set(headers)
+  foreach(d ${inc})
+    file(GLOB_RECURSE found RELATIVE ${d} ${d}/moeps/*.h)
+    list(APPEND headers ${found})
+  endforeach()
+  list(LENGTH headers n)
+  if(n EQUAL 0)
+    message(FATAL_ERROR "no installed moeps headers found under ${inc}")
+  endif()
+  set(sources)
+  foreach(h ${headers})
+    string(MAKE_C_IDENTIFIER ${h} id)
+    file(WRITE ${CMAKE_BINARY_DIR}/headers/${id}.cc "#include <${h}>\n#include <${h}>  // include guard\n")
+    list(APPEND sources ${CMAKE_BINARY_DIR}/headers/${id}.cc)
+    # A native moeps relies on no fixed-size Eigen type of 32 bytes or a multiple crossing the ABI
+    # (cmake/moeps_flags.cmake).
+    foreach(d ${inc})
+      if(EXISTS ${d}/${h})
+        file(STRINGS ${d}/${h} fixed REGEX "Eigen::(Row)?Vector4d|Eigen::Matrix[24][df]|Eigen::(Row)?Vector8f|Eigen::Array(4d|22d|44[df])|Eigen::Quaterniond|Eigen::(Affine|Isometry|Projective)[23]d")
+        if(fixed)
+          message(FATAL_ERROR "${h} uses a fixed-size Eigen type whose alignment depends on -march: ${fixed}")
+        endif()
+      endif()
+    endforeach()
+  endforeach()
+  add_library(headers_alone OBJECT ${sources})
+  target_link_libraries(headers_alone PRIVATE moeps::core)
+  message(STATUS "checking ${n} installed headers")
+endif()
