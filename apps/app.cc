@@ -100,7 +100,9 @@ CLI::Option* AddSeed(CLI::App* app, std::int64_t* seed) {
 }
 
 CLI::Option* AddThreads(CLI::App* app, int* threads, const std::string& what) {
-  return app->add_option("--threads", *threads, what + ", in [1, 256]")->check(CLI::Range(1, 256))->capture_default_str();
+  return app->add_option("--threads", *threads, what + ", in [1, 256]")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
 }
 
 CommandLine::CommandLine() {
@@ -204,7 +206,8 @@ CommandLine::CommandLine() {
                                                              "nearest local optimum");
   bench_optimum_->add_flag("--first-joint-free", b.first_joint_free,
                            "the public reference code's reward (no penalty on the first joint)");
-  bench_optimum_->add_option("--grid", b.grid, "contexts per axis, in [2, 100] (default 10)")->check(CLI::Range(2, 100));
+  bench_optimum_->add_option("--grid", b.grid, "contexts per axis, in [2, 100] (default 10)")
+      ->check(CLI::Range(2, 100));
   bench_optimum_->add_option("--starts", b.starts, "local searches per context, in [1, 1000] (default 6)")
       ->check(CLI::Range(1, 1000));
   bench_optimum_->add_option("--budget", b.budget, "evaluations per search, in [100, 1000000000] (default 20000)")
@@ -389,7 +392,13 @@ int Run(int argc, char** argv) {
     cl.Parse(args);
   } catch (const CLI::ParseError& e) {
     if (e.get_exit_code() == 0) return cl.app().exit(e);  // --help, --version: to stdout, exit 0
-    report("error", e.what());
+    std::string what = e.what();
+    const std::string many = ": At Most 1 required but received ";  // CLI11's words for a repeated option
+    const std::size_t at = what.find(many);
+    if (at != std::string::npos)
+      what = what.substr(0, at) + " = given " + what.substr(at + many.size()) +
+             " times: a single-valued option may be given once";
+    report("error", what);
     std::fprintf(stderr, "run with --help for the commands and options\n");
     return kExitUsage;
   } catch (const ExitError& e) {

@@ -56,7 +56,8 @@ void RequireInputFile(const std::string& option, const std::string& path) {
   if (path.empty()) throw ExitError(kExitUsage, option + " = '': needs a file name");
   if (::stat(path.c_str(), &st) != 0)
     throw ExitError(kExitBadInput, option + " = '" + Shorten(path) + "': " + std::strerror(errno));
-  if (S_ISDIR(st.st_mode)) throw ExitError(kExitBadInput, option + " = '" + Shorten(path) + "': " + path + ": is a directory");
+  if (S_ISDIR(st.st_mode))
+    throw ExitError(kExitBadInput, option + " = '" + Shorten(path) + "': " + Shorten(path) + ": is a directory");
   if (!S_ISREG(st.st_mode)) throw ExitError(kExitBadInput, option + " = '" + Shorten(path) + "': not a regular file");
   if (::access(path.c_str(), R_OK) != 0)
     throw ExitError(kExitBadInput, option + " = '" + Shorten(path) + "': " + std::strerror(errno));

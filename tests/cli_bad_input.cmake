@@ -96,9 +96,21 @@ if(NOT got EQUAL 2 OR NOT err MATCHES "alpha.*x+\\.\\.\\. \\(100000 characters\\
   set(failed "${failed} huge_set_value")
 endif()
 
+file(WRITE ${WORK}/huge.cfg "alpha = ${huge}\n")
+execute_process(COMMAND ${MOEPS} train --out ${WORK}/t_hugecfg --config ${WORK}/huge.cfg WORKING_DIRECTORY ${WORK}
+                RESULT_VARIABLE got ERROR_VARIABLE err OUTPUT_QUIET)
+math(EXPR cases "${cases} + 1")
+string(LENGTH "${err}" len)
+if(NOT got EQUAL 3 OR NOT err MATCHES "alpha.*x+\\.\\.\\. \\([0-9]+ characters\\)" OR len GREATER 1000)
+  string(SUBSTRING "${err}" 0 300 shown)
+  message(STATUS "FAILED huge_config_value: got exit ${got}, ${len} characters: ${shown}")
+  set(failed "${failed} huge_config_value")
+endif()
+
 # ---------------------------------------------------------------- missing files, directories (exit 3)
 file(MAKE_DIRECTORY ${WORK}/adir)
-expect(config_is_directory 3 "--config = '.*adir': .*adir: is a directory" train --out ${WORK}/t_cd --config ${WORK}/adir)
+expect(config_is_directory 3 "--config = '.*adir': .*adir: is a directory" train --out ${WORK}/t_cd
+       --config ${WORK}/adir)
 expect(model_is_directory 3 "--model = '.*adir': .*adir: is a directory" eval --model ${WORK}/adir)
 expect(validate_model_is_directory 3 "--model = '.*adir': .*adir: is a directory" validate --model ${WORK}/adir)
 expect(config_missing 3 "--config = '.*nosuch.cfg': No such file" train --out ${WORK}/t_cm --config ${WORK}/nosuch.cfg)
@@ -106,20 +118,34 @@ expect(model_missing 3 "--model = '.*nosuch.txt': No such file" eval --model ${W
 expect(resume_without_checkpoint 3 "checkpoint.txt.*No such file" train --out ${WORK}/adir --resume)
 
 # ---------------------------------------------------------------- config files (exit 3)
-expect(config_unknown_key 3 "bogus_key" train --out ${WORK}/c1 --set preset=planar-reacher-small --config ${DATA}/config_unknown_key.cfg)
-expect(config_alpha_not_number 3 "alpha.*abc" train --out ${WORK}/c2 --set preset=planar-reacher-small --config ${DATA}/config_alpha_not_number.cfg)
-expect(config_components_wrap 3 "components.*4294967297" train --out ${WORK}/c3 --set preset=planar-reacher-small --config ${DATA}/config_components_wrap.cfg)
-expect(config_iterations_huge 3 "iterations_per_component.*1073741824" train --out ${WORK}/c4 --set preset=planar-reacher-small --config ${DATA}/config_iterations_huge.cfg)
-expect(config_no_equals 3 "alpha 1" train --out ${WORK}/c5 --set preset=planar-reacher-small --config ${DATA}/config_no_equals.cfg)
-expect(config_epsilon_negative 3 "epsilon_component.*-0.1" train --out ${WORK}/c6 --set preset=planar-reacher-small --config ${DATA}/config_epsilon_negative.cfg)
-expect(config_solver_unknown 3 "solver.*bogus" train --out ${WORK}/c7 --set preset=planar-reacher-small --config ${DATA}/config_solver_unknown.cfg)
-expect(config_threads_huge 3 "threads.*1000" train --out ${WORK}/c8 --set preset=planar-reacher-small --config ${DATA}/config_threads_huge.cfg)
-expect(config_alpha_overflow 3 "alpha.*1e999" train --out ${WORK}/c9 --set preset=planar-reacher-small --config ${DATA}/config_alpha_overflow.cfg)
-expect(config_beta_nan 3 "beta.*nan" train --out ${WORK}/c10 --set preset=planar-reacher-small --config ${DATA}/config_beta_nan.cfg)
-expect(config_duplicate_key 3 "alpha.*0.002" train --out ${WORK}/c11 --set preset=planar-reacher-small --config ${DATA}/config_duplicate_key.cfg)
-expect(config_bool_bad 3 "use_responsibilities.*maybe" train --out ${WORK}/c12 --set preset=planar-reacher-small --config ${DATA}/config_bool_bad.cfg)
-expect(config_epsilon_absurd 3 "epsilon_context.*1e.?300" train --out ${WORK}/c13 --set preset=planar-reacher-small --config ${DATA}/config_epsilon_absurd.cfg)
-expect(config_components_negative 3 "components.*-3" train --out ${WORK}/c14 --set preset=planar-reacher-small --config ${DATA}/config_components_negative.cfg)
+expect(config_unknown_key 3 "bogus_key" train --out ${WORK}/c1
+       --set preset=planar-reacher-small --config ${DATA}/config_unknown_key.cfg)
+expect(config_alpha_not_number 3 "alpha.*abc" train --out ${WORK}/c2
+       --set preset=planar-reacher-small --config ${DATA}/config_alpha_not_number.cfg)
+expect(config_components_wrap 3 "components.*4294967297" train --out ${WORK}/c3
+       --set preset=planar-reacher-small --config ${DATA}/config_components_wrap.cfg)
+expect(config_iterations_huge 3 "iterations_per_component.*1073741824" train --out ${WORK}/c4
+       --set preset=planar-reacher-small --config ${DATA}/config_iterations_huge.cfg)
+expect(config_no_equals 3 "alpha 1" train --out ${WORK}/c5
+       --set preset=planar-reacher-small --config ${DATA}/config_no_equals.cfg)
+expect(config_epsilon_negative 3 "epsilon_component.*-0.1" train --out ${WORK}/c6
+       --set preset=planar-reacher-small --config ${DATA}/config_epsilon_negative.cfg)
+expect(config_solver_unknown 3 "solver.*bogus" train --out ${WORK}/c7
+       --set preset=planar-reacher-small --config ${DATA}/config_solver_unknown.cfg)
+expect(config_threads_huge 3 "threads.*1000" train --out ${WORK}/c8
+       --set preset=planar-reacher-small --config ${DATA}/config_threads_huge.cfg)
+expect(config_alpha_overflow 3 "alpha.*1e999" train --out ${WORK}/c9
+       --set preset=planar-reacher-small --config ${DATA}/config_alpha_overflow.cfg)
+expect(config_beta_nan 3 "beta.*nan" train --out ${WORK}/c10
+       --set preset=planar-reacher-small --config ${DATA}/config_beta_nan.cfg)
+expect(config_duplicate_key 3 "alpha.*0.002" train --out ${WORK}/c11
+       --set preset=planar-reacher-small --config ${DATA}/config_duplicate_key.cfg)
+expect(config_bool_bad 3 "use_responsibilities.*maybe" train --out ${WORK}/c12
+       --set preset=planar-reacher-small --config ${DATA}/config_bool_bad.cfg)
+expect(config_epsilon_absurd 3 "epsilon_context.*1e.?300" train --out ${WORK}/c13
+       --set preset=planar-reacher-small --config ${DATA}/config_epsilon_absurd.cfg)
+expect(config_components_negative 3 "components.*-3" train --out ${WORK}/c14
+       --set preset=planar-reacher-small --config ${DATA}/config_components_negative.cfg)
 
 # ---------------------------------------------------------------- model files (exit 3)
 expect(model_empty 3 "model_empty.txt" eval --model ${DATA}/model_empty.txt)
