@@ -1,5 +1,6 @@
-# ctest cli_resume: `moeps train` stopped by SIGTERM mid-run and continued with --resume writes the same model.txt
-# as an uninterrupted run, cuts metrics.csv back to the checkpoint, and counts the training time of both sessions.
+# ctest cli_resume: `moeps train` stopped by SIGTERM mid-run and continued with --resume (with another --threads and
+# --checkpoint-every) writes the same model.txt as an uninterrupted run, cuts metrics.csv back to the checkpoint,
+# and counts the training time of both sessions; a resume with a changed seed, config or task is refused.
 # -DMOEPS=<moeps> -DTIMEOUT=<coreutils timeout> -DWORK=<scratch directory>
 include(${CMAKE_CURRENT_LIST_DIR}/script_util.cmake)
 file(REMOVE_RECURSE ${WORK})
@@ -23,10 +24,41 @@ endforeach()
 if(NOT interrupted)
   message(FATAL_ERROR "could not interrupt a run inside its training loop (last: rc=${rc}: ${err})")
 endif()
-execute_process(COMMAND ${MOEPS} train --out ${WORK}/cut --resume --quiet --no-pictures RESULT_VARIABLE rc
-                OUTPUT_VARIABLE out ERROR_VARIABLE err)
+# Resuming with changed settings. Refused, naming the option, and leaving the run untouched: --seed, --set,
+# --config (the config and the seed come from the checkpoint) and --task (the checkpoint names its task; a
+# checkpoint of the same dimensions would otherwise go on under another reward). Allowed: --threads (results do
+# not depend on it) and --checkpoint-every (when to write, not what): the resume below uses both and must still
+# give the uninterrupted run's files.
+file(WRITE ${WORK}/other.cfg "alpha = 0.2\n")
+foreach(f checkpoint.txt metrics.csv steps.log config.txt)
+  file(READ ${WORK}/cut/${f} before_${f})
+endforeach()
+foreach(change "--seed;4;--seed" "--set;alpha=0.2;--set" "--config;${WORK}/other.cfg;--config"
+               "--set;seed=3;--set" "--task;planar-reacher-reference;planar-reacher-reference")
+  list(GET change 0 option)
+  list(GET change 1 value)
+  list(GET change 2 named)
+  execute_process(COMMAND ${MOEPS} train --out ${WORK}/cut --resume --quiet --no-pictures ${option} ${value}
+                  RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  string(FIND "${out}${err}" "${named}" at)
+  if(rc EQUAL 0 OR rc EQUAL 1 OR at LESS 0)
+    message(FATAL_ERROR "--resume ${option} ${value}: expected a refusal (exit 2 or 3) naming '${named}', got "
+                        "rc=${rc}: ${out} ${err}")
+  endif()
+  if(option STREQUAL "--task" AND NOT "${out}${err}" MATCHES "task")
+    message(FATAL_ERROR "--resume --task ${value}: the refusal does not say it is about the task: ${err}")
+  endif()
+  foreach(f checkpoint.txt metrics.csv steps.log config.txt)
+    file(READ ${WORK}/cut/${f} now)
+    if(NOT now STREQUAL before_${f})
+      message(FATAL_ERROR "--resume ${option} ${value} was refused but changed ${f}")
+    endif()
+  endforeach()
+endforeach()
+execute_process(COMMAND ${MOEPS} train --out ${WORK}/cut --resume --quiet --no-pictures --threads 2
+                        --checkpoint-every 40 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)
-  message(FATAL_ERROR "resume failed (rc=${rc}): ${out} ${err}")
+  message(FATAL_ERROR "resume (--threads 2 --checkpoint-every 40) failed (rc=${rc}): ${out} ${err}")
 endif()
 moeps_require_same_file(${WORK}/full/model.txt ${WORK}/cut/model.txt "interrupt at ${cut_at} + resume")
 # metrics.csv: one row per iteration, 1..1250, no duplicates from the cut.
