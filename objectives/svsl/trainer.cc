@@ -86,6 +86,12 @@ void SvslTrainer::Sample(int o, int n, std::uint64_t purpose, Eigen::MatrixXd* c
   MOEPS_REQUIRE(ev->reward.size() == n, "evaluator reward size", ev->reward.size(),
                 "must equal the number of samples " + std::to_string(n));
   RequireFinite("evaluator reward", ev->reward);
+  // Finite but huge rewards overflow the surrogate fits (their least squares square them) and would fail there
+  // under an internal name; refuse them here, naming the row.
+  constexpr double kMaxAbsReward = 1e150;
+  for (int i = 0; i < n; ++i)
+    MOEPS_REQUIRE(std::abs(ev->reward(i)) <= kMaxAbsReward, "evaluator reward(" + std::to_string(i) + ")",
+                  ev->reward(i), "must lie within +-1e150 (larger rewards overflow the surrogate fit)");
   if (ev->success.size() != n) ev->success = Eigen::VectorXi::Zero(n);
   if (ev->simulated.size() != n) ev->simulated = Eigen::VectorXi::Ones(n);
 }

@@ -85,11 +85,11 @@ class SvslTrainer {
   bool done() const { return iteration_ >= total_iterations(); }
 
   // Runs one iteration of the schedule (the final pruning happens after the last one). Returns its metrics.
-  // An exception from the evaluator (or std::invalid_argument for a non-finite reward or a wrong batch size)
-  // propagates, also from parallel fine-tuning. The trainer may then be partway through the iteration (buffers,
-  // counters, step log), so it stops: model() stays readable (and finite), failed() is true, and Step() and
-  // SerializeCheckpoint() / SaveCheckpoint() throw std::logic_error. Continue from the last checkpoint
-  // (LoadCheckpoint), which gives the uninterrupted run's result.
+  // An exception from the evaluator (or std::invalid_argument for a reward that is not finite or beyond +-1e150,
+  // or a wrong batch size) propagates, also from parallel fine-tuning. The trainer may then be partway through
+  // the iteration (buffers, counters, step log), so it stops: model() stays readable (and finite), failed() is
+  // true, and Step() and SerializeCheckpoint() / SaveCheckpoint() throw std::logic_error. Continue from the last
+  // checkpoint (LoadCheckpoint), which gives the uninterrupted run's result.
   IterationMetrics Step();
   bool failed() const { return failed_; }
 
