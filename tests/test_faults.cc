@@ -290,41 +290,75 @@ BOOST_AUTO_TEST_CASE(unstable_rows_are_punished_counted_and_never_reach_a_distri
   BOOST_TEST(t.rejected_total() == rejected_lines);
 }
 
-// Rewards scaled to absurd (finite) sizes: the steps may be rejected, but every rejection is counted in
-// rejected_total, logged with "REJECTED" and a reason, and no distribution becomes non-finite.
-BOOST_AUTO_TEST_CASE(absurd_reward_scales_are_rejected_and_counted_never_propagated) {
+// Rewards scaled to absurd finite sizes: up to 1e150 training goes on (the steps see the scale through their
+// surrogates) with every distribution finite; beyond, the batch is refused naming the row (the surrogate's
+// least squares would overflow and fail under an internal name), and the trainer stops.
+BOOST_AUTO_TEST_CASE(absurd_reward_scales_train_or_are_refused_naming_the_row) {
   const PlanarReacher task;
-  for (const double scale : {1e150, 1e300, 1e-300}) {
+  for (const double scale : {1e-300, 1e100, 1e150, 1e160, 1e300}) {
     BOOST_TEST_CONTEXT("rewards x " << scale) {
       const SampleEvaluator ev = [&task, scale](const Eigen::MatrixXd& c, const Eigen::MatrixXd& th,
                                                 SampleEvaluation* out) {
         moeps::TaskOutcome o;
         task.Evaluate(c, th, &o);
-        out->reward = o.reward * scale;
+        out->reward = o.reward.cwiseMax(-100.0) * (scale / 100.0);  // |reward| <= scale
       };
-      SvslConfig cfg = ShortConfig();
-      SvslTrainer t = MakeTrainer(cfg, task, ev);
-      long rejected_lines = 0, lines = 0;
-      bool reasons = true;
-      t.set_step_log([&](const std::string& line) {
-        ++lines;
-        if (line.find("REJECTED") == std::string::npos) return;
-        ++rejected_lines;
-        reasons = reasons && line.find(" (") != std::string::npos && line.back() == ')';
-      });
-      try {
+      SvslTrainer t = MakeTrainer(ShortConfig(), task, ev);
+      if (scale <= 1e150) {
         RunToEnd(&t, "scaled rewards");
-      } catch (const std::invalid_argument& e) {
-        // Refusing the batch is an acceptable answer too, as long as it names what overflowed.
-        BOOST_TEST_MESSAGE("refused: " << e.what());
-        RequireStopped(&t, t.iteration(), "scaled rewards");
-        continue;
+        BOOST_TEST(t.done());
+      } else {
+        BOOST_CHECK_EXCEPTION(t.Step(), std::invalid_argument,
+                              (MessageHas{"evaluator reward(", "must lie within +-1e150"}));
+        RequireStopped(&t, 0, "scaled rewards");
       }
-      BOOST_TEST_MESSAGE(lines << " steps, " << t.rejected_total() << " rejected");
-      BOOST_TEST(t.rejected_total() == rejected_lines);
-      BOOST_TEST(reasons);
     }
   }
+}
+
+// Steps that cannot be taken (KL bounds of 1e-9: the dual's solution misses them) are rejected: each one keeps
+// its old distribution, is counted in rejected_total and in the iteration's metrics, and is logged as REJECTED
+// with its reason; nothing non-finite results.
+BOOST_AUTO_TEST_CASE(rejected_steps_are_counted_and_logged_with_their_reason) {
+  const PlanarReacher task;
+  FaultyEvaluator ev{&task};
+  SvslConfig cfg = ShortConfig();
+  cfg.epsilon_component = cfg.epsilon_context = cfg.epsilon_prior = 1e-9;
+  SvslTrainer t = MakeTrainer(cfg, task, ev);
+  long lines = 0, rejected_lines = 0, iteration_lines = 0, iteration_rejected = 0, unchanged_checked = 0;
+  bool reasons = true;
+  t.set_step_log([&](const std::string& line) {
+    ++lines;
+    ++iteration_lines;
+    if (line.find("REJECTED") == std::string::npos) return;
+    ++rejected_lines;
+    ++iteration_rejected;
+    reasons = reasons && line.find(" (") != std::string::npos && line.back() == ')';
+  });
+  while (!t.done()) {
+    const Mixture before = t.model();
+    iteration_lines = iteration_rejected = 0;
+    const moeps::IterationMetrics m = t.Step();
+    RequireFiniteModel(t.model(), "epsilon 1e-9, after iteration " + std::to_string(t.iteration()));
+    BOOST_TEST_REQUIRE(m.rejected_total == rejected_lines);
+    // An addition iteration whose every step was rejected leaves the trained component as it was.
+    const int o = m.trained;
+    if (m.phase == "add" && o >= 0 && iteration_lines > 0 && iteration_rejected == iteration_lines &&
+        before.size() == t.model().size()) {
+      ++unchanged_checked;
+      BOOST_TEST((t.model().expert(o).gain() == before.expert(o).gain()));
+      BOOST_TEST((t.model().expert(o).offset() == before.expert(o).offset()));
+      BOOST_TEST((t.model().expert(o).cholesky() == before.expert(o).cholesky()));
+      BOOST_TEST((t.model().context(o).mean() == before.context(o).mean()));
+      BOOST_TEST((t.model().context(o).covariance() == before.context(o).covariance()));
+    }
+  }
+  BOOST_TEST_MESSAGE(lines << " steps, " << t.rejected_total() << " rejected; " << unchanged_checked
+                           << " iterations with every step rejected left their component unchanged");
+  BOOST_TEST(unchanged_checked > 0);
+  BOOST_TEST(rejected_lines > 0);
+  BOOST_TEST(t.rejected_total() == rejected_lines);
+  BOOST_TEST(reasons);
 }
 
 BOOST_AUTO_TEST_SUITE_END()
