@@ -361,6 +361,10 @@ int CmdTrain(const TrainOptions& a) {
               "samples, %ld rejected steps, peak memory %.0f MB\n",
               trainer->model().size(), total, run_seconds, earlier_seconds + run_seconds, trainer->env_samples(),
               trainer->rejected_total(), PeakMemoryMb());
+  // Episodes a simulated task ended for an unstable simulation (punished, never a non-finite reward).
+  const long unstable = static_cast<long>(rollouts.distributed.counters().unstable);
+  if (unstable > 0)
+    std::printf("%ld episodes this session ended by an unstable simulation (punished by the task)\n", unstable);
   std::printf("time this session: sampling %.2f s, evaluation %.2f s, responsibilities %.2f s, fits %.2f s, "
               "duals %.2f s, updates %.2f s, prior %.2f s\n",
               t.sampling, t.evaluation, t.responsibilities, t.fit, t.dual, t.update, t.prior);
@@ -409,6 +413,7 @@ int CmdTrain(const TrainOptions& a) {
       {"components", trainer->model().size()},
       {"env_samples", trainer->env_samples()},
       {"rejected_steps", trainer->rejected_total()},
+      {"unstable_episodes_this_session", unstable},
       {"components_outside_box", outside},
       {"seconds", earlier_seconds + run_seconds},
       {"seconds_this_session", run_seconds},
