@@ -85,9 +85,14 @@ std::string CsvRow(const IterationMetrics& m) {
 // Keeps the header and the complete lines whose first field (an iteration number, ended by ',' or ' ') is
 // <= last; rewrites atomically. A run killed while writing leaves a torn last line (no '\n', possibly cut inside
 // its iteration number, so that its prefix reads as an earlier iteration): it is dropped, as is any line whose
-// first field is not a whole number. Returns the last line kept after the header ("" if none).
-std::string TruncateLog(const std::string& path, long last, bool has_header) {
-  if (!FileExists(path)) return "";
+// first field is not a whole number. A missing file is started again (with `header` unless that is null).
+// Returns the last line kept after the header ("" if none).
+std::string TruncateLog(const std::string& path, long last, const char* header) {
+  const bool has_header = header != nullptr;
+  if (!FileExists(path)) {
+    WriteFileAtomically(path, has_header ? std::string(header) + "\n" : std::string());
+    return "";
+  }
   const std::string text = ReadTextFile(path);
   std::string out, kept;
   bool first = true;
@@ -294,8 +299,8 @@ int CmdTrain(const TrainOptions& a) {
   double earlier_seconds = 0;  // training time of the sessions before this one (the wall clock is not in the
                                 // checkpoint, which stays a function of the seed alone)
   if (resume) {
-    earlier_seconds = RowSeconds(TruncateLog(dir + "/metrics.csv", trainer->iteration(), true));
-    TruncateLog(dir + "/steps.log", trainer->iteration(), false);
+    earlier_seconds = RowSeconds(TruncateLog(dir + "/metrics.csv", trainer->iteration(), kCsvHeader));
+    TruncateLog(dir + "/steps.log", trainer->iteration(), nullptr);
   }
   const std::string csv_path = dir + "/metrics.csv", steps_path = dir + "/steps.log";
   std::FILE* csv = std::fopen(csv_path.c_str(), "a");
