@@ -15,7 +15,7 @@ if(NOT rc EQUAL 0)
 endif()
 file(SIZE ${WORK}/full/metrics.csv full_size)
 
-# One session: start moeps in the background, wait for the moment (mode `size`: metrics.csv has at least ARG
+# One session: start moeps in the background, wait for the moment (mode `now`: none; `size`: metrics.csv has at least ARG
 # bytes; `file`: DIR/ARG exists; `paused`: the write hook says it paused), SIGKILL it, print its exit code.
 # A session that ends by itself before the moment prints its own exit code.
 file(WRITE ${WORK}/session.sh [=[
@@ -24,7 +24,7 @@ mode=$1; arg=$2; dir=$3; log=$4; shift 4
 pid=$!
 alive() { [ -r /proc/$pid/stat ] && ! grep -q '^[0-9]* (.*) Z' /proc/$pid/stat 2>/dev/null; }
 n=0
-while alive && [ $n -lt 30000 ]; do
+while [ "$mode" != now ] && alive && [ $n -lt 30000 ]; do
   case $mode in
     size) if [ -f "$dir/metrics.csv" ] && [ "$(wc -c < "$dir/metrics.csv")" -ge "$arg" ]; then break; fi ;;
     file) if [ -e "$dir/$arg" ]; then break; fi ;;
@@ -73,16 +73,18 @@ set(dir ${WORK}/cut)
 set(killed 0)
 set(report "")
 set(session 0)
-# The moments, in order: start (as soon as metrics.csv exists), size:<fraction of the final metrics.csv in percent>, paused (inside a checkpoint write),
+# The moments, in order: now (at once, before the first checkpoint), start (as soon as metrics.csv exists), size:<fraction of the final metrics.csv in percent>, paused (inside a checkpoint write),
 # tear (a kill, then the logs torn inside an iteration number), model (model.txt written, evaluation running).
-foreach(moment start size:3 size:15 paused size:30 tear size:50 size:70 paused size:90 model)
+foreach(moment now start size:3 size:15 paused size:30 tear size:50 size:70 paused size:90 model)
   math(EXPR session "${session} + 1")
   set(cmd ${MOEPS} ${args} --out ${dir})
   if(EXISTS ${dir}/checkpoint.txt)
     set(cmd ${MOEPS} train --out ${dir} --resume --quiet --no-pictures)
   endif()
   set(env "")
-  if(moment STREQUAL "start")
+  if(moment STREQUAL "now")
+    set(how now x)
+  elseif(moment STREQUAL "start")
     set(how size 0)  # as soon as metrics.csv exists
   elseif(moment MATCHES "^size:([0-9]+)$")
     math(EXPR bytes "${full_size} * ${CMAKE_MATCH_1} / 100")
@@ -99,7 +101,10 @@ foreach(moment start size:3 size:15 paused size:30 tear size:50 size:70 paused s
   checkpoint_iteration(${dir} before)
   execute_process(COMMAND ${env} sh ${WORK}/session.sh ${how} ${dir} ${WORK}/session${session}.log ${cmd}
                   OUTPUT_VARIABLE out OUTPUT_STRIP_TRAILING_WHITESPACE RESULT_VARIABLE src)
-  file(READ ${WORK}/session${session}.log log)
+  set(log "")
+  if(EXISTS ${WORK}/session${session}.log)  # a kill at once may come before the shell opened it
+    file(READ ${WORK}/session${session}.log log)
+  endif()
   if(NOT out MATCHES "rc=([0-9]+)")
     message(FATAL_ERROR "session ${session} (${moment}): the driver failed (${src}): ${out}")
   endif()
