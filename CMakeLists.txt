@@ -264,3 +264,8 @@ endif()
 
 
 feature_summary(WHAT ALL)
+
+option(MOEPS_FUZZ "Build the libFuzzer targets in fuzz/ (clang; see scripts/ci_fuzz.sh)" OFF)
+if(MOEPS_FUZZ)
+  add_subdirectory(fuzz)
+endif()
