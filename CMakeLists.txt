@@ -217,3 +217,13 @@ install(FILES ${PROJECT_BINARY_DIR}/moepsConfig.cmake ${PROJECT_BINARY_DIR}/moep
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/moeps)
 
 feature_summary(WHAT ALL)
+
+# ---------------------------------------------------------------- consumer-speed measurement
+# A stand-alone program that links only the library and sets no process-wide malloc options: it times the
+# contextual-MORE step exactly as a plain user of the library gets it (bench/RESULTS.md compares it with
+# `moeps bench step`). Not installed.
+if(MOEPS_BUILD_BENCH)
+  add_executable(moeps_consumer_step bench/consumer/consumer_step.cc)
+  target_link_libraries(moeps_consumer_step PRIVATE moeps moeps_validation)
+  target_compile_options(moeps_consumer_step PRIVATE -Wall -Wextra -Wno-unused-parameter)
+endif()

@@ -1,5 +1,4 @@
 // The moeps command line. It only wires options to the library; no algorithm lives here.
-#include <malloc.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -268,11 +267,6 @@ int Main(int argc, char** argv) {
 }  // namespace moeps::cli
 
 int main(int argc, char** argv) {
-  // Keep freed memory in the process: every step allocates its feature and normal-equation matrices
-  // afresh, and glibc would otherwise return them to the kernel and page-fault them back in (measured at
-  // 30-37 % of a step's time; bench/RESULTS.md). Library users with many steps may want the same.
-  mallopt(M_MMAP_THRESHOLD, 256 << 20);
-  mallopt(M_TRIM_THRESHOLD, 512 << 20);
   try {
     return moeps::cli::Main(argc, argv);
   } catch (const std::invalid_argument& e) {

@@ -10,6 +10,8 @@
 // medians compared, so the ratio does not depend on how busy the shared machine was.
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <malloc.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -19,11 +21,13 @@
 
 #include "moeps/bench/bench.h"
 #include "moeps/bench/bench_util.h"
+#include "moeps/bench/consumer/step_problem.h"
 #include "moeps/models/gaussian.h"
 #include "moeps/models/linear_gaussian.h"
 #include "moeps/models/random.h"
 #include "moeps/objectives/more_step.h"
 #include "moeps/objectives/surrogate.h"
+#include "moeps/objectives/surrogate_ridge.h"
 #include "moeps/validation/known_problems.h"
 
 namespace moeps::bench {
@@ -68,7 +72,7 @@ class NormalEquationsFloor {
   double Run() {
     scaled_.noalias() = sqrt_w_.asDiagonal() * x_;
     gram_.setZero();
-    gram_.selfadjointView<Eigen::Lower>().rankUpdate(scaled_.transpose());  // X^T W X, lower triangle
+    AddGramLower(scaled_, &gram_, &gram_ws_);  // X^T W X, lower triangle (rankUpdate, no per-call allocation)
     wy_ = w_.cwiseProduct(y_);
     rhs_.noalias() = x_.transpose() * wy_;  // X^T W y
     gram_.diagonal().array() += 1e-10;
@@ -81,6 +85,7 @@ class NormalEquationsFloor {
   Eigen::MatrixXd x_, scaled_, gram_;
   Eigen::VectorXd y_, w_, sqrt_w_, wy_, rhs_, beta_;
   Eigen::LLT<Eigen::MatrixXd, Eigen::Lower> llt_;
+  GramWorkspace gram_ws_;
 };
 
 struct Row {
@@ -138,14 +143,11 @@ void TimeRow(NormalEquationsFloor* floor, StepFn step, int repeats, Row* row) {
 }
 
 Row ContextualRow(const char* name, int d, int m, int n, double alpha, double eps, std::uint64_t seed, int repeats) {
-  Rng rng(seed);
-  const LinearGaussian old(0.1 * rng.StandardNormal(d, m), 0.2 * rng.StandardNormal(d, 1),
-                           validation::RandomSpd(d, 0.02, 0.1, rng));
-  const Eigen::MatrixXd contexts = util::ReacherContexts(n, m, rng);
-  const Eigen::MatrixXd theta = old.Sample(contexts, rng);
-  Eigen::VectorXd rewards(n);
-  for (int i = 0; i < n; ++i)
-    rewards(i) = util::ReacherLikeReward(contexts.row(i).transpose(), theta.row(i).transpose()) + 0.1 * rng.Normal();
+  const ContextualStepProblem p = MakeContextualStepProblem(d, m, n, seed);
+  const Eigen::MatrixXd& contexts = p.contexts;
+  const Eigen::MatrixXd& theta = p.theta;
+  const Eigen::VectorXd& rewards = p.rewards;
+  const LinearGaussian& old = p.old;
   StepOptions options;
   options.epsilon = eps;
   options.entropy_bonus = alpha;
@@ -238,6 +240,13 @@ int RunStep(const std::vector<std::string>& args) {
   rows.push_back(ContextualRow("table tennis", 22, 4, 567, 1e-5, 0.01, 13, a.repeats));
   rows.push_back(PlainRow("reacher context N=136", 136, 14, a.repeats));
   rows.push_back(PlainRow("reacher context N=9", RecommendedSampleCount(2), 15, a.repeats));
+  // The rows above run under glibc's default malloc settings, as in any program that links the library. The
+  // last row repeats the table-tennis step with the thresholds raised process-wide (what `moeps` itself used
+  // to set); it comes last because the setting cannot be undone. Its ratio to the plain row shows what such a
+  // setting would still buy (the library reuses its large buffers, so ~1).
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
+  rows.push_back(ContextualRow("table tennis +mallopt", 22, 4, 567, 1e-5, 0.01, 13, a.repeats));
 
   std::printf(
       "bench step: whole steps vs the normal-equations floor of their fit, medians of %d (after %d warm-up), "
@@ -264,6 +273,12 @@ int RunStep(const std::vector<std::string>& args) {
     std::printf("  %-16s step/floor = %.2f (target <= %.1f): %s\n", r.name.c_str(), r.ratio(), kTargetRatio,
                 r.ratio() <= kTargetRatio ? "met" : "MISSED");
   }
+  const Row& plain = rows[2];
+  const Row& tuned = rows.back();
+  std::printf("  table tennis     step without / with raised malloc thresholds = %.1f / %.1f us = %.2f "
+              "(target <= 1.2): %s\n",
+              plain.step * 1e6, tuned.step * 1e6, plain.step / tuned.step,
+              plain.step <= 1.2 * tuned.step ? "met" : "MISSED");
   const Row& reacher = rows.front();
   std::printf("  planar reacher   whole step = %.1f us (target < %.0f us on one core): %s\n", reacher.step * 1e6,
               kTargetReacherSeconds * 1e6, reacher.step < kTargetReacherSeconds ? "met" : "MISSED");

@@ -200,7 +200,8 @@ ContextualQuadraticFit FitContextualSurrogate(const QuadraticFitter& fitter, con
   const Eigen::MatrixXd Lc_inv_t = Lc_inv.transpose();
   const Eigen::MatrixXd L_inv_t = L_inv.transpose();
   const Eigen::MatrixXd K_t = old.gain().transpose();
-  const Eigen::MatrixXd residual = (theta - contexts.lazyProduct(K_t)).rowwise() - old.offset().transpose();
+  thread_local Eigen::MatrixXd residual;  // N x d, reused like the whitened buffer
+  residual = (theta - contexts.lazyProduct(K_t)).rowwise() - old.offset().transpose();
   zt = residual.lazyProduct(L_inv_t);
   if (m > 0) {
     const Eigen::MatrixXd centred = zc;

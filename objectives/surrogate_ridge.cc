@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include <Eigen/Cholesky>
+#include <Eigen/Core>
 
 #include "moeps/common/check.h"
 
@@ -24,6 +25,50 @@ QuadraticRidge::QuadraticRidge(QuadraticRidgeOptions options) : options_(options
 
 namespace {
 
+// Eigen's blocking for the symmetric rank update with its packing buffers supplied by the caller. Eigen's own
+// rankUpdate allocates two buffers of about N x F doubles per call (1.7 MB each at the table-tennis size);
+// glibc serves blocks that large by mmap or trims them off the heap when they are freed, so that every step
+// would page-fault them in afresh (measured at 2-10x the step's time in a program without malloc tuning).
+// The block sizes are the ones Eigen's rankUpdate computes (its gemm_blocking_space with KcFactor 1 and no
+// L3 blocking), so the kernel, its blocks and hence the rounding are exactly those of rankUpdate. This uses
+// Eigen's internal product interface (Eigen 3.4's GeneralMatrixMatrixTriangular.h).
+class ReusedBlocking : public Eigen::internal::level3_blocking<double, double> {
+ public:
+  ReusedBlocking(Eigen::Index size, Eigen::Index depth, Eigen::VectorXd* lhs, Eigen::VectorXd* rhs) {
+    m_mc = size;
+    m_nc = size;
+    m_kc = depth;
+    Eigen::Index n = m_nc;
+    Eigen::internal::computeProductBlockingSizes<double, double, 1>(m_kc, m_mc, n, Eigen::Index(1));
+    if (lhs->size() < m_mc * m_kc) lhs->resize(m_mc * m_kc);  // Eigen's allocations: aligned for its packets
+    if (rhs->size() < m_kc * m_nc) rhs->resize(m_kc * m_nc);
+    m_blockA = lhs->data();
+    m_blockB = rhs->data();
+  }
+};
+
+}  // namespace
+
+void AddGramLower(const Eigen::MatrixXd& features, Eigen::MatrixXd* normal, GramWorkspace* ws) {
+  MOEPS_REQUIRE(normal->rows() == features.cols() && normal->cols() == features.cols(), "normal.rows()",
+                normal->rows(), "must equal x.cols() (" + std::to_string(features.cols()) + ") and normal.cols()");
+  const Eigen::Index size = normal->cols(), depth = features.rows();
+  if (size == 0 || depth == 0) return;
+  ReusedBlocking blocking(size, depth, &ws->pack_lhs, &ws->pack_rhs);
+  // The lhs is features^T (row-major view of a column-major matrix), the rhs its adjoint.
+  Eigen::internal::general_matrix_matrix_triangular_product<Eigen::Index, double, Eigen::RowMajor, false, double,
+                                                            Eigen::ColMajor, false, Eigen::ColMajor, 1,
+                                                            Eigen::Lower>::run(size, depth, features.data(),
+                                                                               features.outerStride(),
+                                                                               features.data(),
+                                                                               features.outerStride(),
+                                                                               normal->data(), 1,
+                                                                               normal->outerStride(), 1.0,
+                                                                               blocking);
+}
+
+namespace {
+
 // Buffers reused across fits on the same thread, so a step at a fixed size allocates nothing here
 // (and, without a malloc tuned to keep freed memory, does not page-fault its N x F feature matrix back in).
 // They only grow: the memory held is that of the largest fit this thread has done.
@@ -31,6 +76,7 @@ struct RidgeWorkspace {
   Eigen::MatrixXd features;  // N x F-1, one column per standardised, sqrt(weight)-scaled feature
   Eigen::MatrixXd normal;    // F-1 x F-1, lower triangle
   Eigen::VectorXd sqrt_w, yw, mean, inv_std, rhs, beta;
+  GramWorkspace gram;         // the packing buffers of the normal-equations product
 };
 
 // |v|^2 as an array expression. Not v.squaredNorm(): its out-of-line instance for VectorXd is also defined,
@@ -100,7 +146,7 @@ QuadraticFit QuadraticRidge::DoFit(const Eigen::Ref<const Eigen::MatrixXd>& z, c
 
   // (F F^T + lambda wsum I) beta = F y, lower triangle only; standardised features have diag(F F^T) = wsum.
   ws.normal.triangularView<Eigen::Lower>().setZero();
-  ws.normal.selfadjointView<Eigen::Lower>().rankUpdate(ws.features.transpose());
+  AddGramLower(ws.features, &ws.normal, &ws.gram);
   const double lambda = options_.ridge * wsum;
   ws.normal.diagonal().array() += lambda;
   for (Eigen::Index i = 0; i < nf; ++i)
@@ -125,7 +171,7 @@ QuadraticFit QuadraticRidge::DoFit(const Eigen::Ref<const Eigen::MatrixXd>& z, c
     // Only reachable with ridge = 0 and collinear features: rebuild the normal matrix (the Cholesky attempt
     // overwrote it) and fall back to a pivoting solve.
     ws.normal.setZero();
-    ws.normal.selfadjointView<Eigen::Lower>().rankUpdate(ws.features.transpose());
+    AddGramLower(ws.features, &ws.normal, &ws.gram);
     ws.normal.diagonal().array() += lambda;
     for (Eigen::Index i = 0; i < nf; ++i)
       if (ws.inv_std(i) == 0) ws.normal(i, i) = 1.0;

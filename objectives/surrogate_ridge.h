@@ -26,4 +26,16 @@ class QuadraticRidge final : public QuadraticFitter {
   QuadraticRidgeOptions options_;
 };
 
+// Buffers for AddGramLower, reused across calls (they only grow).
+struct GramWorkspace {
+  Eigen::VectorXd pack_lhs, pack_rhs;
+};
+
+// lower triangle of *normal += x^T x (x: N x F, *normal: F x F): bit for bit what
+// normal->selfadjointView<Eigen::Lower>().rankUpdate(x.transpose()) computes (the same Eigen kernel and block
+// sizes), with Eigen's two packing buffers (about N x F doubles each) taken from *ws instead of allocated per
+// call: freed blocks that large go back to the kernel under glibc's default settings and are page-faulted
+// back in at the next call.
+void AddGramLower(const Eigen::MatrixXd& x, Eigen::MatrixXd* normal, GramWorkspace* ws);
+
 }  // namespace moeps

@@ -602,3 +602,22 @@ BOOST_AUTO_TEST_CASE(ceres_is_not_built) {
 }
 
 #endif
+
+// AddGramLower reuses its packing buffers but must compute exactly what Eigen's rankUpdate computes, bit for
+// bit, at the sizes the steps use (and with a workspace that was grown by a larger call first).
+BOOST_AUTO_TEST_CASE(gram_lower_matches_rank_update_bitwise) {
+  moeps::Rng rng(5);
+  moeps::GramWorkspace ws;
+  const std::vector<std::pair<int, int>> sizes = {{567, 377}, {136, 90}, {256, 170}, {9, 5}, {1, 3}, {600, 1}};
+  for (const auto& [n, f] : sizes) {
+    const Eigen::MatrixXd x = rng.StandardNormal(n, f);
+    Eigen::MatrixXd expected = Eigen::MatrixXd::Zero(f, f);
+    expected.selfadjointView<Eigen::Lower>().rankUpdate(x.transpose());
+    Eigen::MatrixXd got = Eigen::MatrixXd::Zero(f, f);
+    moeps::AddGramLower(x, &got, &ws);
+    const Eigen::MatrixXd e = expected.triangularView<Eigen::Lower>(), g = got.triangularView<Eigen::Lower>();
+    BOOST_TEST_CONTEXT("N = " << n << ", F = " << f) { BOOST_TEST((e.array() == g.array()).all()); }
+  }
+  Eigen::MatrixXd wrong(3, 4);
+  BOOST_CHECK_THROW(moeps::AddGramLower(Eigen::MatrixXd::Ones(5, 3), &wrong, &ws), std::invalid_argument);
+}
