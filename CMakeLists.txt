@@ -226,4 +226,8 @@ if(MOEPS_BUILD_BENCH)
   add_executable(moeps_consumer_step bench/consumer/consumer_step.cc)
   target_link_libraries(moeps_consumer_step PRIVATE moeps moeps_validation)
   target_compile_options(moeps_consumer_step PRIVATE -Wall -Wextra -Wno-unused-parameter)
+  if(BUILD_TESTING)
+    # Fails if a contextual-MORE step allocates a block >= 64 KiB (what made a plain program 2-10x slower).
+    add_test(NAME consumer_step_allocations COMMAND moeps_consumer_step --repeats 5 --check)
+  endif()
 endif()

@@ -3,7 +3,9 @@
 // options and links only the library. It also counts the step's heap allocations of 64 KiB or more (those
 // glibc serves by mmap or that make it trim the heap), through a malloc wrapper over glibc's own allocator.
 //
-//   moeps_consumer_step [--repeats N]   (default 201; prints the median step time and the allocation count)
+//   moeps_consumer_step [--repeats N] [--check]
+// prints the median step time over N steps (default 201) and the allocations >= 64 KiB per step; with --check
+// it exits 1 if a step made any such allocation (ctest consumer_step_allocations).
 #include <malloc.h>
 
 #include <atomic>
@@ -30,11 +32,14 @@ extern "C" void* malloc(size_t size) {
 
 int main(int argc, char** argv) {
   int repeats = 201;
+  bool check = false;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--repeats") == 0 && i + 1 < argc) {
       repeats = std::atoi(argv[++i]);
+    } else if (std::strcmp(argv[i], "--check") == 0) {
+      check = true;
     } else {
-      std::fprintf(stderr, "usage: %s [--repeats N]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--repeats N] [--check]\n", argv[0]);
       return 2;
     }
   }
@@ -71,5 +76,10 @@ int main(int argc, char** argv) {
   std::printf("consumer step (table tennis, d = 22, m = 4, N = 567): median %.1f us over %d steps, "
               "%.2f allocations >= 64 KiB per step, KL %.17g, checksum %a\n",
               moeps::bench::util::Median(seconds) * 1e6, repeats, static_cast<double>(large) / repeats, kl, checksum);
+  if (check && large > 0) {
+    std::fprintf(stderr, "FAILED: the step made %ld allocations >= 64 KiB over %d steps (expected none)\n", large,
+                 repeats);
+    return 1;
+  }
   return 0;
 }
