@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <sstream>
 #include <stdexcept>
+#include <string>
 
 #include "moeps/models/text_io.h"
 #include "moeps/objectives/svsl/trainer.h"
@@ -34,6 +35,9 @@ void ReadBuffer(TextReader& r, const char* name, int m, int d, ReplayBuffer* b) 
 }  // namespace
 
 std::string SvslTrainer::SerializeCheckpoint() const {
+  if (failed_)
+    throw std::logic_error("SvslTrainer::SerializeCheckpoint(): an earlier Step() failed part-way through iteration " +
+                           std::to_string(iteration_ + 1) + ", its state is no checkpoint; load the last checkpoint");
   std::ostringstream os;
   os << kSvslCheckpointMagic << ' ' << kSvslCheckpointVersion << '\n';
   const std::string cfg = config_.Serialize();
