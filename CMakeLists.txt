@@ -265,6 +265,22 @@ endif()
 
 feature_summary(WHAT ALL)
 
+# ---------------------------------------------------------------- consumer-speed measurement
+# A stand-alone program that links only the library and sets no process-wide malloc options: it times the
+# contextual-MORE step exactly as a plain user of the library gets it (bench/RESULTS.md compares it with
+# `moeps bench step`). Not installed.
+if(MOEPS_BUILD_BENCH)
+  add_executable(moeps_consumer_step bench/consumer/consumer_step.cc)
+  target_link_libraries(moeps_consumer_step PRIVATE moeps)
+  if(MOEPS_SANITIZE)
+    moeps_use_build_flags(moeps_consumer_step)  # a sanitized static library needs the runtime in the program
+  endif()
+  if(BUILD_TESTING)
+    # Fails if a contextual-MORE step allocates a block >= 64 KiB (what made a plain program 2-10x slower).
+    add_test(NAME consumer_step_allocations COMMAND moeps_consumer_step --repeats 5 --check)
+  endif()
+endif()
+
 option(MOEPS_FUZZ "Build the libFuzzer targets in fuzz/ (clang; see scripts/ci_fuzz.sh)" OFF)
 if(MOEPS_FUZZ)
   add_subdirectory(fuzz)
