@@ -1,26 +1,24 @@
-// Batched evaluation of (c, theta) rows over a persistent thread pool.
+// Batched evaluation of (c, theta) rows over a persistent thread pool (common/thread_pool.h).
 //
 // One TaskWorker per thread (Task::MakeWorker(): e.g. one MuJoCo mjData each). A batch is cut into contiguous
 // row chunks that the threads take in turn; rows are independent and workers deterministic, so the outcome is
 // IDENTICAL for any thread count and any chunking. The calling thread takes part (threads - 1 pool threads are
-// started once, in the constructor; none per call).
+// started once, in the constructor; none per call). If a pool thread cannot be started, the constructor throws
+// std::runtime_error after stopping the threads already started.
 //
 // Evaluate() may be called from several threads at once (the SVSL trainer evaluates components concurrently):
 // calls are serialised, each one uses the whole pool. An exception thrown by a worker is carried to the caller
 // (the one of the lowest-numbered failing chunk among those run); the pool stays usable.
 #pragma once
 
-#include <condition_variable>
 #include <cstdint>
-#include <exception>
-#include <functional>
 #include <memory>
 #include <mutex>
-#include <thread>
 #include <vector>
 
 #include <Eigen/Core>
 
+#include "moeps/common/thread_pool.h"
 #include "moeps/rollouts/task.h"
 
 namespace moeps {
@@ -35,7 +33,7 @@ struct RolloutCounters {
 
 class RolloutEngine {
  public:
-  // threads >= 1 (std::invalid_argument otherwise). The task must outlive the engine.
+  // threads in [1, ThreadPool::kMaxThreads] (std::invalid_argument otherwise). The task must outlive the engine.
   RolloutEngine(const Task& task, int threads);
   ~RolloutEngine();
   RolloutEngine(const RolloutEngine&) = delete;
@@ -57,32 +55,12 @@ class RolloutEngine {
   Eigen::Index ChunkRows(Eigen::Index n) const;
 
  private:
-  void PoolLoop(int worker);
-  void RunChunks(int worker);
-
   const Task& task_;
   const int threads_;
   std::vector<std::unique_ptr<TaskWorker>> workers_;
   std::vector<TaskOutcome> scratch_;  // one per worker
-  std::vector<std::thread> pool_;
-
-  std::mutex call_mutex_;  // serialises Evaluate()
-
-  // The current job (valid while a call runs).
-  std::mutex mutex_;
-  std::condition_variable start_cv_, done_cv_;
-  std::uint64_t generation_ = 0;
-  int running_ = 0;  // pool threads still working on the current job
-  bool shutdown_ = false;
-  const Eigen::Ref<const Eigen::MatrixXd>* job_contexts_ = nullptr;
-  const Eigen::Ref<const Eigen::MatrixXd>* job_theta_ = nullptr;
-  TaskOutcome* job_out_ = nullptr;
-  Eigen::Index job_rows_ = 0, job_chunk_ = 1;
-  std::int64_t job_chunks_ = 0;
-  std::int64_t next_chunk_ = 0;  // guarded by mutex_
-  bool job_failed_ = false;
-  std::int64_t error_chunk_ = -1;
-  std::exception_ptr error_;
+  std::mutex call_mutex_;             // serialises Evaluate()
+  ThreadPool pool_;                   // last: started after the workers exist, stopped before they go
 
   mutable std::mutex counter_mutex_;
   RolloutCounters counters_;

@@ -5,7 +5,6 @@
 #include <cmath>
 #include <memory>
 #include <sstream>
-#include <thread>
 
 #include "moeps/models/linalg.h"
 #include "moeps/objectives/more_step.h"
@@ -91,17 +90,13 @@ void SvslTrainer::Sample(int o, int n, std::uint64_t purpose, Eigen::MatrixXd* c
 
 template <typename F>
 void SvslTrainer::ForEach(const std::vector<int>& which, F&& f) {
-  const int threads = std::min<int>(config_.threads, static_cast<int>(which.size()));
-  if (threads <= 1) {
+  if (std::min<int>(config_.threads, static_cast<int>(which.size())) <= 1) {
     for (std::size_t i = 0; i < which.size(); ++i) f(i);
     return;
   }
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t)
-    pool.emplace_back([&, t] {
-      for (std::size_t i = t; i < which.size(); i += threads) f(i);
-    });
-  for (std::thread& th : pool) th.join();
+  if (!pool_ || pool_->threads() != config_.threads) pool_ = std::make_unique<ThreadPool>(config_.threads);
+  pool_->ParallelFor(static_cast<std::int64_t>(which.size()),
+                     [&](std::int64_t i, int) { f(static_cast<std::size_t>(i)); });
 }
 
 void SvslTrainer::Log(const std::string& kind, int o, const StepSummary& s) {

@@ -15,11 +15,13 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
 
+#include "moeps/common/thread_pool.h"
 #include "moeps/models/mixture.h"
 #include "moeps/objectives/step.h"
 #include "moeps/objectives/surrogate.h"
@@ -138,6 +140,7 @@ class SvslTrainer {
   std::vector<std::string> deleted_;
   TrainerTimings timings_;
   std::function<void(const std::string&)> step_log_;
+  std::unique_ptr<ThreadPool> pool_;  // started on the first parallel iteration (config threads > 1)
   // Log expert densities of the component buffer of `cached_component_` from this iteration's component step
   // (before it); the context step that follows reuses every column but that component's. Lives within one
   // Step() only (never checkpointed).
