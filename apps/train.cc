@@ -180,7 +180,11 @@ int CmdTrain(const std::vector<std::string>& raw) {
     }
   }
   Args a(args, {"task", "out", "config", "seed", "threads", "checkpoint-every"}, {"resume", "quiet", "no-pictures"});
-  const std::string task_name = a.Get("task", "planar-reacher");
+  // A resume without --task trains on the task its checkpoint names.
+  const std::string resume_ckpt = a.Get("out", "") + "/checkpoint.txt";
+  const std::string task_name = a.Has("task") || !a.Has("resume") || !a.Has("out") || !FileExists(resume_ckpt)
+                                    ? a.Get("task", "planar-reacher")
+                                    : SvslTrainer::CheckpointTask(resume_ckpt);
   const std::unique_ptr<Task> task = MakeTask(task_name);
   // Before any check only rank 0 makes: from here on an exception on rank 0 releases the servers (Stop()).
   TrainRollouts rollouts(*task, static_cast<int>(a.GetInt("threads", 1)));
@@ -202,46 +206,62 @@ int CmdTrain(const std::vector<std::string>& raw) {
   std::unique_ptr<SvslTrainer> trainer;
   if (resume) {
     MOEPS_REQUIRE(FileExists(ckpt), "--resume", dir, "no checkpoint.txt in this directory to resume from");
-    MOEPS_REQUIRE(!a.Has("config") && sets.empty() && !a.Has("seed"), "--resume", "with --config/--set/--seed",
-                  "a resumed run takes its config from the checkpoint (only --threads may change)");
     trainer = std::make_unique<SvslTrainer>(SvslTrainer::LoadCheckpoint(
-        ckpt, task->context_lower(), task->context_upper(), task->parameter_dim(), evaluator));
-    if (a.Has("threads") || a.Has("checkpoint-every")) {
-      // Thread count and checkpoint spacing do not change results; rebuild the trainer's config with them.
-      SvslConfig c = trainer->config();
-      if (a.Has("threads")) c.threads = static_cast<int>(a.GetInt("threads", 1));
-      if (a.Has("checkpoint-every")) c.checkpoint_every = static_cast<int>(a.GetInt("checkpoint-every", 0));
-      c.Validate();
-      std::string text = trainer->SerializeCheckpoint();
-      const std::string old_cfg = trainer->config().Serialize(), new_cfg = c.Serialize();
-      text.replace(text.find(old_cfg), old_cfg.size(), new_cfg);
-      WriteTextAtomically(ckpt, text);
-      trainer = std::make_unique<SvslTrainer>(SvslTrainer::LoadCheckpoint(
-          ckpt, task->context_lower(), task->context_upper(), task->parameter_dim(), evaluator));
+        ckpt, task_name, task->context_lower(), task->context_upper(), task->parameter_dim(), evaluator));
+    // What a resume does with each setting (SvslRunSettings): a changed config key or seed is refused naming
+    // the key; --threads and --checkpoint-every may change (results do not depend on them).
+    if (a.Has("config") || !sets.empty() || a.Has("seed")) {
+      SvslConfig want = trainer->config();  // the keys the user gives must match the checkpoint's
+      SvslRunSettings want_run = trainer->run_settings();
+      if (a.Has("config")) want.ApplyText(ReadTextFile(a.Get("config", "")), a.Get("config", ""), &want_run);
+      for (const std::string& s : sets) {
+        const auto eq = s.find('=');
+        MOEPS_REQUIRE(eq != std::string::npos, "--set", s, "must be key=value");
+        if (SvslRunSettings::IsKey(s.substr(0, eq)))
+          want_run.Set(s.substr(0, eq), s.substr(eq + 1));
+        else
+          want.Set(s.substr(0, eq), s.substr(eq + 1));
+      }
+      if (a.Has("seed")) want_run.Set("seed", a.Get("seed", "0"));
+      for (const std::string& k : want.DifferingKeys(trainer->config()))
+        ThrowInvalid(k, want.Get(k), "differs from the checkpoint's " + trainer->config().Get(k) +
+                                         ": a resumed run keeps its config");
+      MOEPS_REQUIRE(want_run.seed == trainer->run_settings().seed, "seed", want_run.seed,
+                    "differs from the checkpoint's " + std::to_string(trainer->run_settings().seed) +
+                        ": a resumed run keeps its seed");
     }
+    if (a.Has("threads")) trainer->set_threads(static_cast<int>(a.GetInt("threads", 1)));
+    if (a.Has("checkpoint-every"))
+      trainer->set_checkpoint_every(static_cast<int>(a.GetInt("checkpoint-every", 0)));
     std::printf("resuming %s at iteration %ld of %ld\n", dir.c_str(), trainer->iteration(),
                 trainer->total_iterations());
   } else {
     MOEPS_REQUIRE(!FileExists(ckpt), "--out", dir,
                   "already holds a run (checkpoint.txt); use --resume to continue it or choose another directory");
     SvslConfig config = SvslConfig::Preset(task_name);
-    if (a.Has("config")) config.ApplyText(ReadTextFile(a.Get("config", "")), a.Get("config", ""));
+    SvslRunSettings run;
+    run.task = task_name;
+    if (a.Has("config")) config.ApplyText(ReadTextFile(a.Get("config", "")), a.Get("config", ""), &run);
     for (const std::string& s : sets) {
       const auto eq = s.find('=');
       MOEPS_REQUIRE(eq != std::string::npos, "--set", s, "must be key=value");
-      config.Set(s.substr(0, eq), s.substr(eq + 1));
+      if (SvslRunSettings::IsKey(s.substr(0, eq)))
+        run.Set(s.substr(0, eq), s.substr(eq + 1));
+      else
+        config.Set(s.substr(0, eq), s.substr(eq + 1));
     }
-    if (a.Has("seed")) config.Set("seed", a.Get("seed", "0"));
-    if (a.Has("threads")) config.Set("threads", a.Get("threads", "1"));
-    if (a.Has("checkpoint-every")) config.Set("checkpoint_every", a.Get("checkpoint-every", "0"));
+    if (a.Has("seed")) run.Set("seed", a.Get("seed", "0"));
+    if (a.Has("threads")) run.Set("threads", a.Get("threads", "1"));
+    if (a.Has("checkpoint-every")) run.Set("checkpoint_every", a.Get("checkpoint-every", "0"));
     config.Validate();
+    run.Validate();
     trainer = std::make_unique<SvslTrainer>(config, task->context_lower(), task->context_upper(),
-                                            task->parameter_dim(), evaluator);
+                                            task->parameter_dim(), evaluator, run);
     WriteTextAtomically(dir + "/metrics.csv", std::string(kCsvHeader) + "\n");
     WriteTextAtomically(dir + "/steps.log", "");
   }
-  rollouts.SetThreads(trainer->config().threads);
-  WriteTextAtomically(dir + "/config.txt", trainer->config().Serialize());
+  rollouts.SetThreads(trainer->run_settings().threads);
+  WriteTextAtomically(dir + "/config.txt", trainer->config().Serialize() + trainer->run_settings().Serialize());
   double earlier_seconds = 0;  // training time of the sessions before this one (the wall clock is not in the
                                 // checkpoint, which stays a function of the seed alone)
   if (resume) {
@@ -262,7 +282,7 @@ int CmdTrain(const std::vector<std::string>& raw) {
   const bool tty = isatty(fileno(stderr)) && !a.Has("quiet");
   const long total = trainer->total_iterations();
   const long start_it = trainer->iteration();
-  const int every = trainer->config().checkpoint_every;
+  const int every = trainer->run_settings().checkpoint_every;
   const auto t0 = std::chrono::steady_clock::now();
   double last_print = -1;
   double run_seconds = 0;
@@ -341,8 +361,8 @@ int CmdTrain(const std::vector<std::string>& raw) {
   }
 
   SkillEvalOptions eo;
-  eo.seed = trainer->config().seed;
-  eo.threads = trainer->config().threads;
+  eo.seed = trainer->run_settings().seed;
+  eo.threads = trainer->run_settings().threads;
   const SkillEvalReport rep = EvaluateAndDraw(trainer->model(), *task, eo, dir, !a.Has("no-pictures"));
   std::printf("evaluation (grid %d x %d, %d draws per context, component means):\n%s", eo.grid, eo.grid, eo.draws,
               rep.Table().c_str());

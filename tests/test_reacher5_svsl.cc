@@ -25,7 +25,8 @@ BOOST_AUTO_TEST_CASE(short_run_improves_the_reward) {
   config.iterations_per_component = 40;
   config.prior_iterations = 0;
   config.samples_component = 120;
-  config.seed = 2;
+  moeps::SvslRunSettings run;
+  run.seed = 2;
   SvslTrainer trainer(config, task->context_lower(), task->context_upper(), task->parameter_dim(),
                       [&](const Eigen::MatrixXd& c, const Eigen::MatrixXd& th, SampleEvaluation* out) {
                         TaskOutcome o;
@@ -35,7 +36,8 @@ BOOST_AUTO_TEST_CASE(short_run_improves_the_reward) {
                         out->success = (o.distance.array() <= task->success_distance()).cast<int>();
                         simulated += o.simulated.sum();
                         rows += o.reward.size();
-                      });
+                      },
+                      run);
   double first = 0, last = 0;
   int n_last = 0;
   while (!trainer.done()) {

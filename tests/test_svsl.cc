@@ -88,8 +88,15 @@ moeps::SampleEvaluator ReacherEvaluator(const PlanarReacher& task) {
   };
 }
 
-SvslTrainer MakeTrainer(const SvslConfig& cfg, const PlanarReacher& task) {
-  return SvslTrainer(cfg, task.context_lower(), task.context_upper(), task.parameter_dim(), ReacherEvaluator(task));
+SvslTrainer MakeTrainer(const SvslConfig& cfg, const PlanarReacher& task, moeps::SvslRunSettings run = {}) {
+  if (run.task.empty()) run.task = task.name();
+  return SvslTrainer(cfg, task.context_lower(), task.context_upper(), task.parameter_dim(), ReacherEvaluator(task),
+                     run);
+}
+
+SvslTrainer Load(const std::string& path, const PlanarReacher& task) {
+  return SvslTrainer::LoadCheckpoint(path, task.name(), task.context_lower(), task.context_upper(),
+                                     task.parameter_dim(), ReacherEvaluator(task));
 }
 
 // A short schedule with additions, fine-tuning and a prior phase: 2 x 20 + 10 = 50 iterations.
@@ -99,9 +106,14 @@ SvslConfig ShortConfig() {
   c.iterations_per_component = 20;
   c.finetune_every = 10;
   c.prior_iterations = 10;
-  c.seed = 3;
-  c.checkpoint_every = 0;
   return c;
+}
+
+moeps::SvslRunSettings ShortRun() {
+  moeps::SvslRunSettings r;
+  r.seed = 3;
+  r.checkpoint_every = 0;
+  return r;
 }
 
 double Seconds(std::chrono::steady_clock::time_point t0) {
@@ -283,8 +295,9 @@ BOOST_AUTO_TEST_CASE(small_training_on_the_planar_reacher_improves) {
   const auto t0 = std::chrono::steady_clock::now();
   const PlanarReacher task;
   SvslConfig cfg = SvslConfig::Preset("planar-reacher-small");  // 4 components x 150 + 50 prior iterations
-  cfg.seed = 1;
-  SvslTrainer trainer = MakeTrainer(cfg, task);
+  moeps::SvslRunSettings run;
+  run.seed = 1;
+  SvslTrainer trainer = MakeTrainer(cfg, task, run);
   trainer.Step();
   const Mixture untrained = trainer.model();
   while (!trainer.done()) trainer.Step();
@@ -309,20 +322,23 @@ BOOST_AUTO_TEST_CASE(small_training_on_the_planar_reacher_improves) {
 BOOST_AUTO_TEST_CASE(resumed_training_is_bit_identical) {
   const PlanarReacher task;
   const SvslConfig cfg = ShortConfig();
-  SvslTrainer full = MakeTrainer(cfg, task);
+  SvslTrainer full = MakeTrainer(cfg, task, ShortRun());
   while (!full.done()) full.Step();
   const std::string reference = full.SerializeCheckpoint();
   // Split inside the first component, at the addition, in fine-tuning territory, and in the prior phase.
   for (long k : {7L, 20L, 30L, 40L, 45L}) {
-    SvslTrainer a = MakeTrainer(cfg, task);
+    SvslTrainer a = MakeTrainer(cfg, task, ShortRun());
     for (long i = 0; i < k; ++i) a.Step();
     const std::string path = "test_svsl_resume_" + std::to_string(k) + ".ckpt";
     a.SaveCheckpoint(path);
-    SvslTrainer b = SvslTrainer::LoadCheckpoint(path, task.context_lower(), task.context_upper(),
-                                                task.parameter_dim(), ReacherEvaluator(task));
+    SvslTrainer b = Load(path, task);
     BOOST_TEST(b.iteration() == k);
+    BOOST_TEST(b.run_settings().seed == 3u);  // the seed comes from the checkpoint
     BOOST_TEST(b.SerializeCheckpoint() == a.SerializeCheckpoint());
+    // A resume may change the thread count (results identical; the checkpoint records the setting only).
+    if (k == 20L || k == 40L) b.set_threads(3);
     while (!b.done()) b.Step();
+    b.set_threads(1);
     BOOST_TEST_CONTEXT("resumed after " << k) {
       BOOST_TEST((b.model() == full.model()));
       BOOST_TEST((b.SerializeCheckpoint() == reference));
@@ -339,17 +355,18 @@ BOOST_AUTO_TEST_CASE(threads_do_not_change_the_result) {
   cfg.iterations_per_component = 10;
   cfg.finetune_every = 5;  // every other iteration steps all components in parallel
   cfg.prior_iterations = 5;
-  SvslTrainer one = MakeTrainer(cfg, task);
-  cfg.threads = 2;
-  SvslTrainer two = MakeTrainer(cfg, task);
+  SvslTrainer one = MakeTrainer(cfg, task, ShortRun());
+  moeps::SvslRunSettings run2 = ShortRun();
+  run2.threads = 2;
+  SvslTrainer two = MakeTrainer(cfg, task, run2);
   while (!one.done()) one.Step();
   while (!two.done()) two.Step();
   BOOST_TEST((one.model() == two.model()));
-  std::string t2 = two.SerializeCheckpoint();
-  const auto pos = t2.find("threads = 2");
-  BOOST_REQUIRE(pos != std::string::npos);
-  t2.replace(pos, 11, "threads = 1");
-  BOOST_TEST((t2 == one.SerializeCheckpoint()));
+  BOOST_TEST(two.SerializeCheckpoint().find("\nthreads 2\n") != std::string::npos);
+  two.set_threads(1);  // the only difference: the recorded setting
+  BOOST_TEST((two.SerializeCheckpoint() == one.SerializeCheckpoint()));
+  BOOST_CHECK_EXCEPTION(two.set_threads(0), std::invalid_argument, (MessageHas{"threads = 0"}));
+  BOOST_TEST(two.run_settings().threads == 1);
 }
 
 BOOST_AUTO_TEST_CASE(malformed_config_is_rejected_clearly) {
@@ -369,6 +386,21 @@ BOOST_AUTO_TEST_CASE(malformed_config_is_rejected_clearly) {
   BOOST_CHECK_EXCEPTION(c.ApplyText("alpha 0.1\n", "run.cfg"), std::invalid_argument,
                         (MessageHas{"line 1", "key = value"}));
   BOOST_CHECK_EXCEPTION(c.Set("preset", "nope"), std::invalid_argument, (MessageHas{"preset", "nope", "planar-reacher"}));
+  // Run settings are not config keys; ApplyText hands them to the run settings when given some.
+  BOOST_CHECK_EXCEPTION(c.Set("seed", "3"), std::invalid_argument, (MessageHas{"seed", "run setting"}));
+  BOOST_CHECK_EXCEPTION(c.ApplyText("threads = 2\n", "run.cfg"), std::invalid_argument,
+                        (MessageHas{"run.cfg", "line 1", "threads", "run setting"}));
+  moeps::SvslRunSettings run;
+  c.ApplyText("seed = 18446744073709551615\nthreads = 4\ncheckpoint_every = 7\nalpha = 0.5\n", "run.cfg", &run);
+  BOOST_TEST(run.seed == 18446744073709551615ull);
+  BOOST_TEST(run.threads == 4);
+  BOOST_TEST(run.checkpoint_every == 7);
+  BOOST_TEST(c.alpha == 0.5);
+  BOOST_CHECK_EXCEPTION(c.ApplyText("threads = 1000\n", "run.cfg", &run), std::invalid_argument,
+                        (MessageHas{"line 1", "threads", "1000"}));
+  BOOST_CHECK_EXCEPTION(c.ApplyText("seed = -1\n", "run.cfg", &run), std::invalid_argument,
+                        (MessageHas{"line 1", "seed", "-1"}));
+  BOOST_TEST(SvslConfig().DifferingKeys(c) == std::vector<std::string>{"alpha"});
   SvslConfig bad;
   bad.Set("components", "0");
   BOOST_CHECK_EXCEPTION(bad.Validate(), std::invalid_argument, (MessageHas{"components", "0", ">= 1"}));
@@ -398,7 +430,7 @@ BOOST_AUTO_TEST_CASE(malformed_checkpoint_is_rejected_clearly) {
   cfg.iterations_per_component = 5;
   cfg.finetune_every = 5;
   cfg.prior_iterations = 2;
-  SvslTrainer t = MakeTrainer(cfg, task);
+  SvslTrainer t = MakeTrainer(cfg, task, ShortRun());
   for (int i = 0; i < 8; ++i) t.Step();
   const std::string text = t.SerializeCheckpoint();
   std::vector<std::size_t> line_starts = {0};
@@ -407,26 +439,56 @@ BOOST_AUTO_TEST_CASE(malformed_checkpoint_is_rejected_clearly) {
   const std::string path = "test_svsl_bad.ckpt";
   auto load = [&](const std::string& content) {
     std::ofstream(path, std::ios::binary) << content;
-    return SvslTrainer::LoadCheckpoint(path, task.context_lower(), task.context_upper(), task.parameter_dim(),
-                                       ReacherEvaluator(task));
+    return Load(path, task);
   };
   // The intact text loads.
   BOOST_TEST(load(text).SerializeCheckpoint() == text);
+  BOOST_TEST(SvslTrainer::CheckpointTask(path) == "planar-reacher");
+  // One altered digit anywhere is refused by the checksum: the iteration counter, a buffered reward, the
+  // embedded config.
+  auto alter_digit_after = [&](const std::string& marker) {
+    std::string altered = text;
+    std::size_t pos = altered.find(marker);
+    BOOST_REQUIRE(pos != std::string::npos);
+    pos = altered.find_first_of("0123456789", pos + marker.size());
+    BOOST_REQUIRE(pos != std::string::npos);
+    altered[pos] = altered[pos] == '9' ? '8' : static_cast<char>(altered[pos] + 1);
+    return altered;
+  };
+  for (const char* marker : {"\niteration ", "\nrewards ", "\nalpha = ", "\nseed "}) {
+    BOOST_TEST_CONTEXT("altered after '" << marker + 1 << "'") {
+      BOOST_CHECK_EXCEPTION(load(alter_digit_after(marker)), std::invalid_argument,
+                            (MessageHas{path, "checksum mismatch: the file was altered or damaged"}));
+    }
+  }
+  // A checkpoint of another task is refused, naming both.
+  {
+    std::ofstream(path, std::ios::binary) << text;
+    BOOST_CHECK_EXCEPTION(SvslTrainer::LoadCheckpoint(path, "planar-reacher-reference", task.context_lower(),
+                                                      task.context_upper(), task.parameter_dim(),
+                                                      ReacherEvaluator(task)),
+                          std::invalid_argument,
+                          (MessageHas{path, "checkpoint was written for task planar-reacher, not "
+                                            "planar-reacher-reference"}));
+  }
   // Truncated at line boundaries: inside the config, after it, inside the model, inside the states, before 'end'.
   const std::size_t nl = line_starts.size();
   for (std::size_t cut : {std::size_t{5}, std::size_t{40}, std::size_t{55}, nl / 2, nl - 3, nl - 1}) {
     BOOST_TEST_CONTEXT("truncated to " << cut << " of " << nl << " lines") {
       BOOST_CHECK_EXCEPTION(load(text.substr(0, line_starts[cut])), std::invalid_argument,
-                            (MessageHas{path, "truncated"}));
+                            (MessageHas{path, "line " + std::to_string(cut) + ": truncated"}));
     }
   }
+  // Cut inside the checksum line itself.
+  BOOST_CHECK_EXCEPTION(load(text.substr(0, text.size() - 5)), std::invalid_argument,
+                        (MessageHas{path, "line " + std::to_string(nl) + ": truncated"}));
   // Cut in the middle of a line: a count error naming the line.
   BOOST_CHECK_EXCEPTION(load(text.substr(0, line_starts[nl - 3] + 20)), std::invalid_argument,
                         (MessageHas{path, "line"}));
   BOOST_CHECK_EXCEPTION(load("not a checkpoint\n"), std::invalid_argument, (MessageHas{path, "line 1"}));
   BOOST_CHECK_EXCEPTION(load(""), std::invalid_argument, (MessageHas{path}));
   std::remove(path.c_str());
-  BOOST_CHECK_EXCEPTION(SvslTrainer::LoadCheckpoint("/nonexistent/x.ckpt", task.context_lower(),
+  BOOST_CHECK_EXCEPTION(SvslTrainer::LoadCheckpoint("/nonexistent/x.ckpt", "", task.context_lower(),
                                                     task.context_upper(), task.parameter_dim(),
                                                     ReacherEvaluator(task)),
                         std::invalid_argument, (MessageHas{"/nonexistent/x.ckpt"}));

@@ -338,8 +338,8 @@ void Monotone(std::uint64_t seed, std::vector<CheckResult>* out) {
   cfg.components = 1;
   cfg.iterations_per_component = 60;
   cfg.prior_iterations = 0;
-  cfg.seed = seed;
-  cfg.threads = 1;
+  SvslRunSettings run;
+  run.seed = seed;
   const double alpha = cfg.alpha, beta = cfg.beta;
   SampleEvaluator eval = [&task](const Eigen::MatrixXd& c, const Eigen::MatrixXd& th, SampleEvaluation* ev) {
     TaskOutcome o;
@@ -347,7 +347,7 @@ void Monotone(std::uint64_t seed, std::vector<CheckResult>* out) {
     ev->reward = o.reward;
     ev->success = ((o.distance.array() <= task.success_distance()) && (o.collision.array() == 0)).cast<int>();
   };
-  SvslTrainer trainer(cfg, task.context_lower(), task.context_upper(), task.parameter_dim(), eval);
+  SvslTrainer trainer(cfg, task.context_lower(), task.context_upper(), task.parameter_dim(), eval, run);
   const int n = 20000, every = 5;
   // Eq. 3 per sample with common random numbers: the same seed for every estimate.
   auto estimate = [&](Eigen::VectorXd* per_sample) {

@@ -1,6 +1,7 @@
 // Writing and reading the SVSL trainer's checkpoints (format: checkpoint.h).
 #include "moeps/objectives/svsl/checkpoint.h"
 
+#include <cstdint>
 #include <cstdio>
 #include <sstream>
 #include <stdexcept>
@@ -36,6 +37,12 @@ void ReadBuffer(TextReader& r, const char* name, int m, int d, ReplayBuffer* b) 
 std::string SvslTrainer::SerializeCheckpoint() const {
   std::ostringstream os;
   os << kSvslCheckpointMagic << ' ' << kSvslCheckpointVersion << '\n';
+  os << "# integrity: the last line is 'checksum fnv1a64 <16 hex digits>', the 64-bit FNV-1a hash of every byte "
+        "before it\n";
+  os << "task " << run_.task << '\n';
+  os << "seed " << run_.seed << '\n';
+  os << "threads " << run_.threads << '\n';
+  os << "checkpoint_every " << run_.checkpoint_every << '\n';
   const std::string cfg = config_.Serialize();
   int cfg_lines = 0;
   for (char ch : cfg) cfg_lines += ch == '\n';
@@ -67,20 +74,97 @@ std::string SvslTrainer::SerializeCheckpoint() const {
     AppendBuffer(os, "context_buffer", s.context_buffer);
   }
   os << "end\n";
-  return os.str();
+  std::string text = os.str();
+  text += CheckpointChecksumLine(text);
+  return text;
 }
 
 void SvslTrainer::SaveCheckpoint(const std::string& path) const { WriteTextAtomically(path, SerializeCheckpoint()); }
 
-SvslTrainer SvslTrainer::LoadCheckpoint(const std::string& path, Eigen::VectorXd box_lo, Eigen::VectorXd box_hi,
-                                        int parameter_dim, SampleEvaluator evaluator) {
-  const std::string text = ReadTextFile(path);
+namespace {
+
+// The checkpoint's text without its checksum line, after the integrity check (checkpoint.h).
+std::string VerifiedCheckpointBody(const std::string& path, const std::string& text) {
+  const std::string magic = std::string(kSvslCheckpointMagic) + " " + std::to_string(kSvslCheckpointVersion);
+  const std::string first = text.substr(0, text.find('\n'));
+  if (first != magic)
+    throw std::invalid_argument(path + ": line 1: not a moeps SVSL checkpoint of version " +
+                                std::to_string(kSvslCheckpointVersion) + " (found '" + first.substr(0, 60) + "')");
+  // The last line must be the checksum line, complete with its newline.
+  long lines = 0;
+  for (char ch : text) lines += ch == '\n';
+  const bool complete = !text.empty() && text.back() == '\n';
+  const std::size_t start = complete ? text.rfind('\n', text.size() - 2) + 1 : text.rfind('\n') + 1;
+  const std::string last = text.substr(start, complete ? text.size() - 1 - start : std::string::npos);
+  const long last_no = complete ? lines : lines + 1;
+  const std::string prefix = "checksum fnv1a64 ";
+  if (last.compare(0, prefix.size(), prefix) != 0 || last.size() != prefix.size() + 16 || !complete)
+    throw std::invalid_argument(path + ": line " + std::to_string(last_no) +
+                                ": truncated: the file ends before its checksum line ('" + last.substr(0, 60) +
+                                "' found instead of '" + prefix + "<16 hex digits>')");
+  const std::string body = text.substr(0, start);
+  if (CheckpointChecksumLine(body) != text.substr(start))
+    throw std::invalid_argument(path + ": checksum mismatch: the file was altered or damaged");
+  return body;
+}
+
+}  // namespace
+
+std::uint64_t Fnv1a64(const std::string& bytes) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (unsigned char ch : bytes) {
+    h ^= ch;
+    h *= 0x100000001b3ULL;
+  }
+  return h;
+}
+
+std::string CheckpointChecksumLine(const std::string& body) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "checksum fnv1a64 %016llx\n", static_cast<unsigned long long>(Fnv1a64(body)));
+  return buf;
+}
+
+std::string SvslTrainer::CheckpointTask(const std::string& path) {
+  const std::string body = VerifiedCheckpointBody(path, ReadTextFile(path));
+  TextReader r(body.substr(body.find('\n') + 1), path);
+  const std::vector<std::string> t = r.Expect("task", -1);
+  return t.empty() ? std::string() : t[0];
+}
+
+SvslTrainer SvslTrainer::LoadCheckpoint(const std::string& path, const std::string& task, Eigen::VectorXd box_lo,
+                                        Eigen::VectorXd box_hi, int parameter_dim, SampleEvaluator evaluator) {
+  const std::string text = VerifiedCheckpointBody(path, ReadTextFile(path));
   std::istringstream in(text);
   std::string line;
-  std::getline(in, line);
-  if (line != std::string(kSvslCheckpointMagic) + " " + std::to_string(kSvslCheckpointVersion))
-    throw std::invalid_argument(path + ": line 1: not a moeps SVSL checkpoint of version " +
-                                std::to_string(kSvslCheckpointVersion) + " (found '" + line.substr(0, 60) + "')");
+  std::getline(in, line);  // the magic line, checked
+  long line_no = 1;
+  // The header: the integrity comment, then task, seed, threads, checkpoint_every (one value each).
+  auto header = [&](const std::string& key) {
+    do {
+      if (!std::getline(in, line))
+        throw std::invalid_argument(path + ": line " + std::to_string(line_no + 1) + ": truncated: expected '" +
+                                    key + "'");
+      ++line_no;
+    } while (!line.empty() && line[0] == '#');
+    const std::string where = path + ": line " + std::to_string(line_no) + ": ";
+    if (line.compare(0, key.size() + 1, key + " ") != 0 && line != key)
+      throw std::invalid_argument(where + "expected '" + key + " <value>', found '" + line.substr(0, 60) + "'");
+    return line.size() > key.size() ? line.substr(key.size() + 1) : std::string();
+  };
+  SvslRunSettings run;
+  run.task = header("task");
+  if (!task.empty() && run.task != task)
+    throw std::invalid_argument(path + ": checkpoint was written for task " +
+                                (run.task.empty() ? std::string("(none)") : run.task) + ", not " + task);
+  for (const std::string& key : SvslRunSettings::Keys()) {
+    const std::string value = header(key);
+    try {
+      run.Set(key, value);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(path + ": line " + std::to_string(line_no) + ": " + e.what());
+    }
+  }
   // The embedded config and model are read by their own parsers; everything else by a TextReader.
   auto take_block = [&](const std::string& key) {
     std::getline(in, line);
@@ -98,7 +182,7 @@ SvslTrainer SvslTrainer::LoadCheckpoint(const std::string& path, Eigen::VectorXd
   };
   SvslConfig config;
   config.ApplyText(take_block("config"), path + " (config)");
-  SvslTrainer t(config, std::move(box_lo), std::move(box_hi), parameter_dim, std::move(evaluator));
+  SvslTrainer t(config, std::move(box_lo), std::move(box_hi), parameter_dim, std::move(evaluator), run);
   std::string rest;
   {
     std::ostringstream ss;

@@ -1,5 +1,6 @@
 #include "moeps/objectives/svsl/config.h"
 
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -9,6 +10,8 @@
 #include <stdexcept>
 
 #include "moeps/common/check.h"
+#include "moeps/common/numbers.h"
+#include "moeps/common/thread_pool.h"
 
 namespace moeps {
 
@@ -112,14 +115,6 @@ const std::vector<Entry>& Entries() {
       MOEPS_DBL(init_expert_std_first),
       MOEPS_BOOL(delete_stuck),
       MOEPS_DBL(delete_margin),
-      Entry{"seed", [](const SvslConfig& c) { return std::to_string(c.seed); },
-            [](SvslConfig& c, const std::string& v) {
-              const long x = ParseLong("seed", v);
-              if (x < 0) Bad("seed", v, "must be >= 0");
-              c.seed = static_cast<std::uint64_t>(x);
-            }},
-      MOEPS_INT(threads),
-      MOEPS_INT(checkpoint_every),
   };
   return entries;
 }
@@ -127,6 +122,9 @@ const std::vector<Entry>& Entries() {
 const Entry& Find(const std::string& key) {
   for (const Entry& e : Entries())
     if (key == e.key) return e;
+  if (SvslRunSettings::IsKey(key))
+    throw std::invalid_argument("config key '" + key +
+                                "' is a run setting (SvslRunSettings), not a hyperparameter of SvslConfig");
   std::string known;
   for (const Entry& e : Entries()) known += std::string(known.empty() ? "" : ", ") + e.key;
   throw std::invalid_argument("config key '" + key + "' is unknown (known keys: " + known + ")");
@@ -208,7 +206,7 @@ std::vector<std::string> SvslConfig::Keys() {
   return k;
 }
 
-void SvslConfig::ApplyText(const std::string& text, const std::string& source) {
+void SvslConfig::ApplyText(const std::string& text, const std::string& source, SvslRunSettings* run) {
   std::istringstream in(text);
   std::string line;
   int no = 0;
@@ -222,7 +220,11 @@ void SvslConfig::ApplyText(const std::string& text, const std::string& source) {
     const std::string where = source + ": line " + std::to_string(no) + ": ";
     if (eq == std::string::npos) throw std::invalid_argument(where + "expected 'key = value', found '" + line + "'");
     try {
-      Set(Trim(line.substr(0, eq)), Trim(line.substr(eq + 1)));
+      const std::string key = Trim(line.substr(0, eq)), value = Trim(line.substr(eq + 1));
+      if (run && SvslRunSettings::IsKey(key))
+        run->Set(key, value);
+      else
+        Set(key, value);
     } catch (const std::invalid_argument& e) {
       throw std::invalid_argument(where + e.what());
     }
@@ -273,9 +275,67 @@ bool SvslConfig::IsValid(std::string* why) const {
     return fail("component_stale_weight", "must be in (0, 1]");
   if (context_warmup < 0) return fail("context_warmup", "must be >= 0");
   if (!(delete_margin >= 0)) return fail("delete_margin", "must be >= 0");
-  if (threads < 1 || threads > 256) return fail("threads", "must be in [1, 256]");
-  if (checkpoint_every < 0) return fail("checkpoint_every", "must be >= 0");
   return true;
+}
+
+std::vector<std::string> SvslConfig::DifferingKeys(const SvslConfig& other) const {
+  std::vector<std::string> keys;
+  for (const Entry& e : Entries())
+    if (e.get(*this) != e.get(other)) keys.push_back(e.key);
+  return keys;
+}
+
+// ---- run settings ----
+
+std::vector<std::string> SvslRunSettings::Keys() { return {"seed", "threads", "checkpoint_every"}; }
+
+bool SvslRunSettings::IsKey(const std::string& key) {
+  return key == "seed" || key == "threads" || key == "checkpoint_every";
+}
+
+void SvslRunSettings::Set(const std::string& key, const std::string& value) {
+  if (key == "seed")
+    seed = ParseInteger<std::uint64_t>(key, value);
+  else if (key == "threads")
+    threads = ParseInteger<int>(key, value, 1, ThreadPool::kMaxThreads);
+  else if (key == "checkpoint_every")
+    checkpoint_every = ParseInteger<int>(key, value, 0);
+  else
+    throw std::invalid_argument("run setting '" + key + "' is unknown (known: seed, threads, checkpoint_every)");
+}
+
+std::string SvslRunSettings::Get(const std::string& key) const {
+  if (key == "seed") return std::to_string(seed);
+  if (key == "threads") return std::to_string(threads);
+  if (key == "checkpoint_every") return std::to_string(checkpoint_every);
+  throw std::invalid_argument("run setting '" + key + "' is unknown (known: seed, threads, checkpoint_every)");
+}
+
+std::string SvslRunSettings::Serialize() const {
+  std::string out;
+  for (const std::string& k : Keys()) out += k + " = " + Get(k) + "\n";
+  return out;
+}
+
+bool SvslRunSettings::IsValid(std::string* why) const {
+  auto fail = [&](const std::string& key, const std::string& rule) {
+    if (why) *why = FieldMessage(key, Get(key), rule);
+    return false;
+  };
+  if (threads < 1 || threads > ThreadPool::kMaxThreads)
+    return fail("threads", "must be in [1, " + std::to_string(ThreadPool::kMaxThreads) + "]");
+  if (checkpoint_every < 0) return fail("checkpoint_every", "must be >= 0");
+  for (char ch : task)
+    if (std::isspace(static_cast<unsigned char>(ch))) {
+      if (why) *why = FieldMessage("task", "'" + task + "'", "must not contain white space");
+      return false;
+    }
+  return true;
+}
+
+void SvslRunSettings::Validate() const {
+  std::string why;
+  if (!IsValid(&why)) throw std::invalid_argument("run settings: " + why);
 }
 
 void SvslConfig::Validate() const {

@@ -10,6 +10,8 @@
 
 namespace moeps {
 
+struct SvslRunSettings;
+
 struct SvslConfig {
   // Schedule (Algorithm 1).
   int components = 60;                // N: components added in total
@@ -105,11 +107,6 @@ struct SvslConfig {
   // if its mean task reward over its buffer is below the median of the other components' by more than margin.
   bool delete_stuck = false;
   double delete_margin = 5.0;
-  // Run.
-  std::uint64_t seed = 0;
-  int threads = 1;
-  int checkpoint_every = 2000;        // iterations; 0 = only at exit
-
   std::string preset = "planar-reacher";
 
   // The paper's settings for a task ("planar-reacher"; the MuJoCo tasks come with issue 4).
@@ -117,8 +114,9 @@ struct SvslConfig {
   static std::vector<std::string> PresetNames();
   // Sets one key from text; throws std::invalid_argument naming the key and value.
   void Set(const std::string& key, const std::string& value);
-  // Applies "key = value" lines (comments with '#'); errors name the source and the line.
-  void ApplyText(const std::string& text, const std::string& source);
+  // Applies "key = value" lines (comments with '#'); errors name the source and the line. The keys of the run
+  // settings (seed, threads, checkpoint_every) go to *run; without run they are an error naming the key.
+  void ApplyText(const std::string& text, const std::string& source, SvslRunSettings* run = nullptr);
   std::string Serialize() const;
   static std::vector<std::string> Keys();
   std::string Get(const std::string& key) const;
@@ -127,6 +125,33 @@ struct SvslConfig {
   void Validate() const;  // throws std::invalid_argument with IsValid's message
 
   int total_iterations() const { return components * iterations_per_component + prior_iterations; }
+  // The keys whose values differ from other's, in Keys() order.
+  std::vector<std::string> DifferingKeys(const SvslConfig& other) const;
+};
+
+// The settings of one training run that are not hyperparameters of the method. What a resumed run does with
+// each (SvslTrainer::LoadCheckpoint restores all of them from the checkpoint):
+//   seed              every random stream is derived from it (streams.h), so the checkpoint stores it and a
+//                     resume that asks for another seed is refused naming the key;
+//   threads           results do not depend on it (the trainer's and the rollout engine's thread pools hand
+//                     out independent work only); a resume may change it (SvslTrainer::set_threads);
+//   checkpoint_every  only decides when checkpoints are written; a resume may change it;
+//   task              the task the run trains on (its name); the checkpoint stores it, a resume for another
+//                     task is refused. Not a config key (the command line's --task).
+struct SvslRunSettings {
+  std::uint64_t seed = 0;
+  int threads = 1;
+  int checkpoint_every = 2000;  // iterations; 0 = only at exit
+  std::string task;
+
+  // seed, threads, checkpoint_every: the keys a config file or --set may carry for the run.
+  static std::vector<std::string> Keys();
+  static bool IsKey(const std::string& key);
+  void Set(const std::string& key, const std::string& value);  // std::invalid_argument naming key and value
+  std::string Get(const std::string& key) const;
+  std::string Serialize() const;  // "key = value" lines of Keys()
+  bool IsValid(std::string* why) const;
+  void Validate() const;
 };
 
 }  // namespace moeps

@@ -43,13 +43,15 @@ int BufferSize(int configured, int dim) { return configured > 0 ? configured : R
 }  // namespace
 
 SvslTrainer::SvslTrainer(SvslConfig config, Eigen::VectorXd box_lo, Eigen::VectorXd box_hi, int parameter_dim,
-                         SampleEvaluator evaluator)
+                         SampleEvaluator evaluator, SvslRunSettings run)
     : config_(std::move(config)),
+      run_(std::move(run)),
       box_lo_(std::move(box_lo)),
       box_hi_(std::move(box_hi)),
       parameter_dim_(parameter_dim),
       evaluator_(std::move(evaluator)) {
   config_.Validate();
+  run_.Validate();
   MOEPS_REQUIRE(box_lo_.size() >= 1 && box_lo_.size() == box_hi_.size(), "context box size", box_lo_.size(),
                 "lower and upper must have the same size >= 1");
   for (Eigen::Index i = 0; i < box_lo_.size(); ++i)
@@ -64,6 +66,20 @@ SvslTrainer::SvslTrainer(SvslConfig config, Eigen::VectorXd box_lo, Eigen::Vecto
   model_ = Mixture(static_cast<int>(box_lo_.size()), parameter_dim_);
 }
 
+void SvslTrainer::set_threads(int threads) {
+  SvslRunSettings r = run_;
+  r.threads = threads;
+  r.Validate();
+  run_ = r;
+}
+
+void SvslTrainer::set_checkpoint_every(int iterations) {
+  SvslRunSettings r = run_;
+  r.checkpoint_every = iterations;
+  r.Validate();
+  run_ = r;
+}
+
 long SvslTrainer::rejected_total() const {
   long r = removed_rejected_;
   for (const ComponentState& s : state_) r += s.rejected;
@@ -73,7 +89,7 @@ long SvslTrainer::rejected_total() const {
 void SvslTrainer::Sample(int o, int n, std::uint64_t purpose, Eigen::MatrixXd* c, Eigen::MatrixXd* th,
                          SampleEvaluation* ev, double* seconds_sampling, double* seconds_evaluation) const {
   auto t0 = Clock::now();
-  Rng rng(StreamSeed(config_.seed, static_cast<std::uint64_t>(iteration_), static_cast<std::uint64_t>(o), purpose));
+  Rng rng(StreamSeed(run_.seed, static_cast<std::uint64_t>(iteration_), static_cast<std::uint64_t>(o), purpose));
   model_.SampleComponent(o, n, rng, c, th);
   if (seconds_sampling) *seconds_sampling = Since(t0);
   t0 = Clock::now();
@@ -90,11 +106,11 @@ void SvslTrainer::Sample(int o, int n, std::uint64_t purpose, Eigen::MatrixXd* c
 
 template <typename F>
 void SvslTrainer::ForEach(const std::vector<int>& which, F&& f) {
-  if (std::min<int>(config_.threads, static_cast<int>(which.size())) <= 1) {
+  if (std::min<int>(run_.threads, static_cast<int>(which.size())) <= 1) {
     for (std::size_t i = 0; i < which.size(); ++i) f(i);
     return;
   }
-  if (!pool_ || pool_->threads() != config_.threads) pool_ = std::make_unique<ThreadPool>(config_.threads);
+  if (!pool_ || pool_->threads() != run_.threads) pool_ = std::make_unique<ThreadPool>(run_.threads);
   pool_->ParallelFor(static_cast<std::int64_t>(which.size()),
                      [&](std::int64_t i, int) { f(static_cast<std::size_t>(i)); });
 }
@@ -108,7 +124,7 @@ void SvslTrainer::Log(const std::string& kind, int o, const StepSummary& s) {
 
 void SvslTrainer::AddComponent() {
   const int m = model_.context_dim(), d = parameter_dim_;
-  Rng rng(StreamSeed(config_.seed, static_cast<std::uint64_t>(iteration_), components_created_, kInit));
+  Rng rng(StreamSeed(run_.seed, static_cast<std::uint64_t>(iteration_), components_created_, kInit));
   ++components_created_;
   const Eigen::VectorXd range = box_hi_ - box_lo_;
   const Eigen::VectorXd centre = 0.5 * (box_lo_ + box_hi_);

@@ -76,11 +76,16 @@ struct TrainerTimings {
 
 class SvslTrainer {
  public:
-  // box_lo/box_hi: the task's valid context box; parameter_dim: d.
+  // box_lo/box_hi: the task's valid context box; parameter_dim: d. run: seed, threads, checkpoint spacing
+  // and the task's name (config.h: SvslRunSettings), validated.
   SvslTrainer(SvslConfig config, Eigen::VectorXd box_lo, Eigen::VectorXd box_hi, int parameter_dim,
-              SampleEvaluator evaluator);
+              SampleEvaluator evaluator, SvslRunSettings run = {});
 
   const SvslConfig& config() const { return config_; }
+  const SvslRunSettings& run_settings() const { return run_; }
+  // The settings a resumed run may change (results do not depend on them); std::invalid_argument if invalid.
+  void set_threads(int threads);
+  void set_checkpoint_every(int iterations);
   const Mixture& model() const { return model_; }
   long iteration() const { return iteration_; }  // completed iterations
   long total_iterations() const { return config_.total_iterations(); }
@@ -97,12 +102,16 @@ class SvslTrainer {
   const TrainerTimings& timings() const { return timings_; }
   std::vector<std::string> deleted_log() const { return deleted_; }
 
-  // Checkpoint: the config, the counters, the model, every buffer and warm start. Resume(Load) continues
-  // bit-identically. Errors name the line (std::invalid_argument).
+  // Checkpoint (format and integrity check: checkpoint.h): the task's name, the run settings, the config, the
+  // counters, the model, every buffer and warm start, and a checksum. Resume (Load) continues bit-identically.
   std::string SerializeCheckpoint() const;
   void SaveCheckpoint(const std::string& path) const;
-  static SvslTrainer LoadCheckpoint(const std::string& path, Eigen::VectorXd box_lo, Eigen::VectorXd box_hi,
-                                    int parameter_dim, SampleEvaluator evaluator);
+  // Refuses (std::invalid_argument naming the file) a checksum mismatch, a truncated file (naming the line), a
+  // checkpoint written for another task than `task` (empty: any task) and malformed content (naming the line).
+  static SvslTrainer LoadCheckpoint(const std::string& path, const std::string& task, Eigen::VectorXd box_lo,
+                                    Eigen::VectorXd box_hi, int parameter_dim, SampleEvaluator evaluator);
+  // The task a checkpoint was written for (after the integrity check), e.g. for a resume without --task.
+  static std::string CheckpointTask(const std::string& path);
 
  private:
   struct Work;  // the result of one step, computed (possibly in parallel), then settled in component order
@@ -122,6 +131,7 @@ class SvslTrainer {
   void ForEach(const std::vector<int>& which, F&& f);
 
   SvslConfig config_;
+  SvslRunSettings run_;
   Eigen::VectorXd box_lo_, box_hi_;
   int parameter_dim_;
   SampleEvaluator evaluator_;
