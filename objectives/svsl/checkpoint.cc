@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <sstream>
 #include <stdexcept>
+#include <string>
 
 #include "moeps/models/text_io.h"
 #include "moeps/objectives/svsl/trainer.h"
@@ -35,6 +36,9 @@ void ReadBuffer(TextReader& r, const char* name, int m, int d, ReplayBuffer* b) 
 }  // namespace
 
 std::string SvslTrainer::SerializeCheckpoint() const {
+  if (failed_)
+    throw std::logic_error("SvslTrainer::SerializeCheckpoint(): an earlier Step() failed part-way through iteration " +
+                           std::to_string(iteration_ + 1) + ", its state is no checkpoint; load the last checkpoint");
   std::ostringstream os;
   os << kSvslCheckpointMagic << ' ' << kSvslCheckpointVersion << '\n';
   os << "# integrity: the last line is 'checksum fnv1a64 <16 hex digits>', the 64-bit FNV-1a hash of every byte "

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <memory>
 #include <sstream>
 
@@ -484,7 +485,11 @@ void SvslTrainer::Finish() {
 }
 
 IterationMetrics SvslTrainer::Step() {
+  if (failed_)
+    throw std::logic_error("SvslTrainer::Step(): an earlier Step() failed part-way through iteration " +
+                           std::to_string(iteration_ + 1) + "; load the last checkpoint to continue");
   MOEPS_REQUIRE(!done(), "iteration", iteration_, "training is complete");
+  failed_ = true;  // until the iteration completes: an exception leaves it set
   IterationMetrics m;
   const long add_iterations = static_cast<long>(config_.components) * config_.iterations_per_component;
   if (iteration_ < add_iterations) {
@@ -521,6 +526,7 @@ IterationMetrics SvslTrainer::Step() {
   m.components = model_.size();
   m.rejected_total = rejected_total();
   m.env_samples = env_samples_;
+  failed_ = false;
   return m;
 }
 
