@@ -140,14 +140,14 @@ std::string Trim(const std::string& s) {
 }  // namespace
 
 SvslConfig SvslConfig::Preset(const std::string& name) {
-  SvslConfig c;  // the defaults are the planar reacher's (paper Table 1, math.md Sec. 5)
+  SvslConfig c;  // the defaults are the planar reacher's (paper Table 1)
   if (name == "planar-reacher") return c;
   if (name == "planar-reacher-reference") {  // same preset; the task variant differs only in its reward
     c.preset = name;
     return c;
   }
   if (name.rfind("reacher5-", 0) == 0) {
-    // The MuJoCo 5-link reacher (issue 4): SVSL App. C.4.1, Table 4 (alpha, beta, beta_w, N, K, H per reward);
+    // The MuJoCo 5-link reacher: SVSL App. C.4.1, Table 4 (alpha, beta, beta_w, N, K, H per reward);
     // reacher5-sparse (Di-SkilL's sparse reward, no SVSL table) takes the Eq. 17 row, the other last-step reward.
     // Not in the tables, our choices: buffers 1.5 x features of the 27-D (c, theta) quadratic (0 = automatic,
     // 609 and 9), 0.6 x the buffer fresh samples per component update (as 81 / 136 on the planar reacher).
@@ -159,8 +159,8 @@ SvslConfig SvslConfig::Preset(const std::string& name) {
     c.finetune_every = 50;
     c.components = 40;
     c.prior_iterations = 100;
-    // The wider start of the issue-4 recordings: the planar reacher's narrower one measured mixed here
-    // (svsl/config.h), so not taken over.
+    // The wider start N(0, I), I: the planar reacher's narrower one measured mixed here (bench/RESULTS.md), so
+    // not taken over.
     c.init_expert_mean_std = 1.0;
     c.init_expert_std = 1.0;
     if (name == "reacher5-svsl-eq15") {

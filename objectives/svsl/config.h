@@ -1,4 +1,4 @@
-// Every hyperparameter of an SVSL training run (paper Algorithm 1, Table 1; math.md Sec. 5), as one flat
+// Every hyperparameter of an SVSL training run (paper Algorithm 1, Table 1; docs/formulas.md), as one flat
 // set of dotted keys. A config is built from a preset, then a file ("key = value" lines, '#' comments), then
 // command-line overrides (--set key=value), in that order. Unknown keys and bad values are errors naming the
 // key and the value (std::invalid_argument). Serialize() writes every key, so a run's config file reproduces it.
@@ -47,57 +47,40 @@ struct SvslConfig {
   // the component buffer (the public reference code keeps one buffer per component for both steps, so its
   // context surrogate sees ~buffer_component samples); "own" = the context buffer alone.
   std::string context_step_samples = "shared";
-  // Component step (Eq. 5), implementation details (3-seed means on planar-reacher-reference, success within
-  // 0.1 / within 0.25 / covered: 0.649 / 0.930 / 0.666 with neither of the next two; 0.748 / 0.967 / 0.772 with
-  // component_fit_in_box alone; 0.659 / 0.947 / 0.685 with stale weight 0.3 alone; both: 0.779 / 0.974 / 0.809
-  // with stale weight 0.3, 0.790 / 0.977 / 0.820 with 0.5, 0.771 / 0.971 / 0.797 with 0.7).
+  // Component step (Eq. 5), implementation details; the measurements behind each default are in
+  // bench/RESULTS.md ("SVSL layer: design measurements moved out of the headers").
   // component_fit_in_box: fit the surrogate without the buffer rows whose context lies outside the task's box
   // (they carry the task's out-of-box punishment, a step in c the quadratic cannot represent and that distorts
   // the theta terms; the context step still sees them). Falls back to all rows when fewer than 3/4 (or fewer
-  // than the quadratic's terms) are inside; dropping them whenever the fit stays determined measured worse
-  // (0.760 / 0.965 / 0.780).
+  // than the quadratic's terms) are inside. Measured better than without, and than dropping them always.
   bool component_fit_in_box = true;
   // component_stale_weight: regression weight of buffer rows drawn in earlier updates (older versions of the
-  // expert and of pi(c|o)); this update's fresh rows weigh 1 (1 = unweighted; 0.1 measured worse).
+  // expert and of pi(c|o)); this update's fresh rows weigh 1 (1 = unweighted). 0.5 measured best of 0.1-0.7.
   double component_stale_weight = 0.5;
   // component_kl_contexts: the contexts on which the expected KL (and entropy) bound is evaluated: "buffer" =
   // the surrogate's buffer contexts; "fresh" = only this update's fresh contexts from the current pi(c|o)
-  // (measured: no gain, 0.636 / 0.934 / 0.666 without the two options above).
+  // (measured no gain).
   std::string component_kl_contexts = "buffer";
   // Context step (Eq. 6): replace each sample's task reward R(c, theta) by R - q(c, theta) + E_theta q(c, theta),
   // q the component step's surrogate of this iteration (a control variate for the theta noise; needs the
-  // component step first). Raises the context fit's R2 from ~0.2 to ~0.6-0.9 but measured worse (0.585 / 0.946 /
-  // 0.608 without the two options above), so off.
+  // component step first). Raises the context fit's R2 but measured worse, so off.
   bool context_control_variate = false;
   // Warm-start the dual solvers from the previous step's multipliers (only changes the solver's path: the steps
-  // reach the same bound either way; off measured 0.668 / 0.932 / 0.693, within seed noise).
+  // reach the same bound either way; off measured within seed noise).
   bool warm_start = true;
   // Order within an iteration: false = component step, then context step (Algorithm 1); true = the reverse
   // (the reference code's order; no measurable difference, but slower: no reuse of the expert densities).
   bool context_step_first = false;
   // The first context_warmup iterations of a new component update only its expert (fine-tuning iterations
-  // update both). Motivation (measured with the first version's initialisation, Sigma = I): a new expert was
-  // random (mean reward ~ -200 on the planar reacher), and the context step then chased wherever its tip
-  // happened to point, across the box edge: in about a third of the runs one new component walked out of the
-  // box for good (its contexts then all carry the -10 punishment). With the narrower initialisation below no
-  // component left the box in 79 runs (Sigma std 0.2-0.5, k std 0-0.3), against 4 of 21 with std 1.
-  // With 100-150 no component left the box in 20 runs, but quality did not change beyond seed noise (10 seeds
-  // on planar-reacher-reference, success within 0.1 / 0.25 / covered / comps per context: 0 -> 0.779 / 0.973
-  // / 0.810 / 3.97, 150 -> 0.796 / 0.977 / 0.822 / 4.12; 5 seeds on planar-reacher: 0 -> 0.660, 100 -> 0.664,
-  // 150 -> 0.639), so off by default; the prior phase's value baseline already takes an escaped component's
-  // weight away (svsl.h).
+  // update both): keeps a random new expert's context distribution from chasing its tip out of the box. With
+  // the narrower initialisation below it made no difference beyond seed noise, so off by default (the prior
+  // phase's value baseline already takes an escaped component's weight away; bench/RESULTS.md).
   int context_warmup = 0;
   // Initialisation of a new component (context box centre and range from the task). Not fixed by the paper
   // ("randomly add a component") nor by the preset. The expert's spread decides how much of a component's K
-  // iterations goes into shrinking its search distribution, since each step may move it by KL = epsilon only:
-  // from Sigma = I (the first version) the median planar-reacher component's fresh samples still had a mean
-  // reward of -42 after 49 of its 350 iterations and -3.2 after 199 (now -14 and -1.4). Measured with k std
-  // 1 -> 0.3 and Sigma std 1 -> 0.5 (planar reacher, seeds 0-4 / held-out 5-9, bench/RESULTS.md): mean eval
-  // reward -0.906 -> -0.795 / -0.934 -> -0.786 on the reference code's reward, -1.187 -> -1.135 / -1.146 ->
-  // -1.129 on the paper's; success within 0.1 rises on the first (0.771 -> 0.833 / 0.788 -> 0.815) and falls
-  // on the second (0.660 -> 0.560 / 0.654 -> 0.545). The reacher5 presets keep 1 / 1: there the narrower start
-  // measured mixed (reacher5-sparse success within 0.05, seed 0: 4 x 150 iterations 0.063 -> 0.349, seed 1
-  // 0.271 -> 0.379; 8 x 300 0.339 -> 0.460; but 16 x 500 0.826 -> 0.760, the budget nearest the preset's).
+  // iterations goes into shrinking its search distribution, since each step may move it by KL = epsilon only;
+  // the narrower start below raised the mean eval reward on both planar rewards (bench/RESULTS.md). The
+  // reacher5 presets keep std 1 / 1, where the narrower start measured worse at the largest budget run.
   double init_context_mean_spread = 0.1;  // mean ~ centre + spread * range * N(0, 1) per axis
   double init_context_std = 0.25;         // Gamma = diag((std * range)^2)
   double init_expert_mean_std = 0.3;      // k ~ N(0, std^2 I), K = 0
@@ -109,7 +92,7 @@ struct SvslConfig {
   double delete_margin = 5.0;
   std::string preset = "planar-reacher";
 
-  // The paper's settings for a task ("planar-reacher"; the MuJoCo tasks come with issue 4).
+  // The paper's settings for a task (the planar reacher, Table 1; the MuJoCo reacher, App. C.4.1 Table 4).
   static SvslConfig Preset(const std::string& name);
   static std::vector<std::string> PresetNames();
   // Sets one key from text; throws std::invalid_argument naming the key and value.

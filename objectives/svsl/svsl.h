@@ -1,4 +1,4 @@
-// The SVSL lower-bound objectives (paper Eqs. 5, 6, 7 and 14; math.md Sec. 4) as augmented rewards for the
+// The SVSL lower-bound objectives (paper Eqs. 5, 6, 7 and 14; docs/formulas.md) as augmented rewards for the
 // three information-theoretic steps. The auxiliary distributions pi~ are the responsibilities and gating of a
 // given mixture (the model before the step); "tightening the bound" is simply computing them from the
 // updated model before the next step.
@@ -13,8 +13,7 @@
 // prior phase starts). Samples whose context lies outside the task's context region (PriorSamples::in_region)
 // are left out of V's regression, and V at any context is regressed on the in-region samples nearest to it:
 // a baseline regressed on them would subtract the task's out-of-range punishment from the only component
-// that lives there, which then looks as good as any and can collect most of pi(o) (measured: a component
-// whose contexts had walked out of the box held pi(o) = 0.05-0.62 in 16 of 35 runs before this rule). The
+// that lives there, which then looks as good as any and can collect most of pi(o) (bench/RESULTS.md). The
 // trainer marks a sample in-region when its context lies in the task's box (context_lower/upper): exactly the
 // valid region of the planar reacher; for the MuJoCo reacher (a disk or half-disk in its bounding box) the
 // corners count as in-region, where that task's punishment grows smoothly with the distance to the disk.

@@ -1,4 +1,4 @@
-// SVSL training (paper Algorithm 1; math.md Sec. 5): start with one component, add one every K iterations
+// SVSL training (paper Algorithm 1; docs/formulas.md): start with one component, add one every K iterations
 // and train only the newest, fine-tune all every H-th iteration, optionally delete a newly trained component
 // stuck in a local optimum; after the last addition refill the context buffers, learn pi(o) (Eq. 14) and
 // prune. Each component keeps FIFO replay buffers of its last (c, theta, R) samples and draws fresh samples
