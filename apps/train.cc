@@ -126,8 +126,8 @@ double RowSeconds(const std::string& row) {
 
 // The solver and fitter of a config must be in this build (exit 2 like --solver on the command line).
 void RequireBackendsBuilt(const SvslConfig& c) {
-  RequireSolverBuilt("solver", c.solver);
-  RequireFitterBuilt("fitter", c.fitter);
+  RequireSolverBuilt("solver", c.Get("solver"));
+  RequireFitterBuilt("fitter", c.Get("fitter"));
 }
 
 std::string FormatSeconds(double s) {

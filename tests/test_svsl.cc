@@ -404,10 +404,22 @@ BOOST_AUTO_TEST_CASE(malformed_config_is_rejected_clearly) {
   SvslConfig bad;
   bad.Set("components", "0");
   BOOST_CHECK_EXCEPTION(bad.Validate(), std::invalid_argument, (MessageHas{"components", "0", ">= 1"}));
-  SvslConfig bad_solver;
-  bad_solver.Set("solver", "magic");
-  const PlanarReacher task;
-  BOOST_CHECK_EXCEPTION(MakeTrainer(bad_solver, task), std::invalid_argument, (MessageHas{"solver", "magic"}));
+  // Options naming a choice are parsed once, into enums: a value outside the list names the key and the value.
+  SvslConfig choices;
+  BOOST_CHECK_EXCEPTION(choices.Set("solver", "magic"), std::invalid_argument,
+                        (MessageHas{"solver = 'magic'", "exact, nlopt, ipopt"}));
+  BOOST_CHECK_EXCEPTION(choices.Set("fitter", "Ridge"), std::invalid_argument,
+                        (MessageHas{"fitter = 'Ridge'", "ridge, ceres"}));
+  BOOST_CHECK_EXCEPTION(choices.ApplyText("context_step_samples = both\n", "run.cfg"), std::invalid_argument,
+                        (MessageHas{"run.cfg", "line 1", "context_step_samples = 'both'", "shared, own"}));
+  BOOST_CHECK_EXCEPTION(choices.Set("component_kl_contexts", ""), std::invalid_argument,
+                        (MessageHas{"component_kl_contexts = ''", "buffer, fresh"}));
+  choices.Set("solver", "nlopt");
+  choices.Set("component_kl_contexts", "fresh");
+  BOOST_TEST((choices.solver == moeps::SolverBackend::kNlopt));
+  BOOST_TEST((choices.component_kl_contexts == moeps::KlContexts::kFresh));
+  BOOST_TEST(choices.Get("solver") == "nlopt");
+  BOOST_TEST(SvslConfig().Get("context_step_samples") == "shared");
   // A serialized config reproduces itself.
   SvslConfig d = SvslConfig::Preset("planar-reacher-small");
   d.alpha = 1.0 / 3.0;

@@ -62,6 +62,46 @@ std::string Num(double x) {
   return buf;
 }
 
+template <typename E>
+using EnumNames = std::vector<std::pair<E, const char*>>;
+
+const EnumNames<SolverBackend>& SolverNames() {
+  static const EnumNames<SolverBackend> n = {
+      {SolverBackend::kExactNewton, "exact"}, {SolverBackend::kNlopt, "nlopt"}, {SolverBackend::kIpopt, "ipopt"}};
+  return n;
+}
+const EnumNames<SurrogateFitterKind>& FitterNames() {
+  static const EnumNames<SurrogateFitterKind> n = {{SurrogateFitterKind::kRidge, "ridge"},
+                                                   {SurrogateFitterKind::kCeres, "ceres"}};
+  return n;
+}
+const EnumNames<ContextStepSamples>& ContextStepSamplesNames() {
+  static const EnumNames<ContextStepSamples> n = {{ContextStepSamples::kShared, "shared"},
+                                                  {ContextStepSamples::kOwn, "own"}};
+  return n;
+}
+const EnumNames<KlContexts>& KlContextsNames() {
+  static const EnumNames<KlContexts> n = {{KlContexts::kBuffer, "buffer"}, {KlContexts::kFresh, "fresh"}};
+  return n;
+}
+
+template <typename E>
+std::string EnumName(const EnumNames<E>& names, E value) {
+  for (const auto& p : names)
+    if (p.first == value) return p.second;
+  return "?";
+}
+
+template <typename E>
+E ParseEnum(const std::string& key, const std::string& value, const EnumNames<E>& names) {
+  std::string known;
+  for (const auto& p : names) {
+    if (value == p.second) return p.first;
+    known += (known.empty() ? "" : ", ") + std::string(p.second);
+  }
+  Bad(key, value, "must be one of " + known);
+}
+
 #define MOEPS_INT(name)                                                                                   \
   Entry{#name, [](const SvslConfig& c) { return std::to_string(c.name); },                               \
         [](SvslConfig& c, const std::string& v) { c.name = static_cast<int>(ParseLong(#name, v)); }}
@@ -71,6 +111,9 @@ std::string Num(double x) {
 #define MOEPS_BOOL(name)                                                                                  \
   Entry{#name, [](const SvslConfig& c) { return std::string(c.name ? "true" : "false"); },               \
         [](SvslConfig& c, const std::string& v) { c.name = ParseBool(#name, v); }}
+#define MOEPS_ENUM(name, names)                                                                           \
+  Entry{#name, [](const SvslConfig& c) { return EnumName(names(), c.name); },                            \
+        [](SvslConfig& c, const std::string& v) { c.name = ParseEnum(#name, v, names()); }}
 #define MOEPS_STR(name)                                                                                   \
   Entry{#name, [](const SvslConfig& c) { return c.name; }, [](SvslConfig& c, const std::string& v) { c.name = v; }}
 
@@ -92,18 +135,18 @@ const std::vector<Entry>& Entries() {
       MOEPS_BOOL(component_entropy_bound),
       MOEPS_DBL(entropy_bound_gamma),
       MOEPS_DBL(entropy_bound_h0),
-      MOEPS_STR(solver),
-      MOEPS_STR(fitter),
+      MOEPS_ENUM(solver, SolverNames),
+      MOEPS_ENUM(fitter, FitterNames),
       MOEPS_INT(buffer_component),
       MOEPS_INT(buffer_context),
       MOEPS_INT(samples_component),
       MOEPS_INT(samples_context),
       MOEPS_DBL(value_bandwidth),
       MOEPS_INT(prior_component_samples),
-      MOEPS_STR(context_step_samples),
+      MOEPS_ENUM(context_step_samples, ContextStepSamplesNames),
       MOEPS_BOOL(context_step_first),
       MOEPS_INT(context_warmup),
-      MOEPS_STR(component_kl_contexts),
+      MOEPS_ENUM(component_kl_contexts, KlContextsNames),
       MOEPS_DBL(component_stale_weight),
       MOEPS_BOOL(warm_start),
       MOEPS_BOOL(component_fit_in_box),
@@ -254,8 +297,6 @@ bool SvslConfig::IsValid(std::string* why) const {
   if (!(epsilon_context > 0)) return fail("epsilon_context", "must be > 0");
   if (!(epsilon_prior > 0)) return fail("epsilon_prior", "must be > 0");
   if (!(entropy_bound_gamma > 0 && entropy_bound_gamma <= 1)) return fail("entropy_bound_gamma", "must be in (0, 1]");
-  if (solver != "exact" && solver != "nlopt" && solver != "ipopt") return fail("solver", "must be exact, nlopt or ipopt");
-  if (fitter != "ridge" && fitter != "ceres") return fail("fitter", "must be ridge or ceres");
   if (buffer_component < 0) return fail("buffer_component", "must be >= 0 (0 = 1.5 x features)");
   if (buffer_context < 0) return fail("buffer_context", "must be >= 0 (0 = 1.5 x features)");
   if (samples_component < 1) return fail("samples_component", "must be >= 1");
@@ -267,10 +308,6 @@ bool SvslConfig::IsValid(std::string* why) const {
   if (!(init_expert_std > 0)) return fail("init_expert_std", "must be > 0");
   if (!(init_expert_std_first >= 0)) return fail("init_expert_std_first", "must be >= 0 (0 = init_expert_std)");
   if (prior_component_samples < 0) return fail("prior_component_samples", "must be >= 0");
-  if (context_step_samples != "shared" && context_step_samples != "own")
-    return fail("context_step_samples", "must be shared or own");
-  if (component_kl_contexts != "buffer" && component_kl_contexts != "fresh")
-    return fail("component_kl_contexts", "must be buffer or fresh");
   if (!(component_stale_weight > 0 && component_stale_weight <= 1))
     return fail("component_stale_weight", "must be in (0, 1]");
   if (context_warmup < 0) return fail("context_warmup", "must be >= 0");

@@ -8,9 +8,17 @@
 #include <string>
 #include <vector>
 
+#include "moeps/solvers/solver.h"
+
 namespace moeps {
 
 struct SvslRunSettings;
+
+// The options that name a choice, parsed once from their text (config files, --set); a value outside the list
+// is an error naming the key and the value. Get() / Serialize() write the names given here.
+enum class SurrogateFitterKind { kRidge, kCeres };   // fitter: "ridge" | "ceres"
+enum class ContextStepSamples { kShared, kOwn };     // context_step_samples: "shared" | "own"
+enum class KlContexts { kBuffer, kFresh };           // component_kl_contexts: "buffer" | "fresh"
 
 struct SvslConfig {
   // Schedule (Algorithm 1).
@@ -31,8 +39,8 @@ struct SvslConfig {
   bool component_entropy_bound = true;  // H(q) >= gamma (H_old - h0) + h0 on the component step
   double entropy_bound_gamma = 0.99;
   double entropy_bound_h0 = -75.0;
-  std::string solver = "exact";       // exact | nlopt | ipopt
-  std::string fitter = "ridge";       // ridge | ceres
+  SolverBackend solver = SolverBackend::kExactNewton;  // "exact" | "nlopt" | "ipopt"
+  SurrogateFitterKind fitter = SurrogateFitterKind::kRidge;
   // Samples.
   int buffer_component = 136;         // FIFO replay buffer per component (0 = 1.5 x features)
   int buffer_context = 9;
@@ -46,7 +54,7 @@ struct SvslConfig {
   // Which samples the context step (Eq. 6) fits its surrogate on: "shared" = the context buffer together with
   // the component buffer (the public reference code keeps one buffer per component for both steps, so its
   // context surrogate sees ~buffer_component samples); "own" = the context buffer alone.
-  std::string context_step_samples = "shared";
+  ContextStepSamples context_step_samples = ContextStepSamples::kShared;
   // Component step (Eq. 5), implementation details; the measurements behind each default are in
   // bench/RESULTS.md ("SVSL layer: design measurements moved out of the headers").
   // component_fit_in_box: fit the surrogate without the buffer rows whose context lies outside the task's box
@@ -60,7 +68,7 @@ struct SvslConfig {
   // component_kl_contexts: the contexts on which the expected KL (and entropy) bound is evaluated: "buffer" =
   // the surrogate's buffer contexts; "fresh" = only this update's fresh contexts from the current pi(c|o)
   // (measured no gain).
-  std::string component_kl_contexts = "buffer";
+  KlContexts component_kl_contexts = KlContexts::kBuffer;
   // Context step (Eq. 6): replace each sample's task reward R(c, theta) by R - q(c, theta) + E_theta q(c, theta),
   // q the component step's surrogate of this iteration (a control variate for the theta noise; needs the
   // component step first). Raises the context fit's R2 but measured worse, so off.

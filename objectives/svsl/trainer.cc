@@ -23,8 +23,8 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double Since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-std::shared_ptr<const QuadraticFitter> MakeFitter(const std::string& name) {
-  if (name == "ceres") return std::make_shared<CeresQuadratic>();
+std::shared_ptr<const QuadraticFitter> MakeFitter(SurrogateFitterKind kind) {
+  if (kind == SurrogateFitterKind::kCeres) return std::make_shared<CeresQuadratic>();
   return std::make_shared<QuadraticRidge>();
 }
 
@@ -35,7 +35,7 @@ StepOptions MakeStepOptions(const SvslConfig& c, double epsilon, double tau, boo
   o.entropy_bound.enabled = entropy_bound;
   o.entropy_bound.gamma = c.entropy_bound_gamma;
   o.entropy_bound.h0 = c.entropy_bound_h0;
-  o.solver.backend = ParseSolverBackend(c.solver);
+  o.solver.backend = c.solver;
   return o;
 }
 
@@ -60,10 +60,8 @@ SvslTrainer::SvslTrainer(SvslConfig config, Eigen::VectorXd box_lo, Eigen::Vecto
                   "context box axis " + std::to_string(i), box_hi_(i) - box_lo_(i), "needs finite lower < upper");
   MOEPS_REQUIRE(parameter_dim >= 1, "parameter_dim", parameter_dim, "must be >= 1");
   MOEPS_REQUIRE(static_cast<bool>(evaluator_), "evaluator", "empty", "a sample evaluator is required");
-  if (config_.solver != "exact") {
-    const SolverBackend b = ParseSolverBackend(config_.solver);
-    MOEPS_REQUIRE(IsBackendAvailable(b), "solver", config_.solver, "this build does not have that backend");
-  }
+  MOEPS_REQUIRE(IsBackendAvailable(config_.solver), "solver", config_.Get("solver"),
+                "this build does not have that backend");
   model_ = Mixture(static_cast<int>(box_lo_.size()), parameter_dim_);
 }
 
@@ -243,7 +241,7 @@ void SvslTrainer::UpdateComponents(const std::vector<int>& which, IterationMetri
                                                         b.theta.topRows(b.count), r, weights);
     const double seconds_fit = Since(tf);
     StepResult<LinearGaussian> res =
-        config_.component_kl_contexts == "fresh"
+        config_.component_kl_contexts == KlContexts::kFresh
             ? step.Update(model_.expert(o), fit.model, c, warm)
             : step.Update(model_.expert(o), fit.model, b.contexts.topRows(b.count), warm);
     res.summary.surrogate = fit.diagnostics;
@@ -286,7 +284,7 @@ void SvslTrainer::UpdateContexts(const std::vector<int>& which) {
   const SvslCoefficients coef{config_.alpha, config_.beta, config_.use_responsibilities};
   const MoreStep step(MakeStepOptions(config_, config_.epsilon_context, config_.beta, false),
                       MakeFitter(config_.fitter));
-  const bool shared = config_.context_step_samples == "shared";
+  const bool shared = config_.context_step_samples == ContextStepSamples::kShared;
   std::vector<Work> work(which.size());
   ForEach(which, [&](std::size_t i) {
     const int o = which[i];
