@@ -253,6 +253,7 @@ void CommandLine::ValidateTrain() {
   t.has_seed = train_->count("--seed") > 0;
   t.has_threads = train_->count("--threads") > 0;
   t.has_checkpoint_every = train_->count("--checkpoint-every") > 0;
+  t.has_task = train_->count("--task") > 0;
   RequireKnownTask(t.task);
   if (train_->count("--config") > 0 && t.config.empty()) ThrowUsage("--config", "''", "needs a file name");
   if (t.resume && (!t.config.empty() || !train_sets_.empty() || t.has_seed))
@@ -286,7 +287,13 @@ void CommandLine::ValidateTrain() {
   // The --set values on the preset (no file is read): unknown keys and malformed values are usage errors.
   WithExitCode(kExitUsage, [&] {
     SvslConfig c = SvslConfig::Preset(t.preset.empty() ? t.task : t.preset);
-    for (const auto& kv : t.sets) c.Set(kv.first, kv.second);
+    SvslRunSettings run;
+    for (const auto& kv : t.sets) {
+      if (SvslRunSettings::IsKey(kv.first))
+        run.Set(kv.first, kv.second);
+      else
+        c.Set(kv.first, kv.second);
+    }
     if (t.config.empty() && !t.resume) c.Validate();  // else the file may still change other keys
   });
   for (const auto& kv : t.sets) {

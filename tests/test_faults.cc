@@ -87,13 +87,18 @@ SvslConfig ShortConfig() {
   c.iterations_per_component = 20;
   c.finetune_every = 10;
   c.prior_iterations = 10;
-  c.seed = 4;
-  c.checkpoint_every = 0;
   return c;
 }
 
-SvslTrainer MakeTrainer(const SvslConfig& cfg, const PlanarReacher& task, const SampleEvaluator& ev) {
-  return SvslTrainer(cfg, task.context_lower(), task.context_upper(), task.parameter_dim(), ev);
+// The run settings of these tests: seed 4, no periodic checkpoints, threads as asked.
+SvslTrainer MakeTrainer(const SvslConfig& cfg, const PlanarReacher& task, const SampleEvaluator& ev,
+                        int threads = 1) {
+  moeps::SvslRunSettings run;
+  run.seed = 4;
+  run.checkpoint_every = 0;
+  run.threads = threads;
+  run.task = task.name();
+  return SvslTrainer(cfg, task.context_lower(), task.context_upper(), task.parameter_dim(), ev, run);
 }
 
 // Every number of every distribution of the model finite, and the gating finite and normalised on a grid.
@@ -182,8 +187,8 @@ BOOST_AUTO_TEST_CASE(non_finite_rewards_are_refused_and_the_last_checkpoint_cont
                               (MessageHas{"evaluator reward(3, 0)", f == Fault::kNaN ? "nan" : "inf",
                                           "must be finite"}));
         RequireStopped(&t, k, what);
-        SvslTrainer resumed = SvslTrainer::LoadCheckpoint(path, task.context_lower(), task.context_upper(),
-                                                          task.parameter_dim(), healthy);
+        SvslTrainer resumed = SvslTrainer::LoadCheckpoint(path, task.name(), task.context_lower(),
+                                                          task.context_upper(), task.parameter_dim(), healthy);
         RunToEnd(&resumed, what + ", resumed");
         BOOST_TEST((resumed.model() == reference.model()));
         BOOST_TEST((resumed.SerializeCheckpoint() == reference_checkpoint));
@@ -199,10 +204,9 @@ BOOST_AUTO_TEST_CASE(a_throwing_evaluator_propagates_out_of_step) {
   const PlanarReacher task;
   for (const int threads : {1, 2}) {
     SvslConfig cfg = ShortConfig();
-    cfg.threads = threads;
     const std::vector<long> calls = CallsBeforeEachIteration(cfg, task);
     FaultyEvaluator healthy{&task};
-    SvslTrainer reference = MakeTrainer(cfg, task, healthy);
+    SvslTrainer reference = MakeTrainer(cfg, task, healthy, threads);
     RunToEnd(&reference, "healthy run");
     // 7: an addition step; 29: fine-tuning (two components at once when threads = 2): every call of the
     // iteration from its second on throws.
@@ -210,14 +214,14 @@ BOOST_AUTO_TEST_CASE(a_throwing_evaluator_propagates_out_of_step) {
       const std::string what = "threads " + std::to_string(threads) + ", iteration " + std::to_string(k + 1);
       BOOST_TEST_CONTEXT(what) {
         FaultyEvaluator ev{&task, Fault::kThrow, calls[k] + 1, 0, true};
-        SvslTrainer t = MakeTrainer(cfg, task, ev);
+        SvslTrainer t = MakeTrainer(cfg, task, ev, threads);
         for (long i = 0; i < k; ++i) t.Step();
         const std::string path = "test_faults_throw.ckpt";
         t.SaveCheckpoint(path);
         BOOST_CHECK_EXCEPTION(t.Step(), std::runtime_error, (MessageHas{"simulator crashed in call"}));
         RequireStopped(&t, k, what);
-        SvslTrainer resumed = SvslTrainer::LoadCheckpoint(path, task.context_lower(), task.context_upper(),
-                                                          task.parameter_dim(), healthy);
+        SvslTrainer resumed = SvslTrainer::LoadCheckpoint(path, task.name(), task.context_lower(),
+                                                          task.context_upper(), task.parameter_dim(), healthy);
         RunToEnd(&resumed, what + ", resumed");
         BOOST_TEST((resumed.model() == reference.model()));
         std::remove(path.c_str());

@@ -1,5 +1,6 @@
 #include "moeps/objectives/svsl/config.h"
 
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -9,6 +10,8 @@
 #include <stdexcept>
 
 #include "moeps/common/check.h"
+#include "moeps/common/numbers.h"
+#include "moeps/common/thread_pool.h"
 
 namespace moeps {
 
@@ -59,6 +62,46 @@ std::string Num(double x) {
   return buf;
 }
 
+template <typename E>
+using EnumNames = std::vector<std::pair<E, const char*>>;
+
+const EnumNames<SolverBackend>& SolverNames() {
+  static const EnumNames<SolverBackend> n = {
+      {SolverBackend::kExactNewton, "exact"}, {SolverBackend::kNlopt, "nlopt"}, {SolverBackend::kIpopt, "ipopt"}};
+  return n;
+}
+const EnumNames<SurrogateFitterKind>& FitterNames() {
+  static const EnumNames<SurrogateFitterKind> n = {{SurrogateFitterKind::kRidge, "ridge"},
+                                                   {SurrogateFitterKind::kCeres, "ceres"}};
+  return n;
+}
+const EnumNames<ContextStepSamples>& ContextStepSamplesNames() {
+  static const EnumNames<ContextStepSamples> n = {{ContextStepSamples::kShared, "shared"},
+                                                  {ContextStepSamples::kOwn, "own"}};
+  return n;
+}
+const EnumNames<KlContexts>& KlContextsNames() {
+  static const EnumNames<KlContexts> n = {{KlContexts::kBuffer, "buffer"}, {KlContexts::kFresh, "fresh"}};
+  return n;
+}
+
+template <typename E>
+std::string EnumName(const EnumNames<E>& names, E value) {
+  for (const auto& p : names)
+    if (p.first == value) return p.second;
+  return "?";
+}
+
+template <typename E>
+E ParseEnum(const std::string& key, const std::string& value, const EnumNames<E>& names) {
+  std::string known;
+  for (const auto& p : names) {
+    if (value == p.second) return p.first;
+    known += (known.empty() ? "" : ", ") + std::string(p.second);
+  }
+  Bad(key, value, "must be one of " + known);
+}
+
 #define MOEPS_INT(name)                                                                                   \
   Entry{#name, [](const SvslConfig& c) { return std::to_string(c.name); },                               \
         [](SvslConfig& c, const std::string& v) { c.name = static_cast<int>(ParseLong(#name, v)); }}
@@ -68,6 +111,9 @@ std::string Num(double x) {
 #define MOEPS_BOOL(name)                                                                                  \
   Entry{#name, [](const SvslConfig& c) { return std::string(c.name ? "true" : "false"); },               \
         [](SvslConfig& c, const std::string& v) { c.name = ParseBool(#name, v); }}
+#define MOEPS_ENUM(name, names)                                                                           \
+  Entry{#name, [](const SvslConfig& c) { return EnumName(names(), c.name); },                            \
+        [](SvslConfig& c, const std::string& v) { c.name = ParseEnum(#name, v, names()); }}
 #define MOEPS_STR(name)                                                                                   \
   Entry{#name, [](const SvslConfig& c) { return c.name; }, [](SvslConfig& c, const std::string& v) { c.name = v; }}
 
@@ -89,18 +135,18 @@ const std::vector<Entry>& Entries() {
       MOEPS_BOOL(component_entropy_bound),
       MOEPS_DBL(entropy_bound_gamma),
       MOEPS_DBL(entropy_bound_h0),
-      MOEPS_STR(solver),
-      MOEPS_STR(fitter),
+      MOEPS_ENUM(solver, SolverNames),
+      MOEPS_ENUM(fitter, FitterNames),
       MOEPS_INT(buffer_component),
       MOEPS_INT(buffer_context),
       MOEPS_INT(samples_component),
       MOEPS_INT(samples_context),
       MOEPS_DBL(value_bandwidth),
       MOEPS_INT(prior_component_samples),
-      MOEPS_STR(context_step_samples),
+      MOEPS_ENUM(context_step_samples, ContextStepSamplesNames),
       MOEPS_BOOL(context_step_first),
       MOEPS_INT(context_warmup),
-      MOEPS_STR(component_kl_contexts),
+      MOEPS_ENUM(component_kl_contexts, KlContextsNames),
       MOEPS_DBL(component_stale_weight),
       MOEPS_BOOL(warm_start),
       MOEPS_BOOL(component_fit_in_box),
@@ -112,14 +158,6 @@ const std::vector<Entry>& Entries() {
       MOEPS_DBL(init_expert_std_first),
       MOEPS_BOOL(delete_stuck),
       MOEPS_DBL(delete_margin),
-      Entry{"seed", [](const SvslConfig& c) { return std::to_string(c.seed); },
-            [](SvslConfig& c, const std::string& v) {
-              const long x = ParseLong("seed", v);
-              if (x < 0) Bad("seed", v, "must be >= 0");
-              c.seed = static_cast<std::uint64_t>(x);
-            }},
-      MOEPS_INT(threads),
-      MOEPS_INT(checkpoint_every),
   };
   return entries;
 }
@@ -127,6 +165,9 @@ const std::vector<Entry>& Entries() {
 const Entry& Find(const std::string& key) {
   for (const Entry& e : Entries())
     if (key == e.key) return e;
+  if (SvslRunSettings::IsKey(key))
+    throw std::invalid_argument("config key '" + key +
+                                "' is a run setting (SvslRunSettings), not a hyperparameter of SvslConfig");
   std::string known;
   for (const Entry& e : Entries()) known += std::string(known.empty() ? "" : ", ") + e.key;
   throw std::invalid_argument("config key '" + key + "' is unknown (known keys: " + known + ")");
@@ -142,14 +183,14 @@ std::string Trim(const std::string& s) {
 }  // namespace
 
 SvslConfig SvslConfig::Preset(const std::string& name) {
-  SvslConfig c;  // the defaults are the planar reacher's (paper Table 1, math.md Sec. 5)
+  SvslConfig c;  // the defaults are the planar reacher's (paper Table 1)
   if (name == "planar-reacher") return c;
   if (name == "planar-reacher-reference") {  // same preset; the task variant differs only in its reward
     c.preset = name;
     return c;
   }
   if (name.rfind("reacher5-", 0) == 0) {
-    // The MuJoCo 5-link reacher (issue 4): SVSL App. C.4.1, Table 4 (alpha, beta, beta_w, N, K, H per reward);
+    // The MuJoCo 5-link reacher: SVSL App. C.4.1, Table 4 (alpha, beta, beta_w, N, K, H per reward);
     // reacher5-sparse (Di-SkilL's sparse reward, no SVSL table) takes the Eq. 17 row, the other last-step reward.
     // Not in the tables, our choices: buffers 1.5 x features of the 27-D (c, theta) quadratic (0 = automatic,
     // 609 and 9), 0.6 x the buffer fresh samples per component update (as 81 / 136 on the planar reacher).
@@ -161,8 +202,8 @@ SvslConfig SvslConfig::Preset(const std::string& name) {
     c.finetune_every = 50;
     c.components = 40;
     c.prior_iterations = 100;
-    // The wider start of the issue-4 recordings: the planar reacher's narrower one measured mixed here
-    // (svsl/config.h), so not taken over.
+    // The wider start N(0, I), I: the planar reacher's narrower one measured mixed here (bench/RESULTS.md), so
+    // not taken over.
     c.init_expert_mean_std = 1.0;
     c.init_expert_std = 1.0;
     if (name == "reacher5-svsl-eq15") {
@@ -208,7 +249,7 @@ std::vector<std::string> SvslConfig::Keys() {
   return k;
 }
 
-void SvslConfig::ApplyText(const std::string& text, const std::string& source) {
+void SvslConfig::ApplyText(const std::string& text, const std::string& source, SvslRunSettings* run) {
   std::istringstream in(text);
   std::string line;
   int no = 0;
@@ -222,7 +263,11 @@ void SvslConfig::ApplyText(const std::string& text, const std::string& source) {
     const std::string where = source + ": line " + std::to_string(no) + ": ";
     if (eq == std::string::npos) throw std::invalid_argument(where + "expected 'key = value', found '" + line + "'");
     try {
-      Set(Trim(line.substr(0, eq)), Trim(line.substr(eq + 1)));
+      const std::string key = Trim(line.substr(0, eq)), value = Trim(line.substr(eq + 1));
+      if (run && SvslRunSettings::IsKey(key))
+        run->Set(key, value);
+      else
+        Set(key, value);
     } catch (const std::invalid_argument& e) {
       throw std::invalid_argument(where + e.what());
     }
@@ -252,8 +297,6 @@ bool SvslConfig::IsValid(std::string* why) const {
   if (!(epsilon_context > 0)) return fail("epsilon_context", "must be > 0");
   if (!(epsilon_prior > 0)) return fail("epsilon_prior", "must be > 0");
   if (!(entropy_bound_gamma > 0 && entropy_bound_gamma <= 1)) return fail("entropy_bound_gamma", "must be in (0, 1]");
-  if (solver != "exact" && solver != "nlopt" && solver != "ipopt") return fail("solver", "must be exact, nlopt or ipopt");
-  if (fitter != "ridge" && fitter != "ceres") return fail("fitter", "must be ridge or ceres");
   if (buffer_component < 0) return fail("buffer_component", "must be >= 0 (0 = 1.5 x features)");
   if (buffer_context < 0) return fail("buffer_context", "must be >= 0 (0 = 1.5 x features)");
   if (samples_component < 1) return fail("samples_component", "must be >= 1");
@@ -265,17 +308,71 @@ bool SvslConfig::IsValid(std::string* why) const {
   if (!(init_expert_std > 0)) return fail("init_expert_std", "must be > 0");
   if (!(init_expert_std_first >= 0)) return fail("init_expert_std_first", "must be >= 0 (0 = init_expert_std)");
   if (prior_component_samples < 0) return fail("prior_component_samples", "must be >= 0");
-  if (context_step_samples != "shared" && context_step_samples != "own")
-    return fail("context_step_samples", "must be shared or own");
-  if (component_kl_contexts != "buffer" && component_kl_contexts != "fresh")
-    return fail("component_kl_contexts", "must be buffer or fresh");
   if (!(component_stale_weight > 0 && component_stale_weight <= 1))
     return fail("component_stale_weight", "must be in (0, 1]");
   if (context_warmup < 0) return fail("context_warmup", "must be >= 0");
   if (!(delete_margin >= 0)) return fail("delete_margin", "must be >= 0");
-  if (threads < 1 || threads > 256) return fail("threads", "must be in [1, 256]");
-  if (checkpoint_every < 0) return fail("checkpoint_every", "must be >= 0");
   return true;
+}
+
+std::vector<std::string> SvslConfig::DifferingKeys(const SvslConfig& other) const {
+  std::vector<std::string> keys;
+  for (const Entry& e : Entries())
+    if (e.get(*this) != e.get(other)) keys.push_back(e.key);
+  return keys;
+}
+
+// ---- run settings ----
+
+std::vector<std::string> SvslRunSettings::Keys() { return {"seed", "threads", "checkpoint_every"}; }
+
+bool SvslRunSettings::IsKey(const std::string& key) {
+  return key == "seed" || key == "threads" || key == "checkpoint_every";
+}
+
+void SvslRunSettings::Set(const std::string& key, const std::string& value) {
+  if (key == "seed")
+    seed = ParseInteger<std::uint64_t>(key, value);
+  else if (key == "threads")
+    threads = ParseInteger<int>(key, value, 1, ThreadPool::kMaxThreads);
+  else if (key == "checkpoint_every")
+    checkpoint_every = ParseInteger<int>(key, value, 0);
+  else
+    throw std::invalid_argument("run setting '" + key + "' is unknown (known: seed, threads, checkpoint_every)");
+}
+
+std::string SvslRunSettings::Get(const std::string& key) const {
+  if (key == "seed") return std::to_string(seed);
+  if (key == "threads") return std::to_string(threads);
+  if (key == "checkpoint_every") return std::to_string(checkpoint_every);
+  throw std::invalid_argument("run setting '" + key + "' is unknown (known: seed, threads, checkpoint_every)");
+}
+
+std::string SvslRunSettings::Serialize() const {
+  std::string out;
+  for (const std::string& k : Keys()) out += k + " = " + Get(k) + "\n";
+  return out;
+}
+
+bool SvslRunSettings::IsValid(std::string* why) const {
+  auto fail = [&](const std::string& key, const std::string& rule) {
+    if (why) *why = FieldMessage(key, Get(key), rule);
+    return false;
+  };
+  if (threads < 1 || threads > ThreadPool::kMaxThreads)
+    return fail("threads", "must be in [1, " + std::to_string(ThreadPool::kMaxThreads) + "]");
+  if (checkpoint_every < 0) return fail("checkpoint_every", "must be >= 0");
+  for (char ch : task)
+    if (std::isspace(static_cast<unsigned char>(ch))) {
+      if (why) *why = FieldMessage("task", "'" + task + "'", "must not contain white space");
+      return false;
+    }
+  return true;
+}
+
+void SvslRunSettings::Validate() const {
+  std::string why;
+  if (!IsValid(&why)) throw std::invalid_argument("run settings: " + why);
 }
 
 void SvslConfig::Validate() const {
