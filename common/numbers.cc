@@ -44,32 +44,64 @@ void AppendDouble(std::string& out, double x) {
   out.append(buf, r.ptr);
 }
 
+void AppendDouble17(std::string& out, double x) {
+  if (!std::isfinite(x)) {
+    AppendDouble(out, x);
+    return;
+  }
+  char buf[32];
+  const std::to_chars_result r = std::to_chars(buf, buf + sizeof buf, x, std::chars_format::general, 17);
+  out.append(buf, r.ptr);
+}
+
 std::string FormatDouble(double x) {
   std::string s;
   AppendDouble(s, x);
   return s;
 }
 
-double ParseDouble(std::string_view field, std::string_view text, NonFinite non_finite) {
+bool TryParseDouble(std::string_view text, double* out, NonFinite non_finite, const char** rule) {
   if (text == "nan" || text == "inf" || text == "-inf") {
-    if (non_finite == NonFinite::kReject) ThrowBadNumber(field, text, "must be a finite number");
-    if (text == "nan") return std::numeric_limits<double>::quiet_NaN();
-    return text == "inf" ? std::numeric_limits<double>::infinity() : -std::numeric_limits<double>::infinity();
+    if (non_finite == NonFinite::kReject) {
+      *rule = "must be a finite number";
+      return false;
+    }
+    if (text == "nan") {
+      *out = std::numeric_limits<double>::quiet_NaN();
+    } else {
+      *out = text == "inf" ? std::numeric_limits<double>::infinity() : -std::numeric_limits<double>::infinity();
+    }
+    return true;
   }
   std::string_view digits = text;
+  // One leading '+' as people write it; "+-1" and "++1" stay errors.
   if (digits.size() > 1 && digits[0] == '+' && digits[1] != '+' && digits[1] != '-') digits.remove_prefix(1);
   const char* first = digits.data();
   const char* last = digits.data() + digits.size();
   double value = 0;
   const std::from_chars_result r = std::from_chars(first, last, value, std::chars_format::general);
-  if (r.ec == std::errc::result_out_of_range && r.ptr == last)
-    ThrowBadNumber(field, text, "is outside the range of a double (magnitudes 4.9e-324 to 1.8e308, or 0)");
-  if (digits.empty() || r.ec != std::errc() || r.ptr != last) ThrowBadNumber(field, text, "must be a number");
+  if (r.ec == std::errc::result_out_of_range && r.ptr == last) {
+    *rule = "is outside the range of a double (magnitudes 4.9e-324 to 1.8e308, or 0)";
+    return false;
+  }
+  if (digits.empty() || r.ec != std::errc() || r.ptr != last) {
+    *rule = "must be a number";
+    return false;
+  }
   // from_chars also reads other spellings of the non-finite values ("infinity", "nan(1)", "INF").
   if (!std::isfinite(value)) {
-    if (non_finite == NonFinite::kReject) ThrowBadNumber(field, text, "must be a finite number");
-    ThrowBadNumber(field, text, "must be a number (non-finite values are written nan, inf or -inf)");
+    *rule = non_finite == NonFinite::kReject ? "must be a finite number"
+                                             : "must be a number (non-finite values are written nan, inf or -inf)";
+    return false;
   }
+  *out = value;
+  return true;
+}
+
+double ParseDouble(std::string_view field, std::string_view text, NonFinite non_finite) {
+  double value = 0;
+  const char* rule = nullptr;
+  if (!TryParseDouble(text, &value, non_finite, &rule)) ThrowBadNumber(field, text, rule);
   return value;
 }
 

@@ -42,8 +42,16 @@ std::string QuoteValue(std::string_view text);
 std::string FormatDouble(double x);
 // Appends FormatDouble(x) to out without a temporary string.
 void AppendDouble(std::string& out, double x);
+// Appends x with exactly 17 significant digits, byte for byte what printf's "%.17g" writes (also exact on
+// reading back); model files and checkpoints keep this form so that files written by earlier versions and
+// the recorded runs stay byte-identical. Non-finite values as in AppendDouble.
+void AppendDouble17(std::string& out, double x);
 
 enum class NonFinite { kReject, kAllow };
+
+// The non-throwing core of ParseDouble: true and *out on success; false and *rule (why it is not a number)
+// otherwise. For readers that build their own field names (for example "expert_cholesky(2, 1)") only on error.
+bool TryParseDouble(std::string_view text, double* out, NonFinite non_finite, const char** rule);
 
 // Parses the whole of 'text' as a double. kReject (the default): "nan" / "inf" are errors ("must be finite");
 // kAllow: exactly the spellings FormatDouble writes ("nan", "inf", "-inf") are accepted.

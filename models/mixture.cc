@@ -292,7 +292,7 @@ Mixture Mixture::Parse(const std::string& text, const std::string& source) {
     const std::vector<std::string> head = r.Next("'" + std::string(kMagic) + " " + std::to_string(kVersion) + "'");
     if (head.size() != 2 || head[0] != kMagic)
       r.Fail("not a moeps mixture file (first line must be '" + std::string(kMagic) + " <version>')");
-    const long version = r.Integer("version", head[1]);
+    const long version = r.Integer("version", head[1], 0, 1000000);
     if (version != kVersion)
       r.Fail("format version " + std::to_string(version) + " is not supported (this build reads version " +
              std::to_string(kVersion) + ")");
@@ -307,17 +307,18 @@ Mixture Mixture::Parse(const std::string& text, const std::string& source) {
   for (int o = 0; o < k; ++o) {
     const long idx = r.ExpectInteger("component", 0, k - 1);
     if (idx != o) r.Fail("expected 'component " + std::to_string(o) + "', found component " + std::to_string(idx));
+    r.set_context("component " + std::to_string(o) + ": ");
     const Eigen::VectorXd mu = r.ExpectMatrix("context_mean", 1, m).transpose();
-    const Eigen::MatrixXd lc = r.ExpectMatrix("context_cholesky", m, m);
-    const std::string co = "component " + std::to_string(o);
-    Gaussian ctx = r.Checked(co + " context", [&] { return Gaussian::FromCholesky(mu, lc); });
+    const Eigen::MatrixXd lc = r.ExpectCholesky("context_cholesky", m);
+    Gaussian ctx = r.Checked("context", [&] { return Gaussian::FromCholesky(mu, lc); });
     const Eigen::MatrixXd gain = r.ExpectMatrix("expert_gain", d, m);
     const Eigen::VectorXd off = r.ExpectMatrix("expert_offset", 1, d).transpose();
-    const Eigen::MatrixXd le = r.ExpectMatrix("expert_cholesky", d, d);
-    LinearGaussian ex = r.Checked(co + " expert", [&] { return LinearGaussian::FromCholesky(gain, off, le); });
+    const Eigen::MatrixXd le = r.ExpectCholesky("expert_cholesky", d);
+    LinearGaussian ex = r.Checked("expert", [&] { return LinearGaussian::FromCholesky(gain, off, le); });
     mix.experts_.push_back(ex);
     mix.contexts_.push_back(ctx);
   }
+  r.set_context("");
   if (r.Expect("end", 0).size() != 0) r.Fail("expected 'end'");
   mix.RebuildCache();
   mix.prior_ = prior;

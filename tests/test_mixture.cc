@@ -357,13 +357,13 @@ BOOST_AUTO_TEST_CASE(malformed_files_name_the_line_and_field) {
   }
   // A non-number.
   BOOST_CHECK_EXCEPTION(parse(Replace(good, "context_dim 2", "context_dim two")), std::invalid_argument,
-                        (MessageHas{"line 2", "context_dim", "'two' is not an integer"}));
+                        (MessageHas{"line 2", "context_dim = 'two': must be an integer in [1, 10000]"}));
   {
     // The first value of expert_offset becomes "1.0x".
     const auto start = good.find("expert_offset ") + 14;
     const auto stop = good.find(' ', start);
     const std::string t = good.substr(0, start) + "1.0x" + good.substr(stop);
-    BOOST_CHECK_EXCEPTION(parse(t), std::invalid_argument, (MessageHas{"line 10", "expert_offset", "not a number"}));
+    BOOST_CHECK_EXCEPTION(parse(t), std::invalid_argument, (MessageHas{"line 10", "component 0: expert_offset(0) = '1.0x': must be a number"}));
   }
   // A wrong count.
   BOOST_CHECK_EXCEPTION(parse(Replace(good, "components 3", "components 4")), std::invalid_argument,
@@ -374,7 +374,7 @@ BOOST_AUTO_TEST_CASE(malformed_files_name_the_line_and_field) {
   {
     const auto pos = good.find("context_mean ");
     const std::string t = good.substr(0, pos) + "context_mean nan" + good.substr(good.find(' ', pos + 13));
-    BOOST_CHECK_EXCEPTION(parse(t), std::invalid_argument, (MessageHas{"line 7", "context_mean", "not finite"}));
+    BOOST_CHECK_EXCEPTION(parse(t), std::invalid_argument, (MessageHas{"line 7", "component 0: context_mean(0) = 'nan': must be a finite number"}));
   }
   // A Cholesky factor that is not positive definite (zero diagonal).
   {
@@ -382,14 +382,14 @@ BOOST_AUTO_TEST_CASE(malformed_files_name_the_line_and_field) {
     const auto end = good.find('\n', pos);
     const std::string t = good.substr(0, pos) + "expert_cholesky 0 0 0 1" + good.substr(end);
     BOOST_CHECK_EXCEPTION(parse(t), std::invalid_argument,
-                          (MessageHas{"bad.txt", "line 11", "component 0 expert", "cholesky"}));
+                          (MessageHas{"bad.txt: line 11: component 0: expert_cholesky(0, 0) = 0: must be > 0"}));
   }
   {
     const auto pos = good.find("context_cholesky ");
     const auto end = good.find('\n', pos);
     const std::string t = good.substr(0, pos) + "context_cholesky 1 0 0 0" + good.substr(end);
     BOOST_CHECK_EXCEPTION(parse(t), std::invalid_argument,
-                          (MessageHas{"line 8", "component 0 context", "cholesky"}));
+                          (MessageHas{"bad.txt: line 8: component 0: context_cholesky(1, 1) = 0: must be > 0"}));
   }
   // Components out of order, a prior that does not sum to one, trailing junk instead of 'end'.
   BOOST_CHECK_EXCEPTION(parse(Replace(good, "component 1", "component 2")), std::invalid_argument,
@@ -399,7 +399,73 @@ BOOST_AUTO_TEST_CASE(malformed_files_name_the_line_and_field) {
   BOOST_CHECK_EXCEPTION(parse(Replace(good, "end\n", "fin\n")), std::invalid_argument,
                         (MessageHas{"line 24", "expected 'end'"}));
   BOOST_CHECK_EXCEPTION(Mixture::Load("/nonexistent/dir/model.txt"), std::invalid_argument,
-                        (MessageHas{"/nonexistent/dir/model.txt"}));
+                        (MessageHas{"/nonexistent/dir/model.txt: No such file or directory"}));
+  // A directory is not read as an empty (truncated) model.
+  BOOST_CHECK_EXCEPTION(Mixture::Load("."), std::invalid_argument, (MessageHas{".: is a directory"}));
+}
+
+// Replaces the whole line that starts with key (the first such line) by key + " " + values.
+std::string ReplaceLine(const std::string& text, const std::string& key, const std::string& values) {
+  const auto pos = text.find(key + " ");
+  const auto end = text.find('\n', pos);
+  return text.substr(0, pos) + key + " " + values + text.substr(end);
+}
+
+BOOST_AUTO_TEST_CASE(cholesky_factors_must_be_lower_triangular) {
+  const std::string good = SmallMixture().Serialize();
+  auto parse = [](const std::string& t) { return Mixture::Parse(t, "bad.txt"); };
+  // Until now a non-zero entry above the diagonal was dropped: the file loaded as another distribution.
+  BOOST_CHECK_EXCEPTION(parse(ReplaceLine(good, "context_cholesky", "1 0.5 0 1")), std::invalid_argument,
+                        (MessageHas{"bad.txt: line 8: component 0: context_cholesky(0, 1) = 0.5: must be 0",
+                                    "lower triangular"}));
+  BOOST_CHECK_EXCEPTION(parse(ReplaceLine(good, "expert_cholesky", "1 -1e-300 0 1")), std::invalid_argument,
+                        (MessageHas{"line 11: component 0: expert_cholesky(0, 1) = -1e-300: must be 0"}));
+  BOOST_CHECK_EXCEPTION(parse(ReplaceLine(good, "expert_cholesky", "-1 0 0 1")), std::invalid_argument,
+                        (MessageHas{"line 11: component 0: expert_cholesky(0, 0) = -1: must be > 0"}));
+  BOOST_CHECK_EXCEPTION(parse(ReplaceLine(good, "expert_cholesky", "1 0 inf 1")), std::invalid_argument,
+                        (MessageHas{"line 11: component 0: expert_cholesky(1, 0) = 'inf': must be a finite number"}));
+  BOOST_CHECK_EXCEPTION(parse(ReplaceLine(good, "expert_cholesky", "1 0 0 1 0")), std::invalid_argument,
+                        (MessageHas{"line 11: component 0: 'expert_cholesky' needs 4 values, found 5"}));
+  // A negative zero above the diagonal is a zero.
+  BOOST_CHECK_NO_THROW(parse(ReplaceLine(good, "expert_cholesky", "1 -0 0 1")));
+}
+
+BOOST_AUTO_TEST_CASE(numbers_in_model_files) {
+  const std::string good = SmallMixture().Serialize();
+  auto parse = [](const std::string& t) { return Mixture::Parse(t, "bad.txt"); };
+  // Integers do not wrap: 2^32 + 2 is not 2.
+  BOOST_CHECK_EXCEPTION(parse(Replace(good, "context_dim 2", "context_dim 4294967298")), std::invalid_argument,
+                        (MessageHas{"line 2: context_dim = '4294967298': must be an integer in [1, 10000]"}));
+  BOOST_CHECK_EXCEPTION(parse(Replace(good, "components 3", "components 3.0")), std::invalid_argument,
+                        (MessageHas{"line 4: components = '3.0'"}));
+  BOOST_CHECK_EXCEPTION(parse(Replace(good, "components 3", "components 0x3")), std::invalid_argument,
+                        (MessageHas{"line 4: components = '0x3'"}));
+  // Out of double range, and a 10 MB token quoted only in part.
+  BOOST_CHECK_EXCEPTION(parse(ReplaceLine(good, "expert_offset", "1e999 0")), std::invalid_argument,
+                        (MessageHas{"line 10: component 0: expert_offset(0) = '1e999': is outside the range"}));
+  try {
+    parse(ReplaceLine(good, "expert_offset", std::string(10000000, '9') + "x 0"));
+    BOOST_FAIL("no exception");
+  } catch (const std::invalid_argument& e) {
+    BOOST_TEST(std::string(e.what()).size() < 300u);
+    BOOST_TEST(std::string(e.what()).find("...' (10000001 characters): must be a number") != std::string::npos);
+  }
+  // Subnormal numbers, -0 and the extremes are written and read back exactly (a subnormal was refused).
+  Mixture mix = SmallMixture();
+  Eigen::MatrixXd gain = mix.expert(1).gain();
+  gain(0, 0) = std::numeric_limits<double>::denorm_min();
+  gain(0, 1) = -2.5e-310;
+  gain(1, 0) = -0.0;
+  gain(1, 1) = std::numeric_limits<double>::max();
+  Eigen::VectorXd off = mix.expert(1).offset();
+  off(0) = std::numeric_limits<double>::lowest();
+  off(1) = std::numeric_limits<double>::min();
+  mix.SetExpert(1, LinearGaussian::FromCholesky(gain, off, mix.expert(1).cholesky()));
+  const std::string text = mix.Serialize();
+  const Mixture back = Mixture::Parse(text);
+  BOOST_TEST((back == mix));
+  BOOST_TEST(std::signbit(back.expert(1).gain()(1, 0)));
+  BOOST_TEST(back.Serialize() == text);
 }
 
 BOOST_AUTO_TEST_SUITE_END()

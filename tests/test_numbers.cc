@@ -6,6 +6,7 @@
 #include <boost/test/unit_test.hpp>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdint>
 #include <cstring>
 #include <limits>
@@ -54,6 +55,25 @@ BOOST_AUTO_TEST_CASE(random_bit_patterns_round_trip_exactly) {
   }
   BOOST_TEST(finite > 190000);
   BOOST_TEST(subnormal > 40000);
+}
+
+BOOST_AUTO_TEST_CASE(seventeen_digit_form_matches_printf_and_round_trips) {
+  std::mt19937_64 rng(11);
+  for (int i = 0; i < 100000; ++i) {
+    std::uint64_t b = rng();
+    if (i % 4 == 1) b &= 0x800fffffffffffffULL;
+    const double x = FromBits(b);
+    if (!std::isfinite(x)) continue;
+    char buf[40];
+    std::snprintf(buf, sizeof buf, "%.17g", x);
+    std::string s;
+    moeps::AppendDouble17(s, x);
+    if (s != buf) BOOST_FAIL("AppendDouble17 wrote '" + s + "', printf '" + buf + "'");
+    if (Bits(ParseDouble("x", s)) != Bits(x)) BOOST_FAIL("'" + s + "' did not read back exactly");
+  }
+  std::string s;
+  moeps::AppendDouble17(s, -std::numeric_limits<double>::infinity());
+  BOOST_TEST(s == "-inf");
 }
 
 BOOST_AUTO_TEST_CASE(special_values_round_trip) {
