@@ -39,8 +39,18 @@ void AppendDouble(std::string& out, double x) {
     out += x > 0 ? "inf" : "-inf";
     return;
   }
-  char buf[32];  // the longest shortest form is 24 characters ("-2.2250738585072014e-308")
-  const std::to_chars_result r = std::to_chars(buf, buf + sizeof buf, x);
+  // printf's "%.15g", else "%.16g", else "%.17g": the first that reads back exactly. %g drops trailing zeros,
+  // so this is the fewest significant digits for every normal number (0.1, not 0.10000000000000001), laid
+  // out as people write numbers ("0.0001", "350", "1e-05"). Subnormals, which carry fewer digits, get up
+  // to 15.
+  char buf[40];
+  std::to_chars_result r{};
+  for (int digits = 15; digits <= 17; ++digits) {
+    r = std::to_chars(buf, buf + sizeof buf, x, std::chars_format::general, digits);
+    double back = 0;
+    std::from_chars(buf, r.ptr, back);
+    if (back == x) break;
+  }
   out.append(buf, r.ptr);
 }
 

@@ -2,8 +2,9 @@
 // model files, checkpoints, the command line). Built on std::to_chars / std::from_chars, so it ignores the
 // locale and every double the library writes reads back bit for bit.
 //
-// Writing (FormatDouble): the shortest decimal that reads back as exactly the same double ("0.1", "5e-324",
-// "1.7976931348623157e+308"); -0 is written "-0" and keeps its sign. Non-finite values are written "nan",
+// Writing (FormatDouble): the fewest significant digits that read back as exactly the same double, laid out
+// as printf's %g does ("0.1", "0.0001", "350", "1e-05", "1.7976931348623157e+308"; subnormals with up to 15
+// digits, "4.94065645841247e-324"); -0 is written "-0" and keeps its sign. Non-finite values are written "nan",
 // "inf" and "-inf" (never "-nan" or "1.#INF"); the model and config readers reject them, ParseDouble accepts
 // them only when asked to (NonFinite::kAllow).
 //

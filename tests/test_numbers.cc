@@ -76,6 +76,34 @@ BOOST_AUTO_TEST_CASE(seventeen_digit_form_matches_printf_and_round_trips) {
   BOOST_TEST(s == "-inf");
 }
 
+// The config writer's earlier rule: the first of %.15g, %.16g, %.17g that reads back exactly. FormatDouble
+// keeps its bytes (config files and the checkpoints that embed them stay byte-identical).
+BOOST_AUTO_TEST_CASE(format_double_keeps_the_printf_g_layout) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (int i = 0; i < 100000; ++i) {
+    double x;
+    switch (i % 4) {
+      case 0: x = FromBits(rng()); break;
+      case 1: x = std::round(unit(rng) * 1e6) / 1e3; break;  // 3-decimal values as people write them
+      case 2: x = std::ldexp(unit(rng), static_cast<int>(rng() % 200) - 100); break;
+      default: x = FromBits(rng() & 0x800fffffffffffffULL); break;
+    }
+    if (!std::isfinite(x)) continue;
+    char buf[40];
+    for (int digits = 15; digits <= 17; ++digits) {
+      std::snprintf(buf, sizeof buf, "%.*g", digits, x);
+      if (std::strtod(buf, nullptr) == x) break;
+    }
+    const std::string s = FormatDouble(x);
+    if (s != buf) BOOST_FAIL("FormatDouble wrote '" + s + "', the %g rule '" + buf + "'");
+  }
+  BOOST_TEST(FormatDouble(0.0001) == "0.0001");
+  BOOST_TEST(FormatDouble(1e-5) == "1e-05");
+  BOOST_TEST(FormatDouble(350) == "350");
+  BOOST_TEST(FormatDouble(123456789012345678.0) == "1.2345678901234568e+17");
+}
+
 BOOST_AUTO_TEST_CASE(special_values_round_trip) {
   const double values[] = {0.0,
                            -0.0,
@@ -97,7 +125,7 @@ BOOST_AUTO_TEST_CASE(special_values_round_trip) {
   }
   BOOST_TEST(FormatDouble(-0.0) == "-0");
   BOOST_TEST(FormatDouble(0.3) == "0.3");  // shortest, not 0.29999999999999999
-  BOOST_TEST(FormatDouble(5e-324) == "5e-324");
+  BOOST_TEST(FormatDouble(5e-324) == "4.94065645841247e-324");
   BOOST_TEST(FormatDouble(std::numeric_limits<double>::max()) == "1.7976931348623157e+308");
 }
 

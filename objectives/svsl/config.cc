@@ -5,10 +5,13 @@
 #include <cstdio>
 #include <cstdlib>
 #include <functional>
+#include <limits>
+#include <map>
 #include <sstream>
 #include <stdexcept>
 
 #include "moeps/common/check.h"
+#include "moeps/common/numbers.h"
 
 namespace moeps {
 
@@ -21,26 +24,42 @@ struct Entry {
 };
 
 [[noreturn]] void Bad(const std::string& key, const std::string& value, const std::string& rule) {
-  throw std::invalid_argument(FieldMessage(key, "'" + value + "'", rule));
+  throw std::invalid_argument(FieldMessage(key, QuoteValue(value), rule));
 }
+
+// The range every integer key is read into: inside its type (int, or the seed's 64 bits) and large enough
+// for any real run, small enough that the products the trainer forms (components x iterations, buffer rows
+// x dimensions) cannot overflow. Keys not listed take the int range. The finer rules (for example that
+// components x iterations_per_component fits) are checked by ValidateMagnitudes.
+struct IntRange {
+  const char* key;
+  long lo, hi;
+};
+constexpr long kIntMax = std::numeric_limits<int>::max();
+constexpr IntRange kIntRanges[] = {
+    {"components", 1, 100000},
+    {"iterations_per_component", 1, 100000000},
+    {"finetune_every", 1, kIntMax},
+    {"prior_iterations", 0, 100000000},
+    {"buffer_component", 0, 10000000},
+    {"buffer_context", 0, 10000000},
+    {"samples_component", 1, 10000000},
+    {"samples_context", 1, 10000000},
+    {"prior_component_samples", 0, 10000000},
+    {"context_warmup", 0, kIntMax},
+    {"threads", 1, 256},
+    {"checkpoint_every", 0, kIntMax},
+    {"seed", 0, std::numeric_limits<long>::max()},
+};
 
 long ParseLong(const std::string& key, const std::string& v) {
-  errno = 0;
-  char* end = nullptr;
-  const long x = std::strtol(v.c_str(), &end, 10);
-  if (v.empty() || *end != '\0' || errno == ERANGE) Bad(key, v, "must be an integer");
-  return x;
+  long lo = std::numeric_limits<int>::min(), hi = kIntMax;
+  for (const IntRange& r : kIntRanges)
+    if (key == r.key) lo = r.lo, hi = r.hi;
+  return ParseInteger<long>(key, v, lo, hi);
 }
 
-double ParseDouble(const std::string& key, const std::string& v) {
-  errno = 0;
-  char* end = nullptr;
-  const double x = std::strtod(v.c_str(), &end);
-  // ERANGE with a non-zero finite result is a subnormal number, which is exact (the config writer produces them).
-  if (v.empty() || *end != '\0' || (errno == ERANGE && x == 0.0) || !std::isfinite(x))
-    Bad(key, v, "must be a finite number within double range");
-  return x;
-}
+double ParseDouble(const std::string& key, const std::string& v) { return ::moeps::ParseDouble(key, v); }
 
 bool ParseBool(const std::string& key, const std::string& v) {
   if (v == "true" || v == "1" || v == "on" || v == "yes") return true;
@@ -50,14 +69,7 @@ bool ParseBool(const std::string& key, const std::string& v) {
 
 // The shortest decimal that reads back as exactly x (0.3, not 0.29999999999999999): config files stay
 // readable and still reproduce the run bit for bit.
-std::string Num(double x) {
-  char buf[40];
-  for (int digits = 15; digits <= 17; ++digits) {
-    std::snprintf(buf, sizeof buf, "%.*g", digits, x);
-    if (std::strtod(buf, nullptr) == x) break;
-  }
-  return buf;
-}
+std::string Num(double x) { return FormatDouble(x); }
 
 #define MOEPS_INT(name)                                                                                   \
   Entry{#name, [](const SvslConfig& c) { return std::to_string(c.name); },                               \
@@ -129,7 +141,7 @@ const Entry& Find(const std::string& key) {
     if (key == e.key) return e;
   std::string known;
   for (const Entry& e : Entries()) known += std::string(known.empty() ? "" : ", ") + e.key;
-  throw std::invalid_argument("config key '" + key + "' is unknown (known keys: " + known + ")");
+  throw std::invalid_argument("config key " + QuoteValue(key) + " is unknown (known keys: " + known + ")");
 }
 
 std::string Trim(const std::string& s) {
@@ -137,6 +149,43 @@ std::string Trim(const std::string& s) {
   if (a == std::string::npos) return "";
   const auto b = s.find_last_not_of(" \t\r");
   return s.substr(a, b - a + 1);
+}
+
+// Finite values too large to mean anything, rejected here with the key that holds them instead of failing
+// later inside a step with the name of an internal object ("rewards(0, 0) = inf"). Measured on
+// planar-reacher-small with 2 components (bench/RESULTS.md, section "One I/O layer"): alpha = 1e308 overflowed
+// the augmented rewards, beta = 1e300 the surrogate, init_context_std = 1e200 the task reward;
+// epsilon_component = 1e300 / epsilon_context = 1e300 had every step rejected, 100 / 10 about half / a third,
+// 1 and 3 none; alpha, beta = 1e6 and init_expert_std = 1e6 ran without a rejected step.
+bool MagnitudesValid(const SvslConfig& c, std::string* why) {
+  auto fail = [&](const std::string& key, const std::string& rule) {
+    if (why) *why = FieldMessage(key, c.Get(key), rule);
+    return false;
+  };
+  constexpr double kMaxKl = 10, kMaxWeight = 1e6, kMaxSpread = 1e6;
+  const char* kl = "must be at most 10 (a KL bound in nats; the presets use 0.001 to 0.01, beyond 10 most steps fail)";
+  if (c.epsilon_component > kMaxKl) return fail("epsilon_component", kl);
+  if (c.epsilon_context > kMaxKl) return fail("epsilon_context", kl);
+  if (c.epsilon_prior > kMaxKl) return fail("epsilon_prior", kl);
+  const char* weight = "must be at most 1e6 (it weighs log densities against the task reward; larger values overflow)";
+  if (c.alpha > kMaxWeight) return fail("alpha", weight);
+  if (c.beta > kMaxWeight) return fail("beta", weight);
+  if (c.beta_w > kMaxWeight) return fail("beta_w", weight);
+  if (!(std::abs(c.entropy_bound_h0) <= 1e6)) return fail("entropy_bound_h0", "must be in [-1e6, 1e6] (an entropy in nats)");
+  const char* spread = "must be at most 1e6 (its square is a variance)";
+  if (c.init_context_mean_spread > kMaxSpread) return fail("init_context_mean_spread", spread);
+  if (c.init_context_std > kMaxSpread) return fail("init_context_std", spread);
+  if (c.init_expert_mean_std > kMaxSpread) return fail("init_expert_mean_std", spread);
+  if (c.init_expert_std > kMaxSpread) return fail("init_expert_std", spread);
+  if (c.init_expert_std_first > kMaxSpread) return fail("init_expert_std_first", spread);
+  if (!(c.value_bandwidth >= 1e-12 && c.value_bandwidth <= 1e12)) return fail("value_bandwidth", "must be in [1e-12, 1e12]");
+  if (!(c.delete_margin <= 1e12)) return fail("delete_margin", "must be at most 1e12");
+  // The schedule counts iterations in an int: components x iterations_per_component + prior_iterations.
+  const long long total = static_cast<long long>(c.components) * c.iterations_per_component + c.prior_iterations;
+  if (total > std::numeric_limits<int>::max())
+    return fail("iterations_per_component", "components x iterations_per_component + prior_iterations = " +
+                                                std::to_string(total) + " must be at most 2147483647");
+  return true;
 }
 
 }  // namespace
@@ -212,6 +261,8 @@ void SvslConfig::ApplyText(const std::string& text, const std::string& source) {
   std::istringstream in(text);
   std::string line;
   int no = 0;
+  std::map<std::string, int> seen;  // key -> the line that set it
+  int first_other_line = 0;          // the first line that sets a key other than preset
   while (std::getline(in, line)) {
     ++no;
     const auto hash = line.find('#');
@@ -220,9 +271,20 @@ void SvslConfig::ApplyText(const std::string& text, const std::string& source) {
     if (line.empty()) continue;
     const auto eq = line.find('=');
     const std::string where = source + ": line " + std::to_string(no) + ": ";
-    if (eq == std::string::npos) throw std::invalid_argument(where + "expected 'key = value', found '" + line + "'");
+    if (eq == std::string::npos)
+      throw std::invalid_argument(where + "expected 'key = value', found " + QuoteValue(line));
+    const std::string key = Trim(line.substr(0, eq));
+    // A key set twice would silently keep the last value; preset after other keys would silently reset them.
+    const auto [it, fresh] = seen.emplace(key, no);
+    if (!fresh)
+      throw std::invalid_argument(where + "config key " + QuoteValue(key) + " is set twice (lines " +
+                                  std::to_string(it->second) + " and " + std::to_string(no) + ")");
+    if (key == "preset" && first_other_line > 0)
+      throw std::invalid_argument(where + "preset must come before every other key (it resets them; line " +
+                                  std::to_string(first_other_line) + " sets one)");
+    if (key != "preset" && first_other_line == 0) first_other_line = no;
     try {
-      Set(Trim(line.substr(0, eq)), Trim(line.substr(eq + 1)));
+      Set(key, Trim(line.substr(eq + 1)));
     } catch (const std::invalid_argument& e) {
       throw std::invalid_argument(where + e.what());
     }
@@ -275,7 +337,7 @@ bool SvslConfig::IsValid(std::string* why) const {
   if (!(delete_margin >= 0)) return fail("delete_margin", "must be >= 0");
   if (threads < 1 || threads > 256) return fail("threads", "must be in [1, 256]");
   if (checkpoint_every < 0) return fail("checkpoint_every", "must be >= 0");
-  return true;
+  return MagnitudesValid(*this, why);
 }
 
 void SvslConfig::Validate() const {
