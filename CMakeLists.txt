@@ -185,6 +185,12 @@ if(BUILD_TESTING)
   set_tests_properties(install_consumer PROPERTIES TIMEOUT 600)
   add_test(NAME cli_smoke COMMAND ${CMAKE_COMMAND} -DMOEPS=$<TARGET_FILE:moeps_cli>
            -P ${PROJECT_SOURCE_DIR}/tests/cli_smoke.cmake)
+  if(MOEPS_BUILD_BENCH)
+    add_test(NAME json_writers COMMAND ${CMAKE_COMMAND} -DMOEPS=$<TARGET_FILE:moeps_cli>
+             -DWORK=${PROJECT_BINARY_DIR}/json_writers -DMUJOCO=${MOEPS_WITH_MUJOCO}
+             -P ${PROJECT_SOURCE_DIR}/tests/json_writers.cmake)
+    set_tests_properties(json_writers PROPERTIES TIMEOUT 300)
+  endif()
   find_program(MOEPS_TIMEOUT timeout)  # coreutils
   if(MOEPS_TIMEOUT)
     add_test(NAME cli_resume COMMAND ${CMAKE_COMMAND} -DMOEPS=$<TARGET_FILE:moeps_cli> -DTIMEOUT=${MOEPS_TIMEOUT}

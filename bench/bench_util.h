@@ -1,5 +1,4 @@
-// Helpers shared by the benchmarks in bench/ (not part of the library): argument parsing, medians, JSON
-// output written atomically, and the reacher-like reward used to make realistic sample sets.
+// Helpers shared by the benchmarks in bench/ (not part of the library): argument parsing, medians, and the reacher-like reward used to make realistic sample sets.
 #pragma once
 
 #include <Eigen/Core>
@@ -7,12 +6,13 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
 #include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "moeps/common/json.h"
+#include "moeps/common/numbers.h"
 #include "moeps/models/random.h"
 #include "moeps/common/check.h"
 
@@ -34,12 +34,7 @@ inline BenchArgs ParseBenchArgs(const std::vector<std::string>& args, const std:
       out.json = args[++i];
       if (out.json.empty()) ThrowInvalid("--json", "''", "needs a file name");
     } else if (a == "--repeats") {
-      const std::string v = args[++i];
-      char* end = nullptr;
-      const long r = std::strtol(v.c_str(), &end, 10);
-      if (v.empty() || *end != '\0' || r < 1 || r > 1000000)
-        ThrowInvalid("--repeats", "'" + v + "'", "must be an integer in [1, 1000000]");
-      out.repeats = static_cast<int>(r);
+      out.repeats = ParseInteger<int>("--repeats", args[++i], 1, 1000000);
     } else {
       ThrowInvalid("bench " + bench + " argument", "'" + a + "'", "unknown (allowed: --json FILE, --repeats N)");
     }
@@ -60,32 +55,8 @@ inline std::string Format(const char* format, double v) {
   return buf;
 }
 
-inline std::string JsonNumber(double v) { return std::isfinite(v) ? Format("%.17g", v) : std::string("null"); }
-
-inline std::string JsonString(const std::string& s) {
-  std::string out = "\"";
-  for (char ch : s) {
-    if (ch == '"' || ch == '\\') out += '\\';
-    out += ch;
-  }
-  return out + "\"";
-}
-
-// Writes FILE.tmp, then renames it to FILE: a reader never sees a half-written file.
-inline void WriteFileAtomically(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) throw std::runtime_error("cannot open " + tmp + " for writing");
-    f << text;
-    f.flush();
-    if (!f) throw std::runtime_error("cannot write " + tmp);
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error("cannot rename " + tmp + " to " + path);
-  }
-}
+// JSON files of the benchmarks go through common/json.h (moeps::Json, WriteJsonAtomically): valid JSON, one
+// number format, NaN and Inf as null.
 
 // A reacher-like reward (paper App. C.1 without the obstacles): d links of total length 10 whose end effector
 // should reach the target c[0..1], minus the squared joint angles; for m > 2 the extra context entries pull

@@ -37,8 +37,6 @@
 namespace moeps::bench {
 namespace {
 
-using util::JsonNumber;
-using util::JsonString;
 using util::Median;
 using Clock = std::chrono::steady_clock;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -251,24 +249,29 @@ Record Solve(const Problem& p, SolverBackend backend, const std::vector<double>&
   return rec;
 }
 
-std::string ToJson(const std::vector<Record>& recs) {
-  std::ostringstream os;
-  os << "[\n";
-  for (size_t i = 0; i < recs.size(); ++i) {
-    const Record& r = recs[i];
-    os << "  {\"problem\": " << JsonString(r.problem) << ", \"kind\": " << JsonString(r.kind)
-       << ", \"epsilon\": " << JsonNumber(r.epsilon) << ", \"backend\": " << JsonString(r.backend)
-       << ", \"start\": " << JsonString(r.start) << ", \"evaluations\": " << r.evaluations
-       << ", \"polish_evaluations\": " << r.polish_evaluations << ", \"iterations\": " << r.iterations
-       << ", \"seconds\": " << JsonNumber(r.seconds) << ", \"kl_error\": " << JsonNumber(r.kl_error)
-       << ", \"eta\": " << JsonNumber(r.eta) << ", \"start_eta\": " << JsonNumber(r.start_eta)
-       << ", \"eta_rel_diff\": " << JsonNumber(r.eta_rel_diff)
-       << ", \"eta_known_rel_diff\": " << JsonNumber(r.eta_known_rel_diff)
-       << ", \"converged\": " << (r.converged ? "true" : "false") << ", \"termination\": " << JsonString(r.termination)
-       << "}" << (i + 1 < recs.size() ? "," : "") << "\n";
+Json ToJson(const std::vector<Record>& recs) {
+  Json out = Json::array();
+  for (const Record& r : recs) {
+    Json j;
+    j["problem"] = r.problem;
+    j["kind"] = r.kind;
+    j["epsilon"] = r.epsilon;
+    j["backend"] = r.backend;
+    j["start"] = r.start;
+    j["evaluations"] = r.evaluations;
+    j["polish_evaluations"] = r.polish_evaluations;
+    j["iterations"] = r.iterations;
+    j["seconds"] = r.seconds;
+    j["kl_error"] = r.kl_error;
+    j["eta"] = r.eta;
+    j["start_eta"] = r.start_eta;
+    j["eta_rel_diff"] = r.eta_rel_diff;
+    j["eta_known_rel_diff"] = r.eta_known_rel_diff;
+    j["converged"] = r.converged;
+    j["termination"] = r.termination;
+    out.push_back(std::move(j));
   }
-  os << "]\n";
-  return os.str();
+  return out;
 }
 
 std::string Sci(double v) { return std::isfinite(v) ? util::Format("%.1e", v) : std::string("-"); }
@@ -371,7 +374,7 @@ int RunDuals(const std::vector<std::string>& args) {
     for (const std::string& f : failures) std::printf("  %s\n", f.c_str());
   }
   if (!a.json.empty()) {
-    util::WriteFileAtomically(a.json, ToJson(records));
+    WriteJsonAtomically(a.json, ToJson(records));
     std::printf("wrote %s (%zu records)\n", a.json.c_str(), records.size());
   }
   if (exact_failures > 0) {

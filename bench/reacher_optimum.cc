@@ -93,9 +93,12 @@ int RunReacherOptimum(const std::vector<std::string>& args) {
   // (the starts are local searches too, so they can miss the global optimum that a library posture sits near).
   int known_within01 = 0, known_from_library = 0;
   double known_reward_sum = 0;
-  std::ostringstream js;
-  js.precision(10);
-  js << "{\"penalize_first_joint\": " << (task_options.penalize_first_joint ? "true" : "false") << ", \"grid\": " << grid << ", \"starts\": " << starts << ", \"budget\": " << budget << ", \"contexts\": [";
+  Json js;
+  js["penalize_first_joint"] = task_options.penalize_first_joint;
+  js["grid"] = grid;
+  js["starts"] = starts;
+  js["budget"] = budget;
+  js["contexts"] = Json::array();
   for (int j = 0; j < grid; ++j)
     for (int i = 0; i < grid; ++i) {
       Eigen::MatrixXd c(1, 2);
@@ -152,10 +155,13 @@ int RunReacherOptimum(const std::vector<std::string>& args) {
           known_reward_sum += known;
         }
       }
-      js << (n > 1 ? ", " : "") << "{\"c\": [" << c(0, 0) << ", " << c(0, 1) << "], \"reward\": " << best
-         << ", \"distance\": " << best_d << ", \"collision\": " << best_col;
-      if (with_model) js << ", \"model_reward\": " << model_reward;
-      js << "}";
+      Json point;
+      point["c"] = {c(0, 0), c(0, 1)};
+      point["reward"] = best;
+      point["distance"] = best_d;
+      point["collision"] = best_col;
+      if (with_model) point["model_reward"] = model_reward;
+      js["contexts"].push_back(std::move(point));
     }
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::printf("reward optimum over %d contexts: mean reward %.4f, mean distance to the target %.4f\n", n,
@@ -180,18 +186,22 @@ int RunReacherOptimum(const std::vector<std::string>& args) {
                 known_reward_sum / n, static_cast<double>(known_within01) / n,
                 static_cast<double>(known_from_library) / n);
   std::printf("(%.1f s)\n", secs);
-  js << "], \"fraction_within_01\": " << static_cast<double>(within01) / n
-     << ", \"fraction_within_025\": " << static_cast<double>(within025) / n << ", \"mean_distance\": " << dist_sum / n
-     << ", \"mean_reward\": " << reward_sum / n;
-  if (with_model) js << ", \"model_mean_reward\": " << model_reward_sum / n << ", \"optimality_gap\": " << gap_sum / n;
-  if (draws_total > 0)
-    js << ", \"polished_fraction_within_01\": " << static_cast<double>(polished_within01) / draws_total
-       << ", \"polished_mean_reward\": " << polished_reward_sum / draws_total
-       << ", \"best_known_mean_reward\": " << known_reward_sum / n
-       << ", \"best_known_fraction_within_01\": " << static_cast<double>(known_within01) / n
-       << ", \"best_known_from_library\": " << static_cast<double>(known_from_library) / n;
-  js << "}\n";
-  if (!json.empty()) util::WriteFileAtomically(json, js.str());
+  js["fraction_within_01"] = static_cast<double>(within01) / n;
+  js["fraction_within_025"] = static_cast<double>(within025) / n;
+  js["mean_distance"] = dist_sum / n;
+  js["mean_reward"] = reward_sum / n;
+  if (with_model) {
+    js["model_mean_reward"] = model_reward_sum / n;
+    js["optimality_gap"] = gap_sum / n;
+  }
+  if (draws_total > 0) {
+    js["polished_fraction_within_01"] = static_cast<double>(polished_within01) / draws_total;
+    js["polished_mean_reward"] = polished_reward_sum / draws_total;
+    js["best_known_mean_reward"] = known_reward_sum / n;
+    js["best_known_fraction_within_01"] = static_cast<double>(known_within01) / n;
+    js["best_known_from_library"] = static_cast<double>(known_from_library) / n;
+  }
+  if (!json.empty()) WriteJsonAtomically(json, js);
   return 0;
 }
 

@@ -47,8 +47,6 @@ namespace moeps::bench {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-using util::JsonNumber;
-using util::JsonString;
 using util::Median;
 
 double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
@@ -225,32 +223,39 @@ int RunRollouts(const std::vector<std::string>& args) {
               simulated_rows, episodes, unstable_rows, success, threads, identical ? "yes" : "NO", checksum);
 
   if (!json.empty()) {
-    std::ostringstream js;
-    js << "{\"task\": " << JsonString(task_name) << ", \"mujoco\": " << JsonString(MujocoVersion())
-       << ", \"episodes\": " << episodes << ", \"control_steps_per_episode\": " << reacher->options().steps
-       << ", \"mujoco_steps_per_episode\": " << steps_per_episode << ", \"threads\": " << threads
-       << ", \"hardware_threads\": " << std::thread::hardware_concurrency() << ", \"repeats\": " << repeats
-       << ", \"seconds_ours\": " << JsonNumber(ours) << ", \"seconds_bare\": " << JsonNumber(bare)
-       << ", \"seconds_engine_1\": " << JsonNumber(e1) << ", \"seconds_engine_threads\": " << JsonNumber(eN)
-       << ", \"episodes_per_second\": " << JsonNumber(episodes_per_second)
-       << ", \"steps_per_second\": " << JsonNumber(steps_per_second)
-       << ", \"bare_steps_per_second\": " << JsonNumber(bare_steps_per_second)
-       << ", \"overhead\": " << JsonNumber(overhead)
-       << ", \"episodes_per_second_threads\": " << JsonNumber(episodes / eN)
-       << ", \"thread_efficiency\": " << JsonNumber(efficiency)
-       << ", \"overhead_target_met\": " << (overhead <= 0.05 ? "true" : "false")
-       << ", \"cpu_efficiency\": " << JsonNumber(cpu_efficiency)
-       << ", \"cores_used_threads\": " << JsonNumber(cores_used)
-       << ", \"load_average_before\": " << JsonNumber(load_before)
-       << ", \"load_average_after\": " << JsonNumber(load_after)
-       << ", \"seconds_bare_threads\": " << JsonNumber(bareN)
-       << ", \"machine_efficiency\": " << JsonNumber(machine_efficiency)
-       << ", \"engine_vs_machine\": " << JsonNumber(engine_vs_machine)
-       << ", \"efficiency_target_met\": " << (efficiency >= 0.9 ? "true" : "false")
-       << ", \"identical_across_threads\": " << (identical ? "true" : "false")
-       << ", \"simulated_rows\": " << simulated_rows << ", \"unstable_rows\": " << unstable_rows
-       << ", \"bare_controls\": \"same PD law, bias of the last mj_step\"}\n";
-    util::WriteFileAtomically(json, js.str());
+    Json js;
+    js["task"] = task_name;
+    js["mujoco"] = MujocoVersion();
+    js["episodes"] = episodes;
+    js["control_steps_per_episode"] = reacher->options().steps;
+    js["mujoco_steps_per_episode"] = steps_per_episode;
+    js["threads"] = threads;
+    js["hardware_threads"] = std::thread::hardware_concurrency();
+    js["repeats"] = repeats;
+    js["seconds_ours"] = ours;
+    js["seconds_bare"] = bare;
+    js["seconds_engine_1"] = e1;
+    js["seconds_engine_threads"] = eN;
+    js["episodes_per_second"] = episodes_per_second;
+    js["steps_per_second"] = steps_per_second;
+    js["bare_steps_per_second"] = bare_steps_per_second;
+    js["overhead"] = overhead;
+    js["episodes_per_second_threads"] = episodes / eN;
+    js["thread_efficiency"] = efficiency;
+    js["overhead_target_met"] = overhead <= 0.05;
+    js["cpu_efficiency"] = cpu_efficiency;
+    js["cores_used_threads"] = cores_used;
+    js["load_average_before"] = load_before;
+    js["load_average_after"] = load_after;
+    js["seconds_bare_threads"] = bareN;
+    js["machine_efficiency"] = machine_efficiency;
+    js["engine_vs_machine"] = engine_vs_machine;
+    js["efficiency_target_met"] = efficiency >= 0.9;
+    js["identical_across_threads"] = identical;
+    js["simulated_rows"] = simulated_rows;
+    js["unstable_rows"] = unstable_rows;
+    js["bare_controls"] = "same PD law, bias of the last mj_step";
+    WriteJsonAtomically(json, js);
   }
   return identical && all_simulated ? 0 : 1;
 }

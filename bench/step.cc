@@ -30,8 +30,6 @@ namespace moeps::bench {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-using util::JsonNumber;
-using util::JsonString;
 using util::Median;
 
 constexpr double kTargetRatio = 1.5;            // step / floor
@@ -208,24 +206,35 @@ Row PlainRow(const char* name, int n, std::uint64_t seed, int repeats) {
   return row;
 }
 
-std::string ToJson(const std::vector<Row>& rows) {
-  std::ostringstream os;
-  os << "[\n";
-  for (size_t i = 0; i < rows.size(); ++i) {
-    const Row& r = rows[i];
-    os << "  {\"size\": " << JsonString(r.name) << ", \"kind\": " << JsonString(r.kind) << ", \"d\": " << r.d
-       << ", \"m\": " << r.m << ", \"N\": " << r.n << ", \"D\": " << r.inputs << ", \"F\": " << r.features
-       << ", \"epsilon\": " << JsonNumber(r.epsilon) << ", \"entropy_bonus\": " << JsonNumber(r.entropy_bonus)
-       << ", \"repeats\": " << r.repeats << ", \"floor_seconds\": " << JsonNumber(r.floor)
-       << ", \"step_seconds\": " << JsonNumber(r.step) << ", \"ratio\": " << JsonNumber(r.ratio())
-       << ", \"fit_seconds\": " << JsonNumber(r.fit) << ", \"dual_seconds\": " << JsonNumber(r.dual)
-       << ", \"update_seconds\": " << JsonNumber(r.update) << ", \"step_warm_seconds\": " << JsonNumber(r.step_warm)
-       << ", \"dual_evaluations\": " << r.dual_evaluations << ", \"dual_evaluations_warm\": " << r.dual_evaluations_warm
-       << ", \"eta\": " << JsonNumber(r.eta) << ", \"kl\": " << JsonNumber(r.kl)
-       << ", \"accepted\": " << (r.accepted ? "true" : "false") << "}" << (i + 1 < rows.size() ? "," : "") << "\n";
+Json ToJson(const std::vector<Row>& rows) {
+  Json out = Json::array();
+  for (const Row& r : rows) {
+    Json j;
+    j["size"] = r.name;
+    j["kind"] = r.kind;
+    j["d"] = r.d;
+    j["m"] = r.m;
+    j["N"] = r.n;
+    j["D"] = r.inputs;
+    j["F"] = r.features;
+    j["epsilon"] = r.epsilon;
+    j["entropy_bonus"] = r.entropy_bonus;
+    j["repeats"] = r.repeats;
+    j["floor_seconds"] = r.floor;
+    j["step_seconds"] = r.step;
+    j["ratio"] = r.ratio();
+    j["fit_seconds"] = r.fit;
+    j["dual_seconds"] = r.dual;
+    j["update_seconds"] = r.update;
+    j["step_warm_seconds"] = r.step_warm;
+    j["dual_evaluations"] = r.dual_evaluations;
+    j["dual_evaluations_warm"] = r.dual_evaluations_warm;
+    j["eta"] = r.eta;
+    j["kl"] = r.kl;
+    j["accepted"] = r.accepted;
+    out.push_back(std::move(j));
   }
-  os << "]\n";
-  return os.str();
+  return out;
 }
 
 }  // namespace
@@ -269,7 +278,7 @@ int RunStep(const std::vector<std::string>& args) {
               kTargetReacherSeconds * 1e6, reacher.step < kTargetReacherSeconds ? "met" : "MISSED");
 
   if (!a.json.empty()) {
-    util::WriteFileAtomically(a.json, ToJson(rows));
+    WriteJsonAtomically(a.json, ToJson(rows));
     std::printf("wrote %s (%zu records)\n", a.json.c_str(), rows.size());
   }
   if (!all_accepted) {

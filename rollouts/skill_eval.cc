@@ -1,5 +1,7 @@
 #include "moeps/rollouts/skill_eval.h"
 
+#include "moeps/common/json.h"
+
 #include <cstdio>
 #include <limits>
 #include <set>
@@ -121,14 +123,21 @@ SkillEvalReport EvaluateSkillLibrary(const Mixture& model, const Task& task, con
 }
 
 std::string SkillEvalReport::Json() const {
-  std::ostringstream os;
-  os.precision(10);
-  os << "{\"mean_reward\": " << mean_reward << ", \"success_rate\": " << success_rate
-     << ", \"success_rate_025\": " << success_rate_025 << ", \"covered_fraction\": " << covered_fraction
-     << ", \"components_per_context\": " << components_per_context << ", \"mixture_entropy\": " << mixture_entropy
-     << ", \"collision_rate\": " << collision_rate << ", \"mean_distance\": " << mean_distance
-     << ", \"contexts\": " << contexts << ", \"draws\": " << draws << ", \"components\": " << components << "}";
-  return os.str();
+  moeps::Json j;
+  j["mean_reward"] = mean_reward;
+  j["success_rate"] = success_rate;
+  j["success_rate_025"] = success_rate_025;
+  j["covered_fraction"] = covered_fraction;
+  j["components_per_context"] = components_per_context;
+  j["mixture_entropy"] = mixture_entropy;
+  j["collision_rate"] = collision_rate;
+  j["mean_distance"] = mean_distance;
+  j["contexts"] = contexts;
+  j["draws"] = draws;
+  j["components"] = components;
+  std::string text = JsonText(j, -1);
+  text.pop_back();  // one line without the newline: callers embed it (summary.json) or add their own
+  return text;
 }
 
 std::string SkillEvalReport::Table() const {

@@ -43,7 +43,9 @@ struct SkillEvalReport {
   Eigen::VectorXd xs, ys;
   Eigen::MatrixXd success_grid, components_grid;
 
-  std::string Json() const;  // one JSON object with every scalar field
+  // One JSON object with every scalar field, on one line without a newline (common/json.h's rules: shortest
+  // round-trip numbers, NaN and Inf as null).
+  std::string Json() const;
   std::string Table() const;
 };
 
