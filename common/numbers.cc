@@ -18,11 +18,8 @@ std::string QuoteValue(std::string_view text) {
       out += static_cast<char>(ch);
     }
   }
-  if (shown < text.size()) {
-    out += "...' (" + std::to_string(text.size()) + " characters)";
-  } else {
-    out += "'";
-  }
+  if (shown < text.size()) out += "... (" + std::to_string(text.size()) + " characters)";
+  out += "'";
   return out;
 }
 

@@ -15,7 +15,7 @@
 // explicit range [lo, hi] - nothing wraps: "4294967297" for an int is an error, never 1.
 //
 // Every error is std::invalid_argument "field = 'value': rule"; values longer than kMaxQuoted characters are
-// cut: "field = 'first 60 characters...' (N characters): rule".
+// cut: "field = 'first 60 characters... (N characters)': rule" (the form the command line uses too).
 #pragma once
 
 #include <charconv>
@@ -32,7 +32,7 @@ namespace moeps {
 // How many characters of a bad value an error message quotes.
 inline constexpr std::size_t kMaxQuoted = 60;
 
-// 'text' quoted for an error message: at most kMaxQuoted characters, then "...' (N characters)"; control
+// 'text' quoted for an error message: at most kMaxQuoted characters, then "... (N characters)'"; control
 // characters are shown as \xNN so the message stays on one line.
 std::string QuoteValue(std::string_view text);
 

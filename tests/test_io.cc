@@ -192,7 +192,7 @@ BOOST_AUTO_TEST_CASE(doubles_and_long_values) {
 BOOST_AUTO_TEST_CASE(duplicate_keys_name_both_lines) {
   SvslConfig c;
   BOOST_CHECK_EXCEPTION(c.ApplyText("alpha = 1\n# comment\nbeta = 2\n alpha=3 \n", "run.cfg"), std::invalid_argument,
-                        (MessageHas{"run.cfg: line 4: config key 'alpha' is set twice (lines 1 and 4)"}));
+                        (MessageHas{"run.cfg: line 4: alpha = '3': config key 'alpha' is set twice (lines 1 and 4)"}));
   BOOST_CHECK_EXCEPTION(c.ApplyText("alpha = 1\npreset = planar-reacher-small\n", "run.cfg"), std::invalid_argument,
                         (MessageHas{"run.cfg: line 2: preset must come before every other key", "line 1"}));
   SvslConfig d;

@@ -448,7 +448,7 @@ BOOST_AUTO_TEST_CASE(numbers_in_model_files) {
     BOOST_FAIL("no exception");
   } catch (const std::invalid_argument& e) {
     BOOST_TEST(std::string(e.what()).size() < 300u);
-    BOOST_TEST(std::string(e.what()).find("...' (10000001 characters): must be a number") != std::string::npos);
+    BOOST_TEST(std::string(e.what()).find("... (10000001 characters)': must be a number") != std::string::npos);
   }
   // Subnormal numbers, -0 and the extremes are written and read back exactly (a subnormal was refused).
   Mixture mix = SmallMixture();

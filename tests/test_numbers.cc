@@ -190,10 +190,10 @@ BOOST_AUTO_TEST_CASE(long_values_are_cut_in_messages) {
   } catch (const std::invalid_argument& e) {
     const std::string what = e.what();
     BOOST_TEST(what.size() < 200u);
-    BOOST_TEST(what.find("components = '" + std::string(60, '7') + "...' (10000000 characters)") == 0u, what);
+    BOOST_TEST(what.find("components = '" + std::string(60, '7') + "... (10000000 characters)'") == 0u, what);
   }
   BOOST_CHECK_EXCEPTION(ParseDouble("alpha", std::string(61, '1') + "x"), std::invalid_argument,
-                        MessageHas({"...' (62 characters)"}));
+                        MessageHas({"... (62 characters)'"}));
   BOOST_TEST(moeps::QuoteValue("a\tb") == "'a\\x09b'");
   BOOST_TEST(moeps::QuoteValue(std::string(60, 'z')) == "'" + std::string(60, 'z') + "'");
 }

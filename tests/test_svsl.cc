@@ -357,20 +357,22 @@ BOOST_AUTO_TEST_CASE(malformed_config_is_rejected_clearly) {
   BOOST_CHECK_EXCEPTION(c.ApplyText("alpha = 0.1\nbogus_key = 3\n", "run.cfg"), std::invalid_argument,
                         (MessageHas{"run.cfg", "line 2", "bogus_key", "unknown"}));
   BOOST_CHECK_EXCEPTION(c.ApplyText("alpha = abc\n", "run.cfg"), std::invalid_argument,
-                        (MessageHas{"run.cfg", "line 1", "alpha", "'abc'", "finite number"}));
+                        (MessageHas{"run.cfg", "line 1", "alpha", "'abc'", "must be a number"}));
   BOOST_CHECK_EXCEPTION(c.ApplyText("# comment\n\ncomponents = 2.5\n", "run.cfg"), std::invalid_argument,
                         (MessageHas{"line 3", "components", "'2.5'", "integer"}));
   BOOST_CHECK_EXCEPTION(c.ApplyText("use_responsibilities = maybe\n", "run.cfg"), std::invalid_argument,
                         (MessageHas{"use_responsibilities", "'maybe'", "true or false"}));
   BOOST_CHECK_EXCEPTION(c.ApplyText("alpha = 1e-400\n", "run.cfg"), std::invalid_argument,  // underflows to 0
-                        (MessageHas{"alpha", "'1e-400'", "finite number"}));
+                        (MessageHas{"alpha", "'1e-400'", "outside the range of a double"}));
   BOOST_CHECK_EXCEPTION(c.ApplyText("alpha = 1e400\n", "run.cfg"), std::invalid_argument,
-                        (MessageHas{"alpha", "'1e400'", "finite number"}));
+                        (MessageHas{"alpha", "'1e400'", "outside the range of a double"}));
   BOOST_CHECK_EXCEPTION(c.ApplyText("alpha 0.1\n", "run.cfg"), std::invalid_argument,
                         (MessageHas{"line 1", "key = value"}));
   BOOST_CHECK_EXCEPTION(c.Set("preset", "nope"), std::invalid_argument, (MessageHas{"preset", "nope", "planar-reacher"}));
   SvslConfig bad;
-  bad.Set("components", "0");
+  BOOST_CHECK_EXCEPTION(bad.Set("components", "0"), std::invalid_argument,
+                        (MessageHas{"components = '0'", "[1, 100000]"}));
+  bad.components = 0;
   BOOST_CHECK_EXCEPTION(bad.Validate(), std::invalid_argument, (MessageHas{"components", "0", ">= 1"}));
   SvslConfig bad_solver;
   bad_solver.Set("solver", "magic");

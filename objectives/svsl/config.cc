@@ -277,8 +277,10 @@ void SvslConfig::ApplyText(const std::string& text, const std::string& source) {
     // A key set twice would silently keep the last value; preset after other keys would silently reset them.
     const auto [it, fresh] = seen.emplace(key, no);
     if (!fresh)
-      throw std::invalid_argument(where + "config key " + QuoteValue(key) + " is set twice (lines " +
-                                  std::to_string(it->second) + " and " + std::to_string(no) + ")");
+      throw std::invalid_argument(where + FieldMessage(key, QuoteValue(Trim(line.substr(eq + 1))),
+                                                       "config key " + QuoteValue(key) + " is set twice (lines " +
+                                                           std::to_string(it->second) + " and " +
+                                                           std::to_string(no) + ")"));
     if (key == "preset" && first_other_line > 0)
       throw std::invalid_argument(where + "preset must come before every other key (it resets them; line " +
                                   std::to_string(first_other_line) + " sets one)");
