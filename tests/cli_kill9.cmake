@@ -1,8 +1,9 @@
 # ctest cli_kill9: a small `moeps train` killed with SIGKILL at several moments (before its first checkpoint,
 # at several points of the training, inside a checkpoint write, with a log line torn inside its iteration number,
-# during the final evaluation), each time continued with --resume (or started again when no checkpoint exists
-# yet), until it finishes: model.txt, steps.log, config.txt and metrics.csv (apart from its wall-clock seconds
-# column) must equal an uninterrupted run's byte for byte, and no *.tmp file may be left.
+# during the final evaluation), each time continued with --resume (every other time with --threads 2; or started
+# again when no checkpoint exists yet), until it finishes: model.txt, steps.log, metrics.csv (apart from its
+# wall-clock seconds column) and config.txt (apart from threads) must equal an uninterrupted run's byte for byte,
+# and no *.tmp file may be left.
 # -DMOEPS=<moeps> -DWORK=<scratch directory>. Needs /bin/sh and Linux's /proc (the kills are driven by a shell).
 include(${CMAKE_CURRENT_LIST_DIR}/script_util.cmake)
 file(REMOVE_RECURSE ${WORK})
@@ -80,6 +81,10 @@ foreach(moment now start size:3 size:15 paused size:30 tear size:50 size:70 paus
   set(cmd ${MOEPS} ${args} --out ${dir})
   if(EXISTS ${dir}/checkpoint.txt)
     set(cmd ${MOEPS} train --out ${dir} --resume --quiet --no-pictures)
+    math(EXPR odd "${session} % 2")
+    if(odd)  # every other resumed session with two threads (results do not depend on them)
+      list(APPEND cmd --threads 2)
+    endif()
   endif()
   set(env "")
   if(moment STREQUAL "now")
@@ -156,11 +161,18 @@ if(killed LESS 6)
 endif()
 moeps_require_same_file(${WORK}/full/model.txt ${dir}/model.txt "model.txt after the kills")
 moeps_require_same_file(${WORK}/full/steps.log ${dir}/steps.log "steps.log after the kills")
-moeps_require_same_file(${WORK}/full/config.txt ${dir}/config.txt "config.txt after the kills")
+# config.txt: the same apart from the thread count, which the resumes changed.
+file(STRINGS ${WORK}/full/config.txt ca)
+file(STRINGS ${dir}/config.txt cb)
+list(FILTER cb EXCLUDE REGEX "^threads = ")
+list(FILTER ca EXCLUDE REGEX "^threads = ")
+if(NOT ca STREQUAL cb)
+  message(FATAL_ERROR "config.txt after the kills differs from the uninterrupted run's (beyond threads)")
+endif()
 moeps_require_same_csv_but_seconds(${WORK}/full/metrics.csv ${dir}/metrics.csv "metrics.csv after the kills")
 file(GLOB tmp ${dir}/*.tmp)
 if(tmp)
   message(FATAL_ERROR "files left behind after the run finished: ${tmp}")
 endif()
-message(STATUS "killed ${killed} times, resumed: model.txt, steps.log, config.txt, metrics.csv (but seconds) "
+message(STATUS "killed ${killed} times, resumed: model.txt, steps.log, metrics.csv (but seconds), config.txt (but threads) "
                "identical to the uninterrupted run")
