@@ -255,9 +255,14 @@ void CommandLine::ValidateTrain() {
   t.has_checkpoint_every = train_->count("--checkpoint-every") > 0;
   RequireKnownTask(t.task);
   if (train_->count("--config") > 0 && t.config.empty()) ThrowUsage("--config", "''", "needs a file name");
-  if (t.resume && (!t.config.empty() || !train_sets_.empty() || t.has_seed))
-    ThrowUsage("--resume", "with --config/--set/--seed",
-               "a resumed run takes its config from the checkpoint (only --threads and --checkpoint-every may change)");
+  if (t.resume) {
+    // Named one by one: the option (and for --set its key) that a resume cannot change.
+    const char* rule = "a resumed run takes its config and seed from the checkpoint (only --threads and "
+                       "--checkpoint-every may change)";
+    if (!t.config.empty()) ThrowUsage("--resume with --config", "'" + t.config + "'", rule);
+    if (!train_sets_.empty()) ThrowUsage("--resume with --set", "'" + train_sets_.front() + "'", rule);
+    if (t.has_seed) ThrowUsage("--resume with --seed", std::to_string(t.seed), rule);
+  }
   std::map<std::string, std::string> seen;
   for (std::size_t i = 0; i < train_sets_.size(); ++i) {
     const std::string& s = train_sets_[i];
