@@ -33,8 +33,9 @@ file(WRITE ${WORK}/other.cfg "alpha = 0.2\n")
 foreach(f checkpoint.txt metrics.csv steps.log config.txt)
   file(READ ${WORK}/cut/${f} before_${f})
 endforeach()
-foreach(change "--seed;4;--seed" "--set;alpha=0.2;--set" "--config;${WORK}/other.cfg;--config"
-               "--set;seed=3;--set" "--task;planar-reacher-reference;planar-reacher-reference")
+foreach(change "--seed;4;with --seed = 4" "--set;alpha=0.2;with --set = 'alpha=0.2'"
+               "--config;${WORK}/other.cfg;with --config = '${WORK}/other.cfg'" "--set;seed=3;with --set = 'seed=3'"
+               "--task;planar-reacher-reference;planar-reacher-reference")
   list(GET change 0 option)
   list(GET change 1 value)
   list(GET change 2 named)
