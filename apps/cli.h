@@ -68,6 +68,7 @@ struct TrainOptions {
   std::string preset;                                // --set preset=NAME (the first --set); empty: the task's
   std::vector<std::pair<std::string, std::string>> sets;  // the other --set key=value, in order
   bool has_seed = false, has_threads = false, has_checkpoint_every = false;
+  bool has_task = false;  // --task given (a resume without it takes the checkpoint's task)
   std::int64_t seed = 0;
   int threads = 1;
   int checkpoint_every = 0;

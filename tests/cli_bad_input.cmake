@@ -199,10 +199,12 @@ foreach(kind truncated iteration config)
   file(WRITE ${WORK}/k_${kind}/checkpoint.txt "${text}")
   expect(checkpoint_${kind} 3 "${regex}" train --out ${WORK}/k_${kind} --resume)
 endforeach()
-# A run of planar-reacher-reference resumed as planar-reacher (the default --task): refused.
+# A run of planar-reacher-reference resumed as planar-reacher: refused naming both (without --task a resume
+# takes the checkpoint's task).
 execute_process(COMMAND ${MOEPS} train --out ${WORK}/ref --task planar-reacher-reference ${small}
                 RESULT_VARIABLE rc OUTPUT_QUIET ERROR_QUIET)
-expect(resume_other_task 3 "planar-reacher-reference" train --out ${WORK}/ref --resume)
+expect(resume_other_task 3 "written for task planar-reacher-reference, not planar-reacher" train --out ${WORK}/ref
+       --resume --task planar-reacher)
 
 # ---------------------------------------------------------------- outputs that cannot be written (exit 1)
 file(WRITE ${WORK}/afile "not a directory\n")
