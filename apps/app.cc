@@ -100,7 +100,9 @@ CLI::Option* AddSeed(CLI::App* app, std::int64_t* seed) {
 }
 
 CLI::Option* AddThreads(CLI::App* app, int* threads, const std::string& what) {
-  return app->add_option("--threads", *threads, what + ", in [1, 256]")->check(CLI::Range(1, 256))->capture_default_str();
+  return app->add_option("--threads", *threads, what + ", in [1, 256]")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
 }
 
 CommandLine::CommandLine() {
@@ -204,7 +206,8 @@ CommandLine::CommandLine() {
                                                              "nearest local optimum");
   bench_optimum_->add_flag("--first-joint-free", b.first_joint_free,
                            "the public reference code's reward (no penalty on the first joint)");
-  bench_optimum_->add_option("--grid", b.grid, "contexts per axis, in [2, 100] (default 10)")->check(CLI::Range(2, 100));
+  bench_optimum_->add_option("--grid", b.grid, "contexts per axis, in [2, 100] (default 10)")
+      ->check(CLI::Range(2, 100));
   bench_optimum_->add_option("--starts", b.starts, "local searches per context, in [1, 1000] (default 6)")
       ->check(CLI::Range(1, 1000));
   bench_optimum_->add_option("--budget", b.budget, "evaluations per search, in [100, 1000000000] (default 20000)")
@@ -250,11 +253,17 @@ void CommandLine::ValidateTrain() {
   t.has_seed = train_->count("--seed") > 0;
   t.has_threads = train_->count("--threads") > 0;
   t.has_checkpoint_every = train_->count("--checkpoint-every") > 0;
+  t.has_task = train_->count("--task") > 0;
   RequireKnownTask(t.task);
   if (train_->count("--config") > 0 && t.config.empty()) ThrowUsage("--config", "''", "needs a file name");
-  if (t.resume && (!t.config.empty() || !train_sets_.empty() || t.has_seed))
-    ThrowUsage("--resume", "with --config/--set/--seed",
-               "a resumed run takes its config from the checkpoint (only --threads and --checkpoint-every may change)");
+  if (t.resume) {
+    // Named one by one: the option (and for --set its key) that a resume cannot change.
+    const char* rule = "a resumed run takes its config and seed from the checkpoint (only --threads and "
+                       "--checkpoint-every may change)";
+    if (!t.config.empty()) ThrowUsage("--resume with --config", "'" + t.config + "'", rule);
+    if (!train_sets_.empty()) ThrowUsage("--resume with --set", "'" + train_sets_.front() + "'", rule);
+    if (t.has_seed) ThrowUsage("--resume with --seed", std::to_string(t.seed), rule);
+  }
   std::map<std::string, std::string> seen;
   for (std::size_t i = 0; i < train_sets_.size(); ++i) {
     const std::string& s = train_sets_[i];
@@ -283,7 +292,13 @@ void CommandLine::ValidateTrain() {
   // The --set values on the preset (no file is read): unknown keys and malformed values are usage errors.
   WithExitCode(kExitUsage, [&] {
     SvslConfig c = SvslConfig::Preset(t.preset.empty() ? t.task : t.preset);
-    for (const auto& kv : t.sets) c.Set(kv.first, kv.second);
+    SvslRunSettings run;
+    for (const auto& kv : t.sets) {
+      if (SvslRunSettings::IsKey(kv.first))
+        run.Set(kv.first, kv.second);
+      else
+        c.Set(kv.first, kv.second);
+    }
     if (t.config.empty() && !t.resume) c.Validate();  // else the file may still change other keys
   });
   for (const auto& kv : t.sets) {
@@ -389,7 +404,13 @@ int Run(int argc, char** argv) {
     cl.Parse(args);
   } catch (const CLI::ParseError& e) {
     if (e.get_exit_code() == 0) return cl.app().exit(e);  // --help, --version: to stdout, exit 0
-    report("error", e.what());
+    std::string what = e.what();
+    const std::string many = ": At Most 1 required but received ";  // CLI11's words for a repeated option
+    const std::size_t at = what.find(many);
+    if (at != std::string::npos)
+      what = what.substr(0, at) + " = given " + what.substr(at + many.size()) +
+             " times: a single-valued option may be given once";
+    report("error", what);
     std::fprintf(stderr, "run with --help for the commands and options\n");
     return kExitUsage;
   } catch (const ExitError& e) {

@@ -85,9 +85,14 @@ std::string CsvRow(const IterationMetrics& m) {
 // Keeps the header and the complete lines whose first field (an iteration number, ended by ',' or ' ') is
 // <= last; rewrites atomically. A run killed while writing leaves a torn last line (no '\n', possibly cut inside
 // its iteration number, so that its prefix reads as an earlier iteration): it is dropped, as is any line whose
-// first field is not a whole number. Returns the last line kept after the header ("" if none).
-std::string TruncateLog(const std::string& path, long last, bool has_header) {
-  if (!FileExists(path)) return "";
+// first field is not a whole number. A missing file is started again (with `header` unless that is null).
+// Returns the last line kept after the header ("" if none).
+std::string TruncateLog(const std::string& path, long last, const char* header) {
+  const bool has_header = header != nullptr;
+  if (!FileExists(path)) {
+    WriteFileAtomically(path, has_header ? std::string(header) + "\n" : std::string());
+    return "";
+  }
   const std::string text = ReadTextFile(path);
   std::string out, kept;
   bool first = true;
@@ -126,8 +131,8 @@ double RowSeconds(const std::string& row) {
 
 // The solver and fitter of a config must be in this build (exit 2 like --solver on the command line).
 void RequireBackendsBuilt(const SvslConfig& c) {
-  RequireSolverBuilt("solver", c.solver);
-  RequireFitterBuilt("fitter", c.fitter);
+  RequireSolverBuilt("solver", c.Get("solver"));
+  RequireFitterBuilt("fitter", c.Get("fitter"));
 }
 
 std::string FormatSeconds(double s) {
@@ -219,7 +224,11 @@ int CmdTrain(const TrainOptions& a) {
   // The command line was validated before (the same on every rank), --threads among it: no thread starts for
   // an absurd value.
   const mpi::Session mpi_session;
-  const std::string& task_name = a.task;
+  // A resume without --task trains on the task its checkpoint names.
+  const std::string task_name = a.resume && !a.has_task && FileExists(a.out + "/checkpoint.txt")
+                                    ? WithExitCode(kExitBadInput,
+                                                   [&] { return SvslTrainer::CheckpointTask(a.out + "/checkpoint.txt"); })
+                                    : a.task;
   const std::unique_ptr<Task> task = WithExitCode(kExitUsage, [&] { return MakeTask(task_name); });
   // Before any check only rank 0 makes: from here on an exception on rank 0 releases the servers (Stop()).
   TrainRollouts rollouts(*task, a.threads);
@@ -242,60 +251,61 @@ int CmdTrain(const TrainOptions& a) {
     RequireInputFile("--resume: " + dir + "/checkpoint.txt", ckpt);
     trainer = WithExitCode(kExitBadInput, [&] {
       return std::make_unique<SvslTrainer>(SvslTrainer::LoadCheckpoint(
-          ckpt, task->context_lower(), task->context_upper(), task->parameter_dim(), evaluator));
+          ckpt, task_name, task->context_lower(), task->context_upper(), task->parameter_dim(), evaluator));
     });
     RequireBackendsBuilt(trainer->config());
+    // The settings a resume may change (results do not depend on them; SvslRunSettings).
+    WithExitCode(kExitUsage, [&] {
+      if (a.has_threads) trainer->set_threads(a.threads);
+      if (a.has_checkpoint_every) trainer->set_checkpoint_every(a.checkpoint_every);
+    });
   } else {
     if (FileExists(ckpt))
       ThrowUsage("--out", "'" + dir + "'",
                  "already holds a run (checkpoint.txt); use --resume to continue it or choose another directory");
     SvslConfig config = SvslConfig::Preset(a.preset.empty() ? task_name : a.preset);
+    SvslRunSettings run;
+    run.task = task_name;
     if (!a.config.empty()) {
       RequireInputFile("--config", a.config);
       WithExitCode(kExitBadInput, [&] {
-        config.ApplyText(ReadTextFile(a.config), a.config);
+        config.ApplyText(ReadTextFile(a.config), a.config, &run);
         config.Validate();
+        run.Validate();
       });
     }
     WithExitCode(kExitUsage, [&] {
-      for (const auto& kv : a.sets) config.Set(kv.first, kv.second);
-      if (a.has_seed) config.Set("seed", std::to_string(a.seed));
-      if (a.has_threads) config.Set("threads", std::to_string(a.threads));
-      if (a.has_checkpoint_every) config.Set("checkpoint_every", std::to_string(a.checkpoint_every));
+      for (const auto& kv : a.sets) {
+        if (SvslRunSettings::IsKey(kv.first))
+          run.Set(kv.first, kv.second);
+        else
+          config.Set(kv.first, kv.second);
+      }
+      if (a.has_seed) run.Set("seed", std::to_string(a.seed));
+      if (a.has_threads) run.Set("threads", std::to_string(a.threads));
+      if (a.has_checkpoint_every) run.Set("checkpoint_every", std::to_string(a.checkpoint_every));
       config.Validate();
+      run.Validate();
     });
     RequireBackendsBuilt(config);
     trainer = std::make_unique<SvslTrainer>(config, task->context_lower(), task->context_upper(),
-                                            task->parameter_dim(), evaluator);
+                                            task->parameter_dim(), evaluator, run);
   }
   MakeDirectories(dir);
   if (resume) {
-    if (a.has_threads || a.has_checkpoint_every) {
-      // Thread count and checkpoint spacing do not change results; rebuild the trainer's config with them.
-      SvslConfig c = trainer->config();
-      if (a.has_threads) c.threads = a.threads;
-      if (a.has_checkpoint_every) c.checkpoint_every = a.checkpoint_every;
-      WithExitCode(kExitUsage, [&] { c.Validate(); });
-      std::string text = trainer->SerializeCheckpoint();
-      const std::string old_cfg = trainer->config().Serialize(), new_cfg = c.Serialize();
-      text.replace(text.find(old_cfg), old_cfg.size(), new_cfg);
-      WriteFileAtomically(ckpt, text);
-      trainer = std::make_unique<SvslTrainer>(SvslTrainer::LoadCheckpoint(
-          ckpt, task->context_lower(), task->context_upper(), task->parameter_dim(), evaluator));
-    }
     std::fprintf(stderr, "resuming %s at iteration %ld of %ld\n", dir.c_str(), trainer->iteration(),
                  trainer->total_iterations());
   } else {
     WriteFileAtomically(dir + "/metrics.csv", std::string(kCsvHeader) + "\n");
     WriteFileAtomically(dir + "/steps.log", "");
   }
-  rollouts.SetThreads(trainer->config().threads);
-  WriteFileAtomically(dir + "/config.txt", trainer->config().Serialize());
+  rollouts.SetThreads(trainer->run_settings().threads);
+  WriteFileAtomically(dir + "/config.txt", trainer->config().Serialize() + trainer->run_settings().Serialize());
   double earlier_seconds = 0;  // training time of the sessions before this one (the wall clock is not in the
                                 // checkpoint, which stays a function of the seed alone)
   if (resume) {
-    earlier_seconds = RowSeconds(TruncateLog(dir + "/metrics.csv", trainer->iteration(), true));
-    TruncateLog(dir + "/steps.log", trainer->iteration(), false);
+    earlier_seconds = RowSeconds(TruncateLog(dir + "/metrics.csv", trainer->iteration(), kCsvHeader));
+    TruncateLog(dir + "/steps.log", trainer->iteration(), nullptr);
   }
   const std::string csv_path = dir + "/metrics.csv", steps_path = dir + "/steps.log";
   std::FILE* csv = std::fopen(csv_path.c_str(), "a");
@@ -311,7 +321,7 @@ int CmdTrain(const TrainOptions& a) {
   const bool tty = isatty(fileno(stderr)) && !a.quiet;
   const long total = trainer->total_iterations();
   const long start_it = trainer->iteration();
-  const int every = trainer->config().checkpoint_every;
+  const int every = trainer->run_settings().checkpoint_every;
   const auto t0 = std::chrono::steady_clock::now();
   double last_print = -1;
   double run_seconds = 0;
@@ -361,6 +371,10 @@ int CmdTrain(const TrainOptions& a) {
               "samples, %ld rejected steps, peak memory %.0f MB\n",
               trainer->model().size(), total, run_seconds, earlier_seconds + run_seconds, trainer->env_samples(),
               trainer->rejected_total(), PeakMemoryMb());
+  // Episodes a simulated task ended for an unstable simulation (punished, never a non-finite reward).
+  const long unstable = static_cast<long>(rollouts.distributed.counters().unstable);
+  if (unstable > 0)
+    std::printf("%ld episodes this session ended by an unstable simulation (punished by the task)\n", unstable);
   std::printf("time this session: sampling %.2f s, evaluation %.2f s, responsibilities %.2f s, fits %.2f s, "
               "duals %.2f s, updates %.2f s, prior %.2f s\n",
               t.sampling, t.evaluation, t.responsibilities, t.fit, t.dual, t.update, t.prior);
@@ -390,8 +404,8 @@ int CmdTrain(const TrainOptions& a) {
   }
 
   SkillEvalOptions eo;
-  eo.seed = trainer->config().seed;
-  eo.threads = trainer->config().threads;
+  eo.seed = trainer->run_settings().seed;
+  eo.threads = trainer->run_settings().threads;
   const SkillEvalReport rep = EvaluateAndDraw(trainer->model(), *task, eo, dir, !a.no_pictures);
   std::printf("evaluation (grid %d x %d, %d draws per context, component means):\n%s", eo.grid, eo.grid, eo.draws,
               rep.Table().c_str());
@@ -409,6 +423,7 @@ int CmdTrain(const TrainOptions& a) {
       {"components", trainer->model().size()},
       {"env_samples", trainer->env_samples()},
       {"rejected_steps", trainer->rejected_total()},
+      {"unstable_episodes_this_session", unstable},
       {"components_outside_box", outside},
       {"seconds", earlier_seconds + run_seconds},
       {"seconds_this_session", run_seconds},

@@ -10,6 +10,8 @@
 // medians compared, so the ratio does not depend on how busy the shared machine was.
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <malloc.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -19,19 +21,19 @@
 
 #include "moeps/bench/bench.h"
 #include "moeps/bench/bench_util.h"
+#include "moeps/bench/consumer/step_problem.h"
 #include "moeps/models/gaussian.h"
 #include "moeps/models/linear_gaussian.h"
 #include "moeps/models/random.h"
 #include "moeps/objectives/more_step.h"
 #include "moeps/objectives/surrogate.h"
+#include "moeps/objectives/surrogate_ridge.h"
 #include "moeps/validation/known_problems.h"
 
 namespace moeps::bench {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-using util::JsonNumber;
-using util::JsonString;
 using util::Median;
 
 constexpr double kTargetRatio = 1.5;            // step / floor
@@ -68,7 +70,7 @@ class NormalEquationsFloor {
   double Run() {
     scaled_.noalias() = sqrt_w_.asDiagonal() * x_;
     gram_.setZero();
-    gram_.selfadjointView<Eigen::Lower>().rankUpdate(scaled_.transpose());  // X^T W X, lower triangle
+    AddGramLower(scaled_, &gram_, &gram_ws_);  // X^T W X, lower triangle (rankUpdate, no per-call allocation)
     wy_ = w_.cwiseProduct(y_);
     rhs_.noalias() = x_.transpose() * wy_;  // X^T W y
     gram_.diagonal().array() += 1e-10;
@@ -81,6 +83,7 @@ class NormalEquationsFloor {
   Eigen::MatrixXd x_, scaled_, gram_;
   Eigen::VectorXd y_, w_, sqrt_w_, wy_, rhs_, beta_;
   Eigen::LLT<Eigen::MatrixXd, Eigen::Lower> llt_;
+  GramWorkspace gram_ws_;
 };
 
 struct Row {
@@ -138,14 +141,11 @@ void TimeRow(NormalEquationsFloor* floor, StepFn step, int repeats, Row* row) {
 }
 
 Row ContextualRow(const char* name, int d, int m, int n, double alpha, double eps, std::uint64_t seed, int repeats) {
-  Rng rng(seed);
-  const LinearGaussian old(0.1 * rng.StandardNormal(d, m), 0.2 * rng.StandardNormal(d, 1),
-                           validation::RandomSpd(d, 0.02, 0.1, rng));
-  const Eigen::MatrixXd contexts = util::ReacherContexts(n, m, rng);
-  const Eigen::MatrixXd theta = old.Sample(contexts, rng);
-  Eigen::VectorXd rewards(n);
-  for (int i = 0; i < n; ++i)
-    rewards(i) = util::ReacherLikeReward(contexts.row(i).transpose(), theta.row(i).transpose()) + 0.1 * rng.Normal();
+  const ContextualStepProblem p = MakeContextualStepProblem(d, m, n, seed);
+  const Eigen::MatrixXd& contexts = p.contexts;
+  const Eigen::MatrixXd& theta = p.theta;
+  const Eigen::VectorXd& rewards = p.rewards;
+  const LinearGaussian& old = p.old;
   StepOptions options;
   options.epsilon = eps;
   options.entropy_bonus = alpha;
@@ -208,24 +208,35 @@ Row PlainRow(const char* name, int n, std::uint64_t seed, int repeats) {
   return row;
 }
 
-std::string ToJson(const std::vector<Row>& rows) {
-  std::ostringstream os;
-  os << "[\n";
-  for (size_t i = 0; i < rows.size(); ++i) {
-    const Row& r = rows[i];
-    os << "  {\"size\": " << JsonString(r.name) << ", \"kind\": " << JsonString(r.kind) << ", \"d\": " << r.d
-       << ", \"m\": " << r.m << ", \"N\": " << r.n << ", \"D\": " << r.inputs << ", \"F\": " << r.features
-       << ", \"epsilon\": " << JsonNumber(r.epsilon) << ", \"entropy_bonus\": " << JsonNumber(r.entropy_bonus)
-       << ", \"repeats\": " << r.repeats << ", \"floor_seconds\": " << JsonNumber(r.floor)
-       << ", \"step_seconds\": " << JsonNumber(r.step) << ", \"ratio\": " << JsonNumber(r.ratio())
-       << ", \"fit_seconds\": " << JsonNumber(r.fit) << ", \"dual_seconds\": " << JsonNumber(r.dual)
-       << ", \"update_seconds\": " << JsonNumber(r.update) << ", \"step_warm_seconds\": " << JsonNumber(r.step_warm)
-       << ", \"dual_evaluations\": " << r.dual_evaluations << ", \"dual_evaluations_warm\": " << r.dual_evaluations_warm
-       << ", \"eta\": " << JsonNumber(r.eta) << ", \"kl\": " << JsonNumber(r.kl)
-       << ", \"accepted\": " << (r.accepted ? "true" : "false") << "}" << (i + 1 < rows.size() ? "," : "") << "\n";
+Json ToJson(const std::vector<Row>& rows) {
+  Json out = Json::array();
+  for (const Row& r : rows) {
+    Json j;
+    j["size"] = r.name;
+    j["kind"] = r.kind;
+    j["d"] = r.d;
+    j["m"] = r.m;
+    j["N"] = r.n;
+    j["D"] = r.inputs;
+    j["F"] = r.features;
+    j["epsilon"] = r.epsilon;
+    j["entropy_bonus"] = r.entropy_bonus;
+    j["repeats"] = r.repeats;
+    j["floor_seconds"] = r.floor;
+    j["step_seconds"] = r.step;
+    j["ratio"] = r.ratio();
+    j["fit_seconds"] = r.fit;
+    j["dual_seconds"] = r.dual;
+    j["update_seconds"] = r.update;
+    j["step_warm_seconds"] = r.step_warm;
+    j["dual_evaluations"] = r.dual_evaluations;
+    j["dual_evaluations_warm"] = r.dual_evaluations_warm;
+    j["eta"] = r.eta;
+    j["kl"] = r.kl;
+    j["accepted"] = r.accepted;
+    out.push_back(std::move(j));
   }
-  os << "]\n";
-  return os.str();
+  return out;
 }
 
 }  // namespace
@@ -238,6 +249,13 @@ int RunStep(const std::vector<std::string>& args) {
   rows.push_back(ContextualRow("table tennis", 22, 4, 567, 1e-5, 0.01, 13, a.repeats));
   rows.push_back(PlainRow("reacher context N=136", 136, 14, a.repeats));
   rows.push_back(PlainRow("reacher context N=9", RecommendedSampleCount(2), 15, a.repeats));
+  // The rows above run under glibc's default malloc settings, as in any program that links the library. The
+  // last row repeats the table-tennis step with the thresholds raised process-wide (what `moeps` itself used
+  // to set); it comes last because the setting cannot be undone. Its ratio to the plain row shows what such a
+  // setting would still buy (the library reuses its large buffers, so ~1).
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
+  rows.push_back(ContextualRow("table tennis +mallopt", 22, 4, 567, 1e-5, 0.01, 13, a.repeats));
 
   std::printf(
       "bench step: whole steps vs the normal-equations floor of their fit, medians of %d (after %d warm-up), "
@@ -264,12 +282,21 @@ int RunStep(const std::vector<std::string>& args) {
     std::printf("  %-16s step/floor = %.2f (target <= %.1f): %s\n", r.name.c_str(), r.ratio(), kTargetRatio,
                 r.ratio() <= kTargetRatio ? "met" : "MISSED");
   }
+  const Row& plain = rows[2];
+  const Row& tuned = rows.back();
+  // The two rows run one after the other, so each step is taken relative to the floor timed alternately with
+  // it (the floor allocates nothing, so it tracks only how busy the machine was).
+  const double consumer_vs_tuned = plain.ratio() / tuned.ratio();
+  std::printf("  table tennis     default malloc vs raised thresholds: step/floor %.2f vs %.2f = %.2f "
+              "(%.1f vs %.1f us; target <= 1.2): %s\n",
+              plain.ratio(), tuned.ratio(), consumer_vs_tuned, plain.step * 1e6, tuned.step * 1e6,
+              consumer_vs_tuned <= 1.2 ? "met" : "MISSED");
   const Row& reacher = rows.front();
   std::printf("  planar reacher   whole step = %.1f us (target < %.0f us on one core): %s\n", reacher.step * 1e6,
               kTargetReacherSeconds * 1e6, reacher.step < kTargetReacherSeconds ? "met" : "MISSED");
 
   if (!a.json.empty()) {
-    util::WriteFileAtomically(a.json, ToJson(rows));
+    WriteJsonAtomically(a.json, ToJson(rows));
     std::printf("wrote %s (%zu records)\n", a.json.c_str(), rows.size());
   }
   if (!all_accepted) {

@@ -2,8 +2,9 @@
 // model files, checkpoints, the command line). Built on std::to_chars / std::from_chars, so it ignores the
 // locale and every double the library writes reads back bit for bit.
 //
-// Writing (FormatDouble): the shortest decimal that reads back as exactly the same double ("0.1", "5e-324",
-// "1.7976931348623157e+308"); -0 is written "-0" and keeps its sign. Non-finite values are written "nan",
+// Writing (FormatDouble): the fewest significant digits that read back as exactly the same double, laid out
+// as printf's %g does ("0.1", "0.0001", "350", "1e-05", "1.7976931348623157e+308"; subnormals with up to 15
+// digits, "4.94065645841247e-324"); -0 is written "-0" and keeps its sign. Non-finite values are written "nan",
 // "inf" and "-inf" (never "-nan" or "1.#INF"); the model and config readers reject them, ParseDouble accepts
 // them only when asked to (NonFinite::kAllow).
 //
@@ -14,7 +15,7 @@
 // explicit range [lo, hi] - nothing wraps: "4294967297" for an int is an error, never 1.
 //
 // Every error is std::invalid_argument "field = 'value': rule"; values longer than kMaxQuoted characters are
-// cut: "field = 'first 60 characters...' (N characters): rule".
+// cut: "field = 'first 60 characters... (N characters)': rule" (the form the command line uses too).
 #pragma once
 
 #include <charconv>
@@ -31,7 +32,7 @@ namespace moeps {
 // How many characters of a bad value an error message quotes.
 inline constexpr std::size_t kMaxQuoted = 60;
 
-// 'text' quoted for an error message: at most kMaxQuoted characters, then "...' (N characters)"; control
+// 'text' quoted for an error message: at most kMaxQuoted characters, then "... (N characters)'"; control
 // characters are shown as \xNN so the message stays on one line.
 std::string QuoteValue(std::string_view text);
 
@@ -42,8 +43,16 @@ std::string QuoteValue(std::string_view text);
 std::string FormatDouble(double x);
 // Appends FormatDouble(x) to out without a temporary string.
 void AppendDouble(std::string& out, double x);
+// Appends x with exactly 17 significant digits, byte for byte what printf's "%.17g" writes (also exact on
+// reading back); model files and checkpoints keep this form so that files written by earlier versions and
+// the recorded runs stay byte-identical. Non-finite values as in AppendDouble.
+void AppendDouble17(std::string& out, double x);
 
 enum class NonFinite { kReject, kAllow };
+
+// The non-throwing core of ParseDouble: true and *out on success; false and *rule (why it is not a number)
+// otherwise. For readers that build their own field names (for example "expert_cholesky(2, 1)") only on error.
+bool TryParseDouble(std::string_view text, double* out, NonFinite non_finite, const char** rule);
 
 // Parses the whole of 'text' as a double. kReject (the default): "nan" / "inf" are errors ("must be finite");
 // kAllow: exactly the spellings FormatDouble writes ("nan", "inf", "-inf") are accepted.

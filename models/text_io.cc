@@ -1,79 +1,114 @@
 #include "moeps/models/text_io.h"
 
-#include <fcntl.h>
-#include <unistd.h>
-
-#include <cerrno>
-#include <chrono>
-#include <cstdio>
-#include <cstdlib>
-#include <cstring>
-#include <fstream>
-#include <thread>
+#include <cmath>
+#include <limits>
 
 namespace moeps {
 
 namespace {
-// Test hook of the crash test (ctest cli_kill9): with MOEPS_TEST_PAUSE_WRITE=<file name> in the environment, a
-// write of a file of that name stops half-way through its .tmp (the first half written) and waits
-// there for up to a minute (saying so on stderr), so that a test can kill the process inside the write. The
-// variable is read once; unset, the hook costs one empty-string test per write.
-const std::string& PauseWriteName() {
-  static const std::string name = [] {
-    const char* v = std::getenv("MOEPS_TEST_PAUSE_WRITE");
-    return std::string(v ? v : "");
-  }();
-  return name;
+
+std::string Entry(const std::string& key, Eigen::Index r, Eigen::Index c, Eigen::Index rows) {
+  if (rows == 1) return key + "(" + std::to_string(c) + ")";
+  return key + "(" + std::to_string(r) + ", " + std::to_string(c) + ")";
 }
 
-bool PauseHere(const std::string& path) {
-  const std::string& name = PauseWriteName();
-  if (name.empty() || path.size() < name.size() || path.compare(path.size() - name.size(), name.size(), name) != 0)
-    return false;
-  return path.size() == name.size() || path[path.size() - name.size() - 1] == '/';
-}
 }  // namespace
 
-void WriteTextAtomically(const std::string& path, const std::string& text) {
-  // POSIX calls, so that a failure (a full disk: ENOSPC) is reported with its reason; the .tmp is removed.
-  const std::string tmp = path + ".tmp";
-  auto fail = [&](int err, bool written) {
-    if (written) ::unlink(tmp.c_str());
-    throw std::runtime_error(path + ": cannot be written: " + std::strerror(err));
-  };
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) fail(errno, false);
-  auto put = [&](const char* p, std::size_t left) {
-    while (left > 0) {
-      const ssize_t n = ::write(fd, p, left);
-      if (n < 0 && errno == EINTR) continue;
-      if (n < 0) {
-        const int err = errno;
-        ::close(fd);
-        fail(err, true);
-      }
-      p += n;
-      left -= static_cast<std::size_t>(n);
+void AppendNumbers(std::string& out, const char* key, const Eigen::Ref<const Eigen::MatrixXd>& m) {
+  out += key;
+  for (Eigen::Index r = 0; r < m.rows(); ++r)
+    for (Eigen::Index c = 0; c < m.cols(); ++c) {
+      out += ' ';
+      AppendDouble17(out, m(r, c));
     }
-  };
-  if (PauseHere(path)) {
-    put(text.data(), text.size() / 2);
-    std::fprintf(stderr, "MOEPS_TEST_PAUSE_WRITE: paused inside the write of %s\n", tmp.c_str());
-    std::this_thread::sleep_for(std::chrono::seconds(60));
-    put(text.data() + text.size() / 2, text.size() - text.size() / 2);
-  } else {
-    put(text.data(), text.size());
-  }
-  if (::close(fd) != 0) fail(errno, true);
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) fail(errno, true);
+  out += '\n';
 }
 
-std::string ReadTextFile(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw std::invalid_argument("file = '" + path + "': cannot be opened for reading");
-  std::ostringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
+void AppendNumbers(std::ostringstream& os, const char* key, const Eigen::Ref<const Eigen::MatrixXd>& m) {
+  std::string line;
+  line.reserve(static_cast<std::size_t>(m.size()) * 24 + 32);
+  AppendNumbers(line, key, m);
+  os << line;
+}
+
+void TextReader::Fail(const std::string& what) const {
+  throw std::invalid_argument(source_ + ": line " + std::to_string(line_no_) + ": " + context_ + what);
+}
+
+std::vector<std::string> TextReader::Next(const std::string& expecting) {
+  std::string line;
+  while (std::getline(in_, line)) {
+    ++line_no_;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const auto first = line.find_first_not_of(" \t");
+    if (first == std::string::npos || line[first] == '#') continue;
+    std::istringstream ls(line);
+    std::vector<std::string> tokens;
+    for (std::string t; ls >> t;) tokens.push_back(t);
+    // A line of other blanks (e.g. a vertical tab) has no token: blank too, never an empty token list.
+    if (!tokens.empty()) return tokens;
+  }
+  ++line_no_;
+  Fail("unexpected end of file (truncated?): expected " + expecting);
+}
+
+std::vector<std::string> TextReader::Expect(const std::string& key, long long count) {
+  std::vector<std::string> t = Next("'" + key + "'");
+  if (t[0] != key) Fail("expected '" + key + "', found " + QuoteValue(t[0]));
+  const long long found = static_cast<long long>(t.size()) - 1;
+  if (count >= 0 && found != count)
+    Fail("'" + key + "' needs " + std::to_string(count) + " values, found " + std::to_string(found));
+  t.erase(t.begin());
+  return t;
+}
+
+double TextReader::Number(const std::string& key, const std::string& token, NonFinite non_finite) const {
+  double v = 0;
+  const char* rule = nullptr;
+  if (!TryParseDouble(token, &v, non_finite, &rule)) Fail(key + " = " + QuoteValue(token) + ": " + rule);
+  return v;
+}
+
+long TextReader::Integer(const std::string& key, const std::string& token, long lo, long hi) const {
+  try {
+    return ParseInteger<long>(key, token, lo, hi);
+  } catch (const std::invalid_argument& e) {
+    Fail(e.what());
+  }
+}
+
+long TextReader::ExpectInteger(const std::string& key, long lo, long hi) {
+  return Integer(key, Expect(key, 1)[0], lo, hi);
+}
+
+Eigen::MatrixXd TextReader::ExpectMatrix(const std::string& key, Eigen::Index rows, Eigen::Index cols, bool finite) {
+  if (rows < 0 || cols < 0 || (cols > 0 && rows > std::numeric_limits<long long>::max() / 4 / cols))
+    Fail("'" + key + "': " + std::to_string(rows) + " x " + std::to_string(cols) + " values is not a valid size");
+  const std::vector<std::string> t = Expect(key, static_cast<long long>(rows) * cols);
+  Eigen::MatrixXd m(rows, cols);
+  const NonFinite nf = finite ? NonFinite::kReject : NonFinite::kAllow;
+  for (Eigen::Index r = 0; r < rows; ++r)
+    for (Eigen::Index c = 0; c < cols; ++c) {
+      const std::string& token = t[static_cast<std::size_t>(r * cols + c)];
+      const char* rule = nullptr;
+      double v = 0;
+      if (!TryParseDouble(token, &v, nf, &rule)) Fail(Entry(key, r, c, rows) + " = " + QuoteValue(token) + ": " + rule);
+      m(r, c) = v;
+    }
+  return m;
+}
+
+Eigen::MatrixXd TextReader::ExpectCholesky(const std::string& key, Eigen::Index n) {
+  const Eigen::MatrixXd l = ExpectMatrix(key, n, n, /*finite=*/true);
+  for (Eigen::Index r = 0; r < n; ++r) {
+    for (Eigen::Index c = r + 1; c < n; ++c)
+      if (l(r, c) != 0.0)
+        Fail(Entry(key, r, c, n) + " = " + FormatDouble(l(r, c)) +
+             ": must be 0 (a Cholesky factor is lower triangular; row-major, entries above the diagonal are 0)");
+    if (!(l(r, r) > 0.0))
+      Fail(Entry(key, r, r, n) + " = " + FormatDouble(l(r, r)) + ": must be > 0 (the diagonal of a Cholesky factor)");
+  }
+  return l;
 }
 
 }  // namespace moeps

@@ -87,13 +87,18 @@ SvslConfig ShortConfig() {
   c.iterations_per_component = 20;
   c.finetune_every = 10;
   c.prior_iterations = 10;
-  c.seed = 4;
-  c.checkpoint_every = 0;
   return c;
 }
 
-SvslTrainer MakeTrainer(const SvslConfig& cfg, const PlanarReacher& task, const SampleEvaluator& ev) {
-  return SvslTrainer(cfg, task.context_lower(), task.context_upper(), task.parameter_dim(), ev);
+// The run settings of these tests: seed 4, no periodic checkpoints, threads as asked.
+SvslTrainer MakeTrainer(const SvslConfig& cfg, const PlanarReacher& task, const SampleEvaluator& ev,
+                        int threads = 1) {
+  moeps::SvslRunSettings run;
+  run.seed = 4;
+  run.checkpoint_every = 0;
+  run.threads = threads;
+  run.task = task.name();
+  return SvslTrainer(cfg, task.context_lower(), task.context_upper(), task.parameter_dim(), ev, run);
 }
 
 // Every number of every distribution of the model finite, and the gating finite and normalised on a grid.
@@ -182,8 +187,8 @@ BOOST_AUTO_TEST_CASE(non_finite_rewards_are_refused_and_the_last_checkpoint_cont
                               (MessageHas{"evaluator reward(3, 0)", f == Fault::kNaN ? "nan" : "inf",
                                           "must be finite"}));
         RequireStopped(&t, k, what);
-        SvslTrainer resumed = SvslTrainer::LoadCheckpoint(path, task.context_lower(), task.context_upper(),
-                                                          task.parameter_dim(), healthy);
+        SvslTrainer resumed = SvslTrainer::LoadCheckpoint(path, task.name(), task.context_lower(),
+                                                          task.context_upper(), task.parameter_dim(), healthy);
         RunToEnd(&resumed, what + ", resumed");
         BOOST_TEST((resumed.model() == reference.model()));
         BOOST_TEST((resumed.SerializeCheckpoint() == reference_checkpoint));
@@ -199,10 +204,9 @@ BOOST_AUTO_TEST_CASE(a_throwing_evaluator_propagates_out_of_step) {
   const PlanarReacher task;
   for (const int threads : {1, 2}) {
     SvslConfig cfg = ShortConfig();
-    cfg.threads = threads;
     const std::vector<long> calls = CallsBeforeEachIteration(cfg, task);
     FaultyEvaluator healthy{&task};
-    SvslTrainer reference = MakeTrainer(cfg, task, healthy);
+    SvslTrainer reference = MakeTrainer(cfg, task, healthy, threads);
     RunToEnd(&reference, "healthy run");
     // 7: an addition step; 29: fine-tuning (two components at once when threads = 2): every call of the
     // iteration from its second on throws.
@@ -210,14 +214,14 @@ BOOST_AUTO_TEST_CASE(a_throwing_evaluator_propagates_out_of_step) {
       const std::string what = "threads " + std::to_string(threads) + ", iteration " + std::to_string(k + 1);
       BOOST_TEST_CONTEXT(what) {
         FaultyEvaluator ev{&task, Fault::kThrow, calls[k] + 1, 0, true};
-        SvslTrainer t = MakeTrainer(cfg, task, ev);
+        SvslTrainer t = MakeTrainer(cfg, task, ev, threads);
         for (long i = 0; i < k; ++i) t.Step();
         const std::string path = "test_faults_throw.ckpt";
         t.SaveCheckpoint(path);
         BOOST_CHECK_EXCEPTION(t.Step(), std::runtime_error, (MessageHas{"simulator crashed in call"}));
         RequireStopped(&t, k, what);
-        SvslTrainer resumed = SvslTrainer::LoadCheckpoint(path, task.context_lower(), task.context_upper(),
-                                                          task.parameter_dim(), healthy);
+        SvslTrainer resumed = SvslTrainer::LoadCheckpoint(path, task.name(), task.context_lower(),
+                                                          task.context_upper(), task.parameter_dim(), healthy);
         RunToEnd(&resumed, what + ", resumed");
         BOOST_TEST((resumed.model() == reference.model()));
         std::remove(path.c_str());
@@ -290,41 +294,75 @@ BOOST_AUTO_TEST_CASE(unstable_rows_are_punished_counted_and_never_reach_a_distri
   BOOST_TEST(t.rejected_total() == rejected_lines);
 }
 
-// Rewards scaled to absurd (finite) sizes: the steps may be rejected, but every rejection is counted in
-// rejected_total, logged with "REJECTED" and a reason, and no distribution becomes non-finite.
-BOOST_AUTO_TEST_CASE(absurd_reward_scales_are_rejected_and_counted_never_propagated) {
+// Rewards scaled to absurd finite sizes: up to 1e150 training goes on (the steps see the scale through their
+// surrogates) with every distribution finite; beyond, the batch is refused naming the row (the surrogate's
+// least squares would overflow and fail under an internal name), and the trainer stops.
+BOOST_AUTO_TEST_CASE(absurd_reward_scales_train_or_are_refused_naming_the_row) {
   const PlanarReacher task;
-  for (const double scale : {1e150, 1e300, 1e-300}) {
+  for (const double scale : {1e-300, 1e100, 1e150, 1e160, 1e300}) {
     BOOST_TEST_CONTEXT("rewards x " << scale) {
       const SampleEvaluator ev = [&task, scale](const Eigen::MatrixXd& c, const Eigen::MatrixXd& th,
                                                 SampleEvaluation* out) {
         moeps::TaskOutcome o;
         task.Evaluate(c, th, &o);
-        out->reward = o.reward * scale;
+        out->reward = o.reward.cwiseMax(-100.0) * (scale / 100.0);  // |reward| <= scale
       };
-      SvslConfig cfg = ShortConfig();
-      SvslTrainer t = MakeTrainer(cfg, task, ev);
-      long rejected_lines = 0, lines = 0;
-      bool reasons = true;
-      t.set_step_log([&](const std::string& line) {
-        ++lines;
-        if (line.find("REJECTED") == std::string::npos) return;
-        ++rejected_lines;
-        reasons = reasons && line.find(" (") != std::string::npos && line.back() == ')';
-      });
-      try {
+      SvslTrainer t = MakeTrainer(ShortConfig(), task, ev);
+      if (scale <= 1e150) {
         RunToEnd(&t, "scaled rewards");
-      } catch (const std::invalid_argument& e) {
-        // Refusing the batch is an acceptable answer too, as long as it names what overflowed.
-        BOOST_TEST_MESSAGE("refused: " << e.what());
-        RequireStopped(&t, t.iteration(), "scaled rewards");
-        continue;
+        BOOST_TEST(t.done());
+      } else {
+        BOOST_CHECK_EXCEPTION(t.Step(), std::invalid_argument,
+                              (MessageHas{"evaluator reward(", "must lie within +-1e150"}));
+        RequireStopped(&t, 0, "scaled rewards");
       }
-      BOOST_TEST_MESSAGE(lines << " steps, " << t.rejected_total() << " rejected");
-      BOOST_TEST(t.rejected_total() == rejected_lines);
-      BOOST_TEST(reasons);
     }
   }
+}
+
+// Steps that cannot be taken (KL bounds of 1e-9: the dual's solution misses them) are rejected: each one keeps
+// its old distribution, is counted in rejected_total and in the iteration's metrics, and is logged as REJECTED
+// with its reason; nothing non-finite results.
+BOOST_AUTO_TEST_CASE(rejected_steps_are_counted_and_logged_with_their_reason) {
+  const PlanarReacher task;
+  FaultyEvaluator ev{&task};
+  SvslConfig cfg = ShortConfig();
+  cfg.epsilon_component = cfg.epsilon_context = cfg.epsilon_prior = 1e-9;
+  SvslTrainer t = MakeTrainer(cfg, task, ev);
+  long lines = 0, rejected_lines = 0, iteration_lines = 0, iteration_rejected = 0, unchanged_checked = 0;
+  bool reasons = true;
+  t.set_step_log([&](const std::string& line) {
+    ++lines;
+    ++iteration_lines;
+    if (line.find("REJECTED") == std::string::npos) return;
+    ++rejected_lines;
+    ++iteration_rejected;
+    reasons = reasons && line.find(" (") != std::string::npos && line.back() == ')';
+  });
+  while (!t.done()) {
+    const Mixture before = t.model();
+    iteration_lines = iteration_rejected = 0;
+    const moeps::IterationMetrics m = t.Step();
+    RequireFiniteModel(t.model(), "epsilon 1e-9, after iteration " + std::to_string(t.iteration()));
+    BOOST_TEST_REQUIRE(m.rejected_total == rejected_lines);
+    // An addition iteration whose every step was rejected leaves the trained component as it was.
+    const int o = m.trained;
+    if (m.phase == "add" && o >= 0 && iteration_lines > 0 && iteration_rejected == iteration_lines &&
+        before.size() == t.model().size()) {
+      ++unchanged_checked;
+      BOOST_TEST((t.model().expert(o).gain() == before.expert(o).gain()));
+      BOOST_TEST((t.model().expert(o).offset() == before.expert(o).offset()));
+      BOOST_TEST((t.model().expert(o).cholesky() == before.expert(o).cholesky()));
+      BOOST_TEST((t.model().context(o).mean() == before.context(o).mean()));
+      BOOST_TEST((t.model().context(o).covariance() == before.context(o).covariance()));
+    }
+  }
+  BOOST_TEST_MESSAGE(lines << " steps, " << t.rejected_total() << " rejected; " << unchanged_checked
+                           << " iterations with every step rejected left their component unchanged");
+  BOOST_TEST(unchanged_checked > 0);
+  BOOST_TEST(rejected_lines > 0);
+  BOOST_TEST(t.rejected_total() == rejected_lines);
+  BOOST_TEST(reasons);
 }
 
 BOOST_AUTO_TEST_SUITE_END()

@@ -1,14 +1,19 @@
 #include "moeps/objectives/svsl/config.h"
 
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <functional>
+#include <limits>
+#include <map>
 #include <sstream>
 #include <stdexcept>
 
 #include "moeps/common/check.h"
+#include "moeps/common/numbers.h"
+#include "moeps/common/thread_pool.h"
 
 namespace moeps {
 
@@ -21,26 +26,42 @@ struct Entry {
 };
 
 [[noreturn]] void Bad(const std::string& key, const std::string& value, const std::string& rule) {
-  throw std::invalid_argument(FieldMessage(key, "'" + value + "'", rule));
+  throw std::invalid_argument(FieldMessage(key, QuoteValue(value), rule));
 }
+
+// The range every integer key is read into: inside its type (int, or the seed's 64 bits) and large enough
+// for any real run, small enough that the products the trainer forms (components x iterations, buffer rows
+// x dimensions) cannot overflow. Keys not listed take the int range. The finer rules (for example that
+// components x iterations_per_component fits) are checked by ValidateMagnitudes.
+struct IntRange {
+  const char* key;
+  long lo, hi;
+};
+constexpr long kIntMax = std::numeric_limits<int>::max();
+constexpr IntRange kIntRanges[] = {
+    {"components", 1, 100000},
+    {"iterations_per_component", 1, 100000000},
+    {"finetune_every", 1, kIntMax},
+    {"prior_iterations", 0, 100000000},
+    {"buffer_component", 0, 10000000},
+    {"buffer_context", 0, 10000000},
+    {"samples_component", 1, 10000000},
+    {"samples_context", 1, 10000000},
+    {"prior_component_samples", 0, 10000000},
+    {"context_warmup", 0, kIntMax},
+    {"threads", 1, 256},
+    {"checkpoint_every", 0, kIntMax},
+    {"seed", 0, std::numeric_limits<long>::max()},
+};
 
 long ParseLong(const std::string& key, const std::string& v) {
-  errno = 0;
-  char* end = nullptr;
-  const long x = std::strtol(v.c_str(), &end, 10);
-  if (v.empty() || *end != '\0' || errno == ERANGE) Bad(key, v, "must be an integer");
-  return x;
+  long lo = std::numeric_limits<int>::min(), hi = kIntMax;
+  for (const IntRange& r : kIntRanges)
+    if (key == r.key) lo = r.lo, hi = r.hi;
+  return ParseInteger<long>(key, v, lo, hi);
 }
 
-double ParseDouble(const std::string& key, const std::string& v) {
-  errno = 0;
-  char* end = nullptr;
-  const double x = std::strtod(v.c_str(), &end);
-  // ERANGE with a non-zero finite result is a subnormal number, which is exact (the config writer produces them).
-  if (v.empty() || *end != '\0' || (errno == ERANGE && x == 0.0) || !std::isfinite(x))
-    Bad(key, v, "must be a finite number within double range");
-  return x;
-}
+double ParseDouble(const std::string& key, const std::string& v) { return ::moeps::ParseDouble(key, v); }
 
 bool ParseBool(const std::string& key, const std::string& v) {
   if (v == "true" || v == "1" || v == "on" || v == "yes") return true;
@@ -50,13 +71,46 @@ bool ParseBool(const std::string& key, const std::string& v) {
 
 // The shortest decimal that reads back as exactly x (0.3, not 0.29999999999999999): config files stay
 // readable and still reproduce the run bit for bit.
-std::string Num(double x) {
-  char buf[40];
-  for (int digits = 15; digits <= 17; ++digits) {
-    std::snprintf(buf, sizeof buf, "%.*g", digits, x);
-    if (std::strtod(buf, nullptr) == x) break;
+std::string Num(double x) { return FormatDouble(x); }
+
+template <typename E>
+using EnumNames = std::vector<std::pair<E, const char*>>;
+
+const EnumNames<SolverBackend>& SolverNames() {
+  static const EnumNames<SolverBackend> n = {
+      {SolverBackend::kExactNewton, "exact"}, {SolverBackend::kNlopt, "nlopt"}, {SolverBackend::kIpopt, "ipopt"}};
+  return n;
+}
+const EnumNames<SurrogateFitterKind>& FitterNames() {
+  static const EnumNames<SurrogateFitterKind> n = {{SurrogateFitterKind::kRidge, "ridge"},
+                                                   {SurrogateFitterKind::kCeres, "ceres"}};
+  return n;
+}
+const EnumNames<ContextStepSamples>& ContextStepSamplesNames() {
+  static const EnumNames<ContextStepSamples> n = {{ContextStepSamples::kShared, "shared"},
+                                                  {ContextStepSamples::kOwn, "own"}};
+  return n;
+}
+const EnumNames<KlContexts>& KlContextsNames() {
+  static const EnumNames<KlContexts> n = {{KlContexts::kBuffer, "buffer"}, {KlContexts::kFresh, "fresh"}};
+  return n;
+}
+
+template <typename E>
+std::string EnumName(const EnumNames<E>& names, E value) {
+  for (const auto& p : names)
+    if (p.first == value) return p.second;
+  return "?";
+}
+
+template <typename E>
+E ParseEnum(const std::string& key, const std::string& value, const EnumNames<E>& names) {
+  std::string known;
+  for (const auto& p : names) {
+    if (value == p.second) return p.first;
+    known += (known.empty() ? "" : ", ") + std::string(p.second);
   }
-  return buf;
+  Bad(key, value, "must be one of " + known);
 }
 
 #define MOEPS_INT(name)                                                                                   \
@@ -68,6 +122,9 @@ std::string Num(double x) {
 #define MOEPS_BOOL(name)                                                                                  \
   Entry{#name, [](const SvslConfig& c) { return std::string(c.name ? "true" : "false"); },               \
         [](SvslConfig& c, const std::string& v) { c.name = ParseBool(#name, v); }}
+#define MOEPS_ENUM(name, names)                                                                           \
+  Entry{#name, [](const SvslConfig& c) { return EnumName(names(), c.name); },                            \
+        [](SvslConfig& c, const std::string& v) { c.name = ParseEnum(#name, v, names()); }}
 #define MOEPS_STR(name)                                                                                   \
   Entry{#name, [](const SvslConfig& c) { return c.name; }, [](SvslConfig& c, const std::string& v) { c.name = v; }}
 
@@ -89,18 +146,18 @@ const std::vector<Entry>& Entries() {
       MOEPS_BOOL(component_entropy_bound),
       MOEPS_DBL(entropy_bound_gamma),
       MOEPS_DBL(entropy_bound_h0),
-      MOEPS_STR(solver),
-      MOEPS_STR(fitter),
+      MOEPS_ENUM(solver, SolverNames),
+      MOEPS_ENUM(fitter, FitterNames),
       MOEPS_INT(buffer_component),
       MOEPS_INT(buffer_context),
       MOEPS_INT(samples_component),
       MOEPS_INT(samples_context),
       MOEPS_DBL(value_bandwidth),
       MOEPS_INT(prior_component_samples),
-      MOEPS_STR(context_step_samples),
+      MOEPS_ENUM(context_step_samples, ContextStepSamplesNames),
       MOEPS_BOOL(context_step_first),
       MOEPS_INT(context_warmup),
-      MOEPS_STR(component_kl_contexts),
+      MOEPS_ENUM(component_kl_contexts, KlContextsNames),
       MOEPS_DBL(component_stale_weight),
       MOEPS_BOOL(warm_start),
       MOEPS_BOOL(component_fit_in_box),
@@ -112,14 +169,6 @@ const std::vector<Entry>& Entries() {
       MOEPS_DBL(init_expert_std_first),
       MOEPS_BOOL(delete_stuck),
       MOEPS_DBL(delete_margin),
-      Entry{"seed", [](const SvslConfig& c) { return std::to_string(c.seed); },
-            [](SvslConfig& c, const std::string& v) {
-              const long x = ParseLong("seed", v);
-              if (x < 0) Bad("seed", v, "must be >= 0");
-              c.seed = static_cast<std::uint64_t>(x);
-            }},
-      MOEPS_INT(threads),
-      MOEPS_INT(checkpoint_every),
   };
   return entries;
 }
@@ -127,9 +176,12 @@ const std::vector<Entry>& Entries() {
 const Entry& Find(const std::string& key) {
   for (const Entry& e : Entries())
     if (key == e.key) return e;
+  if (SvslRunSettings::IsKey(key))
+    throw std::invalid_argument("config key '" + key +
+                                "' is a run setting (SvslRunSettings), not a hyperparameter of SvslConfig");
   std::string known;
   for (const Entry& e : Entries()) known += std::string(known.empty() ? "" : ", ") + e.key;
-  throw std::invalid_argument("config key '" + key + "' is unknown (known keys: " + known + ")");
+  throw std::invalid_argument("config key " + QuoteValue(key) + " is unknown (known keys: " + known + ")");
 }
 
 std::string Trim(const std::string& s) {
@@ -139,17 +191,54 @@ std::string Trim(const std::string& s) {
   return s.substr(a, b - a + 1);
 }
 
+// Finite values too large to mean anything, rejected here with the key that holds them instead of failing
+// later inside a step with the name of an internal object ("rewards(0, 0) = inf"). Measured on
+// planar-reacher-small with 2 components (bench/RESULTS.md, section "One I/O layer"): alpha = 1e308 overflowed
+// the augmented rewards, beta = 1e300 the surrogate, init_context_std = 1e200 the task reward;
+// epsilon_component = 1e300 / epsilon_context = 1e300 had every step rejected, 100 / 10 about half / a third,
+// 1 and 3 none; alpha, beta = 1e6 and init_expert_std = 1e6 ran without a rejected step.
+bool MagnitudesValid(const SvslConfig& c, std::string* why) {
+  auto fail = [&](const std::string& key, const std::string& rule) {
+    if (why) *why = FieldMessage(key, c.Get(key), rule);
+    return false;
+  };
+  constexpr double kMaxKl = 10, kMaxWeight = 1e6, kMaxSpread = 1e6;
+  const char* kl = "must be at most 10 (a KL bound in nats; the presets use 0.001 to 0.01, beyond 10 most steps fail)";
+  if (c.epsilon_component > kMaxKl) return fail("epsilon_component", kl);
+  if (c.epsilon_context > kMaxKl) return fail("epsilon_context", kl);
+  if (c.epsilon_prior > kMaxKl) return fail("epsilon_prior", kl);
+  const char* weight = "must be at most 1e6 (it weighs log densities against the task reward; larger values overflow)";
+  if (c.alpha > kMaxWeight) return fail("alpha", weight);
+  if (c.beta > kMaxWeight) return fail("beta", weight);
+  if (c.beta_w > kMaxWeight) return fail("beta_w", weight);
+  if (!(std::abs(c.entropy_bound_h0) <= 1e6)) return fail("entropy_bound_h0", "must be in [-1e6, 1e6] (an entropy in nats)");
+  const char* spread = "must be at most 1e6 (its square is a variance)";
+  if (c.init_context_mean_spread > kMaxSpread) return fail("init_context_mean_spread", spread);
+  if (c.init_context_std > kMaxSpread) return fail("init_context_std", spread);
+  if (c.init_expert_mean_std > kMaxSpread) return fail("init_expert_mean_std", spread);
+  if (c.init_expert_std > kMaxSpread) return fail("init_expert_std", spread);
+  if (c.init_expert_std_first > kMaxSpread) return fail("init_expert_std_first", spread);
+  if (!(c.value_bandwidth >= 1e-12 && c.value_bandwidth <= 1e12)) return fail("value_bandwidth", "must be in [1e-12, 1e12]");
+  if (!(c.delete_margin <= 1e12)) return fail("delete_margin", "must be at most 1e12");
+  // The schedule counts iterations in an int: components x iterations_per_component + prior_iterations.
+  const long long total = static_cast<long long>(c.components) * c.iterations_per_component + c.prior_iterations;
+  if (total > std::numeric_limits<int>::max())
+    return fail("iterations_per_component", "components x iterations_per_component + prior_iterations = " +
+                                                std::to_string(total) + " must be at most 2147483647");
+  return true;
+}
+
 }  // namespace
 
 SvslConfig SvslConfig::Preset(const std::string& name) {
-  SvslConfig c;  // the defaults are the planar reacher's (paper Table 1, math.md Sec. 5)
+  SvslConfig c;  // the defaults are the planar reacher's (paper Table 1)
   if (name == "planar-reacher") return c;
   if (name == "planar-reacher-reference") {  // same preset; the task variant differs only in its reward
     c.preset = name;
     return c;
   }
   if (name.rfind("reacher5-", 0) == 0) {
-    // The MuJoCo 5-link reacher (issue 4): SVSL App. C.4.1, Table 4 (alpha, beta, beta_w, N, K, H per reward);
+    // The MuJoCo 5-link reacher: SVSL App. C.4.1, Table 4 (alpha, beta, beta_w, N, K, H per reward);
     // reacher5-sparse (Di-SkilL's sparse reward, no SVSL table) takes the Eq. 17 row, the other last-step reward.
     // Not in the tables, our choices: buffers 1.5 x features of the 27-D (c, theta) quadratic (0 = automatic,
     // 609 and 9), 0.6 x the buffer fresh samples per component update (as 81 / 136 on the planar reacher).
@@ -161,8 +250,8 @@ SvslConfig SvslConfig::Preset(const std::string& name) {
     c.finetune_every = 50;
     c.components = 40;
     c.prior_iterations = 100;
-    // The wider start of the issue-4 recordings: the planar reacher's narrower one measured mixed here
-    // (svsl/config.h), so not taken over.
+    // The wider start N(0, I), I: the planar reacher's narrower one measured mixed here (bench/RESULTS.md), so
+    // not taken over.
     c.init_expert_mean_std = 1.0;
     c.init_expert_std = 1.0;
     if (name == "reacher5-svsl-eq15") {
@@ -208,10 +297,12 @@ std::vector<std::string> SvslConfig::Keys() {
   return k;
 }
 
-void SvslConfig::ApplyText(const std::string& text, const std::string& source) {
+void SvslConfig::ApplyText(const std::string& text, const std::string& source, SvslRunSettings* run) {
   std::istringstream in(text);
   std::string line;
   int no = 0;
+  std::map<std::string, int> seen;  // key -> the line that set it
+  int first_other_line = 0;          // the first line that sets a key other than preset
   while (std::getline(in, line)) {
     ++no;
     const auto hash = line.find('#');
@@ -220,9 +311,26 @@ void SvslConfig::ApplyText(const std::string& text, const std::string& source) {
     if (line.empty()) continue;
     const auto eq = line.find('=');
     const std::string where = source + ": line " + std::to_string(no) + ": ";
-    if (eq == std::string::npos) throw std::invalid_argument(where + "expected 'key = value', found '" + line + "'");
+    if (eq == std::string::npos)
+      throw std::invalid_argument(where + "expected 'key = value', found " + QuoteValue(line));
+    const std::string key = Trim(line.substr(0, eq));
+    // A key set twice would silently keep the last value; preset after other keys would silently reset them.
+    const auto [it, fresh] = seen.emplace(key, no);
+    if (!fresh)
+      throw std::invalid_argument(where + FieldMessage(key, QuoteValue(Trim(line.substr(eq + 1))),
+                                                       "config key " + QuoteValue(key) + " is set twice (lines " +
+                                                           std::to_string(it->second) + " and " +
+                                                           std::to_string(no) + ")"));
+    if (key == "preset" && first_other_line > 0)
+      throw std::invalid_argument(where + "preset must come before every other key (it resets them; line " +
+                                  std::to_string(first_other_line) + " sets one)");
+    if (key != "preset" && first_other_line == 0) first_other_line = no;
     try {
-      Set(Trim(line.substr(0, eq)), Trim(line.substr(eq + 1)));
+      const std::string value = Trim(line.substr(eq + 1));
+      if (run && SvslRunSettings::IsKey(key))
+        run->Set(key, value);
+      else
+        Set(key, value);
     } catch (const std::invalid_argument& e) {
       throw std::invalid_argument(where + e.what());
     }
@@ -252,8 +360,6 @@ bool SvslConfig::IsValid(std::string* why) const {
   if (!(epsilon_context > 0)) return fail("epsilon_context", "must be > 0");
   if (!(epsilon_prior > 0)) return fail("epsilon_prior", "must be > 0");
   if (!(entropy_bound_gamma > 0 && entropy_bound_gamma <= 1)) return fail("entropy_bound_gamma", "must be in (0, 1]");
-  if (solver != "exact" && solver != "nlopt" && solver != "ipopt") return fail("solver", "must be exact, nlopt or ipopt");
-  if (fitter != "ridge" && fitter != "ceres") return fail("fitter", "must be ridge or ceres");
   if (buffer_component < 0) return fail("buffer_component", "must be >= 0 (0 = 1.5 x features)");
   if (buffer_context < 0) return fail("buffer_context", "must be >= 0 (0 = 1.5 x features)");
   if (samples_component < 1) return fail("samples_component", "must be >= 1");
@@ -265,17 +371,71 @@ bool SvslConfig::IsValid(std::string* why) const {
   if (!(init_expert_std > 0)) return fail("init_expert_std", "must be > 0");
   if (!(init_expert_std_first >= 0)) return fail("init_expert_std_first", "must be >= 0 (0 = init_expert_std)");
   if (prior_component_samples < 0) return fail("prior_component_samples", "must be >= 0");
-  if (context_step_samples != "shared" && context_step_samples != "own")
-    return fail("context_step_samples", "must be shared or own");
-  if (component_kl_contexts != "buffer" && component_kl_contexts != "fresh")
-    return fail("component_kl_contexts", "must be buffer or fresh");
   if (!(component_stale_weight > 0 && component_stale_weight <= 1))
     return fail("component_stale_weight", "must be in (0, 1]");
   if (context_warmup < 0) return fail("context_warmup", "must be >= 0");
   if (!(delete_margin >= 0)) return fail("delete_margin", "must be >= 0");
-  if (threads < 1 || threads > 256) return fail("threads", "must be in [1, 256]");
+  return MagnitudesValid(*this, why);
+}
+
+std::vector<std::string> SvslConfig::DifferingKeys(const SvslConfig& other) const {
+  std::vector<std::string> keys;
+  for (const Entry& e : Entries())
+    if (e.get(*this) != e.get(other)) keys.push_back(e.key);
+  return keys;
+}
+
+// ---- run settings ----
+
+std::vector<std::string> SvslRunSettings::Keys() { return {"seed", "threads", "checkpoint_every"}; }
+
+bool SvslRunSettings::IsKey(const std::string& key) {
+  return key == "seed" || key == "threads" || key == "checkpoint_every";
+}
+
+void SvslRunSettings::Set(const std::string& key, const std::string& value) {
+  if (key == "seed")
+    seed = ParseInteger<std::uint64_t>(key, value);
+  else if (key == "threads")
+    threads = ParseInteger<int>(key, value, 1, ThreadPool::kMaxThreads);
+  else if (key == "checkpoint_every")
+    checkpoint_every = ParseInteger<int>(key, value, 0);
+  else
+    throw std::invalid_argument("run setting '" + key + "' is unknown (known: seed, threads, checkpoint_every)");
+}
+
+std::string SvslRunSettings::Get(const std::string& key) const {
+  if (key == "seed") return std::to_string(seed);
+  if (key == "threads") return std::to_string(threads);
+  if (key == "checkpoint_every") return std::to_string(checkpoint_every);
+  throw std::invalid_argument("run setting '" + key + "' is unknown (known: seed, threads, checkpoint_every)");
+}
+
+std::string SvslRunSettings::Serialize() const {
+  std::string out;
+  for (const std::string& k : Keys()) out += k + " = " + Get(k) + "\n";
+  return out;
+}
+
+bool SvslRunSettings::IsValid(std::string* why) const {
+  auto fail = [&](const std::string& key, const std::string& rule) {
+    if (why) *why = FieldMessage(key, Get(key), rule);
+    return false;
+  };
+  if (threads < 1 || threads > ThreadPool::kMaxThreads)
+    return fail("threads", "must be in [1, " + std::to_string(ThreadPool::kMaxThreads) + "]");
   if (checkpoint_every < 0) return fail("checkpoint_every", "must be >= 0");
+  for (char ch : task)
+    if (std::isspace(static_cast<unsigned char>(ch))) {
+      if (why) *why = FieldMessage("task", "'" + task + "'", "must not contain white space");
+      return false;
+    }
   return true;
+}
+
+void SvslRunSettings::Validate() const {
+  std::string why;
+  if (!IsValid(&why)) throw std::invalid_argument("run settings: " + why);
 }
 
 void SvslConfig::Validate() const {

@@ -6,7 +6,6 @@
 #include <exception>
 #include <memory>
 #include <sstream>
-#include <thread>
 
 #include "moeps/models/linalg.h"
 #include "moeps/objectives/more_step.h"
@@ -24,8 +23,8 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double Since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-std::shared_ptr<const QuadraticFitter> MakeFitter(const std::string& name) {
-  if (name == "ceres") return std::make_shared<CeresQuadratic>();
+std::shared_ptr<const QuadraticFitter> MakeFitter(SurrogateFitterKind kind) {
+  if (kind == SurrogateFitterKind::kCeres) return std::make_shared<CeresQuadratic>();
   return std::make_shared<QuadraticRidge>();
 }
 
@@ -36,7 +35,7 @@ StepOptions MakeStepOptions(const SvslConfig& c, double epsilon, double tau, boo
   o.entropy_bound.enabled = entropy_bound;
   o.entropy_bound.gamma = c.entropy_bound_gamma;
   o.entropy_bound.h0 = c.entropy_bound_h0;
-  o.solver.backend = ParseSolverBackend(c.solver);
+  o.solver.backend = c.solver;
   return o;
 }
 
@@ -45,13 +44,15 @@ int BufferSize(int configured, int dim) { return configured > 0 ? configured : R
 }  // namespace
 
 SvslTrainer::SvslTrainer(SvslConfig config, Eigen::VectorXd box_lo, Eigen::VectorXd box_hi, int parameter_dim,
-                         SampleEvaluator evaluator)
+                         SampleEvaluator evaluator, SvslRunSettings run)
     : config_(std::move(config)),
+      run_(std::move(run)),
       box_lo_(std::move(box_lo)),
       box_hi_(std::move(box_hi)),
       parameter_dim_(parameter_dim),
       evaluator_(std::move(evaluator)) {
   config_.Validate();
+  run_.Validate();
   MOEPS_REQUIRE(box_lo_.size() >= 1 && box_lo_.size() == box_hi_.size(), "context box size", box_lo_.size(),
                 "lower and upper must have the same size >= 1");
   for (Eigen::Index i = 0; i < box_lo_.size(); ++i)
@@ -59,11 +60,23 @@ SvslTrainer::SvslTrainer(SvslConfig config, Eigen::VectorXd box_lo, Eigen::Vecto
                   "context box axis " + std::to_string(i), box_hi_(i) - box_lo_(i), "needs finite lower < upper");
   MOEPS_REQUIRE(parameter_dim >= 1, "parameter_dim", parameter_dim, "must be >= 1");
   MOEPS_REQUIRE(static_cast<bool>(evaluator_), "evaluator", "empty", "a sample evaluator is required");
-  if (config_.solver != "exact") {
-    const SolverBackend b = ParseSolverBackend(config_.solver);
-    MOEPS_REQUIRE(IsBackendAvailable(b), "solver", config_.solver, "this build does not have that backend");
-  }
+  MOEPS_REQUIRE(IsBackendAvailable(config_.solver), "solver", config_.Get("solver"),
+                "this build does not have that backend");
   model_ = Mixture(static_cast<int>(box_lo_.size()), parameter_dim_);
+}
+
+void SvslTrainer::set_threads(int threads) {
+  SvslRunSettings r = run_;
+  r.threads = threads;
+  r.Validate();
+  run_ = r;
+}
+
+void SvslTrainer::set_checkpoint_every(int iterations) {
+  SvslRunSettings r = run_;
+  r.checkpoint_every = iterations;
+  r.Validate();
+  run_ = r;
 }
 
 long SvslTrainer::rejected_total() const {
@@ -75,7 +88,7 @@ long SvslTrainer::rejected_total() const {
 void SvslTrainer::Sample(int o, int n, std::uint64_t purpose, Eigen::MatrixXd* c, Eigen::MatrixXd* th,
                          SampleEvaluation* ev, double* seconds_sampling, double* seconds_evaluation) const {
   auto t0 = Clock::now();
-  Rng rng(StreamSeed(config_.seed, static_cast<std::uint64_t>(iteration_), static_cast<std::uint64_t>(o), purpose));
+  Rng rng(StreamSeed(run_.seed, static_cast<std::uint64_t>(iteration_), static_cast<std::uint64_t>(o), purpose));
   model_.SampleComponent(o, n, rng, c, th);
   if (seconds_sampling) *seconds_sampling = Since(t0);
   t0 = Clock::now();
@@ -86,32 +99,25 @@ void SvslTrainer::Sample(int o, int n, std::uint64_t purpose, Eigen::MatrixXd* c
   MOEPS_REQUIRE(ev->reward.size() == n, "evaluator reward size", ev->reward.size(),
                 "must equal the number of samples " + std::to_string(n));
   RequireFinite("evaluator reward", ev->reward);
+  // Finite but huge rewards overflow the surrogate fits (their least squares square them) and would fail there
+  // under an internal name; refuse them here, naming the row.
+  constexpr double kMaxAbsReward = 1e150;
+  for (int i = 0; i < n; ++i)
+    MOEPS_REQUIRE(std::abs(ev->reward(i)) <= kMaxAbsReward, "evaluator reward(" + std::to_string(i) + ")",
+                  ev->reward(i), "must lie within +-1e150 (larger rewards overflow the surrogate fit)");
   if (ev->success.size() != n) ev->success = Eigen::VectorXi::Zero(n);
   if (ev->simulated.size() != n) ev->simulated = Eigen::VectorXi::Ones(n);
 }
 
 template <typename F>
 void SvslTrainer::ForEach(const std::vector<int>& which, F&& f) {
-  const int threads = std::min<int>(config_.threads, static_cast<int>(which.size()));
-  if (threads <= 1) {
+  if (std::min<int>(run_.threads, static_cast<int>(which.size())) <= 1) {
     for (std::size_t i = 0; i < which.size(); ++i) f(i);
     return;
   }
-  // An exception thrown on a worker thread is carried to the caller (the first worker's, in worker order) after
-  // every worker has stopped; an escaping one would end the process.
-  std::vector<std::exception_ptr> errors(threads);
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t)
-    pool.emplace_back([&, t] {
-      try {
-        for (std::size_t i = t; i < which.size(); i += threads) f(i);
-      } catch (...) {
-        errors[t] = std::current_exception();
-      }
-    });
-  for (std::thread& th : pool) th.join();
-  for (const std::exception_ptr& e : errors)
-    if (e) std::rethrow_exception(e);
+  if (!pool_ || pool_->threads() != run_.threads) pool_ = std::make_unique<ThreadPool>(run_.threads);
+  pool_->ParallelFor(static_cast<std::int64_t>(which.size()),
+                     [&](std::int64_t i, int) { f(static_cast<std::size_t>(i)); });
 }
 
 void SvslTrainer::Log(const std::string& kind, int o, const StepSummary& s) {
@@ -123,7 +129,7 @@ void SvslTrainer::Log(const std::string& kind, int o, const StepSummary& s) {
 
 void SvslTrainer::AddComponent() {
   const int m = model_.context_dim(), d = parameter_dim_;
-  Rng rng(StreamSeed(config_.seed, static_cast<std::uint64_t>(iteration_), components_created_, kInit));
+  Rng rng(StreamSeed(run_.seed, static_cast<std::uint64_t>(iteration_), components_created_, kInit));
   ++components_created_;
   const Eigen::VectorXd range = box_hi_ - box_lo_;
   const Eigen::VectorXd centre = 0.5 * (box_lo_ + box_hi_);
@@ -241,7 +247,7 @@ void SvslTrainer::UpdateComponents(const std::vector<int>& which, IterationMetri
                                                         b.theta.topRows(b.count), r, weights);
     const double seconds_fit = Since(tf);
     StepResult<LinearGaussian> res =
-        config_.component_kl_contexts == "fresh"
+        config_.component_kl_contexts == KlContexts::kFresh
             ? step.Update(model_.expert(o), fit.model, c, warm)
             : step.Update(model_.expert(o), fit.model, b.contexts.topRows(b.count), warm);
     res.summary.surrogate = fit.diagnostics;
@@ -284,7 +290,7 @@ void SvslTrainer::UpdateContexts(const std::vector<int>& which) {
   const SvslCoefficients coef{config_.alpha, config_.beta, config_.use_responsibilities};
   const MoreStep step(MakeStepOptions(config_, config_.epsilon_context, config_.beta, false),
                       MakeFitter(config_.fitter));
-  const bool shared = config_.context_step_samples == "shared";
+  const bool shared = config_.context_step_samples == ContextStepSamples::kShared;
   std::vector<Work> work(which.size());
   ForEach(which, [&](std::size_t i) {
     const int o = which[i];
