@@ -64,9 +64,7 @@ SampleEvaluator MakeEvaluator(const Task& task, TrainRollouts* rollouts) {
     rollouts->distributed.Evaluate(c, th, &o);
     out->reward = o.reward;
     out->simulated = o.simulated;
-    out->success.resize(o.reward.size());
-    for (Eigen::Index i = 0; i < o.reward.size(); ++i)
-      out->success(i) = !o.collision(i) && o.distance(i) <= task.success_distance();
+    out->success = task.Success(o);
   };
 }
 

@@ -71,6 +71,7 @@ SkillEvalReport EvaluateSkillLibrary(const Mixture& model, const Task& task, con
   // Grid contexts outside the task's valid region (e.g. the corners of a disk's bounding square) are left out.
   std::vector<char> valid(n_ctx, 1);
   for (int r = 0; r < n_ctx; ++r) valid[r] = out.context_valid.size() == 0 || out.context_valid(r) != 0;
+  const Eigen::VectorXi success = task.Success(out);
   double reward_sum = 0, distance_sum = 0;
   int n_valid = 0;
   for (int c = 0; c < n_ctx; ++c) n_valid += valid[c];
@@ -81,7 +82,7 @@ SkillEvalReport EvaluateSkillLibrary(const Mixture& model, const Task& task, con
     reward_sum += out.reward(r);
     distance_sum += out.distance(r);
     const bool ok = !out.collision(r);
-    const bool s = ok && out.distance(r) <= task.success_distance();
+    const bool s = success(r) != 0;
     succ += s;
     succ025 += ok && out.distance(r) <= options.loose_distance;
     coll += !ok;

@@ -48,8 +48,12 @@ class Task {
   // The valid context box [lower, upper] (m each).
   virtual const Eigen::VectorXd& context_lower() const = 0;
   virtual const Eigen::VectorXd& context_upper() const = 0;
-  // Success = distance <= success_distance() and no collision (the task's own definition).
+  // Success = distance <= success_distance() and no collision (the task's own definition, see Success()).
   virtual double success_distance() const = 0;
+  // The task's one success test, per row of an outcome of Evaluate(): 1 where the row succeeded, else 0. The
+  // default is distance <= success_distance() and no collision; the trainer's evaluators and the evaluation
+  // protocol all ask this instead of repeating the test.
+  virtual Eigen::VectorXi Success(const TaskOutcome& outcome) const;
   // contexts N x m, theta N x d, all finite (std::invalid_argument naming the field otherwise).
   virtual void Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& contexts,
                         const Eigen::Ref<const Eigen::MatrixXd>& theta, TaskOutcome* out) const = 0;

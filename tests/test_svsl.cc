@@ -84,7 +84,7 @@ moeps::SampleEvaluator ReacherEvaluator(const PlanarReacher& task) {
     moeps::TaskOutcome o;
     task.Evaluate(c, th, &o);
     ev->reward = o.reward;
-    ev->success = ((o.distance.array() <= task.success_distance()) && (o.collision.array() == 0)).cast<int>();
+    ev->success = task.Success(o);
   };
 }
 
@@ -509,6 +509,21 @@ BOOST_AUTO_TEST_CASE(malformed_checkpoint_is_rejected_clearly) {
 BOOST_AUTO_TEST_SUITE_END()
 
 BOOST_AUTO_TEST_SUITE(skill_eval)
+
+BOOST_AUTO_TEST_CASE(the_task_says_what_counts_as_a_success) {
+  const PlanarReacher task;  // within 0.1 of the target and no collision
+  moeps::TaskOutcome o;
+  o.Resize(4);
+  o.distance << 0.05, 0.1, 0.1000001, 0.01;
+  o.collision << 0, 0, 0, 1;
+  const Eigen::VectorXi s = task.Success(o);
+  BOOST_TEST(s(0) == 1);
+  BOOST_TEST(s(1) == 1);
+  BOOST_TEST(s(2) == 0);
+  BOOST_TEST(s(3) == 0);
+  o.collision.resize(3);
+  BOOST_CHECK_EXCEPTION(task.Success(o), std::invalid_argument, (MessageHas{"outcome.collision size = 3"}));
+}
 
 BOOST_AUTO_TEST_CASE(fixed_posture_has_a_hand_computed_success_rate) {
   const PlanarReacher task;

@@ -345,7 +345,7 @@ void Monotone(std::uint64_t seed, std::vector<CheckResult>* out) {
     TaskOutcome o;
     task.Evaluate(c, th, &o);
     ev->reward = o.reward;
-    ev->success = ((o.distance.array() <= task.success_distance()) && (o.collision.array() == 0)).cast<int>();
+    ev->success = task.Success(o);
   };
   SvslTrainer trainer(cfg, task.context_lower(), task.context_upper(), task.parameter_dim(), eval, run);
   const int n = 20000, every = 5;
