@@ -83,9 +83,14 @@ std::string CsvRow(const IterationMetrics& m) {
 // Keeps the header and the complete lines whose first field (an iteration number, ended by ',' or ' ') is
 // <= last; rewrites atomically. A run killed while writing leaves a torn last line (no '\n', possibly cut inside
 // its iteration number, so that its prefix reads as an earlier iteration): it is dropped, as is any line whose
-// first field is not a whole number. Returns the last line kept after the header ("" if none).
-std::string TruncateLog(const std::string& path, long last, bool has_header) {
-  if (!FileExists(path)) return "";
+// first field is not a whole number. A missing file is started again (with `header` unless that is null).
+// Returns the last line kept after the header ("" if none).
+std::string TruncateLog(const std::string& path, long last, const char* header) {
+  const bool has_header = header != nullptr;
+  if (!FileExists(path)) {
+    WriteFileAtomically(path, has_header ? std::string(header) + "\n" : std::string());
+    return "";
+  }
   const std::string text = ReadTextFile(path);
   std::string out, kept;
   bool first = true;
@@ -297,8 +302,8 @@ int CmdTrain(const TrainOptions& a) {
   double earlier_seconds = 0;  // training time of the sessions before this one (the wall clock is not in the
                                 // checkpoint, which stays a function of the seed alone)
   if (resume) {
-    earlier_seconds = RowSeconds(TruncateLog(dir + "/metrics.csv", trainer->iteration(), true));
-    TruncateLog(dir + "/steps.log", trainer->iteration(), false);
+    earlier_seconds = RowSeconds(TruncateLog(dir + "/metrics.csv", trainer->iteration(), kCsvHeader));
+    TruncateLog(dir + "/steps.log", trainer->iteration(), nullptr);
   }
   const std::string csv_path = dir + "/metrics.csv", steps_path = dir + "/steps.log";
   std::FILE* csv = std::fopen(csv_path.c_str(), "a");
@@ -364,6 +369,10 @@ int CmdTrain(const TrainOptions& a) {
               "samples, %ld rejected steps, peak memory %.0f MB\n",
               trainer->model().size(), total, run_seconds, earlier_seconds + run_seconds, trainer->env_samples(),
               trainer->rejected_total(), PeakMemoryMb());
+  // Episodes a simulated task ended for an unstable simulation (punished, never a non-finite reward).
+  const long unstable = static_cast<long>(rollouts.distributed.counters().unstable);
+  if (unstable > 0)
+    std::printf("%ld episodes this session ended by an unstable simulation (punished by the task)\n", unstable);
   std::printf("time this session: sampling %.2f s, evaluation %.2f s, responsibilities %.2f s, fits %.2f s, "
               "duals %.2f s, updates %.2f s, prior %.2f s\n",
               t.sampling, t.evaluation, t.responsibilities, t.fit, t.dual, t.update, t.prior);
@@ -412,6 +421,7 @@ int CmdTrain(const TrainOptions& a) {
       {"components", trainer->model().size()},
       {"env_samples", trainer->env_samples()},
       {"rejected_steps", trainer->rejected_total()},
+      {"unstable_episodes_this_session", unstable},
       {"components_outside_box", outside},
       {"seconds", earlier_seconds + run_seconds},
       {"seconds_this_session", run_seconds},
