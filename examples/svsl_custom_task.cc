@@ -25,14 +25,17 @@ int main() {
   config.finetune_every = 10;
   config.prior_iterations = 10;
   config.buffer_component = 0;  // 1.5 x the surrogate's features for d = 2
-  config.seed = 1;
+
+  moeps::SvslRunSettings run;  // seed, threads, checkpoint spacing: not hyperparameters
+  run.seed = 1;
 
   const Eigen::VectorXd lo = Eigen::VectorXd::Constant(1, -1.0), hi = Eigen::VectorXd::Constant(1, 1.0);
   moeps::SvslTrainer trainer(config, lo, hi, /*parameter_dim=*/2,
                              [](const Eigen::MatrixXd& c, const Eigen::MatrixXd& theta, moeps::SampleEvaluation* out) {
                                out->reward = Reward(c, theta);
                                out->success = (out->reward.array() > -0.05).cast<int>();
-                             });
+                             },
+                             run);
   double first_reward = 0;
   while (!trainer.done()) {
     const moeps::IterationMetrics m = trainer.Step();

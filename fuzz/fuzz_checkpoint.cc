@@ -50,12 +50,12 @@ void WriteFile(const std::string& path, const std::string& text) {
 moeps::SvslTrainer Load(const std::string& text, const moeps::PlanarReacher& task) {
   WriteFile(TempPath(), text);
   return moeps::SvslTrainer::LoadCheckpoint(
-      TempPath(), task.context_lower(), task.context_upper(), task.parameter_dim(),
+      TempPath(), /*task=*/"", task.context_lower(), task.context_upper(), task.parameter_dim(),
       [&task](const Eigen::MatrixXd& c, const Eigen::MatrixXd& theta, moeps::SampleEvaluation* out) {
         moeps::TaskOutcome o;
         task.Evaluate(c, theta, &o);
         out->reward = o.reward;
-        out->success = ((o.distance.array() <= 0.1) && (o.collision.array() == 0)).cast<int>();
+        out->success = task.Success(o);
       });
 }
 

@@ -11,7 +11,8 @@
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text = moeps_fuzz::AsText(data, size);
   moeps::SvslConfig config;
-  if (!moeps_fuzz::Accepts([&] { config.ApplyText(text, "fuzz"); })) return 0;
+  moeps::SvslRunSettings run;  // seed, threads, checkpoint_every lines go here
+  if (!moeps_fuzz::Accepts([&] { config.ApplyText(text, "fuzz", &run); })) return 0;
 
   const std::string serialized = config.Serialize();
   moeps::SvslConfig again;
