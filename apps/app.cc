@@ -130,6 +130,12 @@ CommandLine::CommandLine() {
   train_->add_option("--checkpoint-every", t.checkpoint_every,
                      "write a checkpoint every N iterations (0: only at the end and on a signal), in [0, 1000000000]")
       ->check(CLI::Range(0, 1000000000));
+  train_->add_option("--eval-every", t.eval_every,
+                     "evaluate the whole model on 100 fixed test contexts every N iterations and at the last "
+                     "(metrics.csv test_reward, test_success; 0: off), in [0, 1000000000]; a resume needs the "
+                     "same N for the same rows")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1000000000));
   train_->add_flag("--resume", t.resume, "continue the run in --out from its checkpoint (only --threads and "
                                          "--checkpoint-every may change)");
   train_->add_flag("--quiet", t.quiet, "no progress line");

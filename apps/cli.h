@@ -72,6 +72,7 @@ struct TrainOptions {
   std::int64_t seed = 0;
   int threads = 1;
   int checkpoint_every = 0;
+  int eval_every = 50;  // the whole model on the fixed test contexts every N iterations and at the last (0: off)
   bool resume = false, quiet = false, no_pictures = false;
 };
 

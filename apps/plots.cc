@@ -456,4 +456,68 @@ bool PlotLearningCurve(const std::string& out_prefix, const std::string& csv_pat
   return Render(out_prefix, g.str(), 900, 560);
 }
 
+bool PlotTrainingCurve(const std::string& out_prefix, const std::string& csv_path, const std::string& x_column) {
+  std::ifstream in(csv_path);
+  MOEPS_REQUIRE(static_cast<bool>(in), "csv_path", "'" + csv_path + "'", "cannot be read");
+  std::string header;
+  std::getline(in, header);
+  std::vector<std::string> names;
+  {
+    std::istringstream h(header);
+    std::string field;
+    while (std::getline(h, field, ',')) names.push_back(Trim(field));
+  }
+  auto index = [&](const std::string& name) {
+    for (size_t i = 0; i < names.size(); ++i)
+      if (names[i] == name) return static_cast<int>(i);
+    return -1;
+  };
+  const int tr = index("test_reward"), ts = index("test_success");
+  bool evaluated = false;  // some row holds a test-set evaluation
+  if (tr >= 0 && ts >= 0) {
+    for (std::string line; !evaluated && std::getline(in, line);) {
+      std::istringstream row(line);
+      std::string cell;
+      for (int i = 0; std::getline(row, cell, ','); ++i)
+        if (i == tr) {
+          evaluated = !Trim(cell).empty();
+          break;
+        }
+    }
+  }
+  if (!evaluated) return PlotLearningCurve(out_prefix, csv_path, x_column, {"mean_reward", "success_rate"});
+  auto column = [&](const std::string& name) {
+    const int i = index(name);
+    if (i < 0) {
+      std::string known;
+      for (const auto& nm : names) known += (known.empty() ? "" : ", ") + nm;
+      ThrowInvalid("column", "'" + name + "'", "is not a column of " + csv_path + " (columns: " + known + ")");
+    }
+    return i + 1;  // gnuplot counts from 1
+  };
+  const int xc = column(x_column), mr = column("mean_reward"), sr = column("success_rate");
+  MakeParentDirectory(out_prefix);
+  std::ostringstream g;
+  const std::string data = Q(csv_path);
+  g << "reset\nset encoding utf8\nset termoption noenhanced\n" << kComponentColours;
+  // An empty cell (a row without an evaluation) is missing data: the line joins the evaluated rows.
+  g << "set datafile separator ','\nset datafile missing ''\n";
+  g << "set multiplot layout 2,1 margins 0.09,0.91,0.08,0.94 spacing 0,0.08\n";
+  g << "set grid back lt 1 lc rgb '#dddddd' lw 1 dt 1\nset key bottom right box opaque\nset autoscale xfixmin\n"
+       "set autoscale xfixmax\n";
+  g << "set title " << Q("whole model on 100 fixed test contexts (gating draw, component mean)") << "\n";
+  g << "set xlabel " << Q(x_column) << "\nset ylabel 'test_reward'\nset y2label 'test_success'\n"
+       "set y2range [0:1]\nset y2tics\nset ytics nomirror\n";
+  g << "plot " << data << " skip 1 using " << xc << ":" << tr + 1 << " axes x1y1 with linespoints lt 1 lw 2 pt 7 "
+    << "ps 0.5 title 'test_reward', \\\n     " << data << " skip 1 using " << xc << ":" << ts + 1
+    << " axes x1y2 with linespoints lt 2 lw 2 pt 7 ps 0.5 title 'test_success'\n";
+  g << "set title " << Q("the newest component's fresh samples (training)") << "\n";
+  g << "set ylabel 'mean_reward'\nset y2label 'success_rate'\n";
+  g << "plot " << data << " skip 1 using " << xc << ":" << mr << " axes x1y1 with lines lc rgb '#a0b8d8' lw 1 "
+    << "title 'mean_reward', \\\n     " << data << " skip 1 using " << xc << ":" << sr
+    << " axes x1y2 with lines lc rgb '#f3c9a0' lw 1 title 'success_rate'\n";
+  g << "unset multiplot\n";
+  return Render(out_prefix, g.str(), 900, 820);
+}
+
 }  // namespace moeps::cli

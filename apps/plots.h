@@ -61,4 +61,10 @@ bool PlotSuccessHeatmap(const std::string& out_prefix, const Eigen::VectorXd& xs
 bool PlotLearningCurve(const std::string& out_prefix, const std::string& csv_path, const std::string& x_column,
                        const std::vector<std::string>& y_columns);
 
+// The training curve of `moeps train` (metrics.csv): the upper panel the whole model on the fixed test contexts
+// (test_reward on the left axis, test_success on the right, only the rows that hold an evaluation), the lower
+// panel, faint, the newest component's fresh samples (mean_reward, success_rate). Without test columns or any
+// evaluated row (--eval-every 0) only the lower panel is drawn. Same errors as PlotLearningCurve.
+bool PlotTrainingCurve(const std::string& out_prefix, const std::string& csv_path, const std::string& x_column);
+
 }  // namespace moeps::cli

@@ -24,6 +24,7 @@
 #include "moeps/rollouts/rollout_engine.h"
 #include "moeps/rollouts/skill_eval.h"
 #include "moeps/rollouts/task.h"
+#include "moeps/rollouts/test_set_eval.h"
 #include "moeps/common/check.h"
 #include "plots.h"
 
@@ -65,20 +66,29 @@ SampleEvaluator MakeEvaluator(const Task& task, TrainRollouts* rollouts) {
     out->reward = o.reward;
     out->simulated = o.simulated;
     out->success.resize(o.reward.size());
-    for (Eigen::Index i = 0; i < o.reward.size(); ++i)
-      out->success(i) = !o.collision(i) && o.distance(i) <= task.success_distance();
+    for (Eigen::Index i = 0; i < o.reward.size(); ++i) out->success(i) = IsSuccessfulDraw(o, i, task.success_distance());
   };
 }
 
 const char* kCsvHeader =
     "iteration,phase,components,trained,mean_reward,success_rate,mean_kl,mean_eta,expert_entropy,context_entropy,"
-    "rejected_total,env_samples,seconds";
+    "rejected_total,env_samples,test_reward,test_success,seconds";
 
-std::string CsvRow(const IterationMetrics& m) {
-  char buf[512];
-  std::snprintf(buf, sizeof buf, "%ld,%s,%d,%d,%.10g,%.6g,%.6g,%.6g,%.8g,%.8g,%ld,%ld,%.4f", m.iteration,
+// The test-set evaluation of the whole model (rollouts/test_set_eval.h): kTestContexts contexts from a stream
+// of their own (kTestContextSeed + the run's seed), one gating draw each from kTestDrawSeed + the run's seed,
+// restarted at every evaluation. No training stream is touched, so model.txt and steps.log do not depend on it.
+constexpr int kTestContexts = 100;
+constexpr std::uint64_t kTestContextSeed = 0x7e57c0a7e5ULL;
+constexpr std::uint64_t kTestDrawSeed = 0x7e57d2a35ULL;
+
+// test: the row's test-set evaluation, or null for a row without one (empty cells).
+std::string CsvRow(const IterationMetrics& m, const TestSetResult* test) {
+  char tests[64] = ",";
+  if (test) std::snprintf(tests, sizeof tests, "%.10g,%.6g", test->mean_reward, test->success_rate);
+  char buf[640];
+  std::snprintf(buf, sizeof buf, "%ld,%s,%d,%d,%.10g,%.6g,%.6g,%.6g,%.8g,%.8g,%ld,%ld,%s,%.4f", m.iteration,
                 m.phase.c_str(), m.components, m.trained, m.mean_reward, m.success_rate, m.mean_kl, m.mean_eta,
-                m.expert_entropy, m.context_entropy, m.rejected_total, m.env_samples, m.seconds);
+                m.expert_entropy, m.context_entropy, m.rejected_total, m.env_samples, tests, m.seconds);
   return buf;
 }
 
@@ -324,13 +334,34 @@ int CmdTrain(const TrainOptions& a) {
   const int every = trainer->run_settings().checkpoint_every;
   const auto t0 = std::chrono::steady_clock::now();
   double last_print = -1;
-  double run_seconds = 0;
+  double run_seconds = 0;  // training time this session (wall clock without the test-set evaluations)
+  // The test-set evaluation (--eval-every): its cost is kept out of the training time (summary.json
+  // seconds_test_eval). Its episodes run on the training's rollout engine; their unstable count is kept apart.
+  const int eval_every = a.eval_every;
+  const Eigen::MatrixXd test_contexts =
+      DrawTestContexts(*task, kTestContexts, kTestContextSeed + trainer->run_settings().seed);
+  const BatchEvaluate test_evaluate = [&rollouts](const Eigen::MatrixXd& c, const Eigen::MatrixXd& th,
+                                                  TaskOutcome* o) { rollouts.distributed.Evaluate(c, th, o); };
+  double test_seconds = 0;
+  long test_unstable = 0, test_evaluations = 0;
+  TestSetResult last_test;
   IterationMetrics m;
   while (!trainer->done()) {
     m = trainer->Step();
-    run_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    TestSetResult test;
+    const bool evaluate_now = eval_every > 0 && (trainer->iteration() % eval_every == 0 || trainer->done());
+    if (evaluate_now) {
+      const auto e0 = std::chrono::steady_clock::now();
+      test = EvaluateOnTestSet(trainer->model(), *task, test_contexts, kTestDrawSeed + trainer->run_settings().seed,
+                               test_evaluate);
+      test_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - e0).count();
+      test_unstable += test.unstable;
+      ++test_evaluations;
+      last_test = test;
+    }
+    run_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() - test_seconds;
     m.seconds = earlier_seconds + run_seconds;  // cumulative over sessions
-    AppendLine(csv, csv_path, CsvRow(m));
+    AppendLine(csv, csv_path, CsvRow(m, evaluate_now ? &test : nullptr));
     const long done_now = trainer->iteration() - start_it;
     const double eta = done_now > 0 ? run_seconds / done_now * (total - trainer->iteration()) : 0;
     if (tty ? run_seconds - last_print > 0.25 || trainer->done()
@@ -371,8 +402,12 @@ int CmdTrain(const TrainOptions& a) {
               "samples, %ld rejected steps, peak memory %.0f MB\n",
               trainer->model().size(), total, run_seconds, earlier_seconds + run_seconds, trainer->env_samples(),
               trainer->rejected_total(), PeakMemoryMb());
+  if (test_evaluations > 0)
+    std::printf("test-set evaluation: %ld times on %d fixed contexts, %.2f s this session (beside the training "
+                "time above); last: reward %.4f, success %.3f\n",
+                test_evaluations, kTestContexts, test_seconds, last_test.mean_reward, last_test.success_rate);
   // Episodes a simulated task ended for an unstable simulation (punished, never a non-finite reward).
-  const long unstable = static_cast<long>(rollouts.distributed.counters().unstable);
+  const long unstable = static_cast<long>(rollouts.distributed.counters().unstable) - test_unstable;
   if (unstable > 0)
     std::printf("%ld episodes this session ended by an unstable simulation (punished by the task)\n", unstable);
   std::printf("time this session: sampling %.2f s, evaluation %.2f s, responsibilities %.2f s, fits %.2f s, "
@@ -411,7 +446,7 @@ int CmdTrain(const TrainOptions& a) {
               rep.Table().c_str());
   WriteFileAtomically(dir + "/eval.json", rep.Json() + "\n");
   if (!a.no_pictures)
-    PlotLearningCurve(dir + "/learning_curve", dir + "/metrics.csv", "env_samples", {"mean_reward", "success_rate"});
+    PlotTrainingCurve(dir + "/learning_curve", dir + "/metrics.csv", "env_samples");
   nlohmann::ordered_json eval_js = nlohmann::ordered_json::parse(rep.Json(), nullptr, false);
   if (eval_js.is_discarded()) {
     std::fprintf(stderr, "moeps: the evaluation's JSON is not valid JSON; summary.json has \"eval\": null\n");
@@ -436,6 +471,9 @@ int CmdTrain(const TrainOptions& a) {
       {"seconds_dual", t.dual},
       {"seconds_update", t.update},
       {"seconds_prior", t.prior},
+      {"seconds_test_eval", test_seconds},
+      {"test_evaluations_this_session", test_evaluations},
+      {"eval_every", eval_every},
       {"eval", eval_js}};
   WriteFileAtomically(dir + "/summary.json",
                       js.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n");

@@ -23,14 +23,26 @@ bool SkillEvalOptions::IsValid(std::string* why) const {
   return true;
 }
 
-SkillEvalReport EvaluateSkillLibrary(const Mixture& model, const Task& task, const SkillEvalOptions& options) {
-  std::string why;
-  if (!options.IsValid(&why)) throw std::invalid_argument("eval." + why);
+void RequireModelFitsTask(const Mixture& model, const Task& task) {
   MOEPS_REQUIRE(model.size() >= 1, "model.size()", model.size(), "the model has no components");
   MOEPS_REQUIRE(model.context_dim() == task.context_dim(), "model.context_dim()", model.context_dim(),
                 "must equal the task's context dimension " + std::to_string(task.context_dim()));
   MOEPS_REQUIRE(model.parameter_dim() == task.parameter_dim(), "model.parameter_dim()", model.parameter_dim(),
                 "must equal the task's parameter dimension " + std::to_string(task.parameter_dim()));
+}
+
+bool IsSuccessfulDraw(const TaskOutcome& out, Eigen::Index row, double distance) {
+  return !out.collision(row) && out.distance(row) <= distance;
+}
+
+bool IsValidContext(const TaskOutcome& out, Eigen::Index row) {
+  return out.context_valid.size() == 0 || out.context_valid(row) != 0;
+}
+
+SkillEvalReport EvaluateSkillLibrary(const Mixture& model, const Task& task, const SkillEvalOptions& options) {
+  std::string why;
+  if (!options.IsValid(&why)) throw std::invalid_argument("eval." + why);
+  RequireModelFitsTask(model, task);
   const int m = task.context_dim();
   MOEPS_REQUIRE(m == 1 || m == 2, "task.context_dim()", m, "the grid protocol supports 1-D and 2-D contexts");
   const int g = options.grid;
@@ -70,7 +82,7 @@ SkillEvalReport EvaluateSkillLibrary(const Mixture& model, const Task& task, con
   Eigen::VectorXd ctx_success = Eigen::VectorXd::Zero(n_ctx);
   // Grid contexts outside the task's valid region (e.g. the corners of a disk's bounding square) are left out.
   std::vector<char> valid(n_ctx, 1);
-  for (int r = 0; r < n_ctx; ++r) valid[r] = out.context_valid.size() == 0 || out.context_valid(r) != 0;
+  for (int r = 0; r < n_ctx; ++r) valid[r] = IsValidContext(out, r);
   double reward_sum = 0, distance_sum = 0;
   int n_valid = 0;
   for (int c = 0; c < n_ctx; ++c) n_valid += valid[c];
@@ -81,9 +93,9 @@ SkillEvalReport EvaluateSkillLibrary(const Mixture& model, const Task& task, con
     reward_sum += out.reward(r);
     distance_sum += out.distance(r);
     const bool ok = !out.collision(r);
-    const bool s = ok && out.distance(r) <= task.success_distance();
+    const bool s = IsSuccessfulDraw(out, r, task.success_distance());
     succ += s;
-    succ025 += ok && out.distance(r) <= options.loose_distance;
+    succ025 += IsSuccessfulDraw(out, r, options.loose_distance);
     coll += !ok;
     ctx_success(c) += s;
     used[c].insert(comp[r]);

@@ -49,4 +49,13 @@ struct SkillEvalReport {
 
 SkillEvalReport EvaluateSkillLibrary(const Mixture& model, const Task& task, const SkillEvalOptions& options);
 
+// The pieces of the protocol that other evaluations share (rollouts/test_set_eval.h):
+// std::invalid_argument unless the model has a component and the task's context and parameter dimensions.
+void RequireModelFitsTask(const Mixture& model, const Task& task);
+// One draw of the protocol: a success is a row within the task's success distance (or `distance` when given)
+// that did not collide.
+bool IsSuccessfulDraw(const TaskOutcome& out, Eigen::Index row, double distance);
+// Whether row r's context lies in the task's valid region (an outcome without context_valid: every row).
+bool IsValidContext(const TaskOutcome& out, Eigen::Index row);
+
 }  // namespace moeps

@@ -105,10 +105,23 @@ std::vector<bool> WriteAll(const std::string& dir, const std::string& stem) {
     f << "iteration, mean_reward,success_rate\n0,-100,0\n1,-50,0.2\n2,-20,0.5\n3,-10,0.9\n";
   }
   ok.push_back(cli::PlotLearningCurve(dir + "/" + stem + "curve", csv, "iteration", {"mean_reward", "success_rate"}));
+  // The training curve of `moeps train`: test-set columns filled on some rows only (empty cells elsewhere).
+  const std::string train_csv = dir + "/" + stem + "metrics.csv";
+  {
+    std::ofstream f(train_csv);
+    f << "iteration,mean_reward,success_rate,env_samples,test_reward,test_success,seconds
+"
+         "1,-100,0,10,,,0.1
+2,-50,0.2,20,-40,0.1,0.2
+3,-20,0.5,30,,,0.3
+4,-10,0.9,40,-5,0.8,0.4
+";
+  }
+  ok.push_back(cli::PlotTrainingCurve(dir + "/" + stem + "traincurve", train_csv, "env_samples"));
   return ok;
 }
 
-const std::vector<std::string> kPictures = {"coverage", "postures", "heat", "curve"};
+const std::vector<std::string> kPictures = {"coverage", "postures", "heat", "curve", "traincurve"};
 
 }  // namespace
 
@@ -120,7 +133,7 @@ BOOST_AUTO_TEST_CASE(writes_data_scripts_and_pictures) {
   for (size_t i = 0; i < kPictures.size(); ++i) {
     const std::string p = dir + "/" + kPictures[i];
     BOOST_TEST_CONTEXT(kPictures[i]) {
-      if (kPictures[i] != "curve") BOOST_TEST(Exists(p + ".dat"));  // the learning curve's data is the CSV
+      if (kPictures[i] != "curve" && kPictures[i] != "traincurve") BOOST_TEST(Exists(p + ".dat"));  // the learning curve's data is the CSV
       BOOST_TEST(Exists(p + ".gp"));
       if (gnuplot) {
         BOOST_TEST(ok[i]);
@@ -146,7 +159,7 @@ BOOST_AUTO_TEST_CASE(missing_gnuplot_writes_data_and_returns_false) {
     const std::string p = tmp.path + "/nognuplot_" + kPictures[i];
     BOOST_TEST_CONTEXT(kPictures[i]) {
       BOOST_TEST(!ok[i]);
-      if (kPictures[i] != "curve") BOOST_TEST(Exists(p + ".dat"));
+      if (kPictures[i] != "curve" && kPictures[i] != "traincurve") BOOST_TEST(Exists(p + ".dat"));
       BOOST_TEST(Exists(p + ".gp"));
       BOOST_TEST(!Exists(p + ".png"));
     }
@@ -204,4 +217,12 @@ BOOST_AUTO_TEST_CASE(bad_input_names_the_field) {
                         (MessageHas{"y_columns[0] = 'reward'", "iteration, mean_reward"}));
   BOOST_CHECK_EXCEPTION(cli::PlotLearningCurve(p, tmp.path + "/missing.csv", "iteration", {"mean_reward"}),
                         std::invalid_argument, (MessageHas{"csv_path", "missing.csv"}));
+  {
+    std::ofstream f(tmp.path + "/t.csv");
+    f << "iteration,mean_reward,success_rate,test_reward,test_success\n1,1,0,2,0.5\n";
+  }
+  BOOST_CHECK_EXCEPTION(cli::PlotTrainingCurve(p, tmp.path + "/t.csv", "env_samples"), std::invalid_argument,
+                        (MessageHas{"'env_samples'", "test_success"}));
+  BOOST_CHECK_EXCEPTION(cli::PlotTrainingCurve(p, tmp.path + "/missing.csv", "iteration"), std::invalid_argument,
+                        (MessageHas{"csv_path", "missing.csv"}));
 }
