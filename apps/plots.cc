@@ -502,7 +502,7 @@ bool PlotTrainingCurve(const std::string& out_prefix, const std::string& csv_pat
   g << "reset\nset encoding utf8\nset termoption noenhanced\n" << kComponentColours;
   // An empty cell (a row without an evaluation) is missing data: the line joins the evaluated rows.
   g << "set datafile separator ','\nset datafile missing ''\n";
-  g << "set multiplot layout 2,1 margins 0.09,0.91,0.08,0.94 spacing 0,0.08\n";
+  g << "set multiplot layout 2,1 margins 0.09,0.91,0.07,0.94 spacing 0,0.12\n";
   g << "set grid back lt 1 lc rgb '#dddddd' lw 1 dt 1\nset key bottom right box opaque\nset autoscale xfixmin\n"
        "set autoscale xfixmax\n";
   g << "set title " << Q("whole model on 100 fixed test contexts (gating draw, component mean)") << "\n";
