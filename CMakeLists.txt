@@ -18,6 +18,10 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)  # for clang-tidy (scripts/check_format.sh
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 set_package_properties(Eigen3 PROPERTIES TYPE REQUIRED PURPOSE "all linear algebra")
 find_package(Threads REQUIRED)
+# JSON writers (common/json.h, header-only; used by the library's writers, the CLI and the benchmarks, never
+# by a public header, so consumers do not need it).
+find_package(nlohmann_json 3.9 REQUIRED)
+set_package_properties(nlohmann_json PROPERTIES TYPE REQUIRED PURPOSE "every JSON file (Debian nlohmann-json3-dev)")
 
 find_package(NLopt QUIET CONFIG)
 set_package_properties(NLopt PROPERTIES TYPE RECOMMENDED PURPOSE "L-BFGS (and other) dual solver backend")
@@ -137,6 +141,10 @@ function(moeps_add_component c)
   target_compile_features(moeps_${c} PUBLIC cxx_std_17)
   target_link_libraries(moeps_${c} PUBLIC ${ARG_PUBLIC} PRIVATE ${ARG_PRIVATE})
   moeps_use_build_flags(moeps_${c})
+  # nlohmann-json is header-only and used inside .cc files only: its include path, without a link dependency
+  # that an export set would have to carry.
+  target_include_directories(moeps_${c} PRIVATE
+                             $<TARGET_PROPERTY:nlohmann_json::nlohmann_json,INTERFACE_INCLUDE_DIRECTORIES>)
 endfunction()
 
 file(GLOB MOEPS_CORE_SOURCES CONFIGURE_DEPENDS common/*.cc solvers/*.cc models/*.cc objectives/*.cc)
@@ -191,7 +199,7 @@ endif()
 add_executable(moeps_cli ${MOEPS_APP_SOURCES})
 set_target_properties(moeps_cli PROPERTIES OUTPUT_NAME moeps)
 target_compile_definitions(moeps_cli PRIVATE MOEPS_BUILD_BENCH=$<BOOL:${MOEPS_BUILD_BENCH}>)
-target_link_libraries(moeps_cli PRIVATE moeps Threads::Threads)
+target_link_libraries(moeps_cli PRIVATE moeps Threads::Threads nlohmann_json::nlohmann_json)
 moeps_use_build_flags(moeps_cli)
 
 # ---------------------------------------------------------------- tests
@@ -202,7 +210,7 @@ if(BUILD_TESTING)
   foreach(t ${MOEPS_TESTS})
     get_filename_component(name ${t} NAME_WE)
     add_executable(${name} ${t})
-    target_link_libraries(${name} PRIVATE moeps Boost::unit_test_framework Threads::Threads)
+    target_link_libraries(${name} PRIVATE moeps Boost::unit_test_framework Threads::Threads nlohmann_json::nlohmann_json)
     target_compile_definitions(${name} PRIVATE BOOST_TEST_DYN_LINK)
     moeps_use_build_flags(${name})
     add_test(NAME ${name} COMMAND ${name} --log_level=test_suite --report_level=short)
@@ -220,6 +228,12 @@ if(BUILD_TESTING)
   set_tests_properties(install_consumer PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
   add_test(NAME cli_smoke COMMAND ${CMAKE_COMMAND} -DMOEPS=$<TARGET_FILE:moeps_cli>
            -DWORK=${PROJECT_BINARY_DIR}/cli_smoke -P ${PROJECT_SOURCE_DIR}/tests/cli_smoke.cmake)
+  if(MOEPS_BUILD_BENCH)
+    add_test(NAME json_writers COMMAND ${CMAKE_COMMAND} -DMOEPS=$<TARGET_FILE:moeps_cli>
+             -DWORK=${PROJECT_BINARY_DIR}/json_writers -DMUJOCO=${MOEPS_WITH_MUJOCO}
+             -P ${PROJECT_SOURCE_DIR}/tests/json_writers.cmake)
+    set_tests_properties(json_writers PROPERTIES TIMEOUT 300)
+  endif()
   find_program(MOEPS_TIMEOUT timeout)  # coreutils
   if(MOEPS_TIMEOUT)
     add_test(NAME cli_resume COMMAND ${CMAKE_COMMAND} -DMOEPS=$<TARGET_FILE:moeps_cli> -DTIMEOUT=${MOEPS_TIMEOUT}

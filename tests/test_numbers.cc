@@ -6,6 +6,7 @@
 #include <boost/test/unit_test.hpp>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdint>
 #include <cstring>
 #include <limits>
@@ -56,6 +57,53 @@ BOOST_AUTO_TEST_CASE(random_bit_patterns_round_trip_exactly) {
   BOOST_TEST(subnormal > 40000);
 }
 
+BOOST_AUTO_TEST_CASE(seventeen_digit_form_matches_printf_and_round_trips) {
+  std::mt19937_64 rng(11);
+  for (int i = 0; i < 100000; ++i) {
+    std::uint64_t b = rng();
+    if (i % 4 == 1) b &= 0x800fffffffffffffULL;
+    const double x = FromBits(b);
+    if (!std::isfinite(x)) continue;
+    char buf[40];
+    std::snprintf(buf, sizeof buf, "%.17g", x);
+    std::string s;
+    moeps::AppendDouble17(s, x);
+    if (s != buf) BOOST_FAIL("AppendDouble17 wrote '" + s + "', printf '" + buf + "'");
+    if (Bits(ParseDouble("x", s)) != Bits(x)) BOOST_FAIL("'" + s + "' did not read back exactly");
+  }
+  std::string s;
+  moeps::AppendDouble17(s, -std::numeric_limits<double>::infinity());
+  BOOST_TEST(s == "-inf");
+}
+
+// The config writer's earlier rule: the first of %.15g, %.16g, %.17g that reads back exactly. FormatDouble
+// keeps its bytes (config files and the checkpoints that embed them stay byte-identical).
+BOOST_AUTO_TEST_CASE(format_double_keeps_the_printf_g_layout) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (int i = 0; i < 100000; ++i) {
+    double x;
+    switch (i % 4) {
+      case 0: x = FromBits(rng()); break;
+      case 1: x = std::round(unit(rng) * 1e6) / 1e3; break;  // 3-decimal values as people write them
+      case 2: x = std::ldexp(unit(rng), static_cast<int>(rng() % 200) - 100); break;
+      default: x = FromBits(rng() & 0x800fffffffffffffULL); break;
+    }
+    if (!std::isfinite(x)) continue;
+    char buf[40];
+    for (int digits = 15; digits <= 17; ++digits) {
+      std::snprintf(buf, sizeof buf, "%.*g", digits, x);
+      if (std::strtod(buf, nullptr) == x) break;
+    }
+    const std::string s = FormatDouble(x);
+    if (s != buf) BOOST_FAIL("FormatDouble wrote '" + s + "', the %g rule '" + buf + "'");
+  }
+  BOOST_TEST(FormatDouble(0.0001) == "0.0001");
+  BOOST_TEST(FormatDouble(1e-5) == "1e-05");
+  BOOST_TEST(FormatDouble(350) == "350");
+  BOOST_TEST(FormatDouble(123456789012345678.0) == "1.2345678901234568e+17");
+}
+
 BOOST_AUTO_TEST_CASE(special_values_round_trip) {
   const double values[] = {0.0,
                            -0.0,
@@ -77,7 +125,7 @@ BOOST_AUTO_TEST_CASE(special_values_round_trip) {
   }
   BOOST_TEST(FormatDouble(-0.0) == "-0");
   BOOST_TEST(FormatDouble(0.3) == "0.3");  // shortest, not 0.29999999999999999
-  BOOST_TEST(FormatDouble(5e-324) == "5e-324");
+  BOOST_TEST(FormatDouble(5e-324) == "4.94065645841247e-324");
   BOOST_TEST(FormatDouble(std::numeric_limits<double>::max()) == "1.7976931348623157e+308");
 }
 
@@ -142,10 +190,10 @@ BOOST_AUTO_TEST_CASE(long_values_are_cut_in_messages) {
   } catch (const std::invalid_argument& e) {
     const std::string what = e.what();
     BOOST_TEST(what.size() < 200u);
-    BOOST_TEST(what.find("components = '" + std::string(60, '7') + "...' (10000000 characters)") == 0u, what);
+    BOOST_TEST(what.find("components = '" + std::string(60, '7') + "... (10000000 characters)'") == 0u, what);
   }
   BOOST_CHECK_EXCEPTION(ParseDouble("alpha", std::string(61, '1') + "x"), std::invalid_argument,
-                        MessageHas({"...' (62 characters)"}));
+                        MessageHas({"... (62 characters)'"}));
   BOOST_TEST(moeps::QuoteValue("a\tb") == "'a\\x09b'");
   BOOST_TEST(moeps::QuoteValue(std::string(60, 'z')) == "'" + std::string(60, 'z') + "'");
 }
