@@ -109,13 +109,8 @@ std::vector<bool> WriteAll(const std::string& dir, const std::string& stem) {
   const std::string train_csv = dir + "/" + stem + "metrics.csv";
   {
     std::ofstream f(train_csv);
-    f << "iteration,mean_reward,success_rate,env_samples,test_reward,test_success,seconds
-"
-         "1,-100,0,10,,,0.1
-2,-50,0.2,20,-40,0.1,0.2
-3,-20,0.5,30,,,0.3
-4,-10,0.9,40,-5,0.8,0.4
-";
+    f << "iteration,mean_reward,success_rate,env_samples,test_reward,test_success,seconds\n"
+         "1,-100,0,10,,,0.1\n2,-50,0.2,20,-40,0.1,0.2\n3,-20,0.5,30,,,0.3\n4,-10,0.9,40,-5,0.8,0.4\n";
   }
   ok.push_back(cli::PlotTrainingCurve(dir + "/" + stem + "traincurve", train_csv, "env_samples"));
   return ok;
