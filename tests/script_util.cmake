@@ -11,6 +11,10 @@ endfunction()
 
 # Fails unless two CSV files (a header, then rows) are equal apart from their wall-clock columns: those whose
 # header name contains "seconds".
+# list() must keep empty cells (a -P script starts with the old CMP0007, which drops empty elements and would
+# shift the columns of a row with empty cells); a function keeps the policies of its definition.
+cmake_policy(PUSH)
+cmake_policy(SET CMP0007 NEW)
 function(moeps_require_same_csv_but_seconds a b what)
   foreach(f a b)
     file(STRINGS ${${f}} rows)
@@ -42,3 +46,4 @@ function(moeps_require_same_csv_but_seconds a b what)
     message(FATAL_ERROR "${what}: ${b} differs from ${a} (apart from the seconds columns)")
   endif()
 endfunction()
+cmake_policy(POP)
