@@ -136,8 +136,8 @@ CommandLine::CommandLine() {
                      "same N for the same rows")
       ->capture_default_str()
       ->check(CLI::Range(0, 1000000000));
-  train_->add_flag("--resume", t.resume, "continue the run in --out from its checkpoint (only --threads and "
-                                         "--checkpoint-every may change)");
+  train_->add_flag("--resume", t.resume, "continue the run in --out from its checkpoint (only --threads, "
+                                         "--checkpoint-every and --eval-every may change)");
   train_->add_flag("--quiet", t.quiet, "no progress line");
   train_->add_flag("--no-pictures", t.no_pictures, "no gnuplot pictures");
   train_->footer(kFooter);
