@@ -423,7 +423,7 @@ int CmdTrain(const TrainOptions& a) {
   }
 
   // Components whose context distribution lives outside the task's box: they cover no valid context (a new
-  // component's context step can follow its random expert out of the box; bench/RESULTS.md, issue 3). Reported,
+  // component's context step can follow its random expert out of the box; bench/RESULTS.md, the SVSL planar-reacher section). Reported,
   // not removed: the prior phase already gives them almost no weight.
   int outside = 0;
   for (int o = 0; o < trainer->model().size(); ++o) {

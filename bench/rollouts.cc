@@ -22,7 +22,7 @@
 // Also: the CPU time of the engine runs (1 thread / N threads: 1 if threading adds no work), the cores the N-thread
 // run actually got (CPU seconds per wall second) and the load average, because on a shared machine the
 // wall-clock efficiency measures the neighbours as much as the engine.
-// Targets (issue 4): overhead <= 5 %, 2-thread efficiency >= 90 %; reported, not enforced (the machine is shared).
+// Targets of the rollout layer: overhead <= 5 %, 2-thread efficiency >= 90 %; reported, not enforced (the machine is shared).
 #include <Eigen/Core>
 #include <algorithm>
 #include <chrono>

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Recorded SVSL training runs (issue 3 Sec. 6-7): the paper's preset on a task for seeds 0-4 (SEEDS), and
+# Recorded SVSL training runs (the SVSL planar-reacher results in bench/RESULTS.md): the paper's preset on a task for seeds 0-4 (SEEDS), and
 # without the responsibility terms (the ablation) for seeds 0-2 (ABLATION_SEEDS), one core each, evaluated
 # with `moeps eval`'s protocol.
 # Usage: bash bench/svsl_runs.sh [TASK] [OUT]   (default planar-reacher, bench/results/<TASK>)

@@ -6,7 +6,7 @@ set -euo pipefail
 packages=(build-essential cmake pkg-config
           libeigen3-dev libnlopt-cxx-dev coinor-libipopt-dev libsuitesparse-dev libceres-dev
           libboost-test-dev libmujoco-dev libqhull-dev gnuplot-nox
-          libopenmpi-dev openmpi-bin)
+          libopenmpi-dev openmpi-bin nlohmann-json3-dev libcli11-dev)
 if [ "${1:-}" = "ci" ]; then
   packages+=(clang-14 libclang-rt-14-dev clang-format-14 clang-tidy-14 doxygen ccache)
 fi
