@@ -150,12 +150,17 @@ BOOST_AUTO_TEST_CASE(integer_keys_do_not_wrap) {
                         (MessageHas{"components = '4294967297': must be an integer in [1, 100000]"}));
   BOOST_CHECK_EXCEPTION(c.Set("iterations_per_component", "1073741824"), std::invalid_argument,
                         (MessageHas{"iterations_per_component = '1073741824': must be an integer in [1, 100000000]"}));
-  BOOST_CHECK_EXCEPTION(c.Set("threads", "1000"), std::invalid_argument, (MessageHas{"threads = '1000'"}));
+  // The run settings (seed, threads, checkpoint_every) are not config keys any more; they wrap no more than these.
+  moeps::SvslRunSettings run;
+  BOOST_CHECK_EXCEPTION(c.Set("threads", "2"), std::invalid_argument, (MessageHas{"is a run setting"}));
+  BOOST_CHECK_EXCEPTION(run.Set("threads", "1000"), std::invalid_argument, (MessageHas{"threads = '1000'"}));
   BOOST_CHECK_EXCEPTION(c.Set("buffer_component", "-1"), std::invalid_argument,
                         (MessageHas{"buffer_component = '-1'"}));
   BOOST_CHECK_EXCEPTION(c.Set("samples_component", "1.5"), std::invalid_argument,
                         (MessageHas{"samples_component = '1.5'"}));
-  BOOST_CHECK_EXCEPTION(c.Set("seed", "-1"), std::invalid_argument, (MessageHas{"seed = '-1'"}));
+  BOOST_CHECK_EXCEPTION(run.Set("seed", "-1"), std::invalid_argument, (MessageHas{"seed = '-1'"}));
+  BOOST_CHECK_EXCEPTION(run.Set("checkpoint_every", "4294967297"), std::invalid_argument,
+                        (MessageHas{"checkpoint_every = '4294967297'"}));
   c.Set("components", "+7");
   BOOST_TEST(c.components == 7);
   // The product that the schedule counts in an int.
