@@ -255,8 +255,14 @@ if(BUILD_TESTING)
     add_test(NAME train_mpi_2ranks COMMAND ${CMAKE_COMMAND} -DMOEPS=$<TARGET_FILE:moeps_cli>
              "-DMPIRUN=${MOEPS_MPIRUN}" -DWORK=${PROJECT_BINARY_DIR}/train_mpi_2ranks
              -P ${PROJECT_SOURCE_DIR}/tests/train_mpi.cmake)
-    set_tests_properties(test_mpi_2ranks train_mpi_2ranks PROPERTIES TIMEOUT 300
-                         ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+    set(moeps_mpi_env "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+    if("address" IN_LIST MOEPS_SANITIZE)
+      # OpenMPI's components are dlopen'ed and unloaded again at MPI_Finalize, leaving allocations that
+      # LeakSanitizer reports as "<unknown module>", which no suppression by library name can match. Leak checking
+      # stays on for every other test (and for the single-process test_mpi); addressing errors are still caught.
+      list(APPEND moeps_mpi_env "ASAN_OPTIONS=detect_leaks=0:strict_string_checks=1")
+    endif()
+    set_tests_properties(test_mpi_2ranks train_mpi_2ranks PROPERTIES TIMEOUT 300 ENVIRONMENT "${moeps_mpi_env}")
   endif()
   # ---- crash safety and faults: SIGKILL + resume, a full disk (root only, else skipped)
   add_test(NAME cli_kill9 COMMAND ${CMAKE_COMMAND} -DMOEPS=$<TARGET_FILE:moeps_cli>
@@ -289,8 +295,9 @@ if(MOEPS_BUILD_BENCH)
   if(MOEPS_SANITIZE)
     moeps_use_build_flags(moeps_consumer_step)  # a sanitized static library needs the runtime in the program
   endif()
-  if(BUILD_TESTING)
-    # Fails if a contextual-MORE step allocates a block >= 64 KiB (what made a plain program 2-10x slower).
+  if(BUILD_TESTING AND NOT MOEPS_SANITIZE)
+    # Fails if a contextual-MORE step allocates a block >= 64 KiB (what made a plain program 2-10x slower). Not
+    # in a sanitized build: the program counts allocations by replacing malloc, which the sanitizers own there.
     add_test(NAME consumer_step_allocations COMMAND moeps_consumer_step --repeats 5 --check)
   endif()
 endif()

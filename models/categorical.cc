@@ -20,6 +20,10 @@ Categorical Categorical::FromLogits(const Eigen::VectorXd& log_weights) {
   return c;
 }
 
+Eigen::VectorXd Categorical::probabilities() const {
+  return (log_p_.array() == -std::numeric_limits<double>::infinity()).select(0.0, log_p_.array().exp()).matrix();
+}
+
 Categorical Categorical::FromLogProbabilities(const Eigen::VectorXd& log_p) {
   (void)FromLogits(log_p);  // checks every entry
   const double lse = LogSumExp(log_p);

@@ -24,7 +24,9 @@ class Categorical {
 
   int size() const { return static_cast<int>(log_p_.size()); }
   const Eigen::VectorXd& log_probabilities() const { return log_p_; }
-  Eigen::VectorXd probabilities() const { return log_p_.array().exp().matrix(); }
+  // exp(log_probabilities()); an entry of -inf gives exactly 0 (a vectorised exp clamps its argument and would
+  // return the smallest normal number instead).
+  Eigen::VectorXd probabilities() const;
 
   std::vector<int> Sample(int n, Rng& rng) const;
   double Entropy() const;

@@ -69,12 +69,14 @@ BOOST_AUTO_TEST_CASE(the_lowest_failing_index_is_rethrown_and_the_pool_stays_usa
 BOOST_AUTO_TEST_CASE(nested_and_concurrent_calls) {
   ThreadPool pool(3);
   std::atomic<std::int64_t> inner{0};
+  std::atomic<int> wrong_slot{0};  // Boost.Test's assertions are not thread-safe: count here, check after
   pool.ParallelFor(6, [&](std::int64_t, int worker) {
     pool.ParallelFor(5, [&](std::int64_t j, int w2) {
-      BOOST_CHECK(w2 == worker);  // nested indices run on the caller's slot
+      wrong_slot += w2 != worker;  // nested indices run on the caller's slot
       inner += j;
     });
   });
+  BOOST_TEST(wrong_slot.load() == 0);
   BOOST_TEST(inner.load() == 6 * 10);
   std::vector<std::int64_t> sums(4, 0);
   std::vector<std::thread> callers;
