@@ -324,12 +324,17 @@ BOOST_AUTO_TEST_CASE(nlopt_specific_fields) {
   SolverOptions a;
   a.backend = SolverBackend::kNlopt;
   a.nlopt_algorithm = "LD_NOT_AN_ALGORITHM";
-  BOOST_TEST(!a.IsValid(&why));
-  BOOST_TEST(why.find("solver.nlopt_algorithm") != std::string::npos, why);
-  BOOST_TEST(why.find("'LD_NOT_AN_ALGORITHM'") != std::string::npos, why);
-  a.nlopt_algorithm = "LN_COBYLA";
-  BOOST_TEST(!a.IsValid(&why));
-  BOOST_TEST(why.find("'LN_COBYLA'") != std::string::npos, why);
+  if (IsBackendAvailable(SolverBackend::kNlopt)) {
+    BOOST_TEST(!a.IsValid(&why));
+    BOOST_TEST(why.find("solver.nlopt_algorithm") != std::string::npos, why);
+    BOOST_TEST(why.find("'LD_NOT_AN_ALGORITHM'") != std::string::npos, why);
+    a.nlopt_algorithm = "LN_COBYLA";
+    BOOST_TEST(!a.IsValid(&why));
+    BOOST_TEST(why.find("'LN_COBYLA'") != std::string::npos, why);
+  } else {
+    // Without NLopt the name cannot be checked (NLopt's table is not there); solving says "no NLopt" instead.
+    BOOST_TEST(a.IsValid(&why), why);
+  }
   // The algorithm name only matters for the nlopt backend.
   a.backend = SolverBackend::kExactNewton;
   BOOST_TEST(a.IsValid(&why));
