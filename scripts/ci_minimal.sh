@@ -15,8 +15,8 @@ nlopt_rc=$?
 ./build-minimal/moeps train --task reacher5-sparse --out build-minimal/ci-mujoco > build-minimal/ci-mujoco.txt 2>&1
 mujoco_rc=$?
 set -e
-grep -q "this build of moeps has no NLopt" build-minimal/ci-nlopt.txt || { cat build-minimal/ci-nlopt.txt; exit 1; }
-grep -q "this build of moeps has no MuJoCo" build-minimal/ci-mujoco.txt || { cat build-minimal/ci-mujoco.txt; exit 1; }
+grep -q "not built into this moeps (NLopt" build-minimal/ci-nlopt.txt || { cat build-minimal/ci-nlopt.txt; exit 1; }
+grep -q "not built into this moeps (MuJoCo" build-minimal/ci-mujoco.txt || { cat build-minimal/ci-mujoco.txt; exit 1; }
 [ "$nlopt_rc" -eq "$mujoco_rc" ] && [ "$nlopt_rc" -ne 0 ] \
   || { echo "missing NLopt exits $nlopt_rc, missing MuJoCo exits $mujoco_rc: must be the same non-zero code"; exit 1; }
-echo "  missing NLopt / MuJoCo: both exit $nlopt_rc with 'this build of moeps has no ...'"
+echo "  missing NLopt / MuJoCo: both exit $nlopt_rc with 'not built into this moeps'"
