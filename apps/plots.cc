@@ -406,19 +406,24 @@ bool PlotSuccessHeatmap(const std::string& out_prefix, const Eigen::VectorXd& xs
   return Render(out_prefix, g.str(), 820, 720);
 }
 
-bool PlotLearningCurve(const std::string& out_prefix, const std::string& csv_path, const std::string& x_column,
-                       const std::vector<std::string>& y_columns) {
-  MOEPS_REQUIRE(!y_columns.empty(), "y_columns", "(empty)", "must name at least one column");
-  std::ifstream in(csv_path);
+// Opens csv_path and reads its header line's column names; `in` is left at the first data row.
+static std::vector<std::string> CsvColumns(const std::string& csv_path, std::ifstream& in) {
+  in.open(csv_path);
   MOEPS_REQUIRE(static_cast<bool>(in), "csv_path", "'" + csv_path + "'", "cannot be read");
   std::string header;
   std::getline(in, header);
   std::vector<std::string> names;
-  {
-    std::istringstream h(header);
-    std::string field;
-    while (std::getline(h, field, ',')) names.push_back(Trim(field));
-  }
+  std::istringstream h(header);
+  std::string field;
+  while (std::getline(h, field, ',')) names.push_back(Trim(field));
+  return names;
+}
+
+bool PlotLearningCurve(const std::string& out_prefix, const std::string& csv_path, const std::string& x_column,
+                       const std::vector<std::string>& y_columns) {
+  MOEPS_REQUIRE(!y_columns.empty(), "y_columns", "(empty)", "must name at least one column");
+  std::ifstream in;
+  const std::vector<std::string> names = CsvColumns(csv_path, in);
   std::string known;
   for (const auto& nm : names) known += (known.empty() ? "" : ", ") + nm;
   auto column = [&](const std::string& name, const std::string& field) {
@@ -457,16 +462,8 @@ bool PlotLearningCurve(const std::string& out_prefix, const std::string& csv_pat
 }
 
 bool PlotTrainingCurve(const std::string& out_prefix, const std::string& csv_path, const std::string& x_column) {
-  std::ifstream in(csv_path);
-  MOEPS_REQUIRE(static_cast<bool>(in), "csv_path", "'" + csv_path + "'", "cannot be read");
-  std::string header;
-  std::getline(in, header);
-  std::vector<std::string> names;
-  {
-    std::istringstream h(header);
-    std::string field;
-    while (std::getline(h, field, ',')) names.push_back(Trim(field));
-  }
+  std::ifstream in;
+  const std::vector<std::string> names = CsvColumns(csv_path, in);
   auto index = [&](const std::string& name) {
     for (size_t i = 0; i < names.size(); ++i)
       if (names[i] == name) return static_cast<int>(i);

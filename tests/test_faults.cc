@@ -80,15 +80,7 @@ struct FaultyEvaluator {
   }
 };
 
-// A short schedule with additions, fine-tuning and a prior phase: 2 x 20 + 10 = 50 iterations.
-SvslConfig ShortConfig() {
-  SvslConfig c = SvslConfig::Preset("planar-reacher");
-  c.components = 2;
-  c.iterations_per_component = 20;
-  c.finetune_every = 10;
-  c.prior_iterations = 10;
-  return c;
-}
+using moeps_test::ShortConfig;
 
 // The run settings of these tests: seed 4, no periodic checkpoints, threads as asked.
 SvslTrainer MakeTrainer(const SvslConfig& cfg, const PlanarReacher& task, const SampleEvaluator& ev,

@@ -99,15 +99,7 @@ SvslTrainer Load(const std::string& path, const PlanarReacher& task) {
                                      task.parameter_dim(), ReacherEvaluator(task));
 }
 
-// A short schedule with additions, fine-tuning and a prior phase: 2 x 20 + 10 = 50 iterations.
-SvslConfig ShortConfig() {
-  SvslConfig c = SvslConfig::Preset("planar-reacher");
-  c.components = 2;
-  c.iterations_per_component = 20;
-  c.finetune_every = 10;
-  c.prior_iterations = 10;
-  return c;
-}
+using moeps_test::ShortConfig;
 
 moeps::SvslRunSettings ShortRun() {
   moeps::SvslRunSettings r;

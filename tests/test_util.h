@@ -12,9 +12,20 @@
 
 #include <Eigen/Core>
 
+#include "moeps/objectives/svsl/config.h"
 #include "moeps/solvers/solver.h"
 
 namespace moeps_test {
+
+// A short SVSL schedule with additions, fine-tuning and a prior phase: 2 x 20 + 10 = 50 iterations.
+inline moeps::SvslConfig ShortConfig() {
+  moeps::SvslConfig c = moeps::SvslConfig::Preset("planar-reacher");
+  c.components = 2;
+  c.iterations_per_component = 20;
+  c.finetune_every = 10;
+  c.prior_iterations = 10;
+  return c;
+}
 
 // n planar-reacher rows (seeded): targets around the box (some outside it), angles of all sizes (some collide).
 inline void ReacherBatch(int n, unsigned seed, Eigen::MatrixXd* c, Eigen::MatrixXd* th) {
