@@ -159,6 +159,10 @@ if(MOEPS_WITH_CERES)
   list(APPEND core_private Ceres::ceres)
 endif()
 moeps_add_component(core SOURCES ${MOEPS_CORE_SOURCES} PUBLIC Eigen3::Eigen PRIVATE ${core_private})
+# The kernels must not fuse multiplies and adds: their baseline and AVX2 copies give the same doubles only so
+# (models/kernels.h). -fno-trapping-math (no FP exception is ever enabled) lets GCC turn the exp's range
+# clamps into vector selects; it changes no result.
+set_source_files_properties(models/kernels.cc PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-fno-trapping-math")
 target_include_directories(moeps_core PUBLIC
   $<BUILD_INTERFACE:${MOEPS_BUILD_INCLUDE}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)

@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli.h"
+#include "moeps/models/kernels.h"
 #include "moeps/models/text_io.h"
 #include "moeps/objectives/svsl/trainer.h"
 #include "moeps/rollouts/mpi_rollouts.h"
@@ -463,9 +464,12 @@ int CmdTrain(const TrainOptions& a) {
       {"seconds_this_session", run_seconds},
       {"resumed_from", start_it},
       {"peak_memory_mb", PeakMemoryMb()},
+      {"kernels", kernels::IsaName(kernels::ActiveIsa())},
       {"seconds_sampling", t.sampling},
       {"seconds_evaluation", t.evaluation},
       {"seconds_responsibilities", t.responsibilities},
+      {"responsibility_densities_computed", t.densities_computed},
+      {"responsibility_densities_requested", t.densities_requested},
       {"seconds_fit", t.fit},
       {"seconds_dual", t.dual},
       {"seconds_update", t.update},

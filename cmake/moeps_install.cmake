@@ -2,11 +2,12 @@
 
 # ---------------------------------------------------------------- public headers
 # Every header of the library folders is public except these: they are implementation details of one folder
-# (the backend adapters behind solvers/solver.h's MakeSolver, the Ipopt helpers that include Ipopt's headers,
+# (the density and exp kernels behind models/mixture.h, the backend adapters behind solvers/solver.h's MakeSolver, the Ipopt helpers that include Ipopt's headers,
 # the shared convergence measure, the primal solves used by the checks). apps/ and bench/ headers are never
 # installed. No public header may include one of these (ctest install_consumer compiles every installed header
 # on its own against the install).
 set(MOEPS_INTERNAL_HEADERS
+    models/kernels.h
     solvers/exact_newton.h
     solvers/ipopt_backend.h
     solvers/ipopt_util.h

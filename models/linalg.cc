@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "moeps/common/check.h"
+#include "moeps/models/kernels.h"
 
 namespace moeps {
 
@@ -54,11 +55,17 @@ Eigen::MatrixXd CholeskyOrThrow(const std::string& field, const Eigen::Ref<const
 }
 
 Eigen::VectorXd LogSumExpRows(const Eigen::Ref<const Eigen::MatrixXd>& m) {
-  // Column sweeps over the (column-major) matrix so that Eigen's vectorised exp applies.
+  // Column sweeps over the (column-major) matrix with the vectorised exp of models/kernels.h; each row's value
+  // depends only on that row (the columns are summed in order), so a row gives the same double in any batch.
   const Eigen::VectorXd mx = m.rowwise().maxCoeff();
   const Eigen::VectorXd shift = mx.unaryExpr([](double v) { return std::isfinite(v) ? v : 0.0; });
   Eigen::VectorXd sum = Eigen::VectorXd::Zero(m.rows());
-  for (Eigen::Index j = 0; j < m.cols(); ++j) sum.array() += (m.col(j) - shift).array().exp();
+  Eigen::VectorXd term(m.rows());
+  for (Eigen::Index j = 0; j < m.cols(); ++j) {
+    term = m.col(j) - shift;
+    kernels::Exp(term.size(), term.data(), term.data());
+    sum += term;
+  }
   return (shift.array() + sum.array().log()).matrix();
 }
 

@@ -1,6 +1,7 @@
 #include "moeps/models/mixture.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -10,6 +11,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "moeps/models/kernels.h"
 #include "moeps/models/linalg.h"
 #include "moeps/models/text_io.h"
 #include "moeps/common/check.h"
@@ -19,6 +21,11 @@ namespace moeps {
 namespace {
 constexpr const char* kMagic = "moeps-mixture";
 constexpr int kVersion = 1;
+
+std::uint64_t NextRevision() {
+  static std::atomic<std::uint64_t> next{1};
+  return next.fetch_add(1, std::memory_order_relaxed);
+}
 }  // namespace
 
 Mixture::Mixture(int context_dim, int parameter_dim) : context_dim_(context_dim), parameter_dim_(parameter_dim) {
@@ -39,6 +46,16 @@ const LinearGaussian& Mixture::expert(int o) const {
 const Gaussian& Mixture::context(int o) const {
   RequireComponent(o);
   return contexts_[o];
+}
+
+std::uint64_t Mixture::expert_revision(int o) const {
+  RequireComponent(o);
+  return expert_revision_[o];
+}
+
+std::uint64_t Mixture::context_revision(int o) const {
+  RequireComponent(o);
+  return context_revision_[o];
 }
 
 void Mixture::RefreshCache(int o) {
@@ -73,6 +90,7 @@ void Mixture::SetExpert(int o, const LinearGaussian& expert) {
   MOEPS_REQUIRE(expert.dim() == parameter_dim_ && expert.context_dim() == context_dim_, "expert.dim()", expert.dim(),
                 "expert must be " + std::to_string(parameter_dim_) + " x " + std::to_string(context_dim_));
   experts_[o] = expert;
+  expert_revision_[o] = NextRevision();
   RefreshCache(o);
 }
 
@@ -81,6 +99,7 @@ void Mixture::SetContext(int o, const Gaussian& context) {
   MOEPS_REQUIRE(context.dim() == context_dim_, "context.dim()", context.dim(),
                 "must equal context_dim = " + std::to_string(context_dim_));
   contexts_[o] = context;
+  context_revision_[o] = NextRevision();
   RefreshCache(o);
 }
 
@@ -92,6 +111,8 @@ void Mixture::Add(const LinearGaussian& expert, const Gaussian& context) {
                 "must equal context_dim = " + std::to_string(context_dim_));
   experts_.push_back(expert);
   contexts_.push_back(context);
+  expert_revision_.push_back(NextRevision());
+  context_revision_.push_back(NextRevision());
   RebuildCache();
   SetUniformPrior();
 }
@@ -100,6 +121,8 @@ void Mixture::Remove(int o) {
   RequireComponent(o);
   experts_.erase(experts_.begin() + o);
   contexts_.erase(contexts_.begin() + o);
+  expert_revision_.erase(expert_revision_.begin() + o);
+  context_revision_.erase(context_revision_.begin() + o);
   RebuildCache();
   if (experts_.empty()) {
     prior_ = Categorical();
@@ -122,12 +145,8 @@ void Mixture::SetUniformPrior() { prior_ = Categorical::Uniform(size()); }
 
 Eigen::MatrixXd Mixture::LogContextDensities(const Eigen::Ref<const Eigen::MatrixXd>& contexts) const {
   RequireRows("contexts", contexts, -1, context_dim_);
-  const int m = context_dim_;
-  Eigen::MatrixXd z = c_inv_l_ * contexts.transpose();  // K m x N
-  z.colwise() -= c_offset_;
   Eigen::MatrixXd out(contexts.rows(), size());
-  for (int o = 0; o < size(); ++o)
-    out.col(o) = (c_lognorm_(o) - 0.5 * z.middleRows(o * m, m).colwise().squaredNorm().array()).matrix().transpose();
+  for (int o = 0; o < size(); ++o) LogContextDensity(o, contexts, out.col(o));
   return out;
 }
 
@@ -150,14 +169,33 @@ Eigen::MatrixXd Mixture::LogExpertDensities(const Eigen::Ref<const Eigen::Matrix
                                             const Eigen::Ref<const Eigen::MatrixXd>& theta) const {
   RequireRows("contexts", contexts, -1, context_dim_);
   RequireRows("theta", theta, contexts.rows(), parameter_dim_);
-  const int d = parameter_dim_;
-  Eigen::MatrixXd z = e_inv_l_ * theta.transpose();  // K d x N
-  z.noalias() -= e_gain_ * contexts.transpose();
-  z.colwise() -= e_offset_;
   Eigen::MatrixXd out(contexts.rows(), size());
-  for (int o = 0; o < size(); ++o)
-    out.col(o) = (e_lognorm_(o) - 0.5 * z.middleRows(o * d, d).colwise().squaredNorm().array()).matrix().transpose();
+  for (int o = 0; o < size(); ++o) LogExpertDensity(o, contexts, theta, out.col(o));
   return out;
+}
+
+void Mixture::LogExpertDensity(int o, const Eigen::Ref<const Eigen::MatrixXd>& contexts,
+                               const Eigen::Ref<const Eigen::MatrixXd>& theta, Eigen::Ref<Eigen::VectorXd> out) const {
+  RequireComponent(o);
+  RequireRows("contexts", contexts, -1, context_dim_);
+  RequireRows("theta", theta, contexts.rows(), parameter_dim_);
+  RequireRows("out", out, contexts.rows(), 1);
+  const int d = parameter_dim_, m = context_dim_;
+  const long kd = static_cast<long>(size()) * d;
+  kernels::LogGaussianDensities(contexts.rows(), d, m, theta.data(), theta.outerStride(), contexts.data(),
+                                contexts.outerStride(), e_inv_l_.data() + o * d, kd, e_gain_.data() + o * d, kd,
+                                e_offset_.data() + o * d, e_lognorm_(o), out.data());
+}
+
+void Mixture::LogContextDensity(int o, const Eigen::Ref<const Eigen::MatrixXd>& contexts,
+                                Eigen::Ref<Eigen::VectorXd> out) const {
+  RequireComponent(o);
+  RequireRows("contexts", contexts, -1, context_dim_);
+  RequireRows("out", out, contexts.rows(), 1);
+  const int m = context_dim_;
+  kernels::LogGaussianDensities(contexts.rows(), m, 0, contexts.data(), contexts.outerStride(), nullptr, 0,
+                                c_inv_l_.data() + o * m, static_cast<long>(size()) * m, nullptr, 0,
+                                c_offset_.data() + o * m, c_lognorm_(o), out.data());
 }
 
 Eigen::MatrixXd Mixture::LogResponsibilities(const Eigen::Ref<const Eigen::MatrixXd>& contexts,
@@ -317,6 +355,8 @@ Mixture Mixture::Parse(const std::string& text, const std::string& source) {
     LinearGaussian ex = r.Checked("expert", [&] { return LinearGaussian::FromCholesky(gain, off, le); });
     mix.experts_.push_back(ex);
     mix.contexts_.push_back(ctx);
+    mix.expert_revision_.push_back(NextRevision());
+    mix.context_revision_.push_back(NextRevision());
   }
   r.set_context("");
   if (r.Expect("end", 0).size() != 0) r.Fail("expected 'end'");

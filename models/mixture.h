@@ -12,6 +12,7 @@
 // rejected with std::invalid_argument naming the line and what was expected.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -37,6 +38,11 @@ class Mixture {
   const LinearGaussian& expert(int o) const;
   const Gaussian& context(int o) const;
   const Categorical& prior() const { return prior_; }
+  // Numbers that change whenever component o's expert (context distribution) is set or added, unique across
+  // every mixture of the process: equal numbers mean the same parameters (a copy of a mixture keeps them). They
+  // let caches of per-component values (objectives/svsl/responsibility_cache.h) see what changed.
+  std::uint64_t expert_revision(int o) const;
+  std::uint64_t context_revision(int o) const;
 
   // Adds a component; the prior becomes uniform over all components (training holds it uniform).
   void Add(const LinearGaussian& expert, const Gaussian& context);
@@ -54,6 +60,13 @@ class Mixture {
   Eigen::MatrixXd LogGating(const Eigen::Ref<const Eigen::MatrixXd>& contexts, const Categorical& prior) const;
   Eigen::MatrixXd LogExpertDensities(const Eigen::Ref<const Eigen::MatrixXd>& contexts,
                                      const Eigen::Ref<const Eigen::MatrixXd>& theta) const;  // log pi(theta|c,o)
+  // One column of the two matrices above, written into `out` (size N): the value for a sample is the same
+  // double whichever other samples or components are computed with it (models/kernels.h), so callers may cache
+  // columns and rows.
+  void LogExpertDensity(int o, const Eigen::Ref<const Eigen::MatrixXd>& contexts,
+                        const Eigen::Ref<const Eigen::MatrixXd>& theta, Eigen::Ref<Eigen::VectorXd> out) const;
+  void LogContextDensity(int o, const Eigen::Ref<const Eigen::MatrixXd>& contexts,
+                         Eigen::Ref<Eigen::VectorXd> out) const;
   Eigen::MatrixXd LogResponsibilities(const Eigen::Ref<const Eigen::MatrixXd>& contexts,
                                       const Eigen::Ref<const Eigen::MatrixXd>& theta) const;  // log pi(o|c,theta)
   // log pi(theta | c) of the whole mixture (N).
@@ -91,6 +104,7 @@ class Mixture {
   int parameter_dim_ = 0;
   std::vector<LinearGaussian> experts_;
   std::vector<Gaussian> contexts_;
+  std::vector<std::uint64_t> expert_revision_, context_revision_;
   Categorical prior_;
   // Whitened components stacked for one matrix product over all of them (rows [o d, (o+1) d) belong to o):
   // z = L^-1 theta - L^-1 K c - L^-1 k; log density = lognorm - |z|^2 / 2. Derived data, kept in sync by

@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 
 #include "moeps/common/check.h"
+#include "moeps/models/kernels.h"
 
 namespace moeps {
 
@@ -23,48 +24,11 @@ QuadraticRidge::QuadraticRidge(QuadraticRidgeOptions options) : options_(options
   if (!options_.IsValid(&why)) throw std::invalid_argument(why);
 }
 
-namespace {
-
-// Eigen's blocking for the symmetric rank update with its packing buffers supplied by the caller. Eigen's own
-// rankUpdate allocates two buffers of about N x F doubles per call (1.7 MB each at the table-tennis size);
-// glibc serves blocks that large by mmap or trims them off the heap when they are freed, so that every step
-// would page-fault them in afresh (measured at 2-10x the step's time in a program without malloc tuning).
-// The block sizes are the ones Eigen's rankUpdate computes (its gemm_blocking_space with KcFactor 1 and no
-// L3 blocking), so the kernel, its blocks and hence the rounding are exactly those of rankUpdate. This uses
-// Eigen's internal product interface (Eigen 3.4's GeneralMatrixMatrixTriangular.h).
-class ReusedBlocking : public Eigen::internal::level3_blocking<double, double> {
- public:
-  ReusedBlocking(Eigen::Index size, Eigen::Index depth, Eigen::VectorXd* lhs, Eigen::VectorXd* rhs) {
-    m_mc = size;
-    m_nc = size;
-    m_kc = depth;
-    Eigen::Index n = m_nc;
-    Eigen::internal::computeProductBlockingSizes<double, double, 1>(m_kc, m_mc, n, Eigen::Index(1));
-    if (lhs->size() < m_mc * m_kc) lhs->resize(m_mc * m_kc);  // Eigen's allocations: aligned for its packets
-    if (rhs->size() < m_kc * m_nc) rhs->resize(m_kc * m_nc);
-    m_blockA = lhs->data();
-    m_blockB = rhs->data();
-  }
-};
-
-}  // namespace
-
 void AddGramLower(const Eigen::MatrixXd& features, Eigen::MatrixXd* normal, GramWorkspace* ws) {
   MOEPS_REQUIRE(normal->rows() == features.cols() && normal->cols() == features.cols(), "normal.rows()",
                 normal->rows(), "must equal x.cols() (" + std::to_string(features.cols()) + ") and normal.cols()");
-  const Eigen::Index size = normal->cols(), depth = features.rows();
-  if (size == 0 || depth == 0) return;
-  ReusedBlocking blocking(size, depth, &ws->pack_lhs, &ws->pack_rhs);
-  // The lhs is features^T (row-major view of a column-major matrix), the rhs its adjoint.
-  Eigen::internal::general_matrix_matrix_triangular_product<Eigen::Index, double, Eigen::RowMajor, false, double,
-                                                            Eigen::ColMajor, false, Eigen::ColMajor, 1,
-                                                            Eigen::Lower>::run(size, depth, features.data(),
-                                                                               features.outerStride(),
-                                                                               features.data(),
-                                                                               features.outerStride(),
-                                                                               normal->data(), 1,
-                                                                               normal->outerStride(), 1.0,
-                                                                               blocking);
+  kernels::GramLower(features.rows(), static_cast<int>(features.cols()), features.data(), features.outerStride(),
+                     normal->data(), normal->outerStride(), &ws->pack);
 }
 
 namespace {

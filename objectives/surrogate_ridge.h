@@ -3,6 +3,8 @@
 // (F W F^T + lambda I) beta = F W y are solved by Cholesky, and the scalings are undone.
 #pragma once
 
+#include <vector>
+
 #include "moeps/objectives/surrogate.h"
 
 namespace moeps {
@@ -28,14 +30,14 @@ class QuadraticRidge final : public QuadraticFitter {
 
 // Buffers for AddGramLower, reused across calls (they only grow).
 struct GramWorkspace {
-  Eigen::VectorXd pack_lhs, pack_rhs;
+  std::vector<double> pack;
 };
 
-// lower triangle of *normal += x^T x (x: N x F, *normal: F x F): bit for bit what
-// normal->selfadjointView<Eigen::Lower>().rankUpdate(x.transpose()) computes (the same Eigen kernel and block
-// sizes), with Eigen's two packing buffers (about N x F doubles each) taken from *ws instead of allocated per
-// call: freed blocks that large go back to the kernel under glibc's default settings and are page-faulted
-// back in at the next call.
+// lower triangle of *normal += x^T x (x: N x F, *normal: F x F), each entry summed over the samples in order
+// (bit for bit the naive loop; the same doubles on every CPU, with the vector width it has), with the
+// transposed copy the kernel streams held in *ws: no allocation once it has grown. Allocating per call was
+// costly: glibc serves blocks of a few hundred KB by mmap or trims them when freed, so every call would
+// page-fault them back in.
 void AddGramLower(const Eigen::MatrixXd& x, Eigen::MatrixXd* normal, GramWorkspace* ws);
 
 }  // namespace moeps

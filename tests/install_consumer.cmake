@@ -17,7 +17,7 @@ function(run what)
 endfunction()
 
 run("cmake --install" ${CMAKE_COMMAND} --install ${BUILD} --prefix ${prefix})
-foreach(internal solvers/ipopt_util.h solvers/nlopt_backend.h solvers/projected_gradient.h validation/primal.h)
+foreach(internal models/kernels.h solvers/ipopt_util.h solvers/nlopt_backend.h solvers/projected_gradient.h validation/primal.h)
   if(EXISTS ${prefix}/include/moeps/${internal})
     message(FATAL_ERROR "internal header installed: ${internal}")
   endif()

@@ -603,20 +603,23 @@ BOOST_AUTO_TEST_CASE(ceres_is_not_built) {
 
 #endif
 
-// AddGramLower reuses its packing buffers but must compute exactly what Eigen's rankUpdate computes, bit for
-// bit, at the sizes the steps use (and with a workspace that was grown by a larger call first).
-BOOST_AUTO_TEST_CASE(gram_lower_matches_rank_update_bitwise) {
+// AddGramLower must give exactly the naive loop's doubles (each entry summed over the samples in order), at
+// the sizes the steps use, on top of a non-zero matrix, with a workspace grown by a larger call first, and its
+// strict upper triangle untouched.
+BOOST_AUTO_TEST_CASE(gram_lower_matches_naive_loop_bitwise) {
   moeps::Rng rng(5);
   moeps::GramWorkspace ws;
-  const std::vector<std::pair<int, int>> sizes = {{567, 377}, {136, 90}, {256, 170}, {9, 5}, {1, 3}, {600, 1}};
+  const std::vector<std::pair<int, int>> sizes = {{567, 377}, {136, 90}, {256, 170}, {9, 5}, {1, 3}, {600, 1}, {7, 9}};
   for (const auto& [n, f] : sizes) {
     const Eigen::MatrixXd x = rng.StandardNormal(n, f);
-    Eigen::MatrixXd expected = Eigen::MatrixXd::Zero(f, f);
-    expected.selfadjointView<Eigen::Lower>().rankUpdate(x.transpose());
-    Eigen::MatrixXd got = Eigen::MatrixXd::Zero(f, f);
+    const Eigen::MatrixXd start = rng.StandardNormal(f, f);
+    Eigen::MatrixXd expected = start;
+    for (int j = 0; j < f; ++j)
+      for (int i = j; i < f; ++i)
+        for (int r = 0; r < n; ++r) expected(i, j) += x(r, i) * x(r, j);
+    Eigen::MatrixXd got = start;
     moeps::AddGramLower(x, &got, &ws);
-    const Eigen::MatrixXd e = expected.triangularView<Eigen::Lower>(), g = got.triangularView<Eigen::Lower>();
-    BOOST_TEST_CONTEXT("N = " << n << ", F = " << f) { BOOST_TEST((e.array() == g.array()).all()); }
+    BOOST_TEST_CONTEXT("N = " << n << ", F = " << f) { BOOST_TEST((expected.array() == got.array()).all()); }
   }
   Eigen::MatrixXd wrong(3, 4);
   BOOST_CHECK_THROW(moeps::AddGramLower(Eigen::MatrixXd::Ones(5, 3), &wrong, &ws), std::invalid_argument);

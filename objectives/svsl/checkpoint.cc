@@ -32,6 +32,7 @@ void ReadBuffer(TextReader& r, const char* name, int m, int d, ReplayBuffer* b) 
   b->contexts = r.ExpectMatrix("contexts", static_cast<int>(cap), m);
   b->theta = r.ExpectMatrix("theta", static_cast<int>(cap), d);
   b->rewards = r.ExpectMatrix("rewards", 1, static_cast<int>(cap)).transpose();
+  b->Restamp();
 }
 }  // namespace
 

@@ -2,16 +2,24 @@
 // their surrogates on its last samples).
 #pragma once
 
+#include <cstdint>
+#include <vector>
+
 #include <Eigen/Core>
 
 namespace moeps {
 
 // A FIFO replay buffer of (c, theta, R); rows [0, count) are valid, `head` is the next row to overwrite.
+// stamps[row] changes whenever the row is written and is unique across every buffer of the process (0: an
+// empty row), so that a cache of per-row values (responsibility_cache.h) sees which rows changed.
 struct ReplayBuffer {
   Eigen::MatrixXd contexts, theta;
   Eigen::VectorXd rewards;
+  std::vector<std::uint64_t> stamps;
   int count = 0, head = 0;
   void Reset(int capacity, int m, int d);
+  // New stamps for rows [0, count), after their contents were set directly (e.g. read from a checkpoint).
+  void Restamp();
   int capacity() const { return static_cast<int>(rewards.size()); }
   void Push(const Eigen::MatrixXd& c, const Eigen::MatrixXd& th, const Eigen::VectorXd& r);
   bool full() const { return count == capacity(); }

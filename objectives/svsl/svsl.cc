@@ -105,19 +105,26 @@ PriorObjective::PriorObjective(const Mixture& model, const Categorical& frozen_p
     RequireRows("prior_samples.rewards", ps->rewards, n, 1);
     RequireFinite("prior_samples.rewards", ps->rewards);
   }
-  log_context_ = model.LogContextDensities(samples_.contexts);
-  log_expert_ = model.LogExpertDensities(samples_.contexts, samples_.theta);
-  value_log_context_ = model.LogContextDensities(value_samples_.contexts);
-  {
-    // log pi_hat(o|c) with the frozen prior (the model's own prior may differ).
-    Eigen::MatrixXd joint = value_log_context_;
-    MOEPS_REQUIRE(frozen_prior.size() == model.size(), "frozen_prior.size()", frozen_prior.size(),
-                  "must equal the number of components " + std::to_string(model.size()));
-    joint.rowwise() += frozen_prior.log_probabilities().transpose();
-    const Eigen::VectorXd lse = LogSumExpRows(joint);
-    joint.colwise() -= lse;
-    log_gating_hat_ = OwnColumn(joint, value_samples_.component);
+  auto refresh = [](ShiftedExpRows* e) {
+    e->Refresh(std::vector<char>(e->x.rows(), 1), std::vector<char>(e->x.cols(), 1));
+  };
+  context_.x = model.LogContextDensities(samples_.contexts);
+  joint_.x = model.LogExpertDensities(samples_.contexts, samples_.theta) + context_.x;
+  value_context_.x = model.LogContextDensities(value_samples_.contexts);
+  refresh(&context_);
+  refresh(&joint_);
+  refresh(&value_context_);
+  // log pi_hat(o|c) with the frozen prior (the model's own prior may differ).
+  MOEPS_REQUIRE(frozen_prior.size() == model.size(), "frozen_prior.size()", frozen_prior.size(),
+                "must equal the number of components " + std::to_string(model.size()));
+  for (const PriorSamples* ps : {&samples_, &value_samples_}) {
+    MOEPS_REQUIRE(static_cast<Eigen::Index>(ps->component.size()) == ps->contexts.rows(), "prior_samples.component.size()",
+                  ps->component.size(), "must equal the number of samples " + std::to_string(ps->contexts.rows()));
+    for (int o : ps->component)
+      MOEPS_REQUIRE(o >= 0 && o < model.size(), "prior_samples.component", o,
+                    "must be in [0, " + std::to_string(model.size()) + ")");
   }
+  log_gating_hat_ = OwnLogNormalised(value_context_, frozen_prior, value_samples_.component);
   const Eigen::Index n = samples_.contexts.rows(), mv = value_samples_.contexts.rows();
   for (const PriorSamples* ps : {&samples_, &value_samples_})
     MOEPS_REQUIRE(ps->in_region.empty() || static_cast<Eigen::Index>(ps->in_region.size()) == ps->contexts.rows(),
@@ -158,19 +165,20 @@ bool PriorObjective::SameComponents(const Mixture& current) const {
   return true;
 }
 
-Eigen::MatrixXd PriorObjective::LogGatingOf(const Mixture& current, const Eigen::MatrixXd& cached_log_context,
-                                            const Eigen::MatrixXd& contexts) const {
-  if (!SameComponents(current)) return current.LogGating(contexts);
-  Eigen::MatrixXd joint = cached_log_context;
-  joint.rowwise() += current.prior().log_probabilities().transpose();
-  const Eigen::VectorXd lse = LogSumExpRows(joint);
-  joint.colwise() -= lse;
-  return joint;
+Eigen::VectorXd PriorObjective::OwnLogNormalised(const ShiftedExpRows& x, const Categorical& p,
+                                                 const std::vector<int>& component) {
+  const Eigen::VectorXd& lp = p.log_probabilities();
+  const Eigen::VectorXd lse = x.LogSumExp(lp, p.probabilities());
+  Eigen::VectorXd out(lse.size());
+  for (Eigen::Index j = 0; j < out.size(); ++j) out(j) = x.x(j, component[j]) + lp(component[j]) - lse(j);
+  return out;
 }
 
 Eigen::VectorXd PriorObjective::ImportanceWeights(const Mixture& current) const {
   const Eigen::VectorXd log_gating =
-      OwnColumn(LogGatingOf(current, value_log_context_, value_samples_.contexts), value_samples_.component);
+      SameComponents(current)
+          ? OwnLogNormalised(value_context_, current.prior(), value_samples_.component)
+          : OwnColumn(current.LogGating(value_samples_.contexts), value_samples_.component);
   return (log_gating - log_gating_hat_).array().exp().matrix();
 }
 
@@ -190,13 +198,17 @@ Eigen::VectorXd PriorObjective::Rewards(const Mixture& current) const {
   const Eigen::VectorXd values = Values(current);
   Eigen::VectorXd per_sample = samples_.rewards - values;
   if (k_.use_responsibilities) {
-    const bool same = SameComponents(current);
-    const Eigen::MatrixXd gating = LogGatingOf(current, log_context_, samples_.contexts);
-    Eigen::MatrixXd joint =
-        (same ? log_expert_ : current.LogExpertDensities(samples_.contexts, samples_.theta)) + gating;
-    const Eigen::VectorXd lse = LogSumExpRows(joint);
-    per_sample += k_.alpha * (OwnColumn(joint, samples_.component) - lse) +
-                  (k_.beta - k_.alpha) * OwnColumn(gating, samples_.component);
+    Eigen::VectorXd own_resp, own_gating;
+    if (SameComponents(current)) {
+      own_resp = OwnLogNormalised(joint_, current.prior(), samples_.component);
+      own_gating = OwnLogNormalised(context_, current.prior(), samples_.component);
+    } else {
+      const Eigen::MatrixXd gating = current.LogGating(samples_.contexts);
+      const Eigen::MatrixXd joint = current.LogExpertDensities(samples_.contexts, samples_.theta) + gating;
+      own_resp = OwnColumn(joint, samples_.component) - LogSumExpRows(joint);
+      own_gating = OwnColumn(gating, samples_.component);
+    }
+    per_sample += k_.alpha * own_resp + (k_.beta - k_.alpha) * own_gating;
   }
   Eigen::VectorXd sum = Eigen::VectorXd::Zero(k);
   Eigen::VectorXd count = Eigen::VectorXd::Zero(k);

@@ -26,6 +26,7 @@
 
 #include "moeps/models/categorical.h"
 #include "moeps/models/mixture.h"
+#include "moeps/objectives/svsl/responsibility_cache.h"
 
 namespace moeps {
 
@@ -92,17 +93,20 @@ class PriorObjective {
   // True if `current` has the construction model's experts and context distributions (only pi(o) may differ),
   // so that the cached densities below apply.
   bool SameComponents(const Mixture& current) const;
-  Eigen::MatrixXd LogGatingOf(const Mixture& current, const Eigen::MatrixXd& cached_log_context,
-                              const Eigen::MatrixXd& contexts) const;
+  // x(j, o_j) + log p(o_j) - LSE_k [x(j, k) + log p(k)] for each sample j with its component o_j.
+  static Eigen::VectorXd OwnLogNormalised(const ShiftedExpRows& x, const Categorical& p,
+                                          const std::vector<int>& component);
 
   PriorSamples samples_, value_samples_;
   SvslCoefficients k_;
   Mixture model_;                       // the components at construction
   Eigen::VectorXd log_gating_hat_;      // log pi_hat(o_i|c_i) of the value samples
   Eigen::MatrixXd kernel_;              // N x M
-  Eigen::MatrixXd log_context_;         // log pi(c_j|o') of the samples (N x K), at construction
-  Eigen::MatrixXd log_expert_;          // log pi(theta_j|c_j,o') (N x K)
-  Eigen::MatrixXd value_log_context_;   // log pi(c_i|o') of the value samples (M x K)
+  // Of the construction model, with their shifted exponentials: only pi(o) changes during the prior phase, so
+  // each step's gating and responsibilities cost multiplies, not exps (responsibility_cache.h).
+  ShiftedExpRows context_;        // x = log pi(c_j|o') of the samples (N x K)
+  ShiftedExpRows joint_;          // x = log pi(theta_j|c_j,o') + log pi(c_j|o') (N x K)
+  ShiftedExpRows value_context_;  // x = log pi(c_i|o') of the value samples (M x K)
 };
 
 // The value of the gating / responsibility column of each sample's own component: out(j) = m(j, o_j).

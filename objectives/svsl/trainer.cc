@@ -41,6 +41,18 @@ StepOptions MakeStepOptions(const SvslConfig& c, double epsilon, double tau, boo
 
 int BufferSize(int configured, int dim) { return configured > 0 ? configured : RecommendedSampleCount(dim); }
 
+// cache->Update(...), counting its work into *computed / *requested.
+ResponsibilityCache& UpdateCache(std::shared_ptr<ResponsibilityCache>* p, const Mixture& model,
+                                 const ReplayBuffer& b, int rows, bool gating, long* computed, long* requested) {
+  if (!*p) *p = std::make_shared<ResponsibilityCache>();
+  ResponsibilityCache& c = **p;
+  const long c0 = c.densities_computed(), r0 = c.densities_requested();
+  c.Update(model, b.contexts.topRows(rows), b.theta.topRows(rows), b.stamps, gating);
+  *computed += c.densities_computed() - c0;
+  *requested += c.densities_requested() - r0;
+  return c;
+}
+
 }  // namespace
 
 SvslTrainer::SvslTrainer(SvslConfig config, Eigen::VectorXd box_lo, Eigen::VectorXd box_hi, int parameter_dim,
@@ -163,10 +175,10 @@ struct SvslTrainer::Work {
   LinearGaussian expert;
   Gaussian context;
   double mean_reward = 0, success = 0, seconds_sampling = 0, seconds_evaluation = 0, seconds_resp = 0;
+  long densities_computed = 0, densities_requested = 0;  // by the responsibility caches
   int fresh = 0;
   long counted = 0;  // fresh rows that count as environment samples
   ContextualQuadraticModel surrogate;  // component step: its fitted surrogate
-  Eigen::MatrixXd log_expert;  // component step: log expert densities of the buffer (before the step)
 };
 
 // The bookkeeping every step's result goes through, in component order: counters, timings, the step log, and
@@ -176,6 +188,8 @@ bool SvslTrainer::Settle(const char* kind, int o, const Work& w, ComponentState*
   timings_.sampling += w.seconds_sampling;
   timings_.evaluation += w.seconds_evaluation;
   timings_.responsibilities += w.seconds_resp;
+  timings_.densities_computed += w.densities_computed;
+  timings_.densities_requested += w.densities_requested;
   timings_.fit += w.summary.seconds_fit;
   timings_.dual += w.summary.seconds_dual;
   timings_.update += w.summary.seconds_update;
@@ -210,14 +224,12 @@ void SvslTrainer::UpdateComponents(const std::vector<int>& which, IterationMetri
     s.component_buffer.Push(c, th, ev.reward);
     const ReplayBuffer& b = s.component_buffer;
     const auto t0 = Clock::now();
-    Eigen::VectorXd r;
+    // SVSL Eq. 5: r = R + alpha log pi~(o|c,theta), the responsibilities of the model before this step.
+    Eigen::VectorXd r = b.rewards.head(b.count);
     if (coef.use_responsibilities && coef.alpha != 0.0) {
-      w.log_expert = model_.LogExpertDensities(b.contexts.topRows(b.count), b.theta.topRows(b.count));
-      r = ComponentRewardsGivenDensities(model_, o, w.log_expert, b.contexts.topRows(b.count), b.rewards.head(b.count),
-                                         coef);
-    } else {
-      r = ComponentRewards(model_, o, b.contexts.topRows(b.count), b.theta.topRows(b.count), b.rewards.head(b.count),
-                           coef);
+      const ResponsibilityCache& cache =
+          UpdateCache(&s.component_cache, model_, b, b.count, false, &w.densities_computed, &w.densities_requested);
+      r += coef.alpha * cache.LogResponsibility(o);
     }
     w.seconds_resp = Since(t0);
     const Multipliers* warm = config_.warm_start && s.updates > 0 && s.warm_component.eta > 0 ? &s.warm_component
@@ -259,11 +271,6 @@ void SvslTrainer::UpdateComponents(const std::vector<int>& which, IterationMetri
   });
   double kl = 0, eta = 0, ent = 0, reward = 0, success = 0;
   int fresh = 0;
-  cached_component_ = -1;
-  if (which.size() == 1 && work[0].log_expert.size() > 0) {
-    cached_component_ = which[0];
-    cached_log_expert_ = std::move(work[0].log_expert);
-  }
   for (std::size_t i = 0; i < which.size(); ++i) {
     const int o = which[i];
     Work& w = work[i];
@@ -333,17 +340,18 @@ void SvslTrainer::UpdateContexts(const std::vector<int>& which) {
         }
       }
     }
+    // SVSL Eq. 6: r = R + alpha H[pi(theta|c,o)] + alpha log pi~(o|c,theta) + (beta - alpha) log pi~(o|c).
     const auto t0 = Clock::now();
-    Eigen::VectorXd r;
-    if (nc > 0 && coef.use_responsibilities && cached_component_ == o && cached_log_expert_.rows() == nc) {
-      // Only expert o changed since the component step computed the densities of the component buffer.
-      Eigen::MatrixXd e(nb + nc, model_.size());
-      e.topRows(nb) = model_.LogExpertDensities(cs.topRows(nb), ths.topRows(nb));
-      e.bottomRows(nc) = cached_log_expert_;
-      e.col(o).tail(nc) = model_.expert(o).LogDensity(cs.bottomRows(nc), ths.bottomRows(nc));
-      r = ContextRewardsGivenDensities(model_, o, e, cs, rs, coef);
-    } else {
-      r = ContextRewards(model_, o, cs, ths, rs, coef);
+    Eigen::VectorXd r = (rs.array() + coef.alpha * model_.expert(o).Entropy()).matrix();
+    if (coef.use_responsibilities) {
+      const ResponsibilityCache& bc =
+          UpdateCache(&s.context_cache, model_, b, nb, true, &w.densities_computed, &w.densities_requested);
+      r.head(nb) += coef.alpha * bc.LogResponsibility(o) + (coef.beta - coef.alpha) * bc.LogGating(o);
+      if (nc > 0) {
+        const ResponsibilityCache& cc =
+            UpdateCache(&s.component_cache, model_, cb, nc, true, &w.densities_computed, &w.densities_requested);
+        r.tail(nc) += coef.alpha * cc.LogResponsibility(o) + (coef.beta - coef.alpha) * cc.LogGating(o);
+      }
     }
     w.seconds_resp = Since(t0);
     StepResult<Gaussian> res = step.Update(model_.context(o), cs, r, Eigen::VectorXd(),
@@ -513,7 +521,6 @@ IterationMetrics SvslTrainer::Step() {
     if (config_.context_step_first && contexts_too) UpdateContexts(which);
     UpdateComponents(which, &m);
     if (!config_.context_step_first && contexts_too) UpdateContexts(which);
-    cached_component_ = -1;
     component_surrogates_.clear();
     double ce = 0;
     for (int o : which) ce += model_.context(o).Entropy();

@@ -28,6 +28,7 @@
 #include "moeps/objectives/svsl/svsl.h"
 #include "moeps/objectives/svsl/config.h"
 #include "moeps/objectives/svsl/replay_buffer.h"
+#include "moeps/objectives/svsl/responsibility_cache.h"
 #include "moeps/objectives/svsl/streams.h"
 
 namespace moeps {
@@ -46,6 +47,9 @@ using SampleEvaluator = std::function<void(const Eigen::MatrixXd& contexts, cons
 
 struct ComponentState {
   ReplayBuffer component_buffer, context_buffer;
+  // The responsibilities of the two buffers' rows, kept between steps (created on first use, never checkpointed:
+  // a new cache gives the same values).
+  std::shared_ptr<ResponsibilityCache> component_cache, context_cache;
   Multipliers warm_component, warm_context;
   long updates = 0;        // component + context steps attempted
   long rejected = 0;       // steps whose result was not kept (reason in the step log)
@@ -72,6 +76,9 @@ struct IterationMetrics {
 // Cumulative wall time per part.
 struct TrainerTimings {
   double sampling = 0, evaluation = 0, responsibilities = 0, fit = 0, dual = 0, update = 0, prior = 0;
+  // The responsibility caches' work (this session): (sample, component) expert densities computed, and how
+  // many a computation without the caches would have computed.
+  long densities_computed = 0, densities_requested = 0;
 };
 
 class SvslTrainer {
@@ -158,11 +165,6 @@ class SvslTrainer {
   TrainerTimings timings_;
   std::function<void(const std::string&)> step_log_;
   std::unique_ptr<ThreadPool> pool_;  // started on the first parallel iteration (config threads > 1)
-  // Log expert densities of the component buffer of `cached_component_` from this iteration's component step
-  // (before it); the context step that follows reuses every column but that component's. Lives within one
-  // Step() only (never checkpointed).
-  int cached_component_ = -1;
-  Eigen::MatrixXd cached_log_expert_;
   // This iteration's component surrogates (component, model) for the context step's control variate (config
   // context_control_variate); within one Step() only.
   std::vector<std::pair<int, ContextualQuadraticModel>> component_surrogates_;
