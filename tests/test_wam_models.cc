@@ -431,6 +431,40 @@ BOOST_AUTO_TEST_CASE(scene_geometry) {
   BOOST_TEST((bottom - Eigen::Vector3d(cx, cy - 0.1337, 0.865)).norm() < 1e-12);
 }
 
+// The collision classes at work: the ball touching a link's shape is a contact; the ball inside the palm's
+// or the wrist's shapes is not (excluded); overlapping shapes of neighbouring links never make contacts.
+BOOST_AUTO_TEST_CASE(links_collide_with_the_ball_but_not_with_each_other) {
+  const auto model = MujocoModel::FromString(moeps::mjcf::beerpong, "beerpong.xml");
+  const mjModel* m = model->raw();
+  MjData data(m);
+  mjData* d = data.d;
+  const int ball = GeomId(m, "ball_geom");
+  LoadKey(m, d, 0);
+  for (const char* link : {"upper_arm_link_col", "forearm_link_col", "shoulder_yaw_link_col"}) {
+    const int g = GeomId(m, link);
+    // Just touching the capsule's side: along its local x axis, radius + ball radius - 0.1 mm from its axis.
+    const Eigen::Vector3d side(d->geom_xmat[9 * g], d->geom_xmat[9 * g + 3], d->geom_xmat[9 * g + 6]);
+    PlaceBall(d, Vec(d->geom_xpos + 3 * g) + (m->geom_size[3 * g] + 0.025 - 1e-4) * side);
+    mj_forward(m, d);
+    BOOST_TEST(InContact(d, ball, g), "ball touches " << link);
+  }
+  for (const char* link : {"wrist_palm_link_col", "wrist_pitch_link_col", "wrist_yaw_link_col"}) {
+    const int g = GeomId(m, link);
+    PlaceBall(d, Vec(d->geom_xpos + 3 * g));  // deep inside
+    mj_forward(m, d);
+    BOOST_TEST(!InContact(d, ball, g), "ball-" << link << " contacts are excluded");
+  }
+  // A folded arm: the elbow and wrist shapes overlap their neighbours; no contact between two robot geoms.
+  const double folded[7] = {0.3, 1.2, -0.4, 3.1, 0.5, 1.5, 0.0};
+  for (int j = 0; j < 7; ++j) d->qpos[j] = folded[j];
+  PlaceBall(d, Eigen::Vector3d(1.0, 1.0, 0.025));
+  mj_forward(m, d);
+  std::vector<int> robot;
+  for (const Link& l : kBeerPongWam) robot.push_back(model->BodyId(l.body));
+  const auto is_robot = [&](int g) { return std::find(robot.begin(), robot.end(), m->geom_bodyid[g]) != robot.end(); };
+  for (int i = 0; i < d->ncon; ++i) BOOST_TEST(!(is_robot(d->contact[i].geom1) && is_robot(d->contact[i].geom2)));
+}
+
 // MuJoCo's link and site positions equal an independent forward kinematics over the tabulated frames.
 BOOST_AUTO_TEST_CASE(forward_kinematics_matches_the_frame_table) {
   const auto model = MujocoModel::FromString(moeps::mjcf::beerpong, "beerpong.xml");
@@ -458,6 +492,7 @@ BOOST_AUTO_TEST_CASE(forward_kinematics_matches_the_frame_table) {
                        << worst_body << ")");
     BOOST_TEST(worst_body < 1e-12);
     BOOST_TEST(site_err < 1e-12);
+    BOOST_TEST(RobotContacts(m, d, kBeerPongWam) == 0);
   }
   // At q = 0 the arm points straight up: the site's height is the sum of the offsets along the chain.
   const std::vector<Pose> up = ChainFk(kBeerPongWam, zero);

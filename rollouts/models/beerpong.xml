@@ -62,13 +62,18 @@
      1e-8, dense constraint Jacobian (what "auto" picks for this few degrees of freedom), impratio 1, no noslip
      iterations, MPR convex collision with 50 iterations and tolerance 1e-6, collision "all", no medium (density
      and viscosity 0, no wind), warm start on, parent filtering on, multi-point convex collision off (new in
-     MuJoCo 2.2, off by default). Offscreen buffer 640 x 480 for headless rendering.
+     MuJoCo 2.2, off by default). Offscreen buffer 640 x 480 for headless rendering;
+     fixed cameras "side" and "overview".
+     The compiler settings are pinned too (no fusing of static bodies, no inertia balancing or mass bounds), so
+     the compiled masses and inertias are exactly the stated ones. Engine changes that are not options (e.g. in
+     the collision functions) cannot be pinned from the model.
 
      Keyframe "start": the arm at the throwing start pose q_start = (0, 1.35, 0, 1.18, 0, -0.786, -1.59) with the
      ball at the ball site of that pose, (0, -0.849176, 0.784391); no contact is active in that state. The model's
      default qpos (mj_resetData) has the arm straight up and the ball at that same point, no longer in the hand. -->
 <mujoco model="beerpong">
-  <compiler angle="radian" inertiafromgeom="auto" autolimits="false"/>
+  <compiler angle="radian" inertiafromgeom="auto" autolimits="false" fusestatic="false" balanceinertia="false"
+            boundmass="0" boundinertia="0" settotalmass="-1"/>
   <option timestep="0.005" integrator="Euler" gravity="0 0 -9.81" solver="Newton" cone="pyramidal"
           iterations="100" tolerance="1e-8" jacobian="dense" impratio="1" noslip_iterations="0"
           noslip_tolerance="1e-6" mpr_iterations="50" mpr_tolerance="1e-6" collision="all" density="0"
@@ -100,7 +105,7 @@
   <worldbody>
     <light name="top" pos="0 -1 4" dir="0 0 -1" directional="true" diffuse="0.7 0.7 0.7"/>
     <camera name="side" pos="2.6 -0.9 1.7" xyaxes="-0.0384 0.9993 0 -0.2596 -0.0100 0.9657"/>
-    <camera name="behind" pos="1.0 -3.2 2.6" xyaxes="0.9171 0.3987 0 -0.2237 0.5146 0.8278"/>
+    <camera name="overview" pos="1.9 -2.4 2.4" xyaxes="0.5647 0.8253 0 -0.4505 0.3083 0.8378"/>
     <geom name="ground" type="plane" size="3 3 0.1" contype="1" conaffinity="1" rgba="0.85 0.85 0.85 1"/>
     <geom name="table_robot" type="box" size="0.1 0.1 0.3" pos="0 0 0.3025" contype="1" conaffinity="1"
           rgba="0.3 0.3 0.3 1"/>

@@ -59,12 +59,17 @@
      iterations, tolerance 1e-8, dense constraint Jacobian, impratio 1, no noslip iterations, MPR convex collision
      with 50 iterations and tolerance 1e-6, collision "all", no medium, parent filtering on, multi-point convex
      collision off; njmax 500 and nconmax 100 (the source left them to MuJoCo; these leave ample room for the
-     few contacts of this scene). Offscreen buffer 640 x 480 for headless rendering.
+     few contacts of this scene). Offscreen buffer 640 x 480 for headless rendering;
+     fixed cameras "side" and "opponent".
+     The compiler settings are pinned too (no fusing of static bodies, no inertia balancing or mass bounds), so
+     the compiled masses and inertias are exactly the stated ones. Engine changes that are not options (e.g. in
+     the collision functions) cannot be pinned from the model.
 
      Keyframe "init": the published initial arm pose q = (0, 0, 0, 1.5, 0, 0, 1.5), servos commanded to it, the
      ball at its default position (-0.7, 0, 1.76) (the serve height; the task moves it to the context). -->
 <mujoco model="table_tennis">
-  <compiler angle="radian" inertiafromgeom="auto" autolimits="false"/>
+  <compiler angle="radian" inertiafromgeom="auto" autolimits="false" fusestatic="false" balanceinertia="false"
+            boundmass="0" boundinertia="0" settotalmass="-1"/>
   <option timestep="0.002" integrator="Euler" gravity="0 0 -9.81" solver="Newton" cone="pyramidal"
           iterations="100" tolerance="1e-8" jacobian="dense" impratio="1" noslip_iterations="0"
           noslip_tolerance="1e-6" mpr_iterations="50" mpr_tolerance="1e-6" collision="all" density="0"
