@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -463,6 +464,32 @@ BOOST_AUTO_TEST_CASE(links_collide_with_the_ball_but_not_with_each_other) {
   for (const Link& l : kBeerPongWam) robot.push_back(model->BodyId(l.body));
   const auto is_robot = [&](int g) { return std::find(robot.begin(), robot.end(), m->geom_bodyid[g]) != robot.end(); };
   for (int i = 0; i < d->ncon; ++i) BOOST_TEST(!(is_robot(d->contact[i].geom1) && is_robot(d->contact[i].geom2)));
+}
+
+// The arm cannot reach the table: over random joint configurations within the ranges, every link shape's
+// bounding sphere stays within 1 m of the base's vertical axis, and the table's near edge is at y = -1.25.
+// (So a "robot touches the table" abort cannot happen with this model.)
+BOOST_AUTO_TEST_CASE(the_arm_cannot_reach_the_table) {
+  const auto model = MujocoModel::FromString(moeps::mjcf::beerpong, "beerpong.xml");
+  const mjModel* m = model->raw();
+  MjData data(m);
+  mjData* d = data.d;
+  std::vector<int> robot;
+  for (const Link& l : kBeerPongWam) robot.push_back(model->BodyId(l.body));
+  std::mt19937 rng(7);
+  double reach = 0;
+  for (int k = 0; k < 5000; ++k) {
+    for (int j = 0; j < 7; ++j)
+      d->qpos[j] = std::uniform_real_distribution<double>(m->jnt_range[2 * j], m->jnt_range[2 * j + 1])(rng);
+    mj_kinematics(m, d);
+    for (int g = 0; g < m->ngeom; ++g) {
+      if (std::find(robot.begin(), robot.end(), m->geom_bodyid[g]) == robot.end()) continue;
+      reach = std::max(reach, Eigen::Vector2d(d->geom_xpos[3 * g], d->geom_xpos[3 * g + 1]).norm() + m->geom_rbound[g]);
+    }
+  }
+  BOOST_TEST_MESSAGE("beer pong: largest horizontal reach of a link's bounding sphere " << reach << " m");
+  BOOST_TEST(reach < 1.0);
+  BOOST_TEST(-reach > -1.85 + 0.6);  // the table's near edge
 }
 
 // MuJoCo's link and site positions equal an independent forward kinematics over the tabulated frames.

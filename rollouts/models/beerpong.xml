@@ -26,8 +26,10 @@
        wrist_yaw_link       capsule r 0.045 on the forearm's line, 0.185-0.315 m from the elbow
        wrist_pitch_link     capsule r 0.04 from the wrist-pitch axis 0.03 m towards the flange
        wrist_palm_link      flange disk r 0.04, 0.01 m thick, just behind the palm frame
-     They are used only for contacts with the ball, the table, the wall, the cup and the ground (the reward's
-     "robot touched the table" check); their masses come from the explicit inertials, not from these shapes.
+     They are used only for contacts with the ball, the pedestal, the table, the wall, the cup and the ground;
+     their masses come from the explicit inertials, not from these shapes. Note: no point of these shapes gets
+     farther than 1 m from the base's vertical axis in any joint configuration, while the table's edge is
+     1.25 m away, so with this model the arm cannot touch the table, the contact box, the wall or the cup.
      Collision classes: every link geom has contype 0 / conaffinity 1, every scene geom and the ball contype 1 /
      conaffinity 1, so links never collide with each other but collide with everything else. Contacts of the
      ball with the palm, wrist-pitch and wrist-yaw links are excluded: the carried ball sits right at the flange
@@ -61,8 +63,8 @@
      changing the physics silently): Newton solver, pyramidal friction cones, 100 solver iterations, tolerance
      1e-8, dense constraint Jacobian (what "auto" picks for this few degrees of freedom), impratio 1, no noslip
      iterations, MPR convex collision with 50 iterations and tolerance 1e-6, collision "all", no medium (density
-     and viscosity 0, no wind), warm start on, parent filtering on, multi-point convex collision off (new in
-     MuJoCo 2.2, off by default). Offscreen buffer 640 x 480 for headless rendering;
+     and viscosity 0, no wind), warm start on, parent filtering on, multi-point convex collision off (a flag MuJoCo 2.0
+     did not have; off by default). Offscreen buffer 640 x 480 for headless rendering;
      fixed cameras "side" and "overview".
      The compiler settings are pinned too (no fusing of static bodies, no inertia balancing or mass bounds), so
      the compiled masses and inertias are exactly the stated ones. Engine changes that are not options (e.g. in

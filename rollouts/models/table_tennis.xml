@@ -58,7 +58,7 @@
      later versions cannot change the physics silently): Newton solver, pyramidal friction cones, 100 solver
      iterations, tolerance 1e-8, dense constraint Jacobian, impratio 1, no noslip iterations, MPR convex collision
      with 50 iterations and tolerance 1e-6, collision "all", no medium, parent filtering on, multi-point convex
-     collision off; njmax 500 and nconmax 100 (the source left them to MuJoCo; these leave ample room for the
+     collision off; njmax 500 and nconmax 100 (not stated by the source; MuJoCo 2.2's defaults, ample for the
      few contacts of this scene). Offscreen buffer 640 x 480 for headless rendering;
      fixed cameras "side" and "opponent".
      The compiler settings are pinned too (no fusing of static bodies, no inertia balancing or mass bounds), so
