@@ -8,6 +8,7 @@
 #include <boost/test/unit_test.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <random>
 #include <string>
@@ -41,72 +42,76 @@ namespace {
 struct Link {
   const char* body;
   const char* joint;
-  double pos[3];
-  double quat[4];
+  std::array<double, 3> pos;
+  std::array<double, 4> quat;
   double lower, upper, damping, frictionloss;
   double mass;
-  double com[3];
-  double inertia[3];
-  double iquat[4];
+  std::array<double, 3> com, inertia;
+  std::array<double, 4> iquat;
 };
+// A table row: body, joint, pos, quat, {lower, upper, damping, frictionloss}, mass, com, inertia, iquat.
+Link L(const char* body, const char* joint, std::array<double, 3> pos, std::array<double, 4> quat,
+       std::array<double, 4> hinge, double mass, std::array<double, 3> com, std::array<double, 3> inertia,
+       std::array<double, 4> iquat) {
+  return Link{body, joint, pos, quat, hinge[0], hinge[1], hinge[2], hinge[3], mass, com, inertia, iquat};
+}
 
 // The beer-pong WAM on its pedestal: every joint damping 0.07, frictionloss 0.001.
 const std::vector<Link> kBeerPongWam = {
-    {"base_link", "", {0, 0, 0.6}, {1, 0, 0, 0}, 0, 0, 0, 0, 27.5544, {6.93764e-6, 0.0542887, 0.076438},
-     {0.432537, 0.318732, 0.219528}, {0.496481, 0.503509, -0.503703, 0.496255}},
-    {"shoulder_yaw_link", "base_yaw_joint", {0, 0, 0.16}, {0.707107, 0, 0, -0.707107}, -2.6, 2.6, 0.07, 0.001,
-     10.7677, {-0.00443422, -0.00066489, -0.12189}, {0.507411, 0.462983, 0.113271},
-     {0.999995, 0.000984795, 0.00270132, 0.00136071}},
-    {"shoulder_pitch_link", "shoulder_pitch_joint", {0, 0, 0.184}, {0.707107, -0.707107, 0, 0}, -1.985, 1.985,
-     0.07, 0.001, 3.87494, {-0.00236983, -0.0154211, 0.0310561}, {0.0214207, 0.0167101, 0.0126465},
-     {0.961781, -0.272983, 0.0167269, 0.0133385}},
-    {"upper_arm_link", "shoulder_yaw_joint", {0, -0.505, 0}, {0.707107, 0.707107, 0, 0}, -2.8, 2.8, 0.07, 0.001,
-     1.80228, {-0.0382586, 3.309e-5, -0.207508}, {0.0665697, 0.0634285, 0.00622701},
-     {0.705455, 0.0381914, 0.0383402, 0.706686}},
-    {"forearm_link", "elbow_pitch_joint", {0.045, 0, 0.045}, {0.707107, -0.707107, 0, 0}, -0.9, 3.14159, 0.07,
-     0.001, 2.40017, {0.00498512, -0.132717, -0.00022942}, {0.0196896, 0.0152225, 0.00749914},
-     {0.546303, 0.447151, -0.548676, 0.447842}},
-    {"wrist_yaw_link", "wrist_yaw_joint", {-0.045, 0, 0}, {0.707107, 0.707107, 0, 0}, -4.55, 1.25, 0.07, 0.001,
-     0.12376, {8.921e-5, 0.00435824, -0.00511217}, {0.0112011, 0.0111887, 7.58188e-5},
-     {0.708528, -0.000120667, 0.000107481, 0.705683}},
-    {"wrist_pitch_link", "wrist_pitch_joint", {0, 0, 0.3}, {0.707107, -0.707107, 0, 0}, -1.5707, 1.5707, 0.07,
-     0.001, 0.417974, {-0.00012262, -0.0246834, -0.0170319}, {0.000555166, 0.000463174, 0.00023407},
-     {0.994687, -0.102891, 0.000824211, -0.00336105}},
-    {"wrist_palm_link", "palm_yaw_joint", {0, -0.06, 0}, {0.707107, 0.707107, 0, 0}, -2.7, 2.7, 0.07, 0.001,
-     0.0686475, {-7.974e-5, -0.00323552, -0.00016313}, {7.408e-5, 3.81466e-5, 3.76434e-5},
-     {0.594752, 0.382453, 0.382453, 0.594752}},
+    L("base_link", "", {0, 0, 0.6}, {1, 0, 0, 0}, {0, 0, 0, 0}, 27.5544, {6.93764e-6, 0.0542887, 0.076438},
+      {0.432537, 0.318732, 0.219528}, {0.496481, 0.503509, -0.503703, 0.496255}),
+    L("shoulder_yaw_link", "base_yaw_joint", {0, 0, 0.16}, {0.707107, 0, 0, -0.707107}, {-2.6, 2.6, 0.07, 0.001},
+      10.7677, {-0.00443422, -0.00066489, -0.12189}, {0.507411, 0.462983, 0.113271},
+      {0.999995, 0.000984795, 0.00270132, 0.00136071}),
+    L("shoulder_pitch_link", "shoulder_pitch_joint", {0, 0, 0.184}, {0.707107, -0.707107, 0, 0},
+      {-1.985, 1.985, 0.07, 0.001}, 3.87494, {-0.00236983, -0.0154211, 0.0310561}, {0.0214207, 0.0167101, 0.0126465},
+      {0.961781, -0.272983, 0.0167269, 0.0133385}),
+    L("upper_arm_link", "shoulder_yaw_joint", {0, -0.505, 0}, {0.707107, 0.707107, 0, 0}, {-2.8, 2.8, 0.07, 0.001},
+      1.80228, {-0.0382586, 3.309e-5, -0.207508}, {0.0665697, 0.0634285, 0.00622701},
+      {0.705455, 0.0381914, 0.0383402, 0.706686}),
+    L("forearm_link", "elbow_pitch_joint", {0.045, 0, 0.045}, {0.707107, -0.707107, 0, 0}, {-0.9, 3.14159, 0.07, 0.001},
+      2.40017, {0.00498512, -0.132717, -0.00022942}, {0.0196896, 0.0152225, 0.00749914},
+      {0.546303, 0.447151, -0.548676, 0.447842}),
+    L("wrist_yaw_link", "wrist_yaw_joint", {-0.045, 0, 0}, {0.707107, 0.707107, 0, 0}, {-4.55, 1.25, 0.07, 0.001},
+      0.12376, {8.921e-5, 0.00435824, -0.00511217}, {0.0112011, 0.0111887, 7.58188e-5},
+      {0.708528, -0.000120667, 0.000107481, 0.705683}),
+    L("wrist_pitch_link", "wrist_pitch_joint", {0, 0, 0.3}, {0.707107, -0.707107, 0, 0}, {-1.5707, 1.5707, 0.07, 0.001},
+      0.417974, {-0.00012262, -0.0246834, -0.0170319}, {0.000555166, 0.000463174, 0.00023407},
+      {0.994687, -0.102891, 0.000824211, -0.00336105}),
+    L("wrist_palm_link", "palm_yaw_joint", {0, -0.06, 0}, {0.707107, 0.707107, 0, 0}, {-2.7, 2.7, 0.07, 0.001},
+      0.0686475, {-7.974e-5, -0.00323552, -0.00016313}, {7.408e-5, 3.81466e-5, 3.76434e-5},
+      {0.594752, 0.382453, 0.382453, 0.594752}),
 };
 // The ball-holding site in the palm frame.
 const Eigen::Vector3d kBallSite(0, 0, 0.035);
 
 // The hanging table-tennis WAM (no frictionloss); the racket body sits 0.26 m along the palm's z axis.
 const std::vector<Link> kTableTennisWam = {
-    {"base_link", "", {2.1, 0, 2.0}, {0, 0, 1, 0}, 0, 0, 0, 0, 1, {0, 0, 0}, {0.1, 0.1, 0.1}, {1, 0, 0, 0}},
-    {"shoulder_yaw_link", "base_yaw_joint", {0, 0, 0.346}, {1, 0, 0, 0}, -2.6, 2.6, 1.98, 0, 5,
-     {-0.00443422, -0.00066489, -0.128904}, {0.135089, 0.113095, 0.0904426},
-     {0.69566, 0.716713, -0.0354863, 0.0334839}},
-    {"shoulder_pitch_link", "shoulder_pitch_joint", {0, 0, 0}, {0.707107, -0.707107, 0, 0}, -2.0, 2.0, 0.55, 0,
-     3.87494, {-0.00236981, -0.0154211, 0.0310561}, {0.0214195, 0.0167127, 0.0126452},
-     {0.961794, 0.273112, -0.0169316, 0.00866592}},
-    {"upper_arm_link", "shoulder_yaw_joint", {0, 0, 0}, {0.707107, 0.707107, 0, 0}, -2.8, 2.8, 1.65, 0, 2.20228,
-     {0.00683259, 3.309e-5, 0.392492}, {0.0592718, 0.0592207, 0.00313419},
-     {0.647136, 0.0170822, 0.0143038, 0.762049}},
-    {"forearm_link", "elbow_pitch_joint", {0.045, 0, 0.55}, {0.707107, -0.707107, 0, 0}, -0.9, 3.1, 0.88, 0,
-     0.500168, {-0.0400149, -0.142717, -0.00022942}, {0.0151047, 0.0148285, 0.00275805},
-     {0.704281, 0.706326, 0.0180333, 0.0690353}},
-    {"wrist_yaw_link", "wrist_yaw_joint", {-0.045, -0.3, 0}, {0.707107, 0.707107, 0, 0}, -4.8, 1.3, 0.55, 0,
-     1.05376, {8.921e-5, 0.00435824, -0.00511217}, {0.000555168, 0.00046317, 0.000234072},
-     {0.630602, 0.776093, 0.00401969, -0.002372}},
-    {"wrist_pitch_link", "wrist_pitch_joint", {0, 0, 0}, {0.707107, -0.707107, 0, 0}, -1.6, 1.6, 0.11, 0,
-     0.517974, {-0.00012262, -0.0246834, -0.0170319}, {0.000555168, 0.00046317, 0.000234072},
-     {0.630602, 0.776093, 0.00401969, -0.002372}},
-    {"wrist_palm_link", "palm_yaw_joint", {0, 0, 0}, {0.707107, 0.707107, 0, 0}, -2.2, 2.2, 0.11, 0, 0.0828613,
-     {0, 0, 0.055}, {0.00020683, 0.00010859, 0.00010851}, {0.707107, 0, 0, 0.707107}},
+    L("base_link", "", {2.1, 0, 2.0}, {0, 0, 1, 0}, {0, 0, 0, 0}, 1, {0, 0, 0}, {0.1, 0.1, 0.1}, {1, 0, 0, 0}),
+    L("shoulder_yaw_link", "base_yaw_joint", {0, 0, 0.346}, {1, 0, 0, 0}, {-2.6, 2.6, 1.98, 0}, 5,
+      {-0.00443422, -0.00066489, -0.128904}, {0.135089, 0.113095, 0.0904426},
+      {0.69566, 0.716713, -0.0354863, 0.0334839}),
+    L("shoulder_pitch_link", "shoulder_pitch_joint", {0, 0, 0}, {0.707107, -0.707107, 0, 0}, {-2.0, 2.0, 0.55, 0},
+      3.87494, {-0.00236981, -0.0154211, 0.0310561}, {0.0214195, 0.0167127, 0.0126452},
+      {0.961794, 0.273112, -0.0169316, 0.00866592}),
+    L("upper_arm_link", "shoulder_yaw_joint", {0, 0, 0}, {0.707107, 0.707107, 0, 0}, {-2.8, 2.8, 1.65, 0}, 2.20228,
+      {0.00683259, 3.309e-5, 0.392492}, {0.0592718, 0.0592207, 0.00313419}, {0.647136, 0.0170822, 0.0143038, 0.762049}),
+    L("forearm_link", "elbow_pitch_joint", {0.045, 0, 0.55}, {0.707107, -0.707107, 0, 0}, {-0.9, 3.1, 0.88, 0},
+      0.500168, {-0.0400149, -0.142717, -0.00022942}, {0.0151047, 0.0148285, 0.00275805},
+      {0.704281, 0.706326, 0.0180333, 0.0690353}),
+    L("wrist_yaw_link", "wrist_yaw_joint", {-0.045, -0.3, 0}, {0.707107, 0.707107, 0, 0}, {-4.8, 1.3, 0.55, 0}, 1.05376,
+      {8.921e-5, 0.00435824, -0.00511217}, {0.000555168, 0.00046317, 0.000234072},
+      {0.630602, 0.776093, 0.00401969, -0.002372}),
+    L("wrist_pitch_link", "wrist_pitch_joint", {0, 0, 0}, {0.707107, -0.707107, 0, 0}, {-1.6, 1.6, 0.11, 0}, 0.517974,
+      {-0.00012262, -0.0246834, -0.0170319}, {0.000555168, 0.00046317, 0.000234072},
+      {0.630602, 0.776093, 0.00401969, -0.002372}),
+    L("wrist_palm_link", "palm_yaw_joint", {0, 0, 0}, {0.707107, 0.707107, 0, 0}, {-2.2, 2.2, 0.11, 0}, 0.0828613,
+      {0, 0, 0.055}, {0.00020683, 0.00010859, 0.00010851}, {0.707107, 0, 0, 0.707107}),
 };
 const Eigen::Vector3d kRacketInPalm(0, 0, 0.26);
 
-const double kQStart[7] = {0, 1.35, 0, 1.18, 0, -0.786, -1.59};   // beer-pong start pose
-const double kQInitTt[7] = {0, 0, 0, 1.5, 0, 0, 1.5};             // table-tennis initial pose
+const double kQStart[7] = {0, 1.35, 0, 1.18, 0, -0.786, -1.59};  // beer-pong start pose
+const double kQInitTt[7] = {0, 0, 0, 1.5, 0, 0, 1.5};            // table-tennis initial pose
 // Beer-pong PD gains (N m/rad, N m s/rad).
 const double kKp[7] = {200, 300, 100, 100, 10, 10, 2.5};
 const double kKd[7] = {3.5, 7.5, 2.5, 1.25, 0.15, 0.15, 0.025};
@@ -132,8 +137,8 @@ std::vector<Pose> ChainFk(const std::vector<Link>& chain, const double* q) {
   Pose f{Eigen::Vector3d::Zero(), Eigen::Quaterniond::Identity()};
   int j = 0;
   for (const Link& l : chain) {
-    f.p = f.p + f.r * Vec(l.pos);
-    f.r = f.r * Quat(l.quat);
+    f.p = f.p + f.r * Vec(l.pos.data());
+    f.r = f.r * Quat(l.quat.data());
     if (std::string(l.joint).size() > 0) f.r = f.r * Eigen::AngleAxisd(q[j++], Eigen::Vector3d::UnitZ());
     out.push_back(f);
   }
@@ -153,12 +158,12 @@ void CheckChainAgainstTable(const mjModel* m, const std::vector<Link>& chain) {
       const int b = Id(m, mjOBJ_BODY, l.body);
       BOOST_TEST(m->body_parentid[b] == prev);
       prev = b;
-      BOOST_TEST((Vec(m->body_pos + 3 * b) - Vec(l.pos)).norm() < 1e-12);
-      BOOST_TEST(SameRotation(Quat(m->body_quat + 4 * b), Quat(l.quat), 1e-12));
+      BOOST_TEST((Vec(m->body_pos + 3 * b) - Vec(l.pos.data())).norm() < 1e-12);
+      BOOST_TEST(SameRotation(Quat(m->body_quat + 4 * b), Quat(l.quat.data()), 1e-12));
       BOOST_TEST(m->body_mass[b] == l.mass);
-      BOOST_TEST((Vec(m->body_ipos + 3 * b) - Vec(l.com)).norm() < 1e-12);
-      BOOST_TEST((Vec(m->body_inertia + 3 * b) - Vec(l.inertia)).norm() < 1e-12);
-      BOOST_TEST(SameRotation(Quat(m->body_iquat + 4 * b), Quat(l.iquat), 1e-12));
+      BOOST_TEST((Vec(m->body_ipos + 3 * b) - Vec(l.com.data())).norm() < 1e-12);
+      BOOST_TEST((Vec(m->body_inertia + 3 * b) - Vec(l.inertia.data())).norm() < 1e-12);
+      BOOST_TEST(SameRotation(Quat(m->body_iquat + 4 * b), Quat(l.iquat.data()), 1e-12));
       if (std::string(l.joint).empty()) {
         BOOST_TEST(m->body_jntnum[b] == 0);
         continue;
@@ -294,7 +299,7 @@ BOOST_AUTO_TEST_CASE(loads_with_the_names_and_options_the_task_uses) {
   const mjModel* m = model->raw();
   BOOST_TEST(model->nq() == 10);  // 7 arm joints + the ball's 3 slides
   BOOST_TEST(model->nv() == 10);
-  BOOST_TEST(model->nu() == 0);   // the arm is driven by applied forces
+  BOOST_TEST(model->nu() == 0);  // the arm is driven by applied forces
   for (const char* j : {"base_yaw_joint", "shoulder_pitch_joint", "shoulder_yaw_joint", "elbow_pitch_joint",
                         "wrist_yaw_joint", "wrist_pitch_joint", "palm_yaw_joint"})
     BOOST_TEST(model->JointLimited(model->JointId(j)));
@@ -401,8 +406,8 @@ BOOST_AUTO_TEST_CASE(scene_geometry) {
   BOOST_TEST(top("wall") == 2.2, boost::test_tools::tolerance(1e-12));
   BOOST_TEST(top("table_robot") == 0.6025, boost::test_tools::tolerance(1e-12));
   BOOST_TEST(top("cup_base_table_contact") == 0.865, boost::test_tools::tolerance(1e-12));
-  BOOST_TEST(top("cup_base_table_contact") - 2 * m->geom_size[3 * GeomId(m, "cup_base_table_contact") + 1] ==
-                 0.845, boost::test_tools::tolerance(1e-12));
+  BOOST_TEST(top("cup_base_table_contact") - 2 * m->geom_size[3 * GeomId(m, "cup_base_table_contact") + 1] == 0.845,
+             boost::test_tools::tolerance(1e-12));
   BOOST_TEST(m->geom_size[3 * GeomId(m, "cup_base_table_contact")] == 0.07);
   BOOST_TEST(m->geom_size[3 * GeomId(m, "cup_base")] == 0.08);
   BOOST_TEST(top("cup_base") == 0.85, boost::test_tools::tolerance(1e-12));
@@ -514,9 +519,9 @@ BOOST_AUTO_TEST_CASE(forward_kinematics_matches_the_frame_table) {
     }
     const Eigen::Vector3d site_fk = fk.back().p + fk.back().r * kBallSite;
     const double site_err = (Vec(d->site_xpos + 3 * site) - site_fk).norm();
-    BOOST_TEST_MESSAGE("beer pong FK at q = " << (q == zero ? "0" : "q_start") << ": ball site "
-                       << site_fk.transpose() << ", |MuJoCo - ours| = " << site_err << " (bodies "
-                       << worst_body << ")");
+    BOOST_TEST_MESSAGE("beer pong FK at q = " << (q == zero ? "0" : "q_start") << ": ball site " << site_fk.transpose()
+                                              << ", |MuJoCo - ours| = " << site_err << " (bodies " << worst_body
+                                              << ")");
     BOOST_TEST(worst_body < 1e-12);
     BOOST_TEST(site_err < 1e-12);
     BOOST_TEST(RobotContacts(m, d, kBeerPongWam) == 0);
@@ -524,8 +529,7 @@ BOOST_AUTO_TEST_CASE(forward_kinematics_matches_the_frame_table) {
   // At q = 0 the arm points straight up: the site's height is the sum of the offsets along the chain.
   const std::vector<Pose> up = ChainFk(kBeerPongWam, zero);
   const Eigen::Vector3d site_up = up.back().p + up.back().r * kBallSite;
-  BOOST_TEST((site_up - Eigen::Vector3d(0, 0, 0.6 + 0.16 + 0.184 + 0.505 + 0.045 + 0.3 + 0.06 + 0.035)).norm() <
-             1e-12);
+  BOOST_TEST((site_up - Eigen::Vector3d(0, 0, 0.6 + 0.16 + 0.184 + 0.505 + 0.045 + 0.3 + 0.06 + 0.035)).norm() < 1e-12);
   // The keyframe's ball sits at the ball site of q_start (written to 6 decimals).
   LoadKey(m, d, 0);
   for (int j = 0; j < 7; ++j) BOOST_TEST(d->qpos[j] == kQStart[j]);
@@ -554,7 +558,8 @@ BOOST_AUTO_TEST_CASE(pd_with_gravity_compensation_holds_the_start_pose) {
       drift = std::max(drift, ArmDrift(d, kQStart));
     }
     BOOST_TEST_MESSAGE("beer pong hold at q_start, " << (compensate ? "with" : "without")
-                       << " gravity compensation: max drift over 2 s " << drift << " rad");
+                                                     << " gravity compensation: max drift over 2 s " << drift
+                                                     << " rad");
     if (compensate) {
       BOOST_TEST(drift < 1e-3);
       BOOST_TEST(Eigen::Map<const Eigen::VectorXd>(d->qvel, 7).cwiseAbs().maxCoeff() < 1e-3);
@@ -603,7 +608,7 @@ BOOST_AUTO_TEST_CASE(ball_dropped_into_the_cup_rests_on_its_floor) {
     const Eigen::Vector3d p(d->qpos[7], d->qpos[8], d->qpos[9]);
     const double speed = Eigen::Vector3d(d->qvel[7], d->qvel[8], d->qvel[9]).norm();
     BOOST_TEST_MESSAGE("ball dropped from " << drop.from.transpose() << " with the cup at (" << drop.cx << ", "
-                       << drop.cy << "): rests at " << p.transpose() << ", speed " << speed);
+                                            << drop.cy << "): rests at " << p.transpose() << ", speed " << speed);
     if (drop.into_cup) {
       BOOST_TEST(speed < 1e-3);
       BOOST_TEST(touched_floor);
@@ -680,8 +685,8 @@ BOOST_AUTO_TEST_CASE(joints_inertials_and_racket_equal_the_table) {
   for (int g : {bat, bat_back}) {
     BOOST_TEST(m->geom_bodyid[g] == racket);
     BOOST_TEST(m->geom_type[g] == mjGEOM_CYLINDER);
-    BOOST_TEST(SameRotation(Quat(m->geom_quat + 4 * g), Eigen::Quaterniond(std::sqrt(0.5), 0, std::sqrt(0.5), 0),
-                            1e-12));
+    BOOST_TEST(
+        SameRotation(Quat(m->geom_quat + 4 * g), Eigen::Quaterniond(std::sqrt(0.5), 0, std::sqrt(0.5), 0), 1e-12));
     BOOST_TEST(m->geom_condim[g] == 4);
     BOOST_TEST(m->geom_solref[2 * g] == 0.1);
     BOOST_TEST(m->geom_solref[2 * g + 1] == 0.03);
@@ -734,8 +739,8 @@ BOOST_AUTO_TEST_CASE(forward_kinematics_matches_the_frame_table) {
     const Eigen::Vector3d racket_fk = fk.back().p + fk.back().r * kRacketInPalm;
     const double err = (Vec(d->site_xpos + 3 * site) - racket_fk).norm();
     BOOST_TEST_MESSAGE("table tennis FK at q = " << (q == zero ? "0" : "q_init") << ": paddle centre "
-                       << racket_fk.transpose() << ", |MuJoCo - ours| = " << err << " (bodies " << worst_body
-                       << ")");
+                                                 << racket_fk.transpose() << ", |MuJoCo - ours| = " << err
+                                                 << " (bodies " << worst_body << ")");
     BOOST_TEST(worst_body < 1e-12);
     BOOST_TEST(err < 1e-12);
   }
@@ -770,7 +775,8 @@ BOOST_AUTO_TEST_CASE(gravity_compensation_holds_the_hanging_arm) {
       drift = std::max(drift, ArmDrift(d, kQInitTt));
     }
     BOOST_TEST_MESSAGE("table tennis hold at q_init, " << (compensate ? "with" : "without")
-                       << " gravity compensation: max drift over 2 s " << drift << " rad");
+                                                       << " gravity compensation: max drift over 2 s " << drift
+                                                       << " rad");
     if (compensate) {
       BOOST_TEST(drift < 1e-3);
       BOOST_TEST(RobotContacts(m, d, kTableTennisWam) == 0);
@@ -794,7 +800,7 @@ BOOST_AUTO_TEST_CASE(ball_bounces_on_the_table) {
   int first_contact = -1;
   double lowest = drop, apex_after = 0;
   for (int k = 0; k < 750; ++k) {  // 1.5 s
-    mj_step1(m, d);                 // positions, contacts and bias forces of the current state
+    mj_step1(m, d);                // positions, contacts and bias forces of the current state
     const double z = d->qpos[9];
     if (first_contact < 0 && InContact(d, ball, table)) first_contact = k;
     if (first_contact >= 0) {
@@ -806,8 +812,8 @@ BOOST_AUTO_TEST_CASE(ball_bounces_on_the_table) {
   }
   BOOST_TEST_REQUIRE(first_contact >= 0);
   BOOST_TEST_MESSAGE("table tennis: ball dropped from z " << drop << " first touches the table after "
-                     << first_contact * m->opt.timestep << " s, lowest centre " << lowest
-                     << ", rebound apex " << apex_after);
+                                                          << first_contact * m->opt.timestep << " s, lowest centre "
+                                                          << lowest << ", rebound apex " << apex_after);
   BOOST_TEST(lowest > 0.77);  // never through the table
   BOOST_TEST(lowest < 0.77 + 0.025);
   BOOST_TEST(apex_after > lowest + 0.1);
