@@ -382,6 +382,30 @@ BOOST_AUTO_TEST_CASE(contact_parameters) {
     BOOST_TEST(m->geom_solref[2 * g] == -10000.0);
     BOOST_TEST(m->geom_solref[2 * g + 1] == -100.0);
   }
+  // The parameters of the contacts themselves: the ball's against the table (higher priority); against the
+  // cup (same priority) the element-wise minimum of the direct-form solrefs and the maximum of the frictions.
+  MjData data(m);
+  mjData* d = data.d;
+  LoadKey(m, d, 0);
+  struct Touch {
+    const char* geom;
+    Eigen::Vector3d at;
+    double solref[2], slide;
+  };
+  for (const Touch& t : {Touch{"table_contact_geom", {0.25, -1.5, 0.8374}, {-10000, -10}, 0.1},
+                         Touch{"cup_base_table_contact", {0, -1.832, 0.8899}, {-10000, -100}, 1.0}}) {
+    PlaceBall(d, t.at);
+    mj_forward(m, d);
+    BOOST_TEST_REQUIRE(d->ncon == 1);
+    const mjContact& c = d->contact[0];
+    BOOST_TEST_CONTEXT(t.geom) {
+      BOOST_TEST((c.geom1 == GeomId(m, t.geom) || c.geom2 == GeomId(m, t.geom)));
+      BOOST_TEST(c.solref[0] == t.solref[0]);
+      BOOST_TEST(c.solref[1] == t.solref[1]);
+      BOOST_TEST(c.friction[0] == t.slide);
+      BOOST_TEST(c.dim == 4);
+    }
+  }
 }
 
 // The scene's geometry in the world, with the cup placed at a context.
@@ -574,7 +598,7 @@ BOOST_AUTO_TEST_CASE(pd_with_gravity_compensation_holds_the_start_pose) {
 // 0.89 less the contact's small penetration), touching cup_base_table_contact; dropped beside the cup it ends on
 // the table-contact box (top 0.8125). Against the table the ball's own contact parameters apply (higher
 // priority), whose damping is low (solref -10000, -10: about 5 % of critical), so there it still oscillates
-// by a fraction of a millimetre after 3 s; in the cup the mixed, stiffer damping brings it to rest.
+// by a fraction of a millimetre after 3 s; in the cup the combined parameters (-10000, -100) bring it to rest.
 BOOST_AUTO_TEST_CASE(ball_dropped_into_the_cup_rests_on_its_floor) {
   const auto model = MujocoModel::FromString(moeps::mjcf::beerpong, "beerpong.xml");
   const mjModel* m = model->raw();
@@ -622,6 +646,32 @@ BOOST_AUTO_TEST_CASE(ball_dropped_into_the_cup_rests_on_its_floor) {
       BOOST_TEST(!touched_floor);
       BOOST_TEST(InContact(d, ball, table));
       BOOST_TEST(std::abs(p.z() - 0.8375) < 2e-3);
+    }
+  }
+}
+
+// The staves are thin (0.01 m) and the contacts soft (about 2 cm of penetration at 6 m/s): a ball thrown
+// horizontally at the wall at up to 6 m/s still bounces off it from outside and stays in from inside (at 8 m/s
+// it passes through: measured, not tested).
+BOOST_AUTO_TEST_CASE(thin_cup_walls_hold_fast_balls) {
+  const auto model = MujocoModel::FromString(moeps::mjcf::beerpong, "beerpong.xml");
+  const mjModel* m = model->raw();
+  MjData data(m);
+  mjData* d = data.d;
+  const Eigen::Vector2d axis(0.0, -1.7 - 0.132);  // the keyframe's cup
+  for (double v : {2.0, 4.0, 6.0}) {
+    for (bool inside : {false, true}) {
+      LoadKey(m, d, 0);
+      PlaceBall(d, Eigen::Vector3d(axis.x() + (inside ? 0.0 : 0.25), axis.y(), 0.91));
+      d->qvel[7] = inside ? v : -v;
+      for (int k = 0; k < 60; ++k) StepPdHold(m, d, kQStart, true);  // 0.3 s
+      const double r = Eigen::Vector2d(d->qpos[7] - axis.x(), d->qpos[8] - axis.y()).norm();
+      BOOST_TEST_CONTEXT("v = " << v << (inside ? " from inside" : " from outside")) {
+        if (inside)
+          BOOST_TEST(r < 0.071 - 0.025 + 1e-3);
+        else
+          BOOST_TEST(r > 0.081 + 0.025);
+      }
     }
   }
 }

@@ -54,8 +54,10 @@
      (0, -0.1337, 0.025) in the cup frame, i.e. z 0.95 and 0.865 in the world.
      Ball: sphere r 0.025, mass 0.1, on three slide joints ball_x, ball_y, ball_z (no rotation); each joint's ref
      equals the body's position component, so qpos[7..9] are the ball's world coordinates. condim 4, friction
-     (0.1, 0.1, 0.1), solimp (0.9, 0.95, 0.001, 0.5, 2), solref (-10000, -10), priority 1 (so its parameters win
-     against the table and wall; with the cup, which has the same priority, MuJoCo mixes them).
+     (0.1, 0.1, 0.1), solimp (0.9, 0.95, 0.001, 0.5, 2), solref (-10000, -10), priority 1, so its parameters win
+     against the table and the wall. With the cup, which has the same priority, MuJoCo 2.2 combines them: for
+     solref in the direct (negative) form it takes the element-wise minimum, i.e. (-10000, -100), the cup's
+     stronger damping; friction is the element-wise maximum, so sliding friction 1 (the cup's default).
 
      Simulator options. From the source: timestep 0.005 s, Euler integration, one physics step per control step,
      njmax 500, nconmax 100, gravity (0, 0, -9.81). Everything else is pinned by us to the MuJoCo 2.0 defaults
