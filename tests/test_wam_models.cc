@@ -894,6 +894,49 @@ BOOST_AUTO_TEST_CASE(front_and_back_faces_are_distinct_contacts) {
   }
 }
 
+// A moving ball sinks millimetres into the soft racket (about 5 mm at 2 m/s), far more than the back face's
+// 0.1 mm: a ball hitting the back touches "bat" as well, in the very step of first contact, so the geom alone
+// does not tell the faces apart. The contact normal does: in the racket frame it points +x (from the blade
+// to the ball) for a front hit and -x for a back hit. (From the front, only "bat" is touched in that step.)
+BOOST_AUTO_TEST_CASE(a_moving_ball_touches_both_faces_the_normal_tells_them_apart) {
+  const auto model = MujocoModel::FromString(moeps::mjcf::table_tennis, "table_tennis.xml");
+  const mjModel* m = model->raw();
+  MjData data(m);
+  mjData* d = data.d;
+  const int ball = GeomId(m, "ball_geom"), bat = GeomId(m, "bat"), bat_back = GeomId(m, "bat_back");
+  const int racket = model->BodyId("racket");
+  for (double side : {1.0, -1.0}) {  // +1: towards the front face, -1: towards the back face
+    LoadKey(m, d, 0);
+    const Eigen::Vector3d centre = Vec(d->xpos + 3 * racket);
+    const Eigen::Vector3d x(d->xmat[9 * racket], d->xmat[9 * racket + 3], d->xmat[9 * racket + 6]);
+    PlaceBall(d, centre + side * 0.1 * x);
+    for (int i = 0; i < 3; ++i) d->qvel[7 + i] = -side * 2.0 * x[i];  // 2 m/s at the blade
+    mj_forward(m, d);
+    bool first = false;
+    for (int k = 0; k < 100 && !first; ++k) {
+      mj_step1(m, d);
+      for (int i = 0; i < d->ncon; ++i) {
+        const mjContact& c = d->contact[i];
+        const int other = c.geom1 == ball ? c.geom2 : c.geom1;
+        if (other != bat && other != bat_back) continue;
+        first = true;
+        // The normal from the racket geom to the ball (MuJoCo's points from geom1 to geom2).
+        const Eigen::Vector3d n = (c.geom1 == ball ? -1.0 : 1.0) * Eigen::Vector3d(c.frame[0], c.frame[1], c.frame[2]);
+        BOOST_TEST_CONTEXT((side > 0 ? "front" : "back") << " hit, contact with " << mj_id2name(m, mjOBJ_GEOM, other)) {
+          BOOST_TEST(n.dot(x) * side > 0.99);
+        }
+      }
+      if (first) {
+        BOOST_TEST(InContact(d, ball, bat));  // both ways
+        BOOST_TEST(InContact(d, ball, bat_back) == (side < 0));
+      }
+      for (int j = 0; j < 7; ++j) d->qfrc_applied[j] = d->qfrc_bias[j];
+      mj_step2(m, d);
+    }
+    BOOST_TEST(first);
+  }
+}
+
 BOOST_AUTO_TEST_SUITE_END()
 
 #endif  // MOEPS_HAVE_MUJOCO

@@ -22,8 +22,10 @@
      Racket: body "racket" 0.26 m along the palm's z axis, origin = site "paddle_center". The blade "bat" is a
      cylinder r 0.075, half-thickness 0.005, whose axis is the racket's x axis (front face at x = +0.005); the
      back face "bat_back" is a second cylinder r 0.0749, half-thickness 0.0025, centred at x = -0.0026, so it
-     sticks out 0.1 mm behind the blade: a ball touching the back touches "bat_back", a ball touching the front
-     touches "bat" (only contacts with "bat" count as hits). Handle: box half (0.005, 0.01, 0.05) at z = -0.08.
+     sticks out 0.1 mm behind the blade: a ball resting against the back touches only "bat_back", one resting
+     against the front only "bat". A moving ball, however, sinks millimetres into these soft contacts (about
+     5 mm at 2 m/s), so a ball hitting the back touches "bat" too, within the step of first contact: the geom
+     alone does not tell the faces apart, the contact normal in the racket frame does (+x: front). Handle: box half (0.005, 0.01, 0.05) at z = -0.08.
      Racket contact parameters (class contact_geom, also used for the table and the net): condim 4, friction
      (0.1, 0.1, 0.1), solimp (1, 1, 0) (MuJoCo clamps the impedance to 0.9999), solref (0.1, 0.03).
      The published racket has no inertial, so its mass came from MuJoCo's default density (1000 kg/m^3). We state
