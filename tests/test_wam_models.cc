@@ -2,8 +2,9 @@
 // rollouts/models/table_tennis.xml): they load, the names the tasks use exist, the joints and the link inertials
 // read back from the compiled model equal the published tables (restated below, independently of the XML), an
 // independent forward kinematics over the tabulated frame chain reproduces MuJoCo's body and site positions,
-// the arms hold still under gravity compensation, a ball dropped into the cup comes to rest on the cup floor,
-// and a ball dropped onto the table-tennis table bounces.
+// the collision classes and exclusions act as stated, the arms hold still under gravity compensation, a ball
+// dropped into the cup comes to rest on the cup floor, the cup's thin walls hold fast balls, a ball dropped onto
+// the table-tennis table bounces, and the racket's two faces are separate geoms (told apart by the normal).
 #define BOOST_TEST_MODULE wam_models
 #include <boost/test/unit_test.hpp>
 
