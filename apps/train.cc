@@ -67,6 +67,7 @@ SampleEvaluator MakeEvaluator(const Task& task, TrainRollouts* rollouts) {
     out->reward = o.reward;
     out->simulated = o.simulated;
     out->success = task.Success(o);
+    out->in_region = o.context_valid;  // the task's own region (a disk for the 5-link reacher), not just its box
   };
 }
 

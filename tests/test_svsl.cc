@@ -22,6 +22,7 @@
 #include "moeps/models/linear_gaussian.h"
 #include "moeps/models/mixture.h"
 #include "moeps/objectives/svsl/svsl.h"
+#include "moeps/objectives/svsl/checkpoint.h"
 #include "moeps/objectives/svsl/config.h"
 #include "moeps/objectives/svsl/trainer.h"
 #include "moeps/rollouts/planar_reacher.h"
@@ -498,6 +499,67 @@ BOOST_AUTO_TEST_CASE(malformed_checkpoint_is_rejected_clearly) {
                                                     task.context_upper(), task.parameter_dim(),
                                                     ReacherEvaluator(task)),
                         std::invalid_argument, (MessageHas{"/nonexistent/x.ckpt"}));
+}
+
+// The task, not the trainer's box, says which contexts are in its valid region: here a region that is not the
+// box (c_x < 0). The flags reach the replay buffers (and the checkpoint); invalid flags are refused, naming them.
+BOOST_AUTO_TEST_CASE(the_task_says_which_contexts_are_in_its_region) {
+  const PlanarReacher task;
+  SvslConfig cfg = ShortConfig();
+  cfg.iterations_per_component = 3;
+  cfg.prior_iterations = 1;
+  auto evaluator = [&task](int bad) {
+    return [&task, bad](const Eigen::MatrixXd& c, const Eigen::MatrixXd& th, moeps::SampleEvaluation* ev) {
+      moeps::TaskOutcome o;
+      task.Evaluate(c, th, &o);
+      ev->reward = o.reward;
+      ev->in_region = (c.col(0).array() < 0.0).cast<int>();
+      if (bad == 1) ev->in_region(0) = 2;
+      if (bad == 2) ev->in_region.resize(c.rows() - 1);
+    };
+  };
+  moeps::SvslRunSettings run = ShortRun();
+  run.task = task.name();
+  SvslTrainer t(cfg, task.context_lower(), task.context_upper(), task.parameter_dim(), evaluator(0), run);
+  for (int i = 0; i < 2; ++i) t.Step();
+  // Every buffered row's flag is the task's (c_x < 0), read back from the checkpoint's buffer lines.
+  std::istringstream lines(t.SerializeCheckpoint());
+  std::string line;
+  std::vector<double> contexts;
+  int checked = 0, outside = 0;
+  while (std::getline(lines, line)) {
+    std::istringstream words(line);
+    std::string key;
+    words >> key;
+    if (key == "contexts") {
+      contexts.clear();
+      for (double v; words >> v;) contexts.push_back(v);
+    } else if (key == "in_region") {
+      std::vector<int> flags;
+      for (int v; words >> v;) flags.push_back(v);
+      BOOST_REQUIRE(contexts.size() == 2 * flags.size());
+      for (std::size_t j = 0; j < flags.size(); ++j) {
+        BOOST_TEST(flags[j] == (contexts[2 * j] < 0.0 ? 1 : 0));
+        outside += flags[j] == 0;
+        ++checked;
+      }
+    }
+  }
+  BOOST_TEST(checked > 100);
+  BOOST_TEST(outside > 0);
+  SvslTrainer bad_value(cfg, task.context_lower(), task.context_upper(), task.parameter_dim(), evaluator(1), run);
+  BOOST_CHECK_EXCEPTION(bad_value.Step(), std::invalid_argument, (MessageHas{"evaluator in_region(0) = 2"}));
+  SvslTrainer bad_size(cfg, task.context_lower(), task.context_upper(), task.parameter_dim(), evaluator(2), run);
+  BOOST_CHECK_EXCEPTION(bad_size.Step(), std::invalid_argument, (MessageHas{"evaluator in_region size"}));
+  // A flag other than 0 or 1 in a checkpoint (with a valid checksum) is refused, naming the buffer and row.
+  const std::string text = t.SerializeCheckpoint();
+  std::string body = text.substr(0, text.rfind("checksum fnv1a64"));
+  const std::size_t at = body.find("\nin_region ") + 11;
+  body[at] = '7';
+  const std::string path = "test_svsl_region.ckpt";
+  std::ofstream(path, std::ios::binary) << body + moeps::CheckpointChecksumLine(body);
+  BOOST_CHECK_EXCEPTION(Load(path, task), std::invalid_argument, (MessageHas{path, "in_region(0) = 7"}));
+  std::remove(path.c_str());
 }
 
 BOOST_AUTO_TEST_SUITE_END()

@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "moeps/common/numbers.h"
 #include "moeps/models/text_io.h"
 #include "moeps/objectives/svsl/trainer.h"
 
@@ -19,6 +20,7 @@ void AppendBuffer(std::ostringstream& os, const char* name, const ReplayBuffer& 
   AppendNumbers(os, "contexts", b.contexts);
   AppendNumbers(os, "theta", b.theta);
   AppendNumbers(os, "rewards", b.rewards.transpose());
+  AppendNumbers(os, "in_region", b.in_region.cast<double>().transpose());
 }
 
 void ReadBuffer(TextReader& r, const char* name, int m, int d, ReplayBuffer* b) {
@@ -32,6 +34,12 @@ void ReadBuffer(TextReader& r, const char* name, int m, int d, ReplayBuffer* b) 
   b->contexts = r.ExpectMatrix("contexts", static_cast<int>(cap), m);
   b->theta = r.ExpectMatrix("theta", static_cast<int>(cap), d);
   b->rewards = r.ExpectMatrix("rewards", 1, static_cast<int>(cap)).transpose();
+  const Eigen::VectorXd region = r.ExpectMatrix("in_region", 1, static_cast<int>(cap)).transpose();
+  for (Eigen::Index i = 0; i < region.size(); ++i)
+    if (region(i) != 0.0 && region(i) != 1.0)
+      r.Fail(std::string(name) + ": in_region(" + std::to_string(i) + ") = " + FormatDouble(region(i)) +
+             ": must be 0 or 1");
+  b->in_region = region.cast<int>();
   b->Restamp();
 }
 }  // namespace

@@ -26,7 +26,7 @@
 namespace moeps {
 
 constexpr const char* kSvslCheckpointMagic = "moeps-svsl-checkpoint";
-constexpr int kSvslCheckpointVersion = 2;  // 2: task, run settings and checksum lines
+constexpr int kSvslCheckpointVersion = 3;  // 2: task, run settings and checksum lines; 3: in_region per buffer row
 
 // 64-bit FNV-1a over the bytes of `bytes`.
 std::uint64_t Fnv1a64(const std::string& bytes);

@@ -17,6 +17,7 @@ void ReplayBuffer::Reset(int capacity, int m, int d) {
   theta.setZero(capacity, d);
   rewards.setZero(capacity);
   stamps.assign(capacity, 0);
+  in_region.setOnes(capacity);
   count = head = 0;
 }
 
@@ -24,8 +25,10 @@ void ReplayBuffer::Restamp() {
   for (int i = 0; i < count; ++i) stamps[i] = NextStamp();
 }
 
-void ReplayBuffer::Push(const Eigen::MatrixXd& c, const Eigen::MatrixXd& th, const Eigen::VectorXd& r) {
+void ReplayBuffer::Push(const Eigen::MatrixXd& c, const Eigen::MatrixXd& th, const Eigen::VectorXd& r,
+                        const Eigen::VectorXi& region) {
   for (Eigen::Index i = 0; i < r.size(); ++i) {
+    in_region(head) = region.size() == r.size() ? region(i) : 1;
     contexts.row(head) = c.row(i);
     theta.row(head) = th.row(i);
     rewards(head) = r(i);

@@ -16,12 +16,15 @@ struct ReplayBuffer {
   Eigen::MatrixXd contexts, theta;
   Eigen::VectorXd rewards;
   std::vector<std::uint64_t> stamps;
+  Eigen::VectorXi in_region;  // per row: 1 if its context lies in the task's valid region (SampleEvaluation)
   int count = 0, head = 0;
   void Reset(int capacity, int m, int d);
   // New stamps for rows [0, count), after their contents were set directly (e.g. read from a checkpoint).
   void Restamp();
   int capacity() const { return static_cast<int>(rewards.size()); }
-  void Push(const Eigen::MatrixXd& c, const Eigen::MatrixXd& th, const Eigen::VectorXd& r);
+  // region: the rows' in_region flags (empty: every row in the region).
+  void Push(const Eigen::MatrixXd& c, const Eigen::MatrixXd& th, const Eigen::VectorXd& r,
+            const Eigen::VectorXi& region = Eigen::VectorXi());
   bool full() const { return count == capacity(); }
 };
 

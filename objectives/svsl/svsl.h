@@ -13,10 +13,9 @@
 // prior phase starts). Samples whose context lies outside the task's context region (PriorSamples::in_region)
 // are left out of V's regression, and V at any context is regressed on the in-region samples nearest to it:
 // a baseline regressed on them would subtract the task's out-of-range punishment from the only component
-// that lives there, which then looks as good as any and can collect most of pi(o) (bench/RESULTS.md). The
-// trainer marks a sample in-region when its context lies in the task's box (context_lower/upper): exactly the
-// valid region of the planar reacher; for the MuJoCo reacher (a disk or half-disk in its bounding box) the
-// corners count as in-region, where that task's punishment grows smoothly with the distance to the disk.
+// that lives there, which then looks as good as any and can collect most of pi(o) (bench/RESULTS.md). Whether a
+// sample is in the region is the task's statement (SampleEvaluation::in_region; the planar reacher's region is
+// its box, the MuJoCo reacher's a disk or half-disk inside its bounding box).
 // With use_responsibilities = false the log pi~ terms are dropped (the paper's ablation, Fig. 1d/f).
 #pragma once
 

@@ -106,6 +106,8 @@ void SvslTrainer::Sample(int o, int n, std::uint64_t purpose, Eigen::MatrixXd* c
   t0 = Clock::now();
   ev->reward.resize(0);
   ev->success.resize(0);
+  ev->simulated.resize(0);
+  ev->in_region.resize(0);
   evaluator_(*c, *th, ev);
   if (seconds_evaluation) *seconds_evaluation = Since(t0);
   MOEPS_REQUIRE(ev->reward.size() == n, "evaluator reward size", ev->reward.size(),
@@ -119,6 +121,16 @@ void SvslTrainer::Sample(int o, int n, std::uint64_t purpose, Eigen::MatrixXd* c
                   ev->reward(i), "must lie within +-1e150 (larger rewards overflow the surrogate fit)");
   if (ev->success.size() != n) ev->success = Eigen::VectorXi::Zero(n);
   if (ev->simulated.size() != n) ev->simulated = Eigen::VectorXi::Ones(n);
+  if (ev->in_region.size() == n) {
+    for (int i = 0; i < n; ++i)
+      MOEPS_REQUIRE(ev->in_region(i) == 0 || ev->in_region(i) == 1, "evaluator in_region(" + std::to_string(i) + ")",
+                    ev->in_region(i), "must be 0 or 1");
+  } else {
+    MOEPS_REQUIRE(ev->in_region.size() == 0, "evaluator in_region size", ev->in_region.size(),
+                  "must be 0 (the trainer tests the box) or the number of samples " + std::to_string(n));
+    ev->in_region.resize(n);
+    for (int i = 0; i < n; ++i) ev->in_region(i) = InBox(c->row(i), box_lo_, box_hi_) ? 1 : 0;
+  }
 }
 
 template <typename F>
@@ -162,10 +174,10 @@ void SvslTrainer::AddComponent() {
   Eigen::MatrixXd c, th;
   SampleEvaluation ev;
   Sample(o, state_[o].component_buffer.capacity(), kFillComponent, &c, &th, &ev);
-  state_[o].component_buffer.Push(c, th, ev.reward);
+  state_[o].component_buffer.Push(c, th, ev.reward, ev.in_region);
   env_samples_ += ev.simulated.sum();
   Sample(o, state_[o].context_buffer.capacity(), kFillContext, &c, &th, &ev);
-  state_[o].context_buffer.Push(c, th, ev.reward);
+  state_[o].context_buffer.Push(c, th, ev.reward, ev.in_region);
   env_samples_ += ev.simulated.sum();
 }
 
@@ -221,7 +233,7 @@ void SvslTrainer::UpdateComponents(const std::vector<int>& which, IterationMetri
     w.counted = ev.simulated.sum();
     w.mean_reward = ev.reward.mean();
     w.success = ev.success.cast<double>().mean();
-    s.component_buffer.Push(c, th, ev.reward);
+    s.component_buffer.Push(c, th, ev.reward, ev.in_region);
     const ReplayBuffer& b = s.component_buffer;
     const auto t0 = Clock::now();
     // SVSL Eq. 5: r = R + alpha log pi~(o|c,theta), the responsibilities of the model before this step.
@@ -246,7 +258,7 @@ void SvslTrainer::UpdateComponents(const std::vector<int>& which, IterationMetri
       // cannot represent; leave them out of the fit (weight 0) unless too few rows would remain.
       Eigen::VectorXd inbox(b.count);
       for (int j = 0; j < b.count; ++j)
-        inbox(j) = InBox(b.contexts.row(j), box_lo_, box_hi_) ? 1.0 : 0.0;
+        inbox(j) = b.in_region(j) != 0 ? 1.0 : 0.0;
       const int dims = model_.context_dim() + parameter_dim_;
       const double needed = std::max(0.75 * b.count, 0.5 * (dims + 1) * (dims + 2));  // the quadratic's terms
       if (inbox.sum() < b.count && inbox.sum() >= needed) {
@@ -308,7 +320,7 @@ void SvslTrainer::UpdateContexts(const std::vector<int>& which) {
     Sample(o, config_.samples_context, kContextSamples, &c, &th, &ev, &w.seconds_sampling, &w.seconds_evaluation);
     w.fresh = static_cast<int>(c.rows());
     w.counted = ev.simulated.sum();
-    s.context_buffer.Push(c, th, ev.reward);
+    s.context_buffer.Push(c, th, ev.reward, ev.in_region);
     const ReplayBuffer& b = s.context_buffer;
     const ReplayBuffer& cb = s.component_buffer;
     const int nb = b.count, nc = shared ? cb.count : 0;
@@ -401,13 +413,13 @@ void SvslTrainer::StartPriorPhase() {
     SampleEvaluation ev;
     Sample(o, state_[o].context_buffer.capacity(), kPriorSamples, &c, &th, &ev);
     state_[o].context_buffer.Reset(state_[o].context_buffer.capacity(), m, parameter_dim_);
-    state_[o].context_buffer.Push(c, th, ev.reward);
+    state_[o].context_buffer.Push(c, th, ev.reward, ev.in_region);
     env_samples_ += ev.simulated.sum();
     const int extra = std::min(config_.prior_component_samples, state_[o].component_buffer.capacity());
     if (extra > 0) {
       Sample(o, extra, kPriorComponentSamples, &c, &th, &ev);
       state_[o].component_buffer.Reset(state_[o].component_buffer.capacity(), m, parameter_dim_);
-      state_[o].component_buffer.Push(c, th, ev.reward);
+      state_[o].component_buffer.Push(c, th, ev.reward, ev.in_region);
       env_samples_ += ev.simulated.sum();
     }
   }
@@ -418,8 +430,7 @@ void SvslTrainer::StartPriorPhase() {
 namespace {
 // The context buffers (with_component = false), or each component's context buffer followed by the first
 // `component_rows` rows of its component buffer.
-PriorSamples CollectPriorSamples(const std::vector<ComponentState>& state, int m, int d, int component_rows,
-                                 const Eigen::VectorXd& box_lo, const Eigen::VectorXd& box_hi) {
+PriorSamples CollectPriorSamples(const std::vector<ComponentState>& state, int m, int d, int component_rows) {
   PriorSamples ps;
   auto extra = [&](const ComponentState& s) { return std::min(component_rows, s.component_buffer.count); };
   int total = 0;
@@ -436,7 +447,7 @@ PriorSamples CollectPriorSamples(const std::vector<ComponentState>& state, int m
       ps.rewards.segment(row, n) = b->rewards.head(n);
       for (int j = 0; j < n; ++j) {
         ps.component.push_back(static_cast<int>(o));
-        ps.in_region.push_back(InBox(b->contexts.row(j), box_lo, box_hi));
+        ps.in_region.push_back(b->in_region(j) != 0);
       }
       row += n;
     }
@@ -450,9 +461,8 @@ void SvslTrainer::PriorStep(IterationMetrics* metrics) {
   if (!prior_objective_)
     prior_objective_ = std::make_unique<PriorObjective>(
         model_, frozen_prior_,
-        CollectPriorSamples(state_, model_.context_dim(), parameter_dim_, config_.prior_component_samples, box_lo_,
-                            box_hi_),
-        CollectPriorSamples(state_, model_.context_dim(), parameter_dim_, 0, box_lo_, box_hi_), config_.value_bandwidth,
+        CollectPriorSamples(state_, model_.context_dim(), parameter_dim_, config_.prior_component_samples),
+        CollectPriorSamples(state_, model_.context_dim(), parameter_dim_, 0), config_.value_bandwidth,
         SvslCoefficients{config_.alpha, config_.beta, config_.use_responsibilities});
   const Eigen::VectorXd r = prior_objective_->Rewards(model_);
   const RepsStep step(MakeStepOptions(config_, config_.epsilon_prior, config_.beta_w, false));

@@ -40,6 +40,11 @@ struct SampleEvaluation {
   // 1 if the row counts as an environment sample (a simulated task that rejects a trajectory before simulating
   // it sets 0; the row still gets its punished reward). Empty = every row counts.
   Eigen::VectorXi simulated;
+  // 1 if the row's context lies in the task's valid context region, else 0 (a task whose region is not its
+  // bounding box, e.g. a disk, says so here). Empty = the trainer tests the context box. It decides which rows
+  // the component fits may drop (component_fit_in_box) and which samples the prior phase's value baseline is
+  // regressed on.
+  Eigen::VectorXi in_region;
 };
 // contexts N x m, theta N x d. Must be thread-safe (called concurrently for different components).
 using SampleEvaluator = std::function<void(const Eigen::MatrixXd& contexts, const Eigen::MatrixXd& theta,
