@@ -5,7 +5,7 @@
 // closed-form update) at the paper's three component sizes, and plain MORE (MoreStep, the 2-D context step
 // of the planar reacher). Samples come from the old distribution, rewards from a noisy reacher-like
 // (non-quadratic) function. The floor: with D = m + d inputs and F = D(D+1)/2 + D + 1 features, the N x F
-// feature matrix X is built once; then only X^T W X (selfadjointView rankUpdate), X^T W y and the LLT solve
+// feature matrix X is built once; then only X^T W X (AddGramLower, the fits' own kernel), X^T W y and the LLT solve
 // are timed. Floor and step are timed alternately in one loop (steady_clock, warm-up first) and their
 // medians compared, so the ratio does not depend on how busy the shared machine was.
 #include <Eigen/Cholesky>
@@ -70,7 +70,7 @@ class NormalEquationsFloor {
   double Run() {
     scaled_.noalias() = sqrt_w_.asDiagonal() * x_;
     gram_.setZero();
-    AddGramLower(scaled_, &gram_, &gram_ws_);  // X^T W X, lower triangle (rankUpdate, no per-call allocation)
+    AddGramLower(scaled_, &gram_, &gram_ws_);  // X^T W X, lower triangle (the fits' kernel, no per-call allocation)
     wy_ = w_.cwiseProduct(y_);
     rhs_.noalias() = x_.transpose() * wy_;  // X^T W y
     gram_.diagonal().array() += 1e-10;
@@ -272,7 +272,7 @@ int RunStep(const std::vector<std::string>& args) {
     all_accepted = all_accepted && r.accepted;
   }
   std::printf(
-      "(F = D(D+1)/2 + D + 1 with D = m + d; floor = X^T W X by rankUpdate + X^T W y + LLT solve on a "
+      "(F = D(D+1)/2 + D + 1 with D = m + d; floor = X^T W X by the fits' Gram kernel + X^T W y + LLT solve on a "
       "prebuilt N x F matrix; step = cold-start Update incl. fit, dual and update; fit/dual/upd = the "
       "step's own StepSummary timings; ev = dual evaluations; warm = the same step warm-started at 1.3 x eta)\n");
 

@@ -199,7 +199,15 @@ bool CpuHas(Isa isa) {
 #endif
 }
 
-Isa BestIsa() { return CpuHas(Isa::kAvx2) ? Isa::kAvx2 : Isa::kBaseline; }
+// A build for a CPU with AVX2 or wider (MOEPS_NATIVE_ARCH=ON on such a machine) compiles the baseline copy for
+// that instruction set already, possibly wider than AVX2: then it is the better one.
+Isa BestIsa() {
+#if defined(__AVX2__)
+  return Isa::kBaseline;
+#else
+  return CpuHas(Isa::kAvx2) ? Isa::kAvx2 : Isa::kBaseline;
+#endif
+}
 
 // The environment variable MOEPS_KERNELS (baseline or avx2) chooses the copy for a whole program, e.g. to
 // check that a run's results do not depend on it; unset or empty: the widest available.

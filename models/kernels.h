@@ -8,7 +8,9 @@
 //
 // Runtime dispatch: the library is compiled for the baseline x86-64 instruction set by default
 // (MOEPS_NATIVE_ARCH=OFF), which vectorises two doubles at a time. On a CPU with AVX2 the same loops run from
-// a second copy compiled for AVX2 (four doubles at a time), chosen once at the first call. That source file is
+// a second copy compiled for AVX2 (four doubles at a time), chosen once at the first call. ("baseline" is the
+// copy compiled with the build's own flags: in a MOEPS_NATIVE_ARCH=ON build for an AVX2 or AVX-512 machine it
+// is already at least as wide, and it is the one chosen.) That source file is
 // compiled with -ffp-contract=off, so neither copy fuses a multiply and an add: both give bit-identical results
 // on every x86-64 CPU (tests/test_kernels.cc compares them). The environment variable MOEPS_KERNELS=baseline
 // (or avx2) fixes the choice for a program; any other value is refused at the first kernel call.
