@@ -2,6 +2,7 @@
 #include "moeps/models/kernels.h"
 
 #include <atomic>
+#include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
@@ -168,6 +169,44 @@ MOEPS_INLINE void GramLoop(long n, int f, int fp, const double* xt, double* gram
 typedef double V2 __attribute__((vector_size(16)));
 typedef double V4 __attribute__((vector_size(32)));
 
+// ---------------------------------------------------------------- Cholesky
+// Column j: pivot sqrt(a_jj), the column below it scaled by its inverse, then every later column k receives
+// a_ik -= a_ij a_kj. The panel of kB columns is factorised this way; the columns after it get the panel's kB
+// updates in one pass, subtracted one after the other in column order, as the unblocked algorithm does.
+MOEPS_INLINE bool CholeskyLoop(int n, double* a, long lda) {
+  constexpr int kB = 8;
+  for (int j0 = 0; j0 < n; j0 += kB) {
+    const int jb = n - j0 < kB ? n - j0 : kB;
+    for (int j = j0; j < j0 + jb; ++j) {
+      double* cj = a + j * lda;
+      const double pivot = cj[j];
+      if (!(pivot > 0.0)) return false;
+      const double d = std::sqrt(pivot);
+      cj[j] = d;
+      const double inv = 1.0 / d;
+      for (int i = j + 1; i < n; ++i) cj[i] *= inv;
+      for (int k = j + 1; k < j0 + jb; ++k) {
+        const double f = cj[k];
+        double* ck = a + k * lda;
+        for (int i = k; i < n; ++i) ck[i] -= cj[i] * f;
+      }
+    }
+    if (jb < kB) break;
+    const double* panel = a + j0 * lda;
+    for (int k = j0 + kB; k < n; ++k) {
+      double f[kB];
+      for (int p = 0; p < kB; ++p) f[p] = panel[k + p * lda];
+      double* ck = a + k * lda;
+      for (int i = k; i < n; ++i) {
+        double v = ck[i];
+        for (int p = 0; p < kB; ++p) v -= panel[i + p * lda] * f[p];
+        ck[i] = v;
+      }
+    }
+  }
+  return true;
+}
+
 // ---------------------------------------------------------------- the two copies and the dispatch
 void ExpBaseline(long n, const double* x, double* out) { ExpLoop(n, x, out); }
 void DensityBaseline(long n, int d, int m, const double* theta, long ld_theta, const double* contexts,
@@ -178,7 +217,9 @@ void DensityBaseline(long n, int d, int m, const double* theta, long ld_theta, c
 void GramBaseline(long n, int f, int fp, const double* xt, double* gram, long ld_gram) {
   GramLoop<V2, 2>(n, f, fp, xt, gram, ld_gram);
 }
+bool CholeskyBaseline(int n, double* a, long lda) { return CholeskyLoop(n, a, lda); }
 #if MOEPS_KERNELS_X86
+MOEPS_TARGET_AVX2 bool CholeskyAvx2(int n, double* a, long lda) { return CholeskyLoop(n, a, lda); }
 MOEPS_TARGET_AVX2 void GramAvx2(long n, int f, int fp, const double* xt, double* gram, long ld_gram) {
   GramLoop<V4, 4>(n, f, fp, xt, gram, ld_gram);
 }
@@ -286,6 +327,13 @@ void GramLower(long n, int f, const double* x, long ld_x, double* gram, long ld_
   }
 #endif
   GramBaseline(n, f, fp, xt, gram, ld_gram);
+}
+
+bool CholeskyLower(int n, double* a, long lda) {
+#if MOEPS_KERNELS_X86
+  if (ActiveIsa() == Isa::kAvx2) return CholeskyAvx2(n, a, lda);
+#endif
+  return CholeskyBaseline(n, a, lda);
 }
 
 }  // namespace moeps::kernels

@@ -44,6 +44,13 @@ void LogGaussianDensities(long n, int d, int m, const double* theta, long ld_the
 // has grown).
 void GramLower(long n, int f, const double* x, long ld_x, double* gram, long ld_gram, std::vector<double>* pack);
 
+// Cholesky factorisation in place: the lower triangle of the symmetric positive definite n x n matrix a
+// (column-major, leading dimension lda; its strict upper triangle is not read or written) is overwritten by
+// L with a = L L^T. Right-looking, eight columns per panel; each entry gets the unblocked algorithm's
+// operations in its order (so the same doubles in every copy). Returns false, with a partly overwritten, if a
+// pivot is not > 0 (not positive definite, or NaN).
+bool CholeskyLower(int n, double* a, long lda);
+
 // out[i] = exp(x[i]) for i in [0, n) (in place allowed), within 1 ulp of the exact value: 0 for x < -745.2
 // (and -inf), +inf for x > 709.79, NaN for NaN; subnormal results are rounded once.
 void Exp(long n, const double* x, double* out);

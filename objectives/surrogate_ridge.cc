@@ -123,17 +123,20 @@ QuadraticFit QuadraticRidge::DoFit(const Eigen::Ref<const Eigen::MatrixXd>& z, c
   fit.diagnostics.target_std = flat ? 0.0 : ystd;
   const double sst = SumOfSquares(ws.yw);
   double rss;
-  Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> llt(ws.normal);  // in place: overwrites the lower triangle
-  if (llt.info() == Eigen::Success) {
-    ws.beta = llt.solve(ws.rhs);
+  // Cholesky in place (models/kernels.h): the lower triangle becomes L.
+  if (kernels::CholeskyLower(static_cast<int>(nf), ws.normal.data(), ws.normal.outerStride())) {
+    const Eigen::MatrixXd& factor = ws.normal;
+    const auto lower = factor.triangularView<Eigen::Lower>();
+    ws.beta = lower.solve(ws.rhs);
+    lower.transpose().solveInPlace(ws.beta);
     // Weighted residual sum of squares from the normal equations (no pass over the samples):
     // |F^T b - y|^2 = y^T y - 2 b^T F y + b^T F F^T b, with b^T (F F^T + lambda I) b = |L^T b|^2. Constant
     // features have b_i = 0, so their diagonal entry 1 does not enter.
-    const Eigen::VectorXd ltb = llt.matrixU() * ws.beta;
+    const Eigen::VectorXd ltb = lower.transpose() * ws.beta;
     rss = sst - 2.0 * ws.beta.dot(ws.rhs) + SumOfSquares(ltb) - lambda * SumOfSquares(ws.beta);
   } else {
     // Only reachable with ridge = 0 and collinear features: rebuild the normal matrix (the Cholesky attempt
-    // overwrote it) and fall back to a pivoting solve.
+    // overwrote part of it) and fall back to a pivoting solve.
     ws.normal.setZero();
     AddGramLower(ws.features, &ws.normal, &ws.gram);
     ws.normal.diagonal().array() += lambda;

@@ -344,3 +344,48 @@ BOOST_AUTO_TEST_CASE(shifted_exp_rows_fall_back_where_the_weighted_sum_underflow
   BOOST_CHECK_THROW(s.LogSumExp(Eigen::VectorXd::Zero(3), Eigen::VectorXd::Ones(3)), std::invalid_argument);
   BOOST_CHECK_THROW(s.Refresh({1, 1}, {1, 1}), std::invalid_argument);
 }
+
+// The Cholesky kernel: L L^T reproduces the matrix, the upper triangle is untouched, the copies agree bit for
+// bit, the result equals the unblocked algorithm's doubles, and a matrix that is not positive definite (or holds
+// a NaN) is reported.
+BOOST_AUTO_TEST_CASE(cholesky_kernel) {
+  IsaGuard guard;
+  Rng rng(6);
+  for (int n : {1, 3, 7, 8, 9, 16, 91, 171}) {
+    const Eigen::MatrixXd x = rng.StandardNormal(n + 5, n);
+    Eigen::MatrixXd a = x.transpose() * x;
+    a.diagonal().array() += 0.1;
+    Eigen::MatrixXd naive = a;  // the unblocked right-looking algorithm, written out
+    for (int j = 0; j < n; ++j) {
+      naive(j, j) = std::sqrt(naive(j, j));
+      const double inv = 1.0 / naive(j, j);
+      for (int i = j + 1; i < n; ++i) naive(i, j) *= inv;
+      for (int k = j + 1; k < n; ++k)
+        for (int i = k; i < n; ++i) naive(i, k) -= naive(i, j) * naive(k, j);
+    }
+    std::vector<Eigen::MatrixXd> per_isa;
+    for (k::Isa isa : AvailableIsas()) {
+      k::ForceIsa(isa);
+      Eigen::MatrixXd got = a;
+      got.triangularView<Eigen::StrictlyUpper>().setConstant(7.0);
+      BOOST_TEST_CONTEXT(k::IsaName(isa) << " n = " << n) {
+        BOOST_TEST(k::CholeskyLower(n, got.data(), n));
+        const Eigen::MatrixXd l = got.triangularView<Eigen::Lower>();
+        BOOST_TEST((l * l.transpose() - a).cwiseAbs().maxCoeff() <= 1e-12 * a.cwiseAbs().maxCoeff());
+        BOOST_TEST((got.triangularView<Eigen::StrictlyUpper>().toDenseMatrix().array() ==
+                    Eigen::MatrixXd(Eigen::MatrixXd::Constant(n, n, 7.0).triangularView<Eigen::StrictlyUpper>()).array())
+                       .all());
+        const Eigen::MatrixXd nl = naive.triangularView<Eigen::Lower>();
+        BOOST_TEST(SameBits(l, nl));
+      }
+      per_isa.push_back(got);
+    }
+    if (per_isa.size() == 2) BOOST_TEST(SameBits(per_isa[0], per_isa[1]));
+  }
+  Eigen::MatrixXd indefinite(2, 2);
+  indefinite << 1.0, 0.0, 2.0, 1.0;  // lower triangle [1; 2 1]: 1 - 4 < 0 at the second pivot
+  BOOST_TEST(!k::CholeskyLower(2, indefinite.data(), 2));
+  Eigen::MatrixXd nan = Eigen::MatrixXd::Identity(3, 3);
+  nan(1, 1) = std::numeric_limits<double>::quiet_NaN();
+  BOOST_TEST(!k::CholeskyLower(3, nan.data(), 3));
+}

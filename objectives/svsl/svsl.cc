@@ -184,12 +184,18 @@ Eigen::VectorXd PriorObjective::ImportanceWeights(const Mixture& current) const 
 
 Eigen::VectorXd PriorObjective::Values(const Mixture& current) const {
   const Eigen::VectorXd w = ImportanceWeights(current);
-  Eigen::MatrixXd wr(w.size(), 2);  // one pass over the kernel for the numerator and the denominator
-  wr.col(0) = (w.array() * value_samples_.rewards.array()).matrix();
-  wr.col(1) = w;
-  const Eigen::MatrixXd nd = kernel_ * wr;
-  Eigen::VectorXd v(nd.rows());
-  for (Eigen::Index j = 0; j < v.size(); ++j) v(j) = nd(j, 1) > 0 ? nd(j, 0) / nd(j, 1) : samples_.rewards(j);
+  const Eigen::VectorXd wr = (w.array() * value_samples_.rewards.array()).matrix();
+  // Numerator and denominator in one pass over the kernel, a column at a time (the column stays in cache for
+  // the second product). A matrix product would first copy the N x M kernel into its packed layout, which at
+  // the paper's sizes (2,940 x 540) costs more than the multiplies.
+  Eigen::VectorXd num = Eigen::VectorXd::Zero(kernel_.rows()), den = Eigen::VectorXd::Zero(kernel_.rows());
+  for (Eigen::Index i = 0; i < kernel_.cols(); ++i) {
+    if (w(i) == 0.0) continue;  // an unused or zero-weight value sample adds exactly nothing
+    num += kernel_.col(i) * wr(i);
+    den += kernel_.col(i) * w(i);
+  }
+  Eigen::VectorXd v(num.size());
+  for (Eigen::Index j = 0; j < v.size(); ++j) v(j) = den(j) > 0 ? num(j) / den(j) : samples_.rewards(j);
   return v;
 }
 
