@@ -53,7 +53,7 @@ int RunReacherOptimum(const std::vector<std::string>& args) {
       continue;
     }
     if (i + 1 >= args.size()) ThrowInvalid(a, "(missing)", "needs a value");
-    const std::string v = args[++i];
+    const std::string& v = args[++i];
     if (a == "--json") {
       json = v;
     } else if (a == "--polish") {

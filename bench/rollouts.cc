@@ -85,7 +85,7 @@ int RunRollouts(const std::vector<std::string>& args) {
   for (size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     if (i + 1 >= args.size()) ThrowInvalid(a, "(missing)", "needs a value");
-    const std::string v = args[++i];
+    const std::string& v = args[++i];
     if (a == "--task") {
       task_name = v;
     } else if (a == "--threads") {

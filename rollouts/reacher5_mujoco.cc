@@ -74,12 +74,14 @@ class Reacher5Worker final : public TaskWorker {
     // First step that carries task information (tip distance) and the weights of the reward terms.
     int info_from = T - 1;
     double w_dist = 200.0, w_vel_info = 10.0, w_vel_other = 0.0;
+    // clang-format off
     switch (o.reward) {
       case Reacher5Reward::kSparse: info_from = T - 1; w_dist = 200.0; w_vel_info = 10.0; w_vel_other = 0.0; break;
       case Reacher5Reward::kEq15: info_from = 0; w_dist = 1.0; w_vel_info = 0.0; w_vel_other = 0.0; break;
       case Reacher5Reward::kEq16: info_from = T - 10; w_dist = 1.0; w_vel_info = 0.0; w_vel_other = 0.0; break;
       case Reacher5Reward::kEq17: info_from = T - 2; w_dist = 500.0; w_vel_info = 1000.0; w_vel_other = 1.0; break;
     }
+    // clang-format on
     double reward = 0.0, dist = start_dist;
     const mjData* data = env_.raw_data();
     for (int k = 0; k < T; ++k) {

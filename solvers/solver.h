@@ -90,7 +90,8 @@ struct SolverSummary {
   double value = 0.0;              // f(x)
   std::vector<double> gradient;    // grad f(x)
   double scaled_projected_gradient = 0.0;  // max_i |projected g_i| / GradientScale(i)
-  int backend_status = 0;          // the backend's own status code, verbatim (nlopt_result, Ipopt ApplicationReturnStatus / SolverReturn)
+  // The backend's own status code, verbatim (nlopt_result, Ipopt ApplicationReturnStatus / SolverReturn).
+  int backend_status = 0;
   std::string backend_status_name; // and its name
 
   // True if x can be used: converged or accepted.

@@ -179,7 +179,8 @@ BOOST_AUTO_TEST_CASE(doubles_and_long_values) {
   for (const char* v : {"nan", "inf", "1e400", "0x1p3", "1.5x", ""})
     BOOST_CHECK_EXCEPTION(c.Set("beta", v), std::invalid_argument, (MessageHas{"beta = '"}));
   try {
-    c.Set("alpha", std::string(10000000, '1'));  // overflows: a 10 MB value is not echoed whole
+    // Overflows: a 10 MB value is not echoed whole.
+    c.Set("alpha", std::string(10000000, '1'));  // NOLINT(bugprone-string-constructor): 10 MB on purpose
     BOOST_FAIL("no exception");
   } catch (const std::invalid_argument& e) {
     BOOST_TEST(std::string(e.what()).size() < 300u);

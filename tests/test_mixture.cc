@@ -444,6 +444,7 @@ BOOST_AUTO_TEST_CASE(numbers_in_model_files) {
   BOOST_CHECK_EXCEPTION(parse(ReplaceLine(good, "expert_offset", "1e999 0")), std::invalid_argument,
                         (MessageHas{"line 10: component 0: expert_offset(0) = '1e999': is outside the range"}));
   try {
+    // NOLINTNEXTLINE(bugprone-string-constructor): a 10 MB token on purpose
     parse(ReplaceLine(good, "expert_offset", std::string(10000000, '9') + "x 0"));
     BOOST_FAIL("no exception");
   } catch (const std::invalid_argument& e) {

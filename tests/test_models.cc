@@ -72,7 +72,7 @@ BOOST_AUTO_TEST_CASE(constructor_accessors_and_sizes) {
   BOOST_TEST(RelativeError(g.mean(), Mean3()) == 0.0);
   BOOST_TEST(RelativeError(g.covariance(), Cov3()) <= 1e-14);
   // The factor is lower triangular and reproduces the covariance.
-  const Eigen::MatrixXd L = g.cholesky();
+  const Eigen::MatrixXd& L = g.cholesky();
   BOOST_TEST(L(0, 1) == 0.0);
   BOOST_TEST(L(0, 2) == 0.0);
   BOOST_TEST(L(1, 2) == 0.0);

@@ -183,7 +183,7 @@ BOOST_AUTO_TEST_CASE(integers_are_range_checked) {
 }
 
 BOOST_AUTO_TEST_CASE(long_values_are_cut_in_messages) {
-  const std::string huge(10'000'000, '7');
+  const std::string huge(10'000'000, '7');  // NOLINT(bugprone-string-constructor): 10 MB on purpose
   try {
     ParseInteger<int>("components", huge);
     BOOST_FAIL("no exception");

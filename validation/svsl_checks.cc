@@ -406,7 +406,8 @@ Mixture RandomSvslTestMixture(std::uint64_t seed) {
   Rng rng(seed);
   const int k = 4, m = 2, d = 3;
   const PlanarReacher box;
-  const Eigen::VectorXd lo = box.context_lower(), hi = box.context_upper();
+  const Eigen::VectorXd& lo = box.context_lower();
+  const Eigen::VectorXd& hi = box.context_upper();
   Mixture mix(m, d);
   for (int o = 0; o < k; ++o) {
     Eigen::VectorXd mu(m);
