@@ -604,7 +604,6 @@ BOOST_DATA_TEST_CASE(more, bdata::make(kBackends), backend) {
       const val::KnownMoreProblem p = val::MakeKnownMoreProblem(10, 31, ToSpec(spec));
       StepOptions o = WithBackend(p.options, backend);
       o.solver.max_evaluations = 1;
-  o.solver.polish_iterations = 0;  // no Newton polish after the backend: the solve must fail
       o.solver.polish_iterations = 0;  // no Newton polish after the backend: the solve must fail
       moeps::StepResult<Gaussian> r;
       BOOST_CHECK_NO_THROW(r = MoreStep(o).Update(p.old, p.surrogate));
