@@ -28,10 +28,15 @@ if [ "$do_format" = 1 ]; then
   command -v clang-format-14 > /dev/null || { echo "format: clang-format-14 not found (apt-get install clang-format-14)"; exit 1; }
   start=$(date +%s%N)
   mapfile -t files < <(git ls-files '*.cc' '*.h')
-  # --dry-run reports each place as "FILE:LINE:COL: error: code should be clang-formatted"; one call for all files.
-  mapfile -t unformatted < <(clang-format-14 --dry-run "${files[@]}" 2>&1 |
-                             sed -n 's/^\([^:]*\):[0-9]*:[0-9]*: \(error\|warning\): code should be clang-formatted.*/\1/p' |
+  # --dry-run reports each place as "FILE:LINE:COL: warning: code should be clang-formatted"; one call for all
+  # files. It exits non-zero only when it cannot run (a broken .clang-format, a missing file).
+  report=$(mktemp)
+  if ! clang-format-14 --dry-run "${files[@]}" 2> "$report"; then
+    echo "format: clang-format-14 failed:"; head -20 "$report"; rm -f "$report"; exit 1
+  fi
+  mapfile -t unformatted < <(sed -n 's/^\([^:]*\):[0-9]*:[0-9]*: \(error\|warning\): code should be clang-formatted.*/\1/p' "$report" |
                              uniq -c | awk '{printf "%s (%d place%s)\n", $2, $1, $1 == 1 ? "" : "s"}')
+  rm -f "$report"
   ms=$(( ($(date +%s%N) - start) / 1000000 ))
   if [ "${#unformatted[@]}" -gt 0 ]; then
     echo "format: ${#unformatted[@]} of ${#files[@]} files are not formatted (clang-format-14, .clang-format):"
