@@ -41,6 +41,18 @@ StepOptions MakeStepOptions(const SvslConfig& c, double epsilon, double tau, boo
 
 int BufferSize(int configured, int dim) { return configured > 0 ? configured : RecommendedSampleCount(dim); }
 
+// cache->Update(...), counting its work into *computed / *requested.
+ResponsibilityCache& UpdateCache(std::shared_ptr<ResponsibilityCache>* p, const Mixture& model,
+                                 const ReplayBuffer& b, int rows, bool gating, long* computed, long* requested) {
+  if (!*p) *p = std::make_shared<ResponsibilityCache>();
+  ResponsibilityCache& c = **p;
+  const long c0 = c.densities_computed(), r0 = c.densities_requested();
+  c.Update(model, b.contexts.topRows(rows), b.theta.topRows(rows), b.stamps, gating);
+  *computed += c.densities_computed() - c0;
+  *requested += c.densities_requested() - r0;
+  return c;
+}
+
 }  // namespace
 
 SvslTrainer::SvslTrainer(SvslConfig config, Eigen::VectorXd box_lo, Eigen::VectorXd box_hi, int parameter_dim,
@@ -94,6 +106,8 @@ void SvslTrainer::Sample(int o, int n, std::uint64_t purpose, Eigen::MatrixXd* c
   t0 = Clock::now();
   ev->reward.resize(0);
   ev->success.resize(0);
+  ev->simulated.resize(0);
+  ev->in_region.resize(0);
   evaluator_(*c, *th, ev);
   if (seconds_evaluation) *seconds_evaluation = Since(t0);
   MOEPS_REQUIRE(ev->reward.size() == n, "evaluator reward size", ev->reward.size(),
@@ -107,6 +121,16 @@ void SvslTrainer::Sample(int o, int n, std::uint64_t purpose, Eigen::MatrixXd* c
                   ev->reward(i), "must lie within +-1e150 (larger rewards overflow the surrogate fit)");
   if (ev->success.size() != n) ev->success = Eigen::VectorXi::Zero(n);
   if (ev->simulated.size() != n) ev->simulated = Eigen::VectorXi::Ones(n);
+  if (ev->in_region.size() == n) {
+    for (int i = 0; i < n; ++i)
+      MOEPS_REQUIRE(ev->in_region(i) == 0 || ev->in_region(i) == 1, "evaluator in_region(" + std::to_string(i) + ")",
+                    ev->in_region(i), "must be 0 or 1");
+  } else {
+    MOEPS_REQUIRE(ev->in_region.size() == 0, "evaluator in_region size", ev->in_region.size(),
+                  "must be 0 (the trainer tests the box) or the number of samples " + std::to_string(n));
+    ev->in_region.resize(n);
+    for (int i = 0; i < n; ++i) ev->in_region(i) = InBox(c->row(i), box_lo_, box_hi_) ? 1 : 0;
+  }
 }
 
 template <typename F>
@@ -150,10 +174,10 @@ void SvslTrainer::AddComponent() {
   Eigen::MatrixXd c, th;
   SampleEvaluation ev;
   Sample(o, state_[o].component_buffer.capacity(), kFillComponent, &c, &th, &ev);
-  state_[o].component_buffer.Push(c, th, ev.reward);
+  state_[o].component_buffer.Push(c, th, ev.reward, ev.in_region);
   env_samples_ += ev.simulated.sum();
   Sample(o, state_[o].context_buffer.capacity(), kFillContext, &c, &th, &ev);
-  state_[o].context_buffer.Push(c, th, ev.reward);
+  state_[o].context_buffer.Push(c, th, ev.reward, ev.in_region);
   env_samples_ += ev.simulated.sum();
 }
 
@@ -163,10 +187,10 @@ struct SvslTrainer::Work {
   LinearGaussian expert;
   Gaussian context;
   double mean_reward = 0, success = 0, seconds_sampling = 0, seconds_evaluation = 0, seconds_resp = 0;
+  long densities_computed = 0, densities_requested = 0;  // by the responsibility caches
   int fresh = 0;
   long counted = 0;  // fresh rows that count as environment samples
   ContextualQuadraticModel surrogate;  // component step: its fitted surrogate
-  Eigen::MatrixXd log_expert;  // component step: log expert densities of the buffer (before the step)
 };
 
 // The bookkeeping every step's result goes through, in component order: counters, timings, the step log, and
@@ -176,6 +200,8 @@ bool SvslTrainer::Settle(const char* kind, int o, const Work& w, ComponentState*
   timings_.sampling += w.seconds_sampling;
   timings_.evaluation += w.seconds_evaluation;
   timings_.responsibilities += w.seconds_resp;
+  timings_.densities_computed += w.densities_computed;
+  timings_.densities_requested += w.densities_requested;
   timings_.fit += w.summary.seconds_fit;
   timings_.dual += w.summary.seconds_dual;
   timings_.update += w.summary.seconds_update;
@@ -207,17 +233,15 @@ void SvslTrainer::UpdateComponents(const std::vector<int>& which, IterationMetri
     w.counted = ev.simulated.sum();
     w.mean_reward = ev.reward.mean();
     w.success = ev.success.cast<double>().mean();
-    s.component_buffer.Push(c, th, ev.reward);
+    s.component_buffer.Push(c, th, ev.reward, ev.in_region);
     const ReplayBuffer& b = s.component_buffer;
     const auto t0 = Clock::now();
-    Eigen::VectorXd r;
+    // SVSL Eq. 5: r = R + alpha log pi~(o|c,theta), the responsibilities of the model before this step.
+    Eigen::VectorXd r = b.rewards.head(b.count);
     if (coef.use_responsibilities && coef.alpha != 0.0) {
-      w.log_expert = model_.LogExpertDensities(b.contexts.topRows(b.count), b.theta.topRows(b.count));
-      r = ComponentRewardsGivenDensities(model_, o, w.log_expert, b.contexts.topRows(b.count), b.rewards.head(b.count),
-                                         coef);
-    } else {
-      r = ComponentRewards(model_, o, b.contexts.topRows(b.count), b.theta.topRows(b.count), b.rewards.head(b.count),
-                           coef);
+      const ResponsibilityCache& cache =
+          UpdateCache(&s.component_cache, model_, b, b.count, false, &w.densities_computed, &w.densities_requested);
+      r += coef.alpha * cache.LogResponsibility(o);
     }
     w.seconds_resp = Since(t0);
     const Multipliers* warm = config_.warm_start && s.updates > 0 && s.warm_component.eta > 0 ? &s.warm_component
@@ -234,7 +258,7 @@ void SvslTrainer::UpdateComponents(const std::vector<int>& which, IterationMetri
       // cannot represent; leave them out of the fit (weight 0) unless too few rows would remain.
       Eigen::VectorXd inbox(b.count);
       for (int j = 0; j < b.count; ++j)
-        inbox(j) = InBox(b.contexts.row(j), box_lo_, box_hi_) ? 1.0 : 0.0;
+        inbox(j) = b.in_region(j) != 0 ? 1.0 : 0.0;
       const int dims = model_.context_dim() + parameter_dim_;
       const double needed = std::max(0.75 * b.count, 0.5 * (dims + 1) * (dims + 2));  // the quadratic's terms
       if (inbox.sum() < b.count && inbox.sum() >= needed) {
@@ -259,11 +283,6 @@ void SvslTrainer::UpdateComponents(const std::vector<int>& which, IterationMetri
   });
   double kl = 0, eta = 0, ent = 0, reward = 0, success = 0;
   int fresh = 0;
-  cached_component_ = -1;
-  if (which.size() == 1 && work[0].log_expert.size() > 0) {
-    cached_component_ = which[0];
-    cached_log_expert_ = std::move(work[0].log_expert);
-  }
   for (std::size_t i = 0; i < which.size(); ++i) {
     const int o = which[i];
     Work& w = work[i];
@@ -301,7 +320,7 @@ void SvslTrainer::UpdateContexts(const std::vector<int>& which) {
     Sample(o, config_.samples_context, kContextSamples, &c, &th, &ev, &w.seconds_sampling, &w.seconds_evaluation);
     w.fresh = static_cast<int>(c.rows());
     w.counted = ev.simulated.sum();
-    s.context_buffer.Push(c, th, ev.reward);
+    s.context_buffer.Push(c, th, ev.reward, ev.in_region);
     const ReplayBuffer& b = s.context_buffer;
     const ReplayBuffer& cb = s.component_buffer;
     const int nb = b.count, nc = shared ? cb.count : 0;
@@ -333,17 +352,18 @@ void SvslTrainer::UpdateContexts(const std::vector<int>& which) {
         }
       }
     }
+    // SVSL Eq. 6: r = R + alpha H[pi(theta|c,o)] + alpha log pi~(o|c,theta) + (beta - alpha) log pi~(o|c).
     const auto t0 = Clock::now();
-    Eigen::VectorXd r;
-    if (nc > 0 && coef.use_responsibilities && cached_component_ == o && cached_log_expert_.rows() == nc) {
-      // Only expert o changed since the component step computed the densities of the component buffer.
-      Eigen::MatrixXd e(nb + nc, model_.size());
-      e.topRows(nb) = model_.LogExpertDensities(cs.topRows(nb), ths.topRows(nb));
-      e.bottomRows(nc) = cached_log_expert_;
-      e.col(o).tail(nc) = model_.expert(o).LogDensity(cs.bottomRows(nc), ths.bottomRows(nc));
-      r = ContextRewardsGivenDensities(model_, o, e, cs, rs, coef);
-    } else {
-      r = ContextRewards(model_, o, cs, ths, rs, coef);
+    Eigen::VectorXd r = (rs.array() + coef.alpha * model_.expert(o).Entropy()).matrix();
+    if (coef.use_responsibilities) {
+      const ResponsibilityCache& bc =
+          UpdateCache(&s.context_cache, model_, b, nb, true, &w.densities_computed, &w.densities_requested);
+      r.head(nb) += coef.alpha * bc.LogResponsibility(o) + (coef.beta - coef.alpha) * bc.LogGating(o);
+      if (nc > 0) {
+        const ResponsibilityCache& cc =
+            UpdateCache(&s.component_cache, model_, cb, nc, true, &w.densities_computed, &w.densities_requested);
+        r.tail(nc) += coef.alpha * cc.LogResponsibility(o) + (coef.beta - coef.alpha) * cc.LogGating(o);
+      }
     }
     w.seconds_resp = Since(t0);
     StepResult<Gaussian> res = step.Update(model_.context(o), cs, r, Eigen::VectorXd(),
@@ -393,13 +413,13 @@ void SvslTrainer::StartPriorPhase() {
     SampleEvaluation ev;
     Sample(o, state_[o].context_buffer.capacity(), kPriorSamples, &c, &th, &ev);
     state_[o].context_buffer.Reset(state_[o].context_buffer.capacity(), m, parameter_dim_);
-    state_[o].context_buffer.Push(c, th, ev.reward);
+    state_[o].context_buffer.Push(c, th, ev.reward, ev.in_region);
     env_samples_ += ev.simulated.sum();
     const int extra = std::min(config_.prior_component_samples, state_[o].component_buffer.capacity());
     if (extra > 0) {
       Sample(o, extra, kPriorComponentSamples, &c, &th, &ev);
       state_[o].component_buffer.Reset(state_[o].component_buffer.capacity(), m, parameter_dim_);
-      state_[o].component_buffer.Push(c, th, ev.reward);
+      state_[o].component_buffer.Push(c, th, ev.reward, ev.in_region);
       env_samples_ += ev.simulated.sum();
     }
   }
@@ -410,8 +430,7 @@ void SvslTrainer::StartPriorPhase() {
 namespace {
 // The context buffers (with_component = false), or each component's context buffer followed by the first
 // `component_rows` rows of its component buffer.
-PriorSamples CollectPriorSamples(const std::vector<ComponentState>& state, int m, int d, int component_rows,
-                                 const Eigen::VectorXd& box_lo, const Eigen::VectorXd& box_hi) {
+PriorSamples CollectPriorSamples(const std::vector<ComponentState>& state, int m, int d, int component_rows) {
   PriorSamples ps;
   auto extra = [&](const ComponentState& s) { return std::min(component_rows, s.component_buffer.count); };
   int total = 0;
@@ -428,7 +447,7 @@ PriorSamples CollectPriorSamples(const std::vector<ComponentState>& state, int m
       ps.rewards.segment(row, n) = b->rewards.head(n);
       for (int j = 0; j < n; ++j) {
         ps.component.push_back(static_cast<int>(o));
-        ps.in_region.push_back(InBox(b->contexts.row(j), box_lo, box_hi));
+        ps.in_region.push_back(b->in_region(j) != 0);
       }
       row += n;
     }
@@ -442,9 +461,8 @@ void SvslTrainer::PriorStep(IterationMetrics* metrics) {
   if (!prior_objective_)
     prior_objective_ = std::make_unique<PriorObjective>(
         model_, frozen_prior_,
-        CollectPriorSamples(state_, model_.context_dim(), parameter_dim_, config_.prior_component_samples, box_lo_,
-                            box_hi_),
-        CollectPriorSamples(state_, model_.context_dim(), parameter_dim_, 0, box_lo_, box_hi_), config_.value_bandwidth,
+        CollectPriorSamples(state_, model_.context_dim(), parameter_dim_, config_.prior_component_samples),
+        CollectPriorSamples(state_, model_.context_dim(), parameter_dim_, 0), config_.value_bandwidth,
         SvslCoefficients{config_.alpha, config_.beta, config_.use_responsibilities});
   const Eigen::VectorXd r = prior_objective_->Rewards(model_);
   const RepsStep step(MakeStepOptions(config_, config_.epsilon_prior, config_.beta_w, false));
@@ -513,7 +531,6 @@ IterationMetrics SvslTrainer::Step() {
     if (config_.context_step_first && contexts_too) UpdateContexts(which);
     UpdateComponents(which, &m);
     if (!config_.context_step_first && contexts_too) UpdateContexts(which);
-    cached_component_ = -1;
     component_surrogates_.clear();
     double ce = 0;
     for (int o : which) ce += model_.context(o).Entropy();
