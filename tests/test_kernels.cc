@@ -117,8 +117,9 @@ BOOST_AUTO_TEST_CASE(exp_special_values) {
       BOOST_TEST(got[8] == kInf);  // e^709.79 > DBL_MAX
       BOOST_TEST(got[9] == kInf);
       BOOST_TEST(got[10] == kInf);
-      for (std::size_t i = 11; i < x.size(); ++i)
+      for (std::size_t i = 11; i < x.size(); ++i) {  // braced: clang-format takes BOOST_TEST_CONTEXT for a call
         BOOST_TEST_CONTEXT("x = " << x[i]) { BOOST_TEST(UlpDistance(got[i], std::exp(x[i])) <= 1); }
+      }
       BOOST_TEST(k::Exp(-1.0) == got[15]);  // the scalar form is the same function
     }
   }
