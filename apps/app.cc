@@ -112,39 +112,48 @@ CommandLine::CommandLine() {
   app_.fallthrough(false);
 
   // ---- train
-  train_ = app_.add_subcommand("train", "train an SVSL skill library (paper Algorithm 1); progress, metrics.csv, "
-                                        "model.txt, pictures in --out DIR");
+  train_ = app_.add_subcommand("train",
+                               "train an SVSL skill library (paper Algorithm 1); progress, metrics.csv, "
+                               "model.txt, pictures in --out DIR");
   TrainOptions& t = train_opt_;
   train_->add_option("--out", t.out, "output directory (created; must not hold a run unless --resume)")->required();
-  train_->add_option("--task", t.task, "the task (planar-reacher, planar-reacher-reference, planar-reacher-small, "
-                                       "reacher5-*)")->capture_default_str();
+  train_
+      ->add_option("--task", t.task,
+                   "the task (planar-reacher, planar-reacher-reference, planar-reacher-small, "
+                   "reacher5-*)")
+      ->capture_default_str();
   train_->add_option("--config", t.config, "config file: 'key = value' lines, '#' comments");
-  train_->add_option("--set", train_sets_,
-                     "config key=value, repeatable, applied after --config; a key may be set once; "
-                     "preset=NAME must be the first --set (it replaces the whole config and is applied before "
-                     "--config)")
+  train_
+      ->add_option("--set", train_sets_,
+                   "config key=value, repeatable, applied after --config; a key may be set once; "
+                   "preset=NAME must be the first --set (it replaces the whole config and is applied before "
+                   "--config)")
       ->allow_extra_args(false)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   AddSeed(train_, &t.seed);
   AddThreads(train_, &t.threads, "rollout worker threads (results do not depend on it)");
-  train_->add_option("--checkpoint-every", t.checkpoint_every,
-                     "write a checkpoint every N iterations (0: only at the end and on a signal), in [0, 1000000000]")
+  train_
+      ->add_option("--checkpoint-every", t.checkpoint_every,
+                   "write a checkpoint every N iterations (0: only at the end and on a signal), in [0, 1000000000]")
       ->check(CLI::Range(0, 1000000000));
-  train_->add_option("--eval-every", t.eval_every,
-                     "evaluate the whole model on 100 fixed test contexts every N iterations and at the last "
-                     "(metrics.csv test_reward, test_success; 0: off), in [0, 1000000000]; a resume needs the "
-                     "same N for the same rows")
+  train_
+      ->add_option("--eval-every", t.eval_every,
+                   "evaluate the whole model on 100 fixed test contexts every N iterations and at the last "
+                   "(metrics.csv test_reward, test_success; 0: off), in [0, 1000000000]; a resume needs the "
+                   "same N for the same rows")
       ->capture_default_str()
       ->check(CLI::Range(0, 1000000000));
-  train_->add_flag("--resume", t.resume, "continue the run in --out from its checkpoint (only --threads, "
-                                         "--checkpoint-every and --eval-every may change)");
+  train_->add_flag("--resume", t.resume,
+                   "continue the run in --out from its checkpoint (only --threads, "
+                   "--checkpoint-every and --eval-every may change)");
   train_->add_flag("--quiet", t.quiet, "no progress line");
   train_->add_flag("--no-pictures", t.no_pictures, "no gnuplot pictures");
   train_->footer(kFooter);
 
   // ---- eval
-  eval_ = app_.add_subcommand("eval", "evaluate a skill library on a context grid (success rates, coverage, "
-                                      "versatility)");
+  eval_ = app_.add_subcommand("eval",
+                              "evaluate a skill library on a context grid (success rates, coverage, "
+                              "versatility)");
   EvalOptions& e = eval_opt_;
   eval_->add_option("--model", e.model, "the model file (moeps train's model.txt)")->required();
   eval_->add_option("--task", e.task, "the task the model was trained for")->capture_default_str();
@@ -181,16 +190,18 @@ CommandLine::CommandLine() {
   optimize_->footer(kFooter);
 
   // ---- demo
-  demo_ = app_.add_subcommand("demo", "the numerical core on its own: MORE optimizer on 10-D sphere and Rosenbrock, "
-                                      "the dual-solver comparison and the core checks, results and pictures in DIR");
+  demo_ = app_.add_subcommand("demo",
+                              "the numerical core on its own: MORE optimizer on 10-D sphere and Rosenbrock, "
+                              "the dual-solver comparison and the core checks, results and pictures in DIR");
   demo_->add_option("--out", demo_opt_.out, "output directory")->capture_default_str();
   AddSeed(demo_, &demo_opt_.seed);
   demo_->footer(kFooter);
 
   // ---- validate
-  validate_ = app_.add_subcommand("validate", "the numerical checks: the core's (dual = primal, backends agree, "
-                                              "...) and the SVSL objective's (Eq. 3 = Eq. 4, Eq. 11, monotone "
-                                              "improvement) on --model FILE or a random mixture");
+  validate_ = app_.add_subcommand("validate",
+                                  "the numerical checks: the core's (dual = primal, backends agree, "
+                                  "...) and the SVSL objective's (Eq. 3 = Eq. 4, Eq. 11, monotone "
+                                  "improvement) on --model FILE or a random mixture");
   validate_->add_option("--model", validate_opt_.model, "the model file to check");
   validate_->add_option("--json", validate_opt_.json, "write the checks as JSON to FILE");
   AddSeed(validate_, &validate_opt_.seed);
@@ -207,9 +218,10 @@ CommandLine::CommandLine() {
     sub->add_option("--repeats", b.repeats, "repeats (the median is reported), in [1, 1000000]")
         ->check(CLI::Range(1, 1000000));
   }
-  bench_optimum_ = bench_->add_subcommand("reacher-optimum", "the planar reacher's reward optimum per context; "
-                                                             "--polish: the library's postures moved to their "
-                                                             "nearest local optimum");
+  bench_optimum_ = bench_->add_subcommand("reacher-optimum",
+                                          "the planar reacher's reward optimum per context; "
+                                          "--polish: the library's postures moved to their "
+                                          "nearest local optimum");
   bench_optimum_->add_flag("--first-joint-free", b.first_joint_free,
                            "the public reference code's reward (no penalty on the first joint)");
   bench_optimum_->add_option("--grid", b.grid, "contexts per axis, in [2, 100] (default 10)")
@@ -222,8 +234,9 @@ CommandLine::CommandLine() {
   bench_optimum_->add_option("--polish", b.polish, "evaluations to polish each posture, in [100, 1000000000]")
       ->check(CLI::Range(std::int64_t{100}, std::int64_t{1000000000}));
   bench_optimum_->add_option("--json", b.json, "write the results as JSON to FILE");
-  bench_rollouts_ = bench_->add_subcommand("rollouts", "the rollout engine against a bare mj_step loop, and its "
-                                                       "thread scaling");
+  bench_rollouts_ = bench_->add_subcommand("rollouts",
+                                           "the rollout engine against a bare mj_step loop, and its "
+                                           "thread scaling");
   bench_rollouts_->add_option("--task", b.task, "a MuJoCo reacher task")->capture_default_str();
   bench_rollouts_->add_option("--threads", b.threads, "threads, in [1, 256] (default 2)")->check(CLI::Range(1, 256));
   bench_rollouts_->add_option("--episodes", b.episodes, "episodes per measurement, in [1, 1000000] (default 256)")
@@ -238,7 +251,7 @@ CommandLine::CommandLine() {
 }
 
 void CommandLine::Parse(const std::vector<std::string>& args) {
-  std::vector<std::string> reversed(args.rbegin(), args.rend());  // CLI11 takes them last first
+  std::vector<std::string> reversed(args.rbegin(), args.rend());                   // CLI11 takes them last first
   if (!reversed.empty() && reversed.back() == "help") reversed.back() = "--help";  // `moeps help`
   if (!reversed.empty() && !reversed.back().empty() && reversed.back()[0] != '-') {
     std::vector<std::string> names;
@@ -264,8 +277,9 @@ void CommandLine::ValidateTrain() {
   if (train_->count("--config") > 0 && t.config.empty()) ThrowUsage("--config", "''", "needs a file name");
   if (t.resume) {
     // Named one by one: the option (and for --set its key) that a resume cannot change.
-    const char* rule = "a resumed run takes its config and seed from the checkpoint (only --threads and "
-                       "--checkpoint-every may change)";
+    const char* rule =
+        "a resumed run takes its config and seed from the checkpoint (only --threads and "
+        "--checkpoint-every may change)";
     if (!t.config.empty()) ThrowUsage("--resume with --config", "'" + t.config + "'", rule);
     if (!train_sets_.empty()) ThrowUsage("--resume with --set", "'" + train_sets_.front() + "'", rule);
     if (t.has_seed) ThrowUsage("--resume with --seed", std::to_string(t.seed), rule);
@@ -300,10 +314,8 @@ void CommandLine::ValidateTrain() {
     SvslConfig c = SvslConfig::Preset(t.preset.empty() ? t.task : t.preset);
     SvslRunSettings run;
     for (const auto& kv : t.sets) {
-      if (SvslRunSettings::IsKey(kv.first))
-        run.Set(kv.first, kv.second);
-      else
-        c.Set(kv.first, kv.second);
+      if (SvslRunSettings::IsKey(kv.first)) run.Set(kv.first, kv.second);
+      else c.Set(kv.first, kv.second);
     }
     if (t.config.empty() && !t.resume) c.Validate();  // else the file may still change other keys
   });

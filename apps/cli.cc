@@ -174,8 +174,10 @@ bool RunGnuplot(const std::string& script_path, const std::string& script) {
   WriteFileAtomically(script_path, script);
   const int rc = RunProgram({"gnuplot", script_path}, nullptr, script_path + ".log");
   if (rc < 0) {
-    std::fprintf(stderr, "moeps: gnuplot is not installed (apt-get install gnuplot-nox); the data files and the "
-                         "plot script %s are written, the picture is not\n", script_path.c_str());
+    std::fprintf(stderr,
+                 "moeps: gnuplot is not installed (apt-get install gnuplot-nox); the data files and the "
+                 "plot script %s are written, the picture is not\n",
+                 script_path.c_str());
     return false;
   }
   if (rc != 0) {

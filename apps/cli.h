@@ -64,8 +64,8 @@ void RequireTaskBuilt(const std::string& field, const std::string& name);
 struct TrainOptions {
   std::string task = "planar-reacher";
   std::string out;
-  std::string config;                                // empty: none
-  std::string preset;                                // --set preset=NAME (the first --set); empty: the task's
+  std::string config;                                     // empty: none
+  std::string preset;                                     // --set preset=NAME (the first --set); empty: the task's
   std::vector<std::pair<std::string, std::string>> sets;  // the other --set key=value, in order
   bool has_seed = false, has_threads = false, has_checkpoint_every = false;
   bool has_task = false;  // --task given (a resume without it takes the checkpoint's task)

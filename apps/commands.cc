@@ -68,8 +68,8 @@ OptimizeRun RunOptimize(const std::string& function, int dim, std::uint64_t seed
     }
     return true;
   };
-  run.result = Minimize(function == "sphere" ? Sphere : Rosenbrock, x0, function == "sphere" ? sigma0 : 0.5 * sigma0,
-                        o, progress);
+  run.result = Minimize(function == "sphere" ? Sphere : Rosenbrock, x0, function == "sphere" ? sigma0 : 0.5 * sigma0, o,
+                        progress);
   run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (tty) std::fprintf(stderr, "\n");
   run.csv = csv.str();
@@ -86,8 +86,7 @@ void PlotConvergence(const std::string& dir, const std::vector<std::string>& nam
     gp << (i ? ", " : "") << GnuplotString(dir + "/optimize_" + names[i] + ".csv")
        << " using 2:3 every ::1 with lines lw 2 title " << GnuplotString(names[i]);
   gp << "\n";
-  if (RunGnuplot(dir + "/convergence.gp", gp.str()))
-    std::printf("picture: %s/convergence.png\n", dir.c_str());
+  if (RunGnuplot(dir + "/convergence.gp", gp.str())) std::printf("picture: %s/convergence.png\n", dir.c_str());
 }
 
 }  // namespace
@@ -116,8 +115,8 @@ std::string ChecksJson(const std::vector<validation::CheckResult>& checks, bool*
   for (const auto& c : checks) *all_passed = *all_passed && c.passed;
   nlohmann::ordered_json list = nlohmann::ordered_json::array();
   for (const auto& c : checks)
-    list.push_back({{"name", c.name}, {"value", c.value}, {"tolerance", c.tolerance}, {"passed", c.passed},
-                    {"detail", c.detail}});
+    list.push_back(
+        {{"name", c.name}, {"value", c.value}, {"tolerance", c.tolerance}, {"passed", c.passed}, {"detail", c.detail}});
   const nlohmann::ordered_json js = {{"passed", *all_passed}, {"checks", list}};
   return js.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
 }
@@ -155,12 +154,12 @@ int CmdDemo(const DemoOptions& a) {
   std::printf("== 1. MORE optimizer on 10-D sphere and Rosenbrock (exact dual solver)\n");
   bool ok = true;
   for (const std::string fn : {"sphere", "rosenbrock"}) {
-    const OptimizeRun run = RunOptimize(fn, 10, seed, 100000, fn == "sphere" ? 1e-8 : 1e-6, 1.0, 0.2,
-                                        SolverBackend::kExactNewton, true);
+    const OptimizeRun run =
+        RunOptimize(fn, 10, seed, 100000, fn == "sphere" ? 1e-8 : 1e-6, 1.0, 0.2, SolverBackend::kExactNewton, true);
     WriteFileAtomically(dir + "/optimize_" + fn + ".csv", run.csv);
     std::printf("%-10s best f = %.3e after %ld evaluations (%d iterations, %d rejected steps, %.2f s): %s\n",
-                fn.c_str(), run.result.value, run.result.evaluations, run.result.iterations,
-                run.result.rejected_steps, run.seconds, run.result.stop_reason.c_str());
+                fn.c_str(), run.result.value, run.result.evaluations, run.result.iterations, run.result.rejected_steps,
+                run.seconds, run.result.stop_reason.c_str());
     ok = ok && run.result.reached_target;
   }
   PlotConvergence(dir, {"sphere", "rosenbrock"});

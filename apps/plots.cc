@@ -96,8 +96,7 @@ bool Render(const std::string& prefix, const std::string& body, int width, int h
   if (t.pngcairo)
     s << "set terminal pngcairo size " << width << "," << height
       << " enhanced font 'DejaVu Sans,11' background rgb 'white'\n";
-  else
-    s << "set terminal png size " << width << "," << height << " font 'DejaVu Sans,11' background rgb 'white'\n";
+  else s << "set terminal png size " << width << "," << height << " font 'DejaVu Sans,11' background rgb 'white'\n";
   s << "set output " << Q(prefix + ".png") << "\n" << body << "unset output\n";
   if (t.svg) {
     s << "set terminal svg size " << width << "," << height
@@ -159,7 +158,8 @@ bool PlotContextCoverage(const std::string& out_prefix, const Eigen::VectorXd& b
   MOEPS_REQUIRE(k >= 1, "means.size()", k, "must be at least 1");
   MOEPS_REQUIRE(covariances.size() == k, "covariances.size()", covariances.size(),
                 "must equal means.size() = " + std::to_string(k));
-  MOEPS_REQUIRE(weights.size() == k, "weights.size()", weights.size(), "must equal means.size() = " + std::to_string(k));
+  MOEPS_REQUIRE(weights.size() == k, "weights.size()", weights.size(),
+                "must equal means.size() = " + std::to_string(k));
   double wmax = 0.0;
   for (size_t o = 0; o < k; ++o) {
     const std::string idx = "[" + std::to_string(o) + "]";
@@ -208,8 +208,10 @@ bool PlotContextCoverage(const std::string& out_prefix, const Eigen::VectorXd& b
   const bool legend = k <= 12;
   std::ostringstream g;
   g << "reset\nset encoding utf8\nset termoption noenhanced\n" << kComponentColours;
-  g << "set title " << QQ("context coverage: 2σ ellipses of π(c|o)\n" + std::to_string(k) + " component" +
-                          (k == 1 ? "" : "s") + ", line width ∝ π(o)") << "\n";
+  g << "set title "
+    << QQ("context coverage: 2σ ellipses of π(c|o)\n" + std::to_string(k) + " component" + (k == 1 ? "" : "s") +
+          ", line width ∝ π(o)")
+    << "\n";
   g << "set xlabel 'context c1'\nset ylabel 'context c2'\nset size ratio -1\nset grid back lt 1 lc rgb '#dddddd' lw 1 dt 1\n";
   g << "set xrange [" << Num(xr.lo - pad) << ":" << Num(xr.hi + pad) << "]\n";
   g << "set yrange [" << Num(yr.lo - pad) << ":" << Num(yr.hi + pad) << "]\n";
@@ -237,7 +239,8 @@ bool PlotContextCoverage(const std::string& out_prefix, const Eigen::VectorXd& b
   // Tall boxes (the reacher's 2.5 x 12) get a tall canvas.
   const double aspect = (yr.width() + 2 * pad) / std::max(xr.width() + 2 * pad, 1e-9);
   const int height = 900;
-  const int width = std::clamp(static_cast<int>(height / std::max(aspect, 1e-3) * 0.9) + (legend ? 330 : 150), 600, 1500);
+  const int width =
+      std::clamp(static_cast<int>(height / std::max(aspect, 1e-3) * 0.9) + (legend ? 330 : 150), 600, 1500);
   return Render(out_prefix, g.str(), width, height);
 }
 
@@ -314,16 +317,16 @@ bool PlotReacherPostures(const std::string& out_prefix, const std::vector<Planar
   g << "set size ratio -1\nset grid back lt 1 lc rgb '#e0e0e0' lw 1 dt 1\nset key off\nset xlabel 'x'\nset ylabel 'y'\n";
   g << "set xrange [" << Num(xr.lo - pad) << ":" << Num(xr.hi + pad) << "]\n";
   g << "set yrange [" << Num(yr.lo - pad) << ":" << Num(yr.hi + pad) << "]\n";
-  g << "set multiplot layout " << rows << "," << cols
-    << " title " << QQ(std::string("planar reacher: postures per target") + (cols < 3 ? "\n" : " ") +
-                       "(colour = component, green = tip, red dot = target)")
+  g << "set multiplot layout " << rows << "," << cols << " title "
+    << QQ(std::string("planar reacher: postures per target") + (cols < 3 ? "\n" : " ") +
+          "(colour = component, green = tip, red dot = target)")
     << "\n";
   for (size_t t = 0; t < n; ++t) {
     char title[96];
     std::snprintf(title, sizeof title, "target (%.2f, %.2f), %zu posture%s", targets[t].x(), targets[t].y(),
                   postures[t].size(), postures[t].size() == 1 ? "" : "s");
     g << "set title " << Q(title) << "\n";
-        // Obstacles (in the plot layer, so above the grid and below the arms), the target, the arms, the tips.
+    // Obstacles (in the plot layer, so above the grid and below the arms), the target, the arms, the tips.
     g << "plot ";
     if (!obstacles.empty())
       g << Q(dat_path) << " index " << 3 * n << " using 1:2:3:4:5:6 with boxxyerror fc rgb '#e8787a' fs solid 1.0 "
@@ -359,15 +362,17 @@ bool PlotSuccessHeatmap(const std::string& out_prefix, const Eigen::VectorXd& xs
   for (Eigen::Index j = 0; j < success.rows(); ++j)
     for (Eigen::Index i = 0; i < success.cols(); ++i) {
       const double s = success(j, i);
-      MOEPS_REQUIRE(std::isnan(s) || (s >= 0 && s <= 1), "success(" + std::to_string(j) + ", " + std::to_string(i) + ")",
-                    s, "must be in [0, 1] (or NaN for no data)");
+      MOEPS_REQUIRE(std::isnan(s) || (s >= 0 && s <= 1),
+                    "success(" + std::to_string(j) + ", " + std::to_string(i) + ")", s,
+                    "must be in [0, 1] (or NaN for no data)");
     }
   MakeParentDirectory(out_prefix);
 
   std::ostringstream dat;
   dat << "# moeps success heat map: x y success (one block per y)\n";
   for (Eigen::Index j = 0; j < ys.size(); ++j) {
-    for (Eigen::Index i = 0; i < xs.size(); ++i) dat << Num(xs[i]) << " " << Num(ys[j]) << " " << Num(success(j, i)) << "\n";
+    for (Eigen::Index i = 0; i < xs.size(); ++i)
+      dat << Num(xs[i]) << " " << Num(ys[j]) << " " << Num(success(j, i)) << "\n";
     dat << "\n";
   }
   const std::string dat_path = out_prefix + ".dat";
@@ -433,7 +438,8 @@ bool PlotLearningCurve(const std::string& out_prefix, const std::string& csv_pat
   };
   const int xc = column(x_column, "x_column");
   std::vector<int> ycs;
-  for (size_t i = 0; i < y_columns.size(); ++i) ycs.push_back(column(y_columns[i], "y_columns[" + std::to_string(i) + "]"));
+  for (size_t i = 0; i < y_columns.size(); ++i)
+    ycs.push_back(column(y_columns[i], "y_columns[" + std::to_string(i) + "]"));
   MakeParentDirectory(out_prefix);
 
   std::ostringstream g;
@@ -442,8 +448,8 @@ bool PlotLearningCurve(const std::string& out_prefix, const std::string& csv_pat
   std::string what;
   for (const auto& y : y_columns) what += (what.empty() ? "" : ", ") + y;
   const size_t slash = csv_path.find_last_of('/');
-  g << "set title " << Q(what + " vs " + x_column + " (" + csv_path.substr(slash == std::string::npos ? 0 : slash + 1) + ")")
-    << "\n";
+  g << "set title "
+    << Q(what + " vs " + x_column + " (" + csv_path.substr(slash == std::string::npos ? 0 : slash + 1) + ")") << "\n";
   // The first column on the left axis, the others (rates, entropies: other scales) on the right axis.
   g << "set xlabel " << Q(x_column) << "\nset ylabel " << Q(y_columns[0]) << "\n";
   if (y_columns.size() > 1) {
@@ -503,7 +509,8 @@ bool PlotTrainingCurve(const std::string& out_prefix, const std::string& csv_pat
   g << "set grid back lt 1 lc rgb '#dddddd' lw 1 dt 1\nset key bottom right box opaque\nset autoscale xfixmin\n"
        "set autoscale xfixmax\n";
   g << "set title " << Q("whole model on 100 fixed test contexts (gating draw, component mean)") << "\n";
-  g << "set xlabel " << Q(x_column) << "\nset ylabel 'test_reward'\nset y2label 'test_success'\n"
+  g << "set xlabel " << Q(x_column)
+    << "\nset ylabel 'test_reward'\nset y2label 'test_success'\n"
        "set y2range [0:1]\nset y2tics\nset ytics nomirror\n";
   g << "plot " << data << " skip 1 using " << xc << ":" << tr + 1 << " axes x1y1 with linespoints lt 1 lw 2 pt 7 "
     << "ps 0.5 title 'test_reward', \\\n     " << data << " skip 1 using " << xc << ":" << ts + 1

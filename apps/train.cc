@@ -148,12 +148,9 @@ void RequireBackendsBuilt(const SvslConfig& c) {
 
 std::string FormatSeconds(double s) {
   char buf[64];
-  if (s < 120)
-    std::snprintf(buf, sizeof buf, "%.0f s", s);
-  else if (s < 7200)
-    std::snprintf(buf, sizeof buf, "%.1f min", s / 60);
-  else
-    std::snprintf(buf, sizeof buf, "%.1f h", s / 3600);
+  if (s < 120) std::snprintf(buf, sizeof buf, "%.0f s", s);
+  else if (s < 7200) std::snprintf(buf, sizeof buf, "%.1f min", s / 60);
+  else std::snprintf(buf, sizeof buf, "%.1f h", s / 3600);
   return buf;
 }
 
@@ -177,12 +174,12 @@ void CloseLog(std::FILE* f, const std::string& path) {
 void RequireModelFitsTask(const Mixture& model, const Task& task, const std::string& model_path,
                           const std::string& task_name) {
   if (model.context_dim() != task.context_dim() || model.parameter_dim() != task.parameter_dim())
-    throw ExitError(kExitBadInput,
-                    "--model = '" + Shorten(model_path) + "': a model with " + std::to_string(model.context_dim()) +
-                        "-D contexts and " + std::to_string(model.parameter_dim()) +
-                        "-D parameters does not fit --task = '" + task_name + "' (" +
-                        std::to_string(task.context_dim()) + "-D contexts, " + std::to_string(task.parameter_dim()) +
-                        "-D parameters): a model for another task?");
+    throw ExitError(kExitBadInput, "--model = '" + Shorten(model_path) + "': a model with " +
+                                       std::to_string(model.context_dim()) + "-D contexts and " +
+                                       std::to_string(model.parameter_dim()) + "-D parameters does not fit --task = '" +
+                                       task_name + "' (" + std::to_string(task.context_dim()) + "-D contexts, " +
+                                       std::to_string(task.parameter_dim()) +
+                                       "-D parameters): a model for another task?");
   if (model.size() < 1) throw ExitError(kExitBadInput, "--model = '" + Shorten(model_path) + "': has no component");
 }
 
@@ -201,9 +198,9 @@ SkillEvalReport EvaluateAndDraw(const Mixture& model, const Task& task, const Sk
       weights.push_back(p(o));
     }
     PlotContextCoverage(dir + "/context_coverage", task.context_lower(), task.context_upper(), means, covs, weights);
-    PlotSuccessHeatmap(dir + "/success_heatmap", rep.xs, rep.ys, rep.success_grid,
-                       "success rate within " + std::to_string(task.success_distance()).substr(0, 4) +
-                           " (no collision), per context");
+    PlotSuccessHeatmap(
+        dir + "/success_heatmap", rep.xs, rep.ys, rep.success_grid,
+        "success rate within " + std::to_string(task.success_distance()).substr(0, 4) + " (no collision), per context");
   }
   if (const auto* reacher = dynamic_cast<const PlanarReacher*>(&task)) {
     // Six contexts over the box (as in the paper's Fig. 1a); per context the mean posture of every component
@@ -236,10 +233,10 @@ int CmdTrain(const TrainOptions& a) {
   // an absurd value.
   const mpi::Session mpi_session;
   // A resume without --task trains on the task its checkpoint names.
-  const std::string task_name = a.resume && !a.has_task && FileExists(a.out + "/checkpoint.txt")
-                                    ? WithExitCode(kExitBadInput,
-                                                   [&] { return SvslTrainer::CheckpointTask(a.out + "/checkpoint.txt"); })
-                                    : a.task;
+  const std::string task_name =
+      a.resume && !a.has_task && FileExists(a.out + "/checkpoint.txt")
+          ? WithExitCode(kExitBadInput, [&] { return SvslTrainer::CheckpointTask(a.out + "/checkpoint.txt"); })
+          : a.task;
   const std::unique_ptr<Task> task = WithExitCode(kExitUsage, [&] { return MakeTask(task_name); });
   // Before any check only rank 0 makes: from here on an exception on rank 0 releases the servers (Stop()).
   TrainRollouts rollouts(*task, a.threads);
@@ -249,8 +246,7 @@ int CmdTrain(const TrainOptions& a) {
     rollouts.distributed.Serve();
     return 0;
   }
-  if (mpi::Size() > 1)
-    std::printf("rollouts: %d MPI ranks x %d threads\n", mpi::Size(), rollouts.engine->threads());
+  if (mpi::Size() > 1) std::printf("rollouts: %d MPI ranks x %d threads\n", mpi::Size(), rollouts.engine->threads());
   const std::string& dir = a.out;
   const std::string ckpt = dir + "/checkpoint.txt";
   const bool resume = a.resume;
@@ -287,10 +283,8 @@ int CmdTrain(const TrainOptions& a) {
     }
     WithExitCode(kExitUsage, [&] {
       for (const auto& kv : a.sets) {
-        if (SvslRunSettings::IsKey(kv.first))
-          run.Set(kv.first, kv.second);
-        else
-          config.Set(kv.first, kv.second);
+        if (SvslRunSettings::IsKey(kv.first)) run.Set(kv.first, kv.second);
+        else config.Set(kv.first, kv.second);
       }
       if (a.has_seed) run.Set("seed", std::to_string(a.seed));
       if (a.has_threads) run.Set("threads", std::to_string(a.threads));
@@ -299,8 +293,8 @@ int CmdTrain(const TrainOptions& a) {
       run.Validate();
     });
     RequireBackendsBuilt(config);
-    trainer = std::make_unique<SvslTrainer>(config, task->context_lower(), task->context_upper(),
-                                            task->parameter_dim(), evaluator, run);
+    trainer = std::make_unique<SvslTrainer>(config, task->context_lower(), task->context_upper(), task->parameter_dim(),
+                                            evaluator, run);
   }
   MakeDirectories(dir);
   if (resume) {
@@ -313,7 +307,7 @@ int CmdTrain(const TrainOptions& a) {
   rollouts.SetThreads(trainer->run_settings().threads);
   WriteFileAtomically(dir + "/config.txt", trainer->config().Serialize() + trainer->run_settings().Serialize());
   double earlier_seconds = 0;  // training time of the sessions before this one (the wall clock is not in the
-                                // checkpoint, which stays a function of the seed alone)
+                               // checkpoint, which stays a function of the seed alone)
   if (resume) {
     earlier_seconds = RowSeconds(TruncateLog(dir + "/metrics.csv", trainer->iteration(), kCsvHeader));
     TruncateLog(dir + "/steps.log", trainer->iteration(), nullptr);
@@ -322,8 +316,8 @@ int CmdTrain(const TrainOptions& a) {
   std::FILE* csv = std::fopen(csv_path.c_str(), "a");
   std::FILE* steps = std::fopen(steps_path.c_str(), "a");
   if (!csv || !steps)
-    throw std::runtime_error("cannot open '" + (csv ? steps_path : csv_path) + "' for appending: " +
-                             std::strerror(errno));
+    throw std::runtime_error("cannot open '" + (csv ? steps_path : csv_path) +
+                             "' for appending: " + std::strerror(errno));
   trainer->set_step_log([steps, &steps_path](const std::string& line) { AppendLine(steps, steps_path, line); });
 
   std::signal(SIGINT, OnSignal);
@@ -341,8 +335,9 @@ int CmdTrain(const TrainOptions& a) {
   const int eval_every = a.eval_every;
   const Eigen::MatrixXd test_contexts =
       DrawTestContexts(*task, kTestContexts, kTestContextSeed + trainer->run_settings().seed);
-  const BatchEvaluate test_evaluate = [&rollouts](const Eigen::MatrixXd& c, const Eigen::MatrixXd& th,
-                                                  TaskOutcome* o) { rollouts.distributed.Evaluate(c, th, o); };
+  const BatchEvaluate test_evaluate = [&rollouts](const Eigen::MatrixXd& c, const Eigen::MatrixXd& th, TaskOutcome* o) {
+    rollouts.distributed.Evaluate(c, th, o);
+  };
   double test_seconds = 0;
   long test_unstable = 0, test_evaluations = 0;
   TestSetResult last_test;
@@ -373,10 +368,8 @@ int CmdTrain(const TrainOptions& a) {
                     "[%6ld/%ld] %-8s components %3d  reward %9.3f  success %5.2f  rejected %ld  ETA %s", m.iteration,
                     total, m.phase.c_str(), m.components, m.mean_reward, m.success_rate, m.rejected_total,
                     FormatSeconds(eta).c_str());
-      if (tty)
-        std::fprintf(stderr, "\r%s   ", line);
-      else
-        std::fprintf(stderr, "%s\n", line);
+      if (tty) std::fprintf(stderr, "\r%s   ", line);
+      else std::fprintf(stderr, "%s\n", line);
       std::fflush(stderr);
     }
     if ((every > 0 && trainer->iteration() % every == 0) || g_interrupted) {
@@ -399,21 +392,24 @@ int CmdTrain(const TrainOptions& a) {
   trainer->model().Save(dir + "/model.txt");
 
   const TrainerTimings& t = trainer->timings();
-  std::printf("trained %d components in %ld iterations (%.1f s this session, %.1f s in all), %ld environment "
-              "samples, %ld rejected steps, peak memory %.0f MB\n",
-              trainer->model().size(), total, run_seconds, earlier_seconds + run_seconds, trainer->env_samples(),
-              trainer->rejected_total(), PeakMemoryMb());
+  std::printf(
+      "trained %d components in %ld iterations (%.1f s this session, %.1f s in all), %ld environment "
+      "samples, %ld rejected steps, peak memory %.0f MB\n",
+      trainer->model().size(), total, run_seconds, earlier_seconds + run_seconds, trainer->env_samples(),
+      trainer->rejected_total(), PeakMemoryMb());
   if (test_evaluations > 0)
-    std::printf("test-set evaluation: %ld times on %d fixed contexts, %.2f s this session (beside the training "
-                "time above); last: reward %.4f, success %.3f\n",
-                test_evaluations, kTestContexts, test_seconds, last_test.mean_reward, last_test.success_rate);
+    std::printf(
+        "test-set evaluation: %ld times on %d fixed contexts, %.2f s this session (beside the training "
+        "time above); last: reward %.4f, success %.3f\n",
+        test_evaluations, kTestContexts, test_seconds, last_test.mean_reward, last_test.success_rate);
   // Episodes a simulated task ended for an unstable simulation (punished, never a non-finite reward).
   const long unstable = static_cast<long>(rollouts.distributed.counters().unstable) - test_unstable;
   if (unstable > 0)
     std::printf("%ld episodes this session ended by an unstable simulation (punished by the task)\n", unstable);
-  std::printf("time this session: sampling %.2f s, evaluation %.2f s, responsibilities %.2f s, fits %.2f s, "
-              "duals %.2f s, updates %.2f s, prior %.2f s\n",
-              t.sampling, t.evaluation, t.responsibilities, t.fit, t.dual, t.update, t.prior);
+  std::printf(
+      "time this session: sampling %.2f s, evaluation %.2f s, responsibilities %.2f s, fits %.2f s, "
+      "duals %.2f s, updates %.2f s, prior %.2f s\n",
+      t.sampling, t.evaluation, t.responsibilities, t.fit, t.dual, t.update, t.prior);
   {
     // Deleted and pruned components: all into removed.txt, the first few on the screen.
     const std::vector<std::string> removed = trainer->deleted_log();
@@ -421,7 +417,8 @@ int CmdTrain(const TrainOptions& a) {
     for (const std::string& d : removed) text += d + "\n";
     if (!removed.empty()) WriteFileAtomically(dir + "/removed.txt", text);
     for (std::size_t i = 0; i < removed.size() && i < 3; ++i) std::printf("  %s\n", removed[i].c_str());
-    if (removed.size() > 3) std::printf("  ... %zu components removed in all (list in %s/removed.txt)\n", removed.size(), dir.c_str());
+    if (removed.size() > 3)
+      std::printf("  ... %zu components removed in all (list in %s/removed.txt)\n", removed.size(), dir.c_str());
   }
 
   // Components whose context distribution lives outside the task's box: they cover no valid context (a new
@@ -446,44 +443,43 @@ int CmdTrain(const TrainOptions& a) {
   std::printf("evaluation (grid %d x %d, %d draws per context, component means):\n%s", eo.grid, eo.grid, eo.draws,
               rep.Table().c_str());
   WriteFileAtomically(dir + "/eval.json", rep.Json() + "\n");
-  if (!a.no_pictures)
-    PlotTrainingCurve(dir + "/learning_curve", dir + "/metrics.csv", "env_samples");
+  if (!a.no_pictures) PlotTrainingCurve(dir + "/learning_curve", dir + "/metrics.csv", "env_samples");
   nlohmann::ordered_json eval_js = nlohmann::ordered_json::parse(rep.Json(), nullptr, false);
   if (eval_js.is_discarded()) {
     std::fprintf(stderr, "moeps: the evaluation's JSON is not valid JSON; summary.json has \"eval\": null\n");
     eval_js = nullptr;
   }
-  const nlohmann::ordered_json js = {
-      {"task", task_name},
-      {"iterations", total},
-      {"components", trainer->model().size()},
-      {"env_samples", trainer->env_samples()},
-      {"rejected_steps", trainer->rejected_total()},
-      {"unstable_episodes_this_session", unstable},
-      {"components_outside_box", outside},
-      {"seconds", earlier_seconds + run_seconds},
-      {"seconds_this_session", run_seconds},
-      {"resumed_from", start_it},
-      {"peak_memory_mb", PeakMemoryMb()},
-      {"kernels", kernels::IsaName(kernels::ActiveIsa())},
-      {"seconds_sampling", t.sampling},
-      {"seconds_evaluation", t.evaluation},
-      {"seconds_responsibilities", t.responsibilities},
-      {"responsibility_densities_computed", t.densities_computed},
-      {"responsibility_densities_requested", t.densities_requested},
-      {"seconds_fit", t.fit},
-      {"seconds_dual", t.dual},
-      {"seconds_update", t.update},
-      {"seconds_prior", t.prior},
-      {"seconds_test_eval", test_seconds},
-      {"test_evaluations_this_session", test_evaluations},
-      {"eval_every", eval_every},
-      {"eval", eval_js}};
+  const nlohmann::ordered_json js = {{"task", task_name},
+                                     {"iterations", total},
+                                     {"components", trainer->model().size()},
+                                     {"env_samples", trainer->env_samples()},
+                                     {"rejected_steps", trainer->rejected_total()},
+                                     {"unstable_episodes_this_session", unstable},
+                                     {"components_outside_box", outside},
+                                     {"seconds", earlier_seconds + run_seconds},
+                                     {"seconds_this_session", run_seconds},
+                                     {"resumed_from", start_it},
+                                     {"peak_memory_mb", PeakMemoryMb()},
+                                     {"kernels", kernels::IsaName(kernels::ActiveIsa())},
+                                     {"seconds_sampling", t.sampling},
+                                     {"seconds_evaluation", t.evaluation},
+                                     {"seconds_responsibilities", t.responsibilities},
+                                     {"responsibility_densities_computed", t.densities_computed},
+                                     {"responsibility_densities_requested", t.densities_requested},
+                                     {"seconds_fit", t.fit},
+                                     {"seconds_dual", t.dual},
+                                     {"seconds_update", t.update},
+                                     {"seconds_prior", t.prior},
+                                     {"seconds_test_eval", test_seconds},
+                                     {"test_evaluations_this_session", test_evaluations},
+                                     {"eval_every", eval_every},
+                                     {"eval", eval_js}};
   WriteFileAtomically(dir + "/summary.json",
                       js.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n");
-  std::printf("results in %s/: model.txt, metrics.csv, steps.log, eval.json, summary.json, config.txt, "
-              "checkpoint.txt, pictures (*.png, *.svg)\n",
-              dir.c_str());
+  std::printf(
+      "results in %s/: model.txt, metrics.csv, steps.log, eval.json, summary.json, config.txt, "
+      "checkpoint.txt, pictures (*.png, *.svg)\n",
+      dir.c_str());
   return 0;
 }
 

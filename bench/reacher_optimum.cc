@@ -175,16 +175,17 @@ int RunReacherOptimum(const std::vector<std::string>& args) {
     std::printf("model %s: mean reward %.4f at the same contexts, optimality gap %.4f\n", model_path.c_str(),
                 model_reward_sum / n, gap_sum / n);
   if (draws_total > 0)
-    std::printf("  %ld postures of the library (10 draws per context): within 0.1 %.3f, mean distance %.4f; polished to "
-                "their local optimum (%ld evaluations): within 0.1 %.3f, mean distance %.4f, mean reward %.4f\n",
-                draws_total, static_cast<double>(model_within01) / draws_total, model_dist_sum / draws_total, polish,
-                static_cast<double>(polished_within01) / draws_total, polished_dist_sum / draws_total,
-                polished_reward_sum / draws_total);
+    std::printf(
+        "  %ld postures of the library (10 draws per context): within 0.1 %.3f, mean distance %.4f; polished to "
+        "their local optimum (%ld evaluations): within 0.1 %.3f, mean distance %.4f, mean reward %.4f\n",
+        draws_total, static_cast<double>(model_within01) / draws_total, model_dist_sum / draws_total, polish,
+        static_cast<double>(polished_within01) / draws_total, polished_dist_sum / draws_total,
+        polished_reward_sum / draws_total);
   if (draws_total > 0)
-    std::printf("  best posture known per context (the starts' best or a better polished library posture): mean reward "
-                "%.4f, within 0.1 (no collision) at %.3f of the contexts; a library posture was better at %.3f\n",
-                known_reward_sum / n, static_cast<double>(known_within01) / n,
-                static_cast<double>(known_from_library) / n);
+    std::printf(
+        "  best posture known per context (the starts' best or a better polished library posture): mean reward "
+        "%.4f, within 0.1 (no collision) at %.3f of the contexts; a library posture was better at %.3f\n",
+        known_reward_sum / n, static_cast<double>(known_within01) / n, static_cast<double>(known_from_library) / n);
   std::printf("(%.1f s)\n", secs);
   js["fraction_within_01"] = static_cast<double>(within01) / n;
   js["fraction_within_025"] = static_cast<double>(within025) / n;

@@ -117,10 +117,11 @@ int RunRollouts(const std::vector<std::string>& args) {
     for (int j = 0; j < d; ++j) theta(r, j) = 0.3 * rng.Normal();
   }
 
-  std::printf("bench rollouts: task %s, %d episodes x %d control steps x %d MuJoCo steps, %d threads, %d repeats "
-              "(MuJoCo %s, %u hardware threads)\n",
-              task_name.c_str(), episodes, reacher->options().steps, reacher->options().frame_skip, threads, repeats,
-              MujocoVersion().c_str(), std::thread::hardware_concurrency());
+  std::printf(
+      "bench rollouts: task %s, %d episodes x %d control steps x %d MuJoCo steps, %d threads, %d repeats "
+      "(MuJoCo %s, %u hardware threads)\n",
+      task_name.c_str(), episodes, reacher->options().steps, reacher->options().frame_skip, threads, repeats,
+      MujocoVersion().c_str(), std::thread::hardware_concurrency());
 
   std::unique_ptr<TaskWorker> worker = task->MakeWorker();
   TaskOutcome ours_out, e1_out, eN_out;
@@ -150,7 +151,8 @@ int RunRollouts(const std::vector<std::string>& args) {
     // task worker's stayed within 2 %), i.e. the overhead of one run measured the placement. So every repeat
     // gets a fresh worker and fresh engines behind a heap spacer of a different size, and the medians are over
     // placements as well as over time.
-    const std::size_t spacer_bytes = 4096 * static_cast<std::size_t>((rep + 1) % 8) + 64 * static_cast<std::size_t>(rep + 1) + 64;
+    const std::size_t spacer_bytes =
+        4096 * static_cast<std::size_t>((rep + 1) % 8) + 64 * static_cast<std::size_t>(rep + 1) + 64;
     std::unique_ptr<char[]> spacer(new char[spacer_bytes]);
     spacer[spacer_bytes - 1] = 1;
     worker = task->MakeWorker();
@@ -198,7 +200,8 @@ int RunRollouts(const std::vector<std::string>& args) {
   // threads (a busy shared machine) the wall-clock efficiency drops while this one stays near 1.
   const double cpu_efficiency = Median(cpu_e1) / Median(cpu_eN);
   const double cores_used = Median(cpu_eN) / eN;  // CPU seconds per wall second of the N-thread run
-  const double success = static_cast<double>((ours_out.distance.array() <= task->success_distance()).count()) / episodes;
+  const double success =
+      static_cast<double>((ours_out.distance.array() <= task->success_distance()).count()) / episodes;
   const bool all_simulated = simulated_rows == episodes && unstable_rows == 0;
 
   std::printf("  %-34s %12s %14s %12s\n", "", "median s", "episodes/s", "MuJoCo steps/s");
@@ -212,15 +215,18 @@ int RunRollouts(const std::vector<std::string>& args) {
               overhead <= 0.05 ? "met" : "NOT met");
   std::printf("  thread efficiency 1 -> %d          %8.1f %%   (target >= 90 %%: %s)\n", threads, 100 * efficiency,
               efficiency >= 0.9 ? "met" : "NOT met");
-  std::printf("  bare loop on %d plain threads      %8.1f %%   (the machine's own 1 -> %d scaling; the engine reaches "
-              "%.1f %% of it)\n",
-              threads, 100 * machine_efficiency, threads, 100 * engine_vs_machine);
-  std::printf("  CPU work 1 -> %d threads          %8.1f %%   (CPU time of 1 thread / of %d; %.2f cores busy in "
-              "the %d-thread run; load average %.2f before, %.2f after)\n",
-              threads, 100 * cpu_efficiency, threads, cores_used, threads, load_before, load_after);
-  std::printf("  rows simulated %ld / %d, unstable %ld, success rate of the random batch %.3f, outcome identical "
-              "for 1 and %d threads: %s (checksum %.6g)\n",
-              simulated_rows, episodes, unstable_rows, success, threads, identical ? "yes" : "NO", checksum);
+  std::printf(
+      "  bare loop on %d plain threads      %8.1f %%   (the machine's own 1 -> %d scaling; the engine reaches "
+      "%.1f %% of it)\n",
+      threads, 100 * machine_efficiency, threads, 100 * engine_vs_machine);
+  std::printf(
+      "  CPU work 1 -> %d threads          %8.1f %%   (CPU time of 1 thread / of %d; %.2f cores busy in "
+      "the %d-thread run; load average %.2f before, %.2f after)\n",
+      threads, 100 * cpu_efficiency, threads, cores_used, threads, load_before, load_after);
+  std::printf(
+      "  rows simulated %ld / %d, unstable %ld, success rate of the random batch %.3f, outcome identical "
+      "for 1 and %d threads: %s (checksum %.6g)\n",
+      simulated_rows, episodes, unstable_rows, success, threads, identical ? "yes" : "NO", checksum);
 
   if (!json.empty()) {
     Json js;

@@ -287,10 +287,11 @@ int RunStep(const std::vector<std::string>& args) {
   // The two rows run one after the other, so each step is taken relative to the floor timed alternately with
   // it (the floor allocates nothing, so it tracks only how busy the machine was).
   const double consumer_vs_tuned = plain.ratio() / tuned.ratio();
-  std::printf("  table tennis     default malloc vs raised thresholds: step/floor %.2f vs %.2f = %.2f "
-              "(%.1f vs %.1f us; target <= 1.2): %s\n",
-              plain.ratio(), tuned.ratio(), consumer_vs_tuned, plain.step * 1e6, tuned.step * 1e6,
-              consumer_vs_tuned <= 1.2 ? "met" : "MISSED");
+  std::printf(
+      "  table tennis     default malloc vs raised thresholds: step/floor %.2f vs %.2f = %.2f "
+      "(%.1f vs %.1f us; target <= 1.2): %s\n",
+      plain.ratio(), tuned.ratio(), consumer_vs_tuned, plain.step * 1e6, tuned.step * 1e6,
+      consumer_vs_tuned <= 1.2 ? "met" : "MISSED");
   const Row& reacher = rows.front();
   std::printf("  planar reacher   whole step = %.1f us (target < %.0f us on one core): %s\n", reacher.step * 1e6,
               kTargetReacherSeconds * 1e6, reacher.step < kTargetReacherSeconds ? "met" : "MISSED");

@@ -32,13 +32,13 @@ template <typename T>
 }  // namespace moeps
 
 // Tier 2: an internal invariant. Aborts with file and line; never compiled out.
-#define MOEPS_CHECK(cond, msg)                                                         \
-  do {                                                                                 \
-    if (!(cond)) ::moeps::internal::CheckFailed(__FILE__, __LINE__, #cond, (msg));     \
+#define MOEPS_CHECK(cond, msg)                                                     \
+  do {                                                                             \
+    if (!(cond)) ::moeps::internal::CheckFailed(__FILE__, __LINE__, #cond, (msg)); \
   } while (0)
 
 // Tier 1: a user-input rule. Throws std::invalid_argument("field = value: rule").
-#define MOEPS_REQUIRE(cond, field, value, rule)                                        \
-  do {                                                                                 \
-    if (!(cond)) ::moeps::ThrowInvalid((field), (value), (rule));                      \
+#define MOEPS_REQUIRE(cond, field, value, rule)                   \
+  do {                                                            \
+    if (!(cond)) ::moeps::ThrowInvalid((field), (value), (rule)); \
   } while (0)

@@ -64,9 +64,7 @@ template <typename T>
 T ParseInteger(std::string_view field, std::string_view text, T lo = std::numeric_limits<T>::lowest(),
                T hi = std::numeric_limits<T>::max()) {
   static_assert(std::is_integral_v<T> && !std::is_same_v<T, bool>, "ParseInteger needs an integer type");
-  const auto rule = [&] {
-    return "must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
-  };
+  const auto rule = [&] { return "must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]"; };
   std::string_view digits = text;
   // One leading '+' as people write it; "+-1" and "++1" stay errors (from_chars sees the second sign).
   if (digits.size() > 1 && digits[0] == '+' && digits[1] != '+' && digits[1] != '-') digits.remove_prefix(1);

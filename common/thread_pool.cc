@@ -27,15 +27,14 @@ ThreadPool::ThreadPool(int threads) : threads_(threads) {
   try {
     for (; t < threads; ++t) {
       if (t == fail_at)
-        throw std::system_error(std::make_error_code(std::errc::resource_unavailable_try_again),
-                                "injected failure");
+        throw std::system_error(std::make_error_code(std::errc::resource_unavailable_try_again), "injected failure");
       workers_.emplace_back([this, t] { Loop(t); });
     }
   } catch (const std::exception& e) {
     StopWorkers();
-    throw std::runtime_error(FieldMessage("threads", threads, "could not start worker thread " +
-                                                                  std::to_string(t) + " of " +
-                                                                  std::to_string(threads - 1) + ": " + e.what()));
+    throw std::runtime_error(FieldMessage(
+        "threads", threads,
+        "could not start worker thread " + std::to_string(t) + " of " + std::to_string(threads - 1) + ": " + e.what()));
   }
 }
 

@@ -30,12 +30,13 @@ int main() {
   run.seed = 1;
 
   const Eigen::VectorXd lo = Eigen::VectorXd::Constant(1, -1.0), hi = Eigen::VectorXd::Constant(1, 1.0);
-  moeps::SvslTrainer trainer(config, lo, hi, /*parameter_dim=*/2,
-                             [](const Eigen::MatrixXd& c, const Eigen::MatrixXd& theta, moeps::SampleEvaluation* out) {
-                               out->reward = Reward(c, theta);
-                               out->success = (out->reward.array() > -0.05).cast<int>();
-                             },
-                             run);
+  moeps::SvslTrainer trainer(
+      config, lo, hi, /*parameter_dim=*/2,
+      [](const Eigen::MatrixXd& c, const Eigen::MatrixXd& theta, moeps::SampleEvaluation* out) {
+        out->reward = Reward(c, theta);
+        out->success = (out->reward.array() > -0.05).cast<int>();
+      },
+      run);
   double first_reward = 0;
   while (!trainer.done()) {
     const moeps::IterationMetrics m = trainer.Step();

@@ -21,8 +21,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   } catch (const std::invalid_argument& e) {
     FUZZ_CHECK(false, std::string("an accepted config does not read back: ") + e.what());
   }
-  FUZZ_CHECK(again.Serialize() == serialized, "config round trip changed the text:\n" + serialized + "---\n" +
-                                                  again.Serialize());
+  FUZZ_CHECK(again.Serialize() == serialized,
+             "config round trip changed the text:\n" + serialized + "---\n" + again.Serialize());
 
   std::string why;
   const bool valid = config.IsValid(&why);

@@ -46,7 +46,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 
   if (model.size() == 0 || !Moderate(model)) return 0;
   const Eigen::MatrixXd c = model.context(0).mean().transpose();
-  const Eigen::MatrixXd theta = (model.expert(0).gain() * model.context(0).mean() + model.expert(0).offset()).transpose();
+  const Eigen::MatrixXd theta =
+      (model.expert(0).gain() * model.context(0).mean() + model.expert(0).offset()).transpose();
   const Eigen::MatrixXd gating = model.LogGating(c);
   FUZZ_CHECK(!gating.array().isNaN().any(), "log gating is NaN at the first context mean");
   const Eigen::MatrixXd resp = model.LogResponsibilities(c, theta);

@@ -35,10 +35,8 @@ void CheckDoubleRoundTrip(double x) {
   } catch (const std::invalid_argument& e) {
     FUZZ_CHECK(false, "FormatDouble's '" + s + "' does not read back: " + e.what());
   }
-  if (std::isnan(x))
-    FUZZ_CHECK(std::isnan(back), s);
-  else
-    FUZZ_CHECK(Bits(back) == Bits(x), "round trip changed the bits: " + s);
+  if (std::isnan(x)) FUZZ_CHECK(std::isnan(back), s);
+  else FUZZ_CHECK(Bits(back) == Bits(x), "round trip changed the bits: " + s);
 }
 
 template <typename T>
@@ -73,16 +71,15 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       CheckDoubleRoundTrip(x);
       break;
     }
-    case 3:
-      CheckInteger<int>(text, -1000, 1000);
-      break;
+    case 3: CheckInteger<int>(text, -1000, 1000); break;
     case 4:
       CheckInteger<long long>(text, std::numeric_limits<long long>::lowest(), std::numeric_limits<long long>::max());
       CheckInteger<std::uint64_t>(text, 0, std::numeric_limits<std::uint64_t>::max());
       break;
     default: {
       const std::string q = moeps::QuoteValue(text);
-      FUZZ_CHECK(q.find('\n') == std::string::npos && q.find('\r') == std::string::npos, "QuoteValue kept a line break");
+      FUZZ_CHECK(q.find('\n') == std::string::npos && q.find('\r') == std::string::npos,
+                 "QuoteValue kept a line break");
       FUZZ_CHECK(q.size() <= 4 * moeps::kMaxQuoted + 64, "QuoteValue too long: " + std::to_string(q.size()));
       break;
     }

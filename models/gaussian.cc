@@ -31,8 +31,7 @@ Gaussian Gaussian::FromCholesky(const Eigen::VectorXd& mean, const Eigen::Matrix
 }
 
 Eigen::MatrixXd Gaussian::precision() const {
-  const Eigen::MatrixXd inv_l =
-      chol_.triangularView<Eigen::Lower>().solve(Eigen::MatrixXd::Identity(dim(), dim()));
+  const Eigen::MatrixXd inv_l = chol_.triangularView<Eigen::Lower>().solve(Eigen::MatrixXd::Identity(dim(), dim()));
   return inv_l.transpose() * inv_l;
 }
 
@@ -54,7 +53,7 @@ double Gaussian::Entropy() const { return 0.5 * (dim() * (kLog2Pi + 1.0) + log_d
 double Gaussian::KL(const Gaussian& other) const {
   MOEPS_REQUIRE(other.dim() == dim(), "other.dim()", other.dim(), "must equal dim() = " + std::to_string(dim()));
   const auto lo = other.chol_.triangularView<Eigen::Lower>();
-  const Eigen::MatrixXd m = lo.solve(chol_);                // L_o^-1 L
+  const Eigen::MatrixXd m = lo.solve(chol_);                 // L_o^-1 L
   const Eigen::VectorXd dm = lo.solve(other.mean_ - mean_);  // L_o^-1 (mu_o - mu)
   return 0.5 * (m.squaredNorm() + dm.squaredNorm() - dim() + other.log_det_ - log_det_);
 }

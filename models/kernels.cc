@@ -30,11 +30,11 @@ namespace {
 // Everything is branch-free (comparisons become selects) and uses only double arithmetic plus 64-bit integer
 // adds and left shifts, so the compiler vectorises it with SSE2 as well as with AVX2.
 constexpr double kLog2e = 1.4426950408889634074;
-constexpr double kShift = 6755399441055744.0;  // 1.5 * 2^52: adding it rounds a |value| < 2^51 to an integer
+constexpr double kShift = 6755399441055744.0;          // 1.5 * 2^52: adding it rounds a |value| < 2^51 to an integer
 constexpr double kLn2Hi = 6.93147180369123816490e-01;  // 0x3fe62e42fee00000
 constexpr double kLn2Lo = 1.90821492927058770002e-10;  // ln 2 - kLn2Hi
-constexpr double kExpLowest = -746.0;   // e^-746 < half the smallest subnormal: rounds to 0
-constexpr double kExpHighest = 710.0;   // e^710 > DBL_MAX: overflows to inf
+constexpr double kExpLowest = -746.0;                  // e^-746 < half the smallest subnormal: rounds to 0
+constexpr double kExpHighest = 710.0;                  // e^710 > DBL_MAX: overflows to inf
 
 MOEPS_INLINE std::uint64_t Bits(double v) {
   std::uint64_t u;
@@ -209,9 +209,9 @@ MOEPS_INLINE bool CholeskyLoop(int n, double* a, long lda) {
 
 // ---------------------------------------------------------------- the two copies and the dispatch
 void ExpBaseline(long n, const double* x, double* out) { ExpLoop(n, x, out); }
-void DensityBaseline(long n, int d, int m, const double* theta, long ld_theta, const double* contexts,
-                     long ld_contexts, const double* inv_l, long ld_inv_l, const double* gain, long ld_gain,
-                     const double* offset, double log_norm, double* out) {
+void DensityBaseline(long n, int d, int m, const double* theta, long ld_theta, const double* contexts, long ld_contexts,
+                     const double* inv_l, long ld_inv_l, const double* gain, long ld_gain, const double* offset,
+                     double log_norm, double* out) {
   DensityLoop(n, d, m, theta, ld_theta, contexts, ld_contexts, inv_l, ld_inv_l, gain, ld_gain, offset, log_norm, out);
 }
 void GramBaseline(long n, int f, int fp, const double* xt, double* gram, long ld_gram) {
@@ -289,8 +289,7 @@ void LogGaussianDensities(long n, int d, int m, const double* theta, long ld_the
                           const double* offset, double log_norm, double* out) {
 #if MOEPS_KERNELS_X86
   if (ActiveIsa() == Isa::kAvx2) {
-    DensityAvx2(n, d, m, theta, ld_theta, contexts, ld_contexts, inv_l, ld_inv_l, gain, ld_gain, offset, log_norm,
-                out);
+    DensityAvx2(n, d, m, theta, ld_theta, contexts, ld_contexts, inv_l, ld_inv_l, gain, ld_gain, offset, log_norm, out);
     return;
   }
 #endif

@@ -46,9 +46,8 @@ Eigen::MatrixXd CholeskyOrThrow(const std::string& field, const Eigen::Ref<const
   const Eigen::MatrixXd sym = 0.5 * (s + s.transpose());
   Eigen::LLT<Eigen::MatrixXd> llt(sym);
   if (llt.info() != Eigen::Success || !(llt.matrixL().toDenseMatrix().diagonal().array() > 0).all()) {
-    const double min_eig = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(sym, Eigen::EigenvaluesOnly)
-                               .eigenvalues()
-                               .minCoeff();
+    const double min_eig =
+        Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(sym, Eigen::EigenvaluesOnly).eigenvalues().minCoeff();
     ThrowInvalid(field + " smallest eigenvalue", min_eig, "is not positive definite");
   }
   return llt.matrixL();

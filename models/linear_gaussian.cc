@@ -32,8 +32,7 @@ LinearGaussian LinearGaussian::FromCholesky(const Eigen::MatrixXd& gain, const E
 }
 
 Eigen::MatrixXd LinearGaussian::precision() const {
-  const Eigen::MatrixXd inv_l =
-      chol_.triangularView<Eigen::Lower>().solve(Eigen::MatrixXd::Identity(dim(), dim()));
+  const Eigen::MatrixXd inv_l = chol_.triangularView<Eigen::Lower>().solve(Eigen::MatrixXd::Identity(dim(), dim()));
   return inv_l.transpose() * inv_l;
 }
 
@@ -57,7 +56,8 @@ Eigen::VectorXd LinearGaussian::LogDensity(const Eigen::Ref<const Eigen::MatrixX
 
 double LinearGaussian::Entropy() const { return 0.5 * (dim() * (kLog2Pi + 1.0) + log_det_); }
 
-double LinearGaussian::ExpectedKL(const LinearGaussian& other, const Eigen::Ref<const Eigen::MatrixXd>& contexts) const {
+double LinearGaussian::ExpectedKL(const LinearGaussian& other,
+                                  const Eigen::Ref<const Eigen::MatrixXd>& contexts) const {
   MOEPS_REQUIRE(other.dim() == dim(), "other.dim()", other.dim(), "must equal dim() = " + std::to_string(dim()));
   MOEPS_REQUIRE(other.context_dim() == context_dim(), "other.context_dim()", other.context_dim(),
                 "must equal context_dim() = " + std::to_string(context_dim()));

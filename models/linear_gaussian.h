@@ -17,10 +17,10 @@ class LinearGaussian {
   static LinearGaussian FromCholesky(const Eigen::MatrixXd& gain, const Eigen::VectorXd& offset,
                                      const Eigen::MatrixXd& cholesky);
 
-  int dim() const { return static_cast<int>(offset_.size()); }           // d
-  int context_dim() const { return static_cast<int>(gain_.cols()); }     // m
-  const Eigen::MatrixXd& gain() const { return gain_; }                  // K
-  const Eigen::VectorXd& offset() const { return offset_; }              // k
+  int dim() const { return static_cast<int>(offset_.size()); }        // d
+  int context_dim() const { return static_cast<int>(gain_.cols()); }  // m
+  const Eigen::MatrixXd& gain() const { return gain_; }               // K
+  const Eigen::VectorXd& offset() const { return offset_; }           // k
   const Eigen::MatrixXd& cholesky() const { return chol_; }
   Eigen::MatrixXd covariance() const { return chol_ * chol_.transpose(); }
   Eigen::MatrixXd precision() const;

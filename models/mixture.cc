@@ -154,8 +154,7 @@ Eigen::MatrixXd Mixture::LogGating(const Eigen::Ref<const Eigen::MatrixXd>& cont
   return LogGating(contexts, prior_);
 }
 
-Eigen::MatrixXd Mixture::LogGating(const Eigen::Ref<const Eigen::MatrixXd>& contexts,
-                                   const Categorical& prior) const {
+Eigen::MatrixXd Mixture::LogGating(const Eigen::Ref<const Eigen::MatrixXd>& contexts, const Categorical& prior) const {
   MOEPS_REQUIRE(prior.size() == size(), "prior.size()", prior.size(),
                 "must equal the number of components " + std::to_string(size()));
   Eigen::MatrixXd joint = LogContextDensities(contexts);
@@ -278,8 +277,7 @@ void Mixture::SampleJoint(int n, Rng& rng, std::vector<int>* components, Eigen::
   }
 }
 
-double Mixture::ExpectedMixtureEntropy(const Eigen::Ref<const Eigen::MatrixXd>& contexts, int draws,
-                                       Rng& rng) const {
+double Mixture::ExpectedMixtureEntropy(const Eigen::Ref<const Eigen::MatrixXd>& contexts, int draws, Rng& rng) const {
   MOEPS_REQUIRE(draws >= 1, "draws", draws, "must be >= 1");
   MOEPS_REQUIRE(contexts.rows() >= 1, "contexts.rows()", contexts.rows(), "must be >= 1");
   Eigen::MatrixXd rep(contexts.rows() * draws, context_dim_);
@@ -311,7 +309,8 @@ std::string Mixture::Serialize() const {
   os << "context_dim " << context_dim_ << '\n';
   os << "parameter_dim " << parameter_dim_ << '\n';
   os << "components " << size() << '\n';
-  AppendNumbers(os, "log_prior", size() ? Eigen::MatrixXd(prior_.log_probabilities().transpose()) : Eigen::MatrixXd(1, 0));
+  AppendNumbers(os, "log_prior",
+                size() ? Eigen::MatrixXd(prior_.log_probabilities().transpose()) : Eigen::MatrixXd(1, 0));
   for (int o = 0; o < size(); ++o) {
     os << "component " << o << '\n';
     AppendNumbers(os, "context_mean", contexts_[o].mean().transpose());

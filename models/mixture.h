@@ -55,7 +55,7 @@ class Mixture {
 
   // N x K matrices.
   Eigen::MatrixXd LogContextDensities(const Eigen::Ref<const Eigen::MatrixXd>& contexts) const;  // log pi(c|o)
-  Eigen::MatrixXd LogGating(const Eigen::Ref<const Eigen::MatrixXd>& contexts) const;           // log pi(o|c)
+  Eigen::MatrixXd LogGating(const Eigen::Ref<const Eigen::MatrixXd>& contexts) const;            // log pi(o|c)
   // The same with another prior (e.g. the frozen gating pi_hat of the prior phase).
   Eigen::MatrixXd LogGating(const Eigen::Ref<const Eigen::MatrixXd>& contexts, const Categorical& prior) const;
   Eigen::MatrixXd LogExpertDensities(const Eigen::Ref<const Eigen::MatrixXd>& contexts,

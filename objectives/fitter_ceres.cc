@@ -102,8 +102,7 @@ Eigen::MatrixXd FactorFromPacked(const double* p, int d) {
 // dr/dtheta_k = -s exp(2 theta_k) v_k^2, dr/dM_ik = -s exp(2 theta_k) v_k z_i, dr/da = s z, dr/da0 = s.
 class ConcaveSampleCost final : public ceres::CostFunction {
  public:
-  ConcaveSampleCost(const double* z, int dim, double target, double scale)
-      : z_(z), d_(dim), t_(target), s_(scale) {
+  ConcaveSampleCost(const double* z, int dim, double target, double scale) : z_(z), d_(dim), t_(target), s_(scale) {
     set_num_residuals(1);
     mutable_parameter_block_sizes()->push_back(dim * (dim + 1) / 2);
     mutable_parameter_block_sizes()->push_back(dim);
@@ -225,7 +224,8 @@ CeresQuadratic::CeresQuadratic(CeresQuadraticOptions options) : options_(options
     ThrowInvalid("surrogate.ceres.linear_solver", ToString(options_.linear_solver), "Ceres rejects it: " + why);
 }
 
-QuadraticFit CeresQuadratic::DoFit(const Eigen::Ref<const Eigen::MatrixXd>& z, const Eigen::Ref<const Eigen::VectorXd>& y,
+QuadraticFit CeresQuadratic::DoFit(const Eigen::Ref<const Eigen::MatrixXd>& z,
+                                   const Eigen::Ref<const Eigen::VectorXd>& y,
                                    const Eigen::Ref<const Eigen::VectorXd>& w_in) const {
   const int dim = static_cast<int>(z.cols());
   const Eigen::Index n = z.rows();
@@ -258,8 +258,7 @@ QuadraticFit CeresQuadratic::DoFit(const Eigen::Ref<const Eigen::MatrixXd>& z, c
   // Squared loss: sqrt(w) in the residual. Robust: w * rho(r^2) through a ScaledLoss (residual scale 1).
   auto residual_scale = [&](Eigen::Index s) { return loss ? 1.0 : std::sqrt(w(s)); };
   auto add_sample = [&](ceres::CostFunction* cost, Eigen::Index s, const std::vector<double*>& blocks) {
-    ceres::LossFunction* rho =
-        loss ? new ceres::ScaledLoss(loss.get(), w(s), ceres::DO_NOT_TAKE_OWNERSHIP) : nullptr;
+    ceres::LossFunction* rho = loss ? new ceres::ScaledLoss(loss.get(), w(s), ceres::DO_NOT_TAKE_OWNERSHIP) : nullptr;
     problem.AddResidualBlock(cost, rho, blocks);
   };
   const double sqrt_lambda = std::sqrt(options_.ridge * wsum);
@@ -269,7 +268,7 @@ QuadraticFit CeresQuadratic::DoFit(const Eigen::Ref<const Eigen::MatrixXd>& z, c
   Eigen::VectorXd fmean, fstd, beta, lpacked, lin;
   double bias = 0.0;
   Eigen::MatrixXd zt;
-  int start_iterations = 0;  // concave with a robust loss: the free fit's
+  int start_iterations = 0;                       // concave with a robust loss: the free fit's
   Eigen::PermutationMatrix<Eigen::Dynamic> perm;  // concave: the fit runs in coordinates P z
   // Sets the concave parameters to represent (A, a) given in the original coordinates (A positive
   // semidefinite, standardised units). Symmetric pivoting (largest pivot first) puts A's (near-)null
@@ -349,8 +348,8 @@ QuadraticFit CeresQuadratic::DoFit(const Eigen::Ref<const Eigen::MatrixXd>& z, c
     }
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (r.A + r.A.transpose()) / ystd);
     const double floor = 1e-6 * std::max(1.0, eig.eigenvalues().maxCoeff());
-    Eigen::MatrixXd a_psd = eig.eigenvectors() * eig.eigenvalues().cwiseMax(floor).asDiagonal() *
-                            eig.eigenvectors().transpose();
+    Eigen::MatrixXd a_psd =
+        eig.eigenvectors() * eig.eigenvalues().cwiseMax(floor).asDiagonal() * eig.eigenvectors().transpose();
     a_psd = 0.5 * (a_psd + a_psd.transpose());
     const Eigen::VectorXd sw = irls.array().sqrt();
     Eigen::MatrixXd design(n, dim + 2);  // [-1/2 z^T A_psd z, z, 1], rows scaled by sqrt(irls)
@@ -380,7 +379,7 @@ QuadraticFit CeresQuadratic::DoFit(const Eigen::Ref<const Eigen::MatrixXd>& z, c
   ceres::Solver::Options solver_options = SolverOptions(options_);
   ceres::Solver::Summary summary;
   int iterations = 0, restarts = 0, escapes = 0;  // iterations count this fit's Ceres runs only
-  bool not_optimal = false;  // concave: the last run converged on the factor but not in A
+  bool not_optimal = false;                       // concave: the last run converged on the factor but not in A
   if (!options_.concave) {
     ceres::Solve(solver_options, &problem, &summary);
     iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;

@@ -43,8 +43,7 @@ GaussianStepDual::GaussianStepDual(const LinearGaussian& old, const ContextualQu
   MOEPS_REQUIRE(epsilon > 0 && std::isfinite(epsilon), "step.epsilon", epsilon, "must be positive and finite");
   MOEPS_REQUIRE(entropy_bonus >= 0 && std::isfinite(entropy_bonus), "step.entropy_bonus", entropy_bonus,
                 "must be >= 0 and finite");
-  if (with_entropy_bound)
-    MOEPS_REQUIRE(std::isfinite(entropy_min), "step.entropy_min", entropy_min, "must be finite");
+  if (with_entropy_bound) MOEPS_REQUIRE(std::isfinite(entropy_min), "step.entropy_min", entropy_min, "must be finite");
   RequireRows("surrogate.A", s.A, d_, d_);
   RequireRows("surrogate.B", s.B, d_, m_);
   RequireRows("surrogate.a", s.a, d_, 1);
@@ -244,7 +243,11 @@ bool GaussianStepDual::NewDistribution(double eta, double omega, LinearGaussian*
 CategoricalStepDual::CategoricalStepDual(const Eigen::VectorXd& log_q_old, const Eigen::VectorXd& rewards,
                                          double epsilon, double entropy_bonus, bool with_entropy_bound,
                                          double entropy_min)
-    : lq_(log_q_old), r_(rewards), epsilon_(epsilon), tau_(entropy_bonus), entropy_min_(entropy_min),
+    : lq_(log_q_old),
+      r_(rewards),
+      epsilon_(epsilon),
+      tau_(entropy_bonus),
+      entropy_min_(entropy_min),
       with_entropy_(with_entropy_bound) {
   MOEPS_REQUIRE(epsilon > 0 && std::isfinite(epsilon), "step.epsilon", epsilon, "must be positive and finite");
   MOEPS_REQUIRE(entropy_bonus >= 0 && std::isfinite(entropy_bonus), "step.entropy_bonus", entropy_bonus,

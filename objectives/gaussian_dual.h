@@ -71,7 +71,7 @@ class GaussianStepDual final : public DualProblem {
   Eigen::VectorXd ah_;      // U^T a'
   Eigen::VectorXd s_;       // E_c[(Bh c + ah)_i^2]
   double epsilon_, tau_;
-  double entropy_min_w_;    // H_min in whitened coordinates: H_min - 1/2 log|Sigma_old|
+  double entropy_min_w_;  // H_min in whitened coordinates: H_min - 1/2 log|Sigma_old|
   double half_logdet_old_;
   bool with_entropy_;
   double value_offset_;

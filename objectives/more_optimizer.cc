@@ -56,7 +56,8 @@ Eigen::MatrixXd MoreOptimizer::Ask() {
   return dist_.Sample(options_.population, rng_);
 }
 
-void MoreOptimizer::Tell(const Eigen::Ref<const Eigen::MatrixXd>& points, const Eigen::Ref<const Eigen::VectorXd>& values) {
+void MoreOptimizer::Tell(const Eigen::Ref<const Eigen::MatrixXd>& points,
+                         const Eigen::Ref<const Eigen::VectorXd>& values) {
   MOEPS_REQUIRE(asked_, "Tell()", "called before Ask()", "call Ask() first");
   RequireRows("points", points, -1, dist_.dim());
   MOEPS_REQUIRE(values.size() == points.rows(), "values.size()", values.size(),
@@ -103,8 +104,10 @@ void MoreOptimizer::Tell(const Eigen::Ref<const Eigen::MatrixXd>& points, const 
     }
   }
 
-  const double max_sd = std::sqrt(
-      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(dist_.covariance(), Eigen::EigenvaluesOnly).eigenvalues().maxCoeff());
+  const double max_sd =
+      std::sqrt(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(dist_.covariance(), Eigen::EigenvaluesOnly)
+                    .eigenvalues()
+                    .maxCoeff());
   if (best_f_ <= options_.target_value) stop_reason_ = "target value reached";
   else if (evaluations_ + options_.population > options_.max_evaluations) stop_reason_ = "evaluation budget exhausted";
   else if (options_.stagnation_iterations > 0 && since_improvement_ >= options_.stagnation_iterations)

@@ -23,9 +23,9 @@
 namespace moeps {
 
 struct MoreOptimizerOptions {
-  int population = 0;       // new samples per iteration; 0 = max(8, 2 d)
-  int buffer_size = 0;      // samples used by each fit; 0 = RecommendedSampleCount(d) (1.5 x features)
-  double kl_bound = 0.2;    // epsilon of every step
+  int population = 0;     // new samples per iteration; 0 = max(8, 2 d)
+  int buffer_size = 0;    // samples used by each fit; 0 = RecommendedSampleCount(d) (1.5 x features)
+  double kl_bound = 0.2;  // epsilon of every step
   // Entropy-loss bound H >= H_old - max_entropy_loss per iteration (0 = off). It keeps the search
   // distribution from collapsing early in curved valleys (10-D Rosenbrock fails without it).
   double max_entropy_loss = 0.1;

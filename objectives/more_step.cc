@@ -100,8 +100,8 @@ double EntropyMinimum(const EntropyBoundOptions& bound, double entropy_old) {
 
 GaussianStepDual MakeMoreDual(const Gaussian& old, const QuadraticModel& surrogate, const StepOptions& o) {
   RequireValid(o);
-  return GaussianStepDual(AsLinear(old), AsContextual(surrogate), Eigen::MatrixXd(1, 0), o.epsilon,
-                          o.entropy_bonus, o.entropy_bound.enabled, EntropyMinimum(o.entropy_bound, old.Entropy()));
+  return GaussianStepDual(AsLinear(old), AsContextual(surrogate), Eigen::MatrixXd(1, 0), o.epsilon, o.entropy_bonus,
+                          o.entropy_bound.enabled, EntropyMinimum(o.entropy_bound, old.Entropy()));
 }
 
 GaussianStepDual MakeContextualMoreDual(const LinearGaussian& old, const ContextualQuadraticModel& surrogate,
@@ -129,8 +129,7 @@ StepResult<Gaussian> MoreStep::Update(const Gaussian& old, const QuadraticModel&
 
 StepResult<Gaussian> MoreStep::Update(const Gaussian& old, const Eigen::Ref<const Eigen::MatrixXd>& samples,
                                       const Eigen::Ref<const Eigen::VectorXd>& rewards,
-                                      const Eigen::Ref<const Eigen::VectorXd>& weights,
-                                      const Multipliers* warm) const {
+                                      const Eigen::Ref<const Eigen::VectorXd>& weights, const Multipliers* warm) const {
   const auto t0 = Clock::now();
   const QuadraticFit fit = FitGaussianSurrogate(*fitter_, old, samples, rewards, weights);
   StepSummary base;

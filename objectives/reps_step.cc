@@ -118,7 +118,8 @@ StepResult<Gaussian> SampleReps::Update(const Gaussian& old, const Eigen::Ref<co
   return r;
 }
 
-StepResult<LinearGaussian> SampleReps::Update(const LinearGaussian& old, const Eigen::Ref<const Eigen::MatrixXd>& contexts,
+StepResult<LinearGaussian> SampleReps::Update(const LinearGaussian& old,
+                                              const Eigen::Ref<const Eigen::MatrixXd>& contexts,
                                               const Eigen::Ref<const Eigen::MatrixXd>& theta,
                                               const Eigen::Ref<const Eigen::VectorXd>& rewards,
                                               const Multipliers* warm) const {
@@ -138,7 +139,8 @@ Gaussian WeightedMaximumLikelihood(const Eigen::Ref<const Eigen::MatrixXd>& x,
   MOEPS_REQUIRE(w.size() == x.rows(), "weights.size()", w.size(), "must equal the number of samples");
   RequireFinite("samples", x);
   RequireFinite("weights", w);
-  MOEPS_REQUIRE((w.array() >= 0).all() && w.sum() > 0, "weights", "negative or zero sum", "must be >= 0 with a positive sum");
+  MOEPS_REQUIRE((w.array() >= 0).all() && w.sum() > 0, "weights", "negative or zero sum",
+                "must be >= 0 with a positive sum");
   const Eigen::VectorXd wn = w / w.sum();
   const Eigen::VectorXd mean = x.transpose() * wn;
   const Eigen::MatrixXd c = x.rowwise() - mean.transpose();
@@ -156,7 +158,8 @@ LinearGaussian WeightedMaximumLikelihood(const Eigen::Ref<const Eigen::MatrixXd>
   RequireFinite("contexts", contexts);
   RequireFinite("theta", theta);
   RequireFinite("weights", w);
-  MOEPS_REQUIRE((w.array() >= 0).all() && w.sum() > 0, "weights", "negative or zero sum", "must be >= 0 with a positive sum");
+  MOEPS_REQUIRE((w.array() >= 0).all() && w.sum() > 0, "weights", "negative or zero sum",
+                "must be >= 0 with a positive sum");
   const Eigen::VectorXd wn = w / w.sum();
   Eigen::MatrixXd X(n, m + 1);
   X.leftCols(m) = contexts;

@@ -35,11 +35,11 @@ struct Multipliers {
 };
 
 struct StepSummary {
-  bool accepted = false;     // false: the old distribution was kept (message says why)
+  bool accepted = false;  // false: the old distribution was kept (message says why)
   std::string message;
-  double eta = 0.0;          // KL multiplier
-  double omega = 0.0;        // entropy multiplier (0 when the bound is off or inactive)
-  double kl = 0.0;           // achieved KL(q_new || q_old) (sample-averaged over contexts when contextual)
+  double eta = 0.0;    // KL multiplier
+  double omega = 0.0;  // entropy multiplier (0 when the bound is off or inactive)
+  double kl = 0.0;     // achieved KL(q_new || q_old) (sample-averaged over contexts when contextual)
   double epsilon = 0.0;
   double entropy_before = 0.0;
   double entropy_after = 0.0;

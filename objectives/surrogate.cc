@@ -51,12 +51,13 @@ void ValidateSamples(const Eigen::Ref<const Eigen::MatrixXd>& x, const Eigen::Re
       MOEPS_REQUIRE(w(i) >= 0, "weights(" + std::to_string(i) + ")", w(i), "must be >= 0");
   }
   const Eigen::Index positive = w.size() > 0 ? (w.array() > 0).count() : x.rows();
-  MOEPS_REQUIRE(positive >= min_samples, "number of samples with positive weight", positive,
-                "a quadratic in " + std::to_string(x.cols()) + " dimensions needs at least " +
-                    std::to_string(min_samples));
+  MOEPS_REQUIRE(
+      positive >= min_samples, "number of samples with positive weight", positive,
+      "a quadratic in " + std::to_string(x.cols()) + " dimensions needs at least " + std::to_string(min_samples));
 }
 
-QuadraticFit QuadraticFitter::Fit(const Eigen::Ref<const Eigen::MatrixXd>& z, const Eigen::Ref<const Eigen::VectorXd>& y,
+QuadraticFit QuadraticFitter::Fit(const Eigen::Ref<const Eigen::MatrixXd>& z,
+                                  const Eigen::Ref<const Eigen::VectorXd>& y,
                                   const Eigen::Ref<const Eigen::VectorXd>& w) const {
   MOEPS_REQUIRE(z.cols() >= 1, "samples.cols()", z.cols(), "must be >= 1");
   ValidateSamples(z, y, w, QuadraticFeatureCount(static_cast<int>(z.cols())));
@@ -143,7 +144,8 @@ bool IsPositiveDefinite(const Eigen::MatrixXd& a) {
 }  // namespace
 
 QuadraticFit FitGaussianSurrogate(const QuadraticFitter& fitter, const Gaussian& old,
-                                  const Eigen::Ref<const Eigen::MatrixXd>& x, const Eigen::Ref<const Eigen::VectorXd>& y,
+                                  const Eigen::Ref<const Eigen::MatrixXd>& x,
+                                  const Eigen::Ref<const Eigen::VectorXd>& y,
                                   const Eigen::Ref<const Eigen::VectorXd>& w) {
   RequireRows("samples", x, -1, old.dim());
   CheckFinite("samples", x);
@@ -181,8 +183,8 @@ ContextualQuadraticFit FitContextualSurrogate(const QuadraticFitter& fitter, con
   auto zc = z.leftCols(m);
   auto zt = z.rightCols(d);
   // Context whitening from the weighted sample moments (a tiny jitter keeps it defined for degenerate sets).
-  const Eigen::VectorXd cbar =
-      weighted ? Eigen::VectorXd((contexts.transpose() * w) / wsum) : Eigen::VectorXd(contexts.colwise().mean().transpose());
+  const Eigen::VectorXd cbar = weighted ? Eigen::VectorXd((contexts.transpose() * w) / wsum)
+                                        : Eigen::VectorXd(contexts.colwise().mean().transpose());
   zc = contexts.rowwise() - cbar.transpose();
   Eigen::MatrixXd cov(m, m);
   for (int i = 0; i < m; ++i)
@@ -194,7 +196,8 @@ ContextualQuadraticFit FitContextualSurrogate(const QuadraticFitter& fitter, con
   const double jitter = 1e-12 * std::max(1.0, cov.trace() / std::max(1, m));
   cov.diagonal().array() += jitter;
   Eigen::LLT<Eigen::MatrixXd> lc(cov);
-  MOEPS_REQUIRE(lc.info() == Eigen::Success, "contexts", "degenerate", "their sample covariance is not positive definite");
+  MOEPS_REQUIRE(lc.info() == Eigen::Success, "contexts", "degenerate",
+                "their sample covariance is not positive definite");
   const Eigen::MatrixXd Lc_inv = LowerInverse(lc.matrixL());
   const Eigen::MatrixXd L_inv = LowerInverse(old.cholesky());
   const Eigen::MatrixXd Lc_inv_t = Lc_inv.transpose();

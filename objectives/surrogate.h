@@ -45,12 +45,12 @@ struct ContextualQuadraticModel {
 struct FitDiagnostics {
   std::string fitter;
   int num_samples = 0;
-  int num_features = 0;         // quadratic + linear + bias
-  double r_squared = 0.0;       // weighted, on the fitted samples
-  double target_std = 0.0;      // weighted std of the targets (the z-scoring scale)
-  bool concave = false;         // A (theta-theta block) positive definite
-  int solver_iterations = 0;    // iterative fitters (Ceres); 0 for closed form
-  std::string message;          // e.g. the Ceres termination, or why a fallback was used
+  int num_features = 0;       // quadratic + linear + bias
+  double r_squared = 0.0;     // weighted, on the fitted samples
+  double target_std = 0.0;    // weighted std of the targets (the z-scoring scale)
+  bool concave = false;       // A (theta-theta block) positive definite
+  int solver_iterations = 0;  // iterative fitters (Ceres); 0 for closed form
+  std::string message;        // e.g. the Ceres termination, or why a fallback was used
 };
 
 struct QuadraticFit {
@@ -90,7 +90,8 @@ void ValidateSamples(const Eigen::Ref<const Eigen::MatrixXd>& x, const Eigen::Re
 
 // Whitens x by `old` (z = L^-1 (x - mean)), fits, maps the model back to x coordinates. w may be empty.
 QuadraticFit FitGaussianSurrogate(const QuadraticFitter& fitter, const Gaussian& old,
-                                  const Eigen::Ref<const Eigen::MatrixXd>& x, const Eigen::Ref<const Eigen::VectorXd>& y,
+                                  const Eigen::Ref<const Eigen::MatrixXd>& x,
+                                  const Eigen::Ref<const Eigen::VectorXd>& y,
                                   const Eigen::Ref<const Eigen::VectorXd>& w = Eigen::VectorXd());
 
 // Joint block-lower-triangular whitening: z_c = L_c^-1 (c - cbar) with L_c from the weighted sample covariance

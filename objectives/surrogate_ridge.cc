@@ -25,8 +25,8 @@ QuadraticRidge::QuadraticRidge(QuadraticRidgeOptions options) : options_(options
 }
 
 void AddGramLower(const Eigen::MatrixXd& features, Eigen::MatrixXd* normal, GramWorkspace* ws) {
-  MOEPS_REQUIRE(normal->rows() == features.cols() && normal->cols() == features.cols(), "normal.rows()",
-                normal->rows(), "must equal x.cols() (" + std::to_string(features.cols()) + ") and normal.cols()");
+  MOEPS_REQUIRE(normal->rows() == features.cols() && normal->cols() == features.cols(), "normal.rows()", normal->rows(),
+                "must equal x.cols() (" + std::to_string(features.cols()) + ") and normal.cols()");
   kernels::GramLower(features.rows(), static_cast<int>(features.cols()), features.data(), features.outerStride(),
                      normal->data(), normal->outerStride(), &ws->pack);
 }
@@ -40,7 +40,7 @@ struct RidgeWorkspace {
   Eigen::MatrixXd features;  // N x F-1, one column per standardised, sqrt(weight)-scaled feature
   Eigen::MatrixXd normal;    // F-1 x F-1, lower triangle
   Eigen::VectorXd sqrt_w, yw, mean, inv_std, rhs, beta;
-  GramWorkspace gram;         // the packing buffers of the normal-equations product
+  GramWorkspace gram;  // the packing buffers of the normal-equations product
 };
 
 // |v|^2 as an array expression. Not v.squaredNorm(): its out-of-line instance for VectorXd is also defined,
@@ -60,7 +60,8 @@ void ResizeIfNeeded(Eigen::MatrixXd* m, Eigen::Index rows, Eigen::Index cols) {
 
 }  // namespace
 
-QuadraticFit QuadraticRidge::DoFit(const Eigen::Ref<const Eigen::MatrixXd>& z, const Eigen::Ref<const Eigen::VectorXd>& y,
+QuadraticFit QuadraticRidge::DoFit(const Eigen::Ref<const Eigen::MatrixXd>& z,
+                                   const Eigen::Ref<const Eigen::VectorXd>& y,
                                    const Eigen::Ref<const Eigen::VectorXd>& w) const {
   const int dim = static_cast<int>(z.cols());
   const Eigen::Index n = z.rows();
@@ -147,7 +148,8 @@ QuadraticFit QuadraticRidge::DoFit(const Eigen::Ref<const Eigen::MatrixXd>& z, c
     rss = (ws.features * ws.beta - ws.yw).squaredNorm();
   }
   // Undo the scalings: coefficient_i = ystd * beta_i / std_i; bias = ymean - sum coefficient_i mean_i.
-  const Eigen::VectorXd coef = flat ? Eigen::VectorXd::Zero(nf) : Eigen::VectorXd(ystd * ws.beta.cwiseProduct(ws.inv_std));
+  const Eigen::VectorXd coef =
+      flat ? Eigen::VectorXd::Zero(nf) : Eigen::VectorXd(ystd * ws.beta.cwiseProduct(ws.inv_std));
   const double bias = ymean - coef.dot(ws.mean);
   fit.model = ModelFromCoefficients(dim, coef, bias);
   // Weighted R^2 on the fitted samples, from the standardised system: 1 - rss / |y|^2.

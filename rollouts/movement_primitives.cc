@@ -89,7 +89,7 @@ void GaussLegendre01(int n, Eigen::VectorXd* nodes, Eigen::VectorXd* weights) {
       p1 = p2;
     }
     dp = n * (x * p1 - p0) / (x * x - 1.0);
-    (*nodes)(i) = 0.5 * (1.0 - x);  // ascending on [0, 1]
+    (*nodes)(i) = 0.5 * (1.0 - x);                    // ascending on [0, 1]
     (*weights)(i) = 1.0 / ((1.0 - x * x) * dp * dp);  // 2 / ((1 - x^2) P'^2), halved for [0, 1]
   }
 }
@@ -128,8 +128,7 @@ bool TimingValid(const O& o, std::string* why) {
       return Fail(why, "max_duration", o.max_duration, "must be finite and >= min_duration");
   }
   if (o.learn_delay) {
-    if (!(std::isfinite(o.min_delay) && o.min_delay >= 0.0))
-      return Fail(why, "min_delay", o.min_delay, "must be >= 0");
+    if (!(std::isfinite(o.min_delay) && o.min_delay >= 0.0)) return Fail(why, "min_delay", o.min_delay, "must be >= 0");
     if (!(std::isfinite(o.max_delay) && o.max_delay >= o.min_delay))
       return Fail(why, "max_delay", o.max_delay, "must be finite and >= min_delay");
   }
@@ -271,8 +270,7 @@ void ProMP::Trajectory(const Eigen::Ref<const Eigen::VectorXd>& params, const Ei
   const int J = options_.num_joints, K = options_.basis_per_joint, G = num_gaussians();
   const double T = Duration(params), delay = Delay(params);
   // W (K x J): column j holds joint j's weights, scaled.
-  const Eigen::Map<const Eigen::MatrixXd, 0, Eigen::OuterStride<>> Wmap(params.data(), K, J,
-                                                                         Eigen::OuterStride<>(K));
+  const Eigen::Map<const Eigen::MatrixXd, 0, Eigen::OuterStride<>> Wmap(params.data(), K, J, Eigen::OuterStride<>(K));
   const Eigen::MatrixXd W = options_.weight_scale * Wmap;
   // Psi (steps x K) and dPsi/dt (steps x K).
   Eigen::MatrixXd psi(steps, K), dpsi(steps, K);
@@ -371,8 +369,7 @@ void ProDMP::Trajectory(const Eigen::Ref<const Eigen::VectorXd>& params, const E
   const double h_scale = alpha * beta / (T * T);
   const double inv_T = 1.0 / T;
 
-  const Eigen::Map<const Eigen::MatrixXd, 0, Eigen::OuterStride<>> Wmap(params.data(), K, J,
-                                                                         Eigen::OuterStride<>(K));
+  const Eigen::Map<const Eigen::MatrixXd, 0, Eigen::OuterStride<>> Wmap(params.data(), K, J, Eigen::OuterStride<>(K));
   const Eigen::MatrixXd W = options_.weight_scale * Wmap;
   Eigen::VectorXd g(J), c1(J), c2(J);
   for (int j = 0; j < J; ++j) {

@@ -85,7 +85,7 @@ struct ProMPOptions {
   bool learn_duration = false;
   double min_duration = 0.1, max_duration = 10.0;  // valid range of a learned T (0 < min <= max)
   bool learn_delay = false;
-  double delay = 0.0;  // start delay when not learned (>= 0)
+  double delay = 0.0;                       // start delay when not learned (>= 0)
   double min_delay = 0.0, max_delay = 1.0;  // valid range of a learned delay (0 <= min <= max)
 
   bool IsValid(std::string* why) const;
@@ -133,7 +133,7 @@ class ProMP : public MovementPrimitive {
 // --------------------------------------------------------------------------------------------------- ProDMP
 struct ProDMPOptions {
   int num_joints = 1;
-  int basis_per_joint = 5;  // forcing-term weights per joint (>= 1)
+  int basis_per_joint = 5;            // forcing-term weights per joint (>= 1)
   double width = 0.5773502691896258;  // Gaussian sd in units of the centre spacing (as ProMP)
   double weight_scale = 1.0;          // multiplies the weights (positive)
   double alpha = 25.0;                // DMP stiffness alpha (> 0); beta = alpha / 4 (critical damping)

@@ -64,8 +64,8 @@ MujocoModel::~MujocoModel() = default;
 std::shared_ptr<const MujocoModel> MujocoModel::FromString(const std::string& xml, const std::string& name) {
   InstallHandlers();
   MOEPS_REQUIRE(!name.empty() && name.size() < mjMAXVFSNAME && name.find('/') == std::string::npos, "name",
-                "'" + name + "'", "must be a non-empty file name without '/' (shorter than " +
-                                      std::to_string(mjMAXVFSNAME) + ")");
+                "'" + name + "'",
+                "must be a non-empty file name without '/' (shorter than " + std::to_string(mjMAXVFSNAME) + ")");
   MOEPS_REQUIRE(!xml.empty(), "xml", "''", "must hold an MJCF model");
   // mjVFS holds 2000 file names of 1000 chars: on the heap.
   auto vfs = std::make_unique<mjVFS>();

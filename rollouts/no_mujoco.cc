@@ -75,6 +75,8 @@ void Reacher5::Evaluate(const Eigen::Ref<const Eigen::MatrixXd>&, const Eigen::R
   NoMujoco("task " + options_.name);
 }
 std::unique_ptr<TaskWorker> Reacher5::MakeWorker() const { NoMujoco("task " + options_.name); }
-double Reacher5::BareLoop(const Eigen::Ref<const Eigen::MatrixXd>&, double*) const { NoMujoco("task " + options_.name); }
+double Reacher5::BareLoop(const Eigen::Ref<const Eigen::MatrixXd>&, double*) const {
+  NoMujoco("task " + options_.name);
+}
 
 }  // namespace moeps

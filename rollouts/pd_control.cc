@@ -14,7 +14,8 @@ bool PdOptions::IsValid(std::string* why) const {
   };
   const Eigen::Index n = kp.size();
   if (n < 1) return fail("kp.size()", std::to_string(n), "must be >= 1 (one gain per joint)");
-  if (kd.size() != n) return fail("kd.size()", std::to_string(kd.size()), "must equal kp.size() = " + std::to_string(n));
+  if (kd.size() != n)
+    return fail("kd.size()", std::to_string(kd.size()), "must equal kp.size() = " + std::to_string(n));
   if (tau_lower.size() != n)
     return fail("tau_lower.size()", std::to_string(tau_lower.size()), "must equal kp.size() = " + std::to_string(n));
   if (tau_upper.size() != n)

@@ -15,9 +15,9 @@
 namespace moeps {
 
 struct PdOptions {
-  Eigen::VectorXd kp;           // position gains, >= 0, one per joint
-  Eigen::VectorXd kd;           // velocity gains, >= 0, same size
-  Eigen::VectorXd tau_lower;    // torque limits, tau_lower <= tau_upper (may be -inf / +inf), same size
+  Eigen::VectorXd kp;         // position gains, >= 0, one per joint
+  Eigen::VectorXd kd;         // velocity gains, >= 0, same size
+  Eigen::VectorXd tau_lower;  // torque limits, tau_lower <= tau_upper (may be -inf / +inf), same size
   Eigen::VectorXd tau_upper;
   bool gravity_compensation = true;  // add the bias forces b
 
@@ -42,15 +42,15 @@ class PdController {
     for (Eigen::Index j = 0; j < n; ++j) {
       double t = options_.kp[j] * (q_des[j] - q[j]) + options_.kd[j] * (qd_des[j] - qd[j]);
       if (options_.gravity_compensation) t += bias[j];
-      (*tau)[j] = t < options_.tau_lower[j] ? options_.tau_lower[j]
-                                            : (t > options_.tau_upper[j] ? options_.tau_upper[j] : t);
+      (*tau)[j] =
+          t < options_.tau_lower[j] ? options_.tau_lower[j] : (t > options_.tau_upper[j] ? options_.tau_upper[j] : t);
     }
   }
   // Eigen::VectorXd convenience overload.
   void Torque(const Eigen::VectorXd& q_des, const Eigen::VectorXd& qd_des, const Eigen::VectorXd& q,
               const Eigen::VectorXd& qd, const Eigen::VectorXd& bias, Eigen::VectorXd* tau) const {
-    Torque<Eigen::VectorXd, Eigen::VectorXd, Eigen::VectorXd, Eigen::VectorXd, Eigen::VectorXd>(q_des, qd_des, q,
-                                                                                                  qd, bias, tau);
+    Torque<Eigen::VectorXd, Eigen::VectorXd, Eigen::VectorXd, Eigen::VectorXd, Eigen::VectorXd>(q_des, qd_des, q, qd,
+                                                                                                bias, tau);
   }
 
   // std::invalid_argument naming `field` unless size == num_joints().

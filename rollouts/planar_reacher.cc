@@ -51,7 +51,6 @@ inline bool SegmentBox(double ax, double ay, double bx, double by, const Box& bo
   return true;
 }
 
-
 }  // namespace
 
 bool PlanarReacherOptions::IsValid(std::string* why) const {

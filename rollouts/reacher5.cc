@@ -44,7 +44,8 @@ bool Reacher5Options::IsValid(std::string* why) const {
   if (!(std::isfinite(reach) && reach > 0)) return fail("reach", reach, "must be finite and > 0");
   if (steps < 10) return fail("steps", steps, "must be >= 10");
   if (frame_skip < 1) return fail("frame_skip", frame_skip, "must be >= 1");
-  if (basis_per_joint < 1 || basis_per_joint > 60) return fail("basis_per_joint", basis_per_joint, "must be in [1, 60]");
+  if (basis_per_joint < 1 || basis_per_joint > 60)
+    return fail("basis_per_joint", basis_per_joint, "must be in [1, 60]");
   if (!(std::isfinite(kp) && kp >= 0)) return fail("kp", kp, "must be finite and >= 0");
   if (!(std::isfinite(kd) && kd >= 0)) return fail("kd", kd, "must be finite and >= 0");
   if (!(std::isfinite(outside_factor) && outside_factor >= 0))
@@ -72,7 +73,8 @@ Reacher5Options Reacher5SvslOptions(Reacher5Reward reward) {
   o.goals = Reacher5Goals::kRightHalfDisk;
   o.start_left = true;
   o.outside_factor = reward == Reacher5Reward::kEq17 ? 50000.0 : 1000.0;
-  o.name = reward == Reacher5Reward::kEq17 ? "reacher5-svsl" : std::string("reacher5-svsl-") + Reacher5RewardName(reward);
+  o.name =
+      reward == Reacher5Reward::kEq17 ? "reacher5-svsl" : std::string("reacher5-svsl-") + Reacher5RewardName(reward);
   return o;
 }
 

@@ -124,8 +124,7 @@ class Reacher5 : public Task {
   double DistanceToRegion(double x, double y) const;
 
   // The desired trajectory of theta: (steps + 1) x 5 positions and velocities at t = k * 0.02 s, k = 0..steps.
-  void DesiredTrajectory(const Eigen::Ref<const Eigen::VectorXd>& theta, Eigen::MatrixXd* q,
-                         Eigen::MatrixXd* qd) const;
+  void DesiredTrajectory(const Eigen::Ref<const Eigen::VectorXd>& theta, Eigen::MatrixXd* q, Eigen::MatrixXd* qd) const;
   // True if every desired position of a limited joint lies in its range; *violation = sum_j max_t violation_j.
   bool TrajectoryValid(const Eigen::Ref<const Eigen::MatrixXd>& q, double* violation) const;
 

@@ -22,7 +22,6 @@ namespace {
 constexpr double kPi = 3.141592653589793238462643383279;
 constexpr int kJoints = 5;
 
-
 }  // namespace
 
 // ------------------------------------------------------------------------------------------------ worker
@@ -132,10 +131,8 @@ Reacher5::Reacher5(Reacher5Options options) : options_(std::move(options)), lowe
   std::string why;
   if (!options_.IsValid(&why)) throw std::invalid_argument("Reacher5Options: " + why);
   const double R = options_.reach;
-  if (options_.goals == Reacher5Goals::kFullDisk)
-    lower_ << -R, -R;
-  else
-    lower_ << 0.0, -R;
+  if (options_.goals == Reacher5Goals::kFullDisk) lower_ << -R, -R;
+  else lower_ << 0.0, -R;
   upper_ << R, R;
 
   model_ = options_.mjcf.empty() ? MujocoModel::FromString(mjcf::reacher5, "reacher5.xml")
@@ -229,8 +226,8 @@ double Reacher5::BareLoop(const Eigen::Ref<const Eigen::MatrixXd>& theta, double
     for (int j = 0; j < kJoints; ++j) d->qpos[qa[j]] = q0_[j];
     for (int k = 0; k < T; ++k) {
       for (int j = 0; j < kJoints; ++j) {
-        const double t = kp * (q(k + 1, j) - d->qpos[qa[j]]) + kd * (qd(k + 1, j) - d->qvel[da[j]]) +
-                         d->qfrc_bias[da[j]];
+        const double t =
+            kp * (q(k + 1, j) - d->qpos[qa[j]]) + kd * (qd(k + 1, j) - d->qvel[da[j]]) + d->qfrc_bias[da[j]];
         double c = t / gear[j];
         c = c < lo[j] ? lo[j] : (c > hi[j] ? hi[j] : c);
         d->ctrl[act[j]] = c;

@@ -13,7 +13,6 @@ namespace moeps {
 
 namespace {
 
-
 template <typename V>
 void RequireLength(const V& v, Eigen::Index n, const char* field) {
   if (v.size() != n)

@@ -55,8 +55,8 @@ SkillEvalReport EvaluateSkillLibrary(const Mixture& model, const Task& task, con
   for (int i = 0; i < g; ++i) rep.xs(i) = g == 1 ? 0.5 * (lo(0) + hi(0)) : lo(0) + (hi(0) - lo(0)) * i / (g - 1);
   const int gy = m == 2 ? g : 1;
   rep.ys.resize(gy);
-  for (int j = 0; j < gy; ++j) rep.ys(j) = m == 1 || g == 1 ? (m == 2 ? 0.5 * (lo(1) + hi(1)) : 0.0)
-                                                             : lo(1) + (hi(1) - lo(1)) * j / (g - 1);
+  for (int j = 0; j < gy; ++j)
+    rep.ys(j) = m == 1 || g == 1 ? (m == 2 ? 0.5 * (lo(1) + hi(1)) : 0.0) : lo(1) + (hi(1) - lo(1)) * j / (g - 1);
   const int n_ctx = g * gy;
   Eigen::MatrixXd grid(n_ctx, m);
   for (int j = 0; j < gy; ++j)
@@ -166,8 +166,8 @@ std::string SkillEvalReport::Table() const {
                 "mean_distance           %10.4f\n"
                 "components              %10d\n"
                 "contexts x draws        %6d x %d\n",
-                mean_reward, success_rate, success_rate_025, covered_fraction, components_per_context,
-                mixture_entropy, collision_rate, mean_distance, components, contexts, draws);
+                mean_reward, success_rate, success_rate_025, covered_fraction, components_per_context, mixture_entropy,
+                collision_rate, mean_distance, components, contexts, draws);
   return buf;
 }
 

@@ -35,8 +35,8 @@ const std::vector<std::pair<std::string, std::function<std::unique_ptr<Task>()>>
 }  // namespace
 
 Eigen::VectorXi Task::Success(const TaskOutcome& outcome) const {
-  MOEPS_REQUIRE(outcome.collision.size() == outcome.distance.size(), "outcome.collision size",
-                outcome.collision.size(), "must equal the distance's " + std::to_string(outcome.distance.size()));
+  MOEPS_REQUIRE(outcome.collision.size() == outcome.distance.size(), "outcome.collision size", outcome.collision.size(),
+                "must equal the distance's " + std::to_string(outcome.distance.size()));
   return ((outcome.distance.array() <= success_distance()) && (outcome.collision.array() == 0)).cast<int>();
 }
 

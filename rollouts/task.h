@@ -16,10 +16,10 @@ namespace moeps {
 
 // Per-sample outcome of a batch. All vectors have one entry per row of the batch.
 struct TaskOutcome {
-  Eigen::VectorXd reward;             // the task reward R(c, theta), punishments included
-  Eigen::VectorXd distance;           // task distance to the goal (end effector to target for reachers)
-  Eigen::VectorXi collision;          // 1 if the episode collided (e.g. a link hit an obstacle), else 0
-  Eigen::VectorXi context_valid;      // 1 if c lies inside the task's context box, else 0
+  Eigen::VectorXd reward;         // the task reward R(c, theta), punishments included
+  Eigen::VectorXd distance;       // task distance to the goal (end effector to target for reachers)
+  Eigen::VectorXi collision;      // 1 if the episode collided (e.g. a link hit an obstacle), else 0
+  Eigen::VectorXi context_valid;  // 1 if c lies inside the task's context box, else 0
   // Simulated tasks: 1 if the row was simulated and counts as an environment sample (a trajectory
   // rejected before simulation gets the task's punishment and 0 here); 1 everywhere for analytic tasks.
   Eigen::VectorXi simulated;
@@ -35,8 +35,8 @@ struct TaskOutcome {
 class TaskWorker {
  public:
   virtual ~TaskWorker() = default;
-  virtual void Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& contexts, const Eigen::Ref<const Eigen::MatrixXd>& theta,
-                        TaskOutcome* out) = 0;
+  virtual void Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& contexts,
+                        const Eigen::Ref<const Eigen::MatrixXd>& theta, TaskOutcome* out) = 0;
 };
 
 class Task {
@@ -62,7 +62,8 @@ class Task {
   // The input rules of Evaluate() for a batch (m and d columns, as many theta rows as contexts, all finite):
   // std::invalid_argument naming the field, its shape or first non-finite entry, and the rule. Every task
   // evaluator (the tasks, their workers, the rollout engine, the MPI evaluator) checks its input with this.
-  void RequireBatch(const Eigen::Ref<const Eigen::MatrixXd>& contexts, const Eigen::Ref<const Eigen::MatrixXd>& theta) const;
+  void RequireBatch(const Eigen::Ref<const Eigen::MatrixXd>& contexts,
+                    const Eigen::Ref<const Eigen::MatrixXd>& theta) const;
 
   // A worker for one thread. The default forwards to Evaluate() (analytic tasks are stateless).
   virtual std::unique_ptr<TaskWorker> MakeWorker() const;

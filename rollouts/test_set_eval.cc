@@ -26,10 +26,8 @@ TestSetResult EvaluateOnTestSet(const Mixture& model, const Task& task, const Ei
   Rng rng(draw_seed);
   const Eigen::MatrixXd theta = model.Act(contexts, rng, /*use_mean=*/true);
   TaskOutcome out;
-  if (evaluate)
-    evaluate(contexts, theta, &out);
-  else
-    task.Evaluate(contexts, theta, &out);
+  if (evaluate) evaluate(contexts, theta, &out);
+  else task.Evaluate(contexts, theta, &out);
   const Eigen::VectorXi succeeded = task.Success(out);
   TestSetResult res;
   double reward = 0, success = 0;

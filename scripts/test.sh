@@ -5,11 +5,12 @@
 #   tsan      build-tsan/     clang, TSan, the threaded tests only
 #   minimal   build-minimal/  every optional backend OFF, shared libraries, its suite
 #   fuzz                      scripts/ci_fuzz.sh (libFuzzer targets, bounded time), when present
-#   format                    scripts/check_format.sh (clang-format and clang-tidy), when asked for
-# MOEPS_CI_STAGES="release asan" runs only those (default: release asan tsan minimal fuzz); MOEPS_JOBS=2.
+#   format                    scripts/check_format.sh: clang-format on every tracked file, clang-tidy on every unit
+#                             of build/compile_commands.json (so after release)
+# MOEPS_CI_STAGES="release asan" runs only those (default: release format asan tsan minimal fuzz); MOEPS_JOBS=2.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-stages=${MOEPS_CI_STAGES:-release asan tsan minimal fuzz}
+stages=${MOEPS_CI_STAGES:-release format asan tsan minimal fuzz}
 bash scripts/setup.sh ci
 declare -a summary=()
 total_start=$(date +%s)

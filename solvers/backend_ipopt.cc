@@ -27,10 +27,10 @@
 namespace moeps {
 namespace {
 
-using Ipopt::Index;
-using Ipopt::Number;
 using internal::IpoptStatusName;
 using internal::ScaledProjectedGradient;
+using Ipopt::Index;
+using Ipopt::Number;
 
 // Ipopt treats |bound| >= 1e19 as no bound (its nlp_lower_bound_inf / nlp_upper_bound_inf defaults, which
 // are also set explicitly below so that a user option cannot silently turn +inf into a finite bound).
@@ -272,9 +272,7 @@ void SetUserOption(Ipopt::IpoptApplication* app, const std::string& key, const s
       if (!ParseDouble(value, &d)) ThrowInvalid(field, shown, "Ipopt option '" + name + "' takes a number");
       ok = app->Options()->SetNumericValue(name, d);
       break;
-    default:
-      ok = app->Options()->SetStringValue(name, value);
-      break;
+    default: ok = app->Options()->SetStringValue(name, value); break;
   }
   if (!ok) ThrowInvalid(field, shown, "rejected by Ipopt: " + Recent(*log));
 }

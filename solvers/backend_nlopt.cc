@@ -134,7 +134,8 @@ class NloptSolver final : public DualSolver {
     else summary->termination = Termination::kFailure;
     if (r < 0) {
       const char* msg = nlopt_get_errmsg(opt);
-      summary->message = std::string("NLopt stopped with ") + nlopt_result_to_string(r) + (msg ? std::string(": ") + msg : "");
+      summary->message =
+          std::string("NLopt stopped with ") + nlopt_result_to_string(r) + (msg ? std::string(": ") + msg : "");
     }
   }
 };

@@ -59,7 +59,7 @@ struct GradientCheckResult {
 };
 
 // Relative step h_i = relative_step * max(|x_i|, 1e-3). `floor` guards the relative error near zero gradients.
-GradientCheckResult CheckGradient(const DualProblem& problem, const std::vector<double>& x,
-                                  double relative_step = 1e-6, double floor = 1e-10);
+GradientCheckResult CheckGradient(const DualProblem& problem, const std::vector<double>& x, double relative_step = 1e-6,
+                                  double floor = 1e-10);
 
 }  // namespace moeps

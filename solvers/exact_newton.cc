@@ -86,7 +86,8 @@ bool SolveOneDimension(const DualProblem& p, int i, double lower, double upper, 
       *note = "x[" + std::to_string(i) + "] at its upper bound";
       return true;
     }
-    if (gi < 0) s_lo = s; else s_hi = s;
+    if (gi < 0) s_lo = s;
+    else s_hi = s;
 
     // df/dx_i > 0 with nothing known below: the minimiser may be the lower bound itself (constraint inactive).
     if (gi > 0 && !std::isfinite(s_lo) && finite_lower && !tried_lower) {
@@ -158,8 +159,8 @@ class ExactNewtonSolver final : public DualSolver {
     auto finish = [&](bool ok, const std::string& how) {
       summary->iterations = budget.iterations;
       summary->backend_status = ok ? 0 : 1;
-      summary->termination = ok ? Termination::kConverged
-                                : (budget.stop != Termination::kConverged ? budget.stop : Termination::kFailure);
+      summary->termination =
+          ok ? Termination::kConverged : (budget.stop != Termination::kConverged ? budget.stop : Termination::kFailure);
       summary->message = how + (note.empty() ? "" : " (" + note + ")");
     };
 

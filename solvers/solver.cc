@@ -218,7 +218,8 @@ int Polish(const CountingProblem& p, const SolverOptions& o, const std::vector<d
       if (n != 1 || !p.SecondDerivative(x->data(), 0, &h[0])) break;
     }
     std::vector<bool> free(n);
-    for (int i = 0; i < n; ++i) free[i] = !((*x)[i] <= lower[i] && (*g)[i] > 0) && !((*x)[i] >= upper[i] && (*g)[i] < 0);
+    for (int i = 0; i < n; ++i)
+      free[i] = !((*x)[i] <= lower[i] && (*g)[i] > 0) && !((*x)[i] >= upper[i] && (*g)[i] < 0);
     std::vector<double> step(n, 0.0);
     if (n == 1 || !free[1] || !free[0]) {
       const int i = free[0] ? 0 : 1;
@@ -252,7 +253,8 @@ SolverSummary DualSolver::Solve(const DualProblem& problem, const SolverOptions&
   std::string why;
   if (!options.IsValid(&why)) throw std::invalid_argument(why);
   if (options.backend != backend())
-    ThrowInvalid("solver.backend", ToString(options.backend), "does not match this solver (" + ToString(backend()) + ")");
+    ThrowInvalid("solver.backend", ToString(options.backend),
+                 "does not match this solver (" + ToString(backend()) + ")");
   if (!IsBackendAvailable(backend()))
     ThrowInvalid("solver.backend", ToString(backend()), "is not available in this build of moeps");
   const int n = problem.NumVariables();
@@ -312,12 +314,12 @@ SolverSummary DualSolver::Solve(const DualProblem& problem, const SolverOptions&
     os << "converged: scaled projected gradient " << spg << " <= " << options.gradient_tolerance;
   } else if (spg <= options.acceptable_gradient_tolerance) {
     summary.termination = Termination::kAcceptedRoundoff;
-    os << "accepted: the backend stopped (" << summary.backend_status_name << ") with scaled projected gradient "
-       << spg << " <= acceptable " << options.acceptable_gradient_tolerance;
+    os << "accepted: the backend stopped (" << summary.backend_status_name << ") with scaled projected gradient " << spg
+       << " <= acceptable " << options.acceptable_gradient_tolerance;
   } else {
-    summary.termination = counted.budget_hit() ? Termination::kMaxEvaluations
+    summary.termination = counted.budget_hit()                        ? Termination::kMaxEvaluations
                           : (backend_said == Termination::kConverged) ? Termination::kFailure
-                                                                       : backend_said;
+                                                                      : backend_said;
     os << "not converged: scaled projected gradient " << spg << " > acceptable "
        << options.acceptable_gradient_tolerance << " (backend: " << summary.backend_status_name << ")";
   }

@@ -45,7 +45,7 @@ struct SolverOptions {
   double x_tolerance = 1e-14;
   int max_iterations = 500;
   int max_evaluations = 10000;  // enforced by Solve() for every backend (polishing aside)
-  double max_seconds = 0.0;  // 0 = no limit
+  double max_seconds = 0.0;     // 0 = no limit
 
   // Newton polishing: if the backend's point misses gradient_tolerance, up to this many Newton steps on the
   // gradient (using the problem's Hessian / SecondDerivative, when it has one) are taken from it, each kept
@@ -73,26 +73,26 @@ enum class Termination {
   kMaxIterations,     // budget exhausted, gradient not acceptable
   kMaxEvaluations,
   kMaxTime,
-  kFailure,           // the backend failed, or its point is outside the domain / not stationary
+  kFailure,  // the backend failed, or its point is outside the domain / not stationary
 };
 std::string ToString(Termination t);
 
 struct SolverSummary {
   SolverBackend backend = SolverBackend::kExactNewton;
   Termination termination = Termination::kFailure;
-  std::string message;             // human readable, says why it stopped
+  std::string message;  // human readable, says why it stopped
   int iterations = 0;
-  int evaluations = 0;             // calls of DualProblem::Evaluate by the backend (with or without gradient)
-  int polish_steps = 0;            // Newton polishing steps kept (see SolverOptions::polish_iterations)
-  int polish_evaluations = 0;      // evaluations spent polishing (not included in `evaluations`)
+  int evaluations = 0;         // calls of DualProblem::Evaluate by the backend (with or without gradient)
+  int polish_steps = 0;        // Newton polishing steps kept (see SolverOptions::polish_iterations)
+  int polish_evaluations = 0;  // evaluations spent polishing (not included in `evaluations`)
   double wall_seconds = 0.0;
-  std::vector<double> x;           // the solution (or the best point the backend returned)
-  double value = 0.0;              // f(x)
-  std::vector<double> gradient;    // grad f(x)
+  std::vector<double> x;                   // the solution (or the best point the backend returned)
+  double value = 0.0;                      // f(x)
+  std::vector<double> gradient;            // grad f(x)
   double scaled_projected_gradient = 0.0;  // max_i |projected g_i| / GradientScale(i)
   // The backend's own status code, verbatim (nlopt_result, Ipopt ApplicationReturnStatus / SolverReturn).
   int backend_status = 0;
-  std::string backend_status_name; // and its name
+  std::string backend_status_name;  // and its name
 
   // True if x can be used: converged or accepted.
   [[nodiscard]] bool IsUsable() const {

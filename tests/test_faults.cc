@@ -83,8 +83,7 @@ struct FaultyEvaluator {
 using moeps_test::ShortConfig;
 
 // The run settings of these tests: seed 4, no periodic checkpoints, threads as asked.
-SvslTrainer MakeTrainer(const SvslConfig& cfg, const PlanarReacher& task, const SampleEvaluator& ev,
-                        int threads = 1) {
+SvslTrainer MakeTrainer(const SvslConfig& cfg, const PlanarReacher& task, const SampleEvaluator& ev, int threads = 1) {
   moeps::SvslRunSettings run;
   run.seed = 4;
   run.checkpoint_every = 0;
@@ -164,8 +163,8 @@ BOOST_AUTO_TEST_CASE(non_finite_rewards_are_refused_and_the_last_checkpoint_cont
   int case_no = 0;
   for (const Fault f : {Fault::kNaN, Fault::kPosInf, Fault::kNegInf}) {
     for (const auto& [k, offset] : points) {
-      const std::string what = std::string(FaultName(f)) + " in iteration " + std::to_string(k + 1) + ", call +" +
-                               std::to_string(offset);
+      const std::string what =
+          std::string(FaultName(f)) + " in iteration " + std::to_string(k + 1) + ", call +" + std::to_string(offset);
       BOOST_TEST_CONTEXT(what) {
         FaultyEvaluator ev{&task, f, calls[k] + offset, 3};
         SvslTrainer t = MakeTrainer(cfg, task, ev);
@@ -175,12 +174,12 @@ BOOST_AUTO_TEST_CASE(non_finite_rewards_are_refused_and_the_last_checkpoint_cont
         }
         const std::string path = "test_faults_" + std::to_string(case_no++) + ".ckpt";
         t.SaveCheckpoint(path);
-        BOOST_CHECK_EXCEPTION(t.Step(), std::invalid_argument,
-                              (MessageHas{"evaluator reward(3, 0)", f == Fault::kNaN ? "nan" : "inf",
-                                          "must be finite"}));
+        BOOST_CHECK_EXCEPTION(
+            t.Step(), std::invalid_argument,
+            (MessageHas{"evaluator reward(3, 0)", f == Fault::kNaN ? "nan" : "inf", "must be finite"}));
         RequireStopped(&t, k, what);
-        SvslTrainer resumed = SvslTrainer::LoadCheckpoint(path, task.name(), task.context_lower(),
-                                                          task.context_upper(), task.parameter_dim(), healthy);
+        SvslTrainer resumed = SvslTrainer::LoadCheckpoint(path, task.name(), task.context_lower(), task.context_upper(),
+                                                          task.parameter_dim(), healthy);
         RunToEnd(&resumed, what + ", resumed");
         BOOST_TEST((resumed.model() == reference.model()));
         BOOST_TEST((resumed.SerializeCheckpoint() == reference_checkpoint));
@@ -212,8 +211,8 @@ BOOST_AUTO_TEST_CASE(a_throwing_evaluator_propagates_out_of_step) {
         t.SaveCheckpoint(path);
         BOOST_CHECK_EXCEPTION(t.Step(), std::runtime_error, (MessageHas{"simulator crashed in call"}));
         RequireStopped(&t, k, what);
-        SvslTrainer resumed = SvslTrainer::LoadCheckpoint(path, task.name(), task.context_lower(),
-                                                          task.context_upper(), task.parameter_dim(), healthy);
+        SvslTrainer resumed = SvslTrainer::LoadCheckpoint(path, task.name(), task.context_lower(), task.context_upper(),
+                                                          task.parameter_dim(), healthy);
         RunToEnd(&resumed, what + ", resumed");
         BOOST_TEST((resumed.model() == reference.model()));
         std::remove(path.c_str());

@@ -79,8 +79,8 @@ BOOST_AUTO_TEST_CASE(exp_is_within_one_ulp_of_std_exp) {
   Rng rng(1);
   const int n = 200000;
   Eigen::VectorXd x(n);
-  for (int i = 0; i < n; ++i) x(i) = -745.0 + 1454.7 * rng.Uniform();  // the whole finite, non-zero range
-  for (int i = 0; i < 2000; ++i) x(i) = 1e-3 * rng.Normal();           // near 0
+  for (int i = 0; i < n; ++i) x(i) = -745.0 + 1454.7 * rng.Uniform();      // the whole finite, non-zero range
+  for (int i = 0; i < 2000; ++i) x(i) = 1e-3 * rng.Normal();               // near 0
   for (int i = 2000; i < 4000; ++i) x(i) = -708.4 - 36.0 * rng.Uniform();  // subnormal results
   for (k::Isa isa : AvailableIsas()) {
     k::ForceIsa(isa);
@@ -99,8 +99,10 @@ BOOST_AUTO_TEST_CASE(exp_is_within_one_ulp_of_std_exp) {
 BOOST_AUTO_TEST_CASE(exp_special_values) {
   IsaGuard guard;
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  const std::vector<double> x = {0.0, -0.0, -kInf, kInf, nan, -746.0, -1e300, 709.78, 709.79, 710.0, 1e300,
-                                 -745.13, -744.44, std::log(std::numeric_limits<double>::min()), 1.0, -1.0};
+  const std::vector<double> x = {
+      0.0,    -0.0,   -kInf, kInf,  nan,     -746.0,  -1e300,
+      709.78, 709.79, 710.0, 1e300, -745.13, -744.44, std::log(std::numeric_limits<double>::min()),
+      1.0,    -1.0};
   for (k::Isa isa : AvailableIsas()) {
     k::ForceIsa(isa);
     std::vector<double> got(x.size());
@@ -260,9 +262,7 @@ BOOST_AUTO_TEST_CASE(cache_equals_a_new_cache_and_the_dense_computation_after_an
       case 2:  // fresh samples overwrite part of the buffer (wrapping around)
         b.Push(rng.StandardNormal(13, m), rng.StandardNormal(13, d), Eigen::VectorXd::Zero(13));
         break;
-      case 3:
-        mix.SetPrior(moeps::Categorical::FromLogits(3.0 * rng.StandardNormal(mix.size(), 1)));
-        break;
+      case 3: mix.SetPrior(moeps::Categorical::FromLogits(3.0 * rng.StandardNormal(mix.size(), 1))); break;
       case 4: {
         const Mixture other = RandomMixture(m, d, 1, rng);
         mix.Add(other.expert(0), other.context(0));
@@ -373,9 +373,10 @@ BOOST_AUTO_TEST_CASE(cholesky_kernel) {
         BOOST_TEST(k::CholeskyLower(n, got.data(), n));
         const Eigen::MatrixXd l = got.triangularView<Eigen::Lower>();
         BOOST_TEST((l * l.transpose() - a).cwiseAbs().maxCoeff() <= 1e-12 * a.cwiseAbs().maxCoeff());
-        BOOST_TEST((got.triangularView<Eigen::StrictlyUpper>().toDenseMatrix().array() ==
-                    Eigen::MatrixXd(Eigen::MatrixXd::Constant(n, n, 7.0).triangularView<Eigen::StrictlyUpper>()).array())
-                       .all());
+        BOOST_TEST(
+            (got.triangularView<Eigen::StrictlyUpper>().toDenseMatrix().array() ==
+             Eigen::MatrixXd(Eigen::MatrixXd::Constant(n, n, 7.0).triangularView<Eigen::StrictlyUpper>()).array())
+                .all());
         const Eigen::MatrixXd nl = naive.triangularView<Eigen::Lower>();
         BOOST_TEST(SameBits(l, nl));
       }

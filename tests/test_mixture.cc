@@ -73,10 +73,10 @@ Eigen::MatrixXd SomeContexts() {
 
 Eigen::MatrixXd SomeTheta() {
   Eigen::MatrixXd t(5, 2);
-  t << 0.1, 0.0,   //
-      -0.3, 0.5,   //
-      0.8, -0.2,   //
-      0.0, 0.9,    //
+  t << 0.1, 0.0,  //
+      -0.3, 0.5,  //
+      0.8, -0.2,  //
+      0.0, 0.9,   //
       1.2, 0.3;
   return t;
 }
@@ -242,8 +242,8 @@ BOOST_AUTO_TEST_CASE(single_component_mixture_entropy_is_the_expert_entropy) {
   gain << 0.5, -0.2, 0.1, 0.3, -0.4, 0.0;
   Eigen::MatrixXd cov(3, 3);
   cov << 0.8, 0.1, 0.0, 0.1, 0.5, -0.05, 0.0, -0.05, 0.3;
-  mix.Add(LinearGaussian(gain, Eigen::Vector3d(0.1, -0.2, 0.3), cov), Gaussian(Eigen::Vector2d::Zero(),
-                                                                                 Eigen::Matrix2d::Identity()));
+  mix.Add(LinearGaussian(gain, Eigen::Vector3d(0.1, -0.2, 0.3), cov),
+          Gaussian(Eigen::Vector2d::Zero(), Eigen::Matrix2d::Identity()));
   const double h = mix.expert(0).Entropy();
   BOOST_TEST(h == 0.5 * std::log(std::pow(2 * kPi * std::exp(1.0), 3) * cov.determinant()), tt::tolerance(1e-12));
   Rng rng(9);
@@ -363,7 +363,8 @@ BOOST_AUTO_TEST_CASE(malformed_files_name_the_line_and_field) {
     const auto start = good.find("expert_offset ") + 14;
     const auto stop = good.find(' ', start);
     const std::string t = good.substr(0, start) + "1.0x" + good.substr(stop);
-    BOOST_CHECK_EXCEPTION(parse(t), std::invalid_argument, (MessageHas{"line 10", "component 0: expert_offset(0) = '1.0x': must be a number"}));
+    BOOST_CHECK_EXCEPTION(parse(t), std::invalid_argument,
+                          (MessageHas{"line 10", "component 0: expert_offset(0) = '1.0x': must be a number"}));
   }
   // A wrong count.
   BOOST_CHECK_EXCEPTION(parse(Replace(good, "components 3", "components 4")), std::invalid_argument,
@@ -374,7 +375,8 @@ BOOST_AUTO_TEST_CASE(malformed_files_name_the_line_and_field) {
   {
     const auto pos = good.find("context_mean ");
     const std::string t = good.substr(0, pos) + "context_mean nan" + good.substr(good.find(' ', pos + 13));
-    BOOST_CHECK_EXCEPTION(parse(t), std::invalid_argument, (MessageHas{"line 7", "component 0: context_mean(0) = 'nan': must be a finite number"}));
+    BOOST_CHECK_EXCEPTION(parse(t), std::invalid_argument,
+                          (MessageHas{"line 7", "component 0: context_mean(0) = 'nan': must be a finite number"}));
   }
   // A Cholesky factor that is not positive definite (zero diagonal).
   {
@@ -415,9 +417,9 @@ BOOST_AUTO_TEST_CASE(cholesky_factors_must_be_lower_triangular) {
   const std::string good = SmallMixture().Serialize();
   auto parse = [](const std::string& t) { return Mixture::Parse(t, "bad.txt"); };
   // Until now a non-zero entry above the diagonal was dropped: the file loaded as another distribution.
-  BOOST_CHECK_EXCEPTION(parse(ReplaceLine(good, "context_cholesky", "1 0.5 0 1")), std::invalid_argument,
-                        (MessageHas{"bad.txt: line 8: component 0: context_cholesky(0, 1) = 0.5: must be 0",
-                                    "lower triangular"}));
+  BOOST_CHECK_EXCEPTION(
+      parse(ReplaceLine(good, "context_cholesky", "1 0.5 0 1")), std::invalid_argument,
+      (MessageHas{"bad.txt: line 8: component 0: context_cholesky(0, 1) = 0.5: must be 0", "lower triangular"}));
   BOOST_CHECK_EXCEPTION(parse(ReplaceLine(good, "expert_cholesky", "1 -1e-300 0 1")), std::invalid_argument,
                         (MessageHas{"line 11: component 0: expert_cholesky(0, 1) = -1e-300: must be 0"}));
   BOOST_CHECK_EXCEPTION(parse(ReplaceLine(good, "expert_cholesky", "-1 0 0 1")), std::invalid_argument,

@@ -108,8 +108,7 @@ BOOST_AUTO_TEST_CASE(rejects_bad_input_naming_the_field) {
                         (MessageHas{"gaussian.mean(1, 0)", "nan", "finite"}));
   Eigen::VectorXd inf_mean = Mean3();
   inf_mean(2) = kInf;
-  BOOST_CHECK_EXCEPTION(Gaussian(inf_mean, Cov3()), std::invalid_argument,
-                        (MessageHas{"gaussian.mean(2, 0)", "inf"}));
+  BOOST_CHECK_EXCEPTION(Gaussian(inf_mean, Cov3()), std::invalid_argument, (MessageHas{"gaussian.mean(2, 0)", "inf"}));
   Eigen::MatrixXd nan_cov = Cov3();
   nan_cov(0, 0) = kNan;
   BOOST_CHECK_EXCEPTION(Gaussian(Mean3(), nan_cov), std::invalid_argument, (MessageHas{"gaussian.covariance"}));
@@ -547,9 +546,9 @@ BOOST_AUTO_TEST_CASE(split_is_deterministic_and_independent) {
     parent.push_back(a.Uniform());
     reference.push_back(fresh.Uniform());
   }
-  BOOST_TEST((child != child2));    // successive splits give different streams
-  BOOST_TEST((child != parent));    // the child is not the parent's continuation
-  BOOST_TEST((child != reference));  // nor the parent's seed restarted
+  BOOST_TEST((child != child2));      // successive splits give different streams
+  BOOST_TEST((child != parent));      // the child is not the parent's continuation
+  BOOST_TEST((child != reference));   // nor the parent's seed restarted
   BOOST_TEST((parent != reference));  // the parent advanced
 }
 

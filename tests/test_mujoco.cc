@@ -186,13 +186,16 @@ BOOST_AUTO_TEST_CASE(models_load) {
 }
 
 BOOST_AUTO_TEST_CASE(bad_models_throw_with_mujocos_message) {
-  BOOST_CHECK_EXCEPTION(MujocoModel::FromString("<mujoco><worldbody><body><joint type=\"bogus\"/></body></worldbody></mujoco>"),
-                        std::invalid_argument, (MessageHas{"MuJoCo could not load", "bogus"}));
+  BOOST_CHECK_EXCEPTION(
+      MujocoModel::FromString("<mujoco><worldbody><body><joint type=\"bogus\"/></body></worldbody></mujoco>"),
+      std::invalid_argument, (MessageHas{"MuJoCo could not load", "bogus"}));
   BOOST_CHECK_EXCEPTION(MujocoModel::FromFile("/nonexistent/arm.xml"), std::invalid_argument,
                         (MessageHas{"/nonexistent/arm.xml"}));
   // An engine error during compilation (a 1-byte stack) is reported, not an exit of the process.
-  BOOST_CHECK_EXCEPTION(MujocoModel::FromString("<mujoco><size nstack=\"1\"/><worldbody><body><joint/><geom size=\"0.1\"/></body></worldbody></mujoco>"),
-                        std::invalid_argument, (MessageHas{"Stack overflow"}));
+  BOOST_CHECK_EXCEPTION(
+      MujocoModel::FromString(
+          "<mujoco><size nstack=\"1\"/><worldbody><body><joint/><geom size=\"0.1\"/></body></worldbody></mujoco>"),
+      std::invalid_argument, (MessageHas{"Stack overflow"}));
   const auto m = MujocoModel::FromString(kVerticalArm);
   BOOST_CHECK_EXCEPTION(m->JointId("nope"), std::invalid_argument, (MessageHas{"joint", "nope"}));
 }
@@ -232,10 +235,8 @@ BOOST_AUTO_TEST_CASE(gravity_compensation_holds_a_vertical_arm) {
     env.SetState(q0, v0);
     for (int k = 0; k < 1000; ++k) BOOST_REQUIRE(env.StepPd(pd, motors, q0, v0, 1) == SimStatus::kOk);
     const double drift = (env.qpos() - q0).cwiseAbs().maxCoeff();
-    if (comp)
-      BOOST_TEST(drift < 1e-9);
-    else
-      BOOST_TEST(drift > 0.1);
+    if (comp) BOOST_TEST(drift < 1e-9);
+    else BOOST_TEST(drift > 0.1);
   }
 }
 

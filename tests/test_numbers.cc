@@ -152,8 +152,8 @@ BOOST_AUTO_TEST_CASE(double_garbage_and_range) {
   BOOST_TEST(ParseDouble("x", ".5") == 0.5);
   BOOST_TEST(ParseDouble("x", "1E3") == 1000.0);
   BOOST_TEST(ParseDouble("x", "4.9406564584124654e-324") == std::numeric_limits<double>::denorm_min());
-  for (const char* s : {"", " 1", "1 ", "1.5x", "0x10", "0x1p3", "1e", "e5", ".", "+", "-", "++1", "+-1", "--1",
-                        "1,5", "1e5.0", "abc", "1\n"})
+  for (const char* s : {"", " 1", "1 ", "1.5x", "0x10", "0x1p3", "1e", "e5", ".", "+", "-", "++1", "+-1", "--1", "1,5",
+                        "1e5.0", "abc", "1\n"})
     BOOST_CHECK_EXCEPTION(ParseDouble("epsilon", s), std::invalid_argument, MessageHas({"epsilon = '"}));
   for (const char* s : {"1e400", "-1e400", "1e-400", "2e-324"})
     BOOST_CHECK_EXCEPTION(ParseDouble("alpha", s), std::invalid_argument,

@@ -34,7 +34,8 @@ BOOST_AUTO_TEST_CASE(sphere_10d_reaches_1e8) {
     o.max_evaluations = kBudget;
     o.target_value = 1e-8;
     const MinimizeResult r = moeps::Minimize(Sphere, Eigen::VectorXd::Ones(10), 1.0, o);
-    BOOST_TEST_INFO("seed " << seed << ": f = " << r.value << " after " << r.evaluations << " (" << r.stop_reason << ")");
+    BOOST_TEST_INFO("seed " << seed << ": f = " << r.value << " after " << r.evaluations << " (" << r.stop_reason
+                            << ")");
     BOOST_TEST(r.reached_target);
     BOOST_TEST(r.value < 1e-8);
     BOOST_TEST(r.evaluations <= kBudget);
@@ -49,7 +50,8 @@ BOOST_AUTO_TEST_CASE(rosenbrock_10d_reaches_1e6) {
     o.max_evaluations = kBudget;
     o.target_value = 1e-6;
     const MinimizeResult r = moeps::Minimize(Rosenbrock, Eigen::VectorXd::Zero(10), 0.5, o);
-    BOOST_TEST_INFO("seed " << seed << ": f = " << r.value << " after " << r.evaluations << " (" << r.stop_reason << ")");
+    BOOST_TEST_INFO("seed " << seed << ": f = " << r.value << " after " << r.evaluations << " (" << r.stop_reason
+                            << ")");
     BOOST_TEST(r.reached_target);
     BOOST_TEST(r.value < 1e-6);
     BOOST_TEST((r.x.array() - 1.0).abs().maxCoeff() < 1e-2);
@@ -86,7 +88,8 @@ BOOST_AUTO_TEST_CASE(stopping_criteria) {
   o.max_evaluations = 100000;
   o.stagnation_iterations = 5;
   // A constant function never improves after the first iteration.
-  const MinimizeResult s = moeps::Minimize([](const Eigen::VectorXd&) { return 1.0; }, Eigen::VectorXd::Zero(3), 1.0, o);
+  const MinimizeResult s =
+      moeps::Minimize([](const Eigen::VectorXd&) { return 1.0; }, Eigen::VectorXd::Zero(3), 1.0, o);
   BOOST_TEST(s.stop_reason.find("stagnation") != std::string::npos);
   BOOST_TEST(s.iterations == 6);
   int calls = 0;
@@ -111,5 +114,6 @@ BOOST_AUTO_TEST_CASE(bad_input_names_the_field) {
   const Eigen::MatrixXd x = opt.Ask();
   Eigen::VectorXd f = Eigen::VectorXd::Zero(x.rows());
   f(3) = std::numeric_limits<double>::infinity();
-  BOOST_CHECK_EXCEPTION(opt.Tell(x, f), std::invalid_argument, [](const std::exception& e) { return Names(e, "values(3, 0)"); });
+  BOOST_CHECK_EXCEPTION(opt.Tell(x, f), std::invalid_argument,
+                        [](const std::exception& e) { return Names(e, "values(3, 0)"); });
 }

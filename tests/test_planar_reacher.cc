@@ -72,9 +72,12 @@ bool SegmentsMeet(double ax, double ay, double bx, double by, double cx, double 
   return false;
 }
 bool ReferenceSegmentBox(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Box& r) {
-  auto inside = [&](const Eigen::Vector2d& p) { return r.x0 <= p.x() && p.x() <= r.x1 && r.y0 <= p.y() && p.y() <= r.y1; };
+  auto inside = [&](const Eigen::Vector2d& p) {
+    return r.x0 <= p.x() && p.x() <= r.x1 && r.y0 <= p.y() && p.y() <= r.y1;
+  };
   if (inside(a) || inside(b)) return true;
-  const double xs[4][4] = {{r.x0, r.y0, r.x1, r.y0}, {r.x1, r.y0, r.x1, r.y1}, {r.x1, r.y1, r.x0, r.y1}, {r.x0, r.y1, r.x0, r.y0}};
+  const double xs[4][4] = {
+      {r.x0, r.y0, r.x1, r.y0}, {r.x1, r.y0, r.x1, r.y1}, {r.x1, r.y1, r.x0, r.y1}, {r.x0, r.y1, r.x0, r.y0}};
   for (const auto& e : xs)
     if (SegmentsMeet(a.x(), a.y(), b.x(), b.y(), e[0], e[1], e[2], e[3])) return true;
   return false;
@@ -132,9 +135,18 @@ BOOST_AUTO_TEST_SUITE(planar_reacher)
 BOOST_AUTO_TEST_CASE(obstacles_as_in_the_paper) {
   const auto& b = PlanarReacher::Obstacles();
   BOOST_REQUIRE(b.size() == 3u);
-  BOOST_TEST(b[0].x0 == 2.5); BOOST_TEST(b[0].x1 == 3.3); BOOST_TEST(b[0].y0 == -0.5); BOOST_TEST(b[0].y1 == 0.5);
-  BOOST_TEST(b[1].x0 == 2.7); BOOST_TEST(b[1].x1 == 3.5); BOOST_TEST(b[1].y0 == -3.5); BOOST_TEST(b[1].y1 == -2.5);
-  BOOST_TEST(b[2].x0 == 3.0); BOOST_TEST(b[2].x1 == 3.8); BOOST_TEST(b[2].y0 == 2.5); BOOST_TEST(b[2].y1 == 3.5);
+  BOOST_TEST(b[0].x0 == 2.5);
+  BOOST_TEST(b[0].x1 == 3.3);
+  BOOST_TEST(b[0].y0 == -0.5);
+  BOOST_TEST(b[0].y1 == 0.5);
+  BOOST_TEST(b[1].x0 == 2.7);
+  BOOST_TEST(b[1].x1 == 3.5);
+  BOOST_TEST(b[1].y0 == -3.5);
+  BOOST_TEST(b[1].y1 == -2.5);
+  BOOST_TEST(b[2].x0 == 3.0);
+  BOOST_TEST(b[2].x1 == 3.8);
+  BOOST_TEST(b[2].y0 == 2.5);
+  BOOST_TEST(b[2].y1 == 3.5);
 }
 
 BOOST_AUTO_TEST_CASE(straight_arm_by_hand) {
@@ -209,8 +221,7 @@ BOOST_AUTO_TEST_CASE(wrapping) {
   BOOST_TEST(PlanarReacher::WrapAngle(kPi) == kPi);
   BOOST_TEST(PlanarReacher::WrapAngle(-kPi) == -kPi);
   BOOST_TEST(std::abs(PlanarReacher::WrapAngle(3 * kPi / 2) + kPi / 2) < 1e-15);
-  for (double a : {-100.0, -7.0, 4.0, 1e6})
-    BOOST_TEST(std::abs(PlanarReacher::WrapAngle(a)) <= kPi);
+  for (double a : {-100.0, -7.0, 4.0, 1e6}) BOOST_TEST(std::abs(PlanarReacher::WrapAngle(a)) <= kPi);
 }
 
 BOOST_AUTO_TEST_CASE(outside_context_costs_exactly_ten) {
@@ -314,22 +325,22 @@ BOOST_AUTO_TEST_CASE(segment_box_corner_cases) {
     BOOST_TEST(lb == ReferenceSegmentBox(Eigen::Vector2d(ax, ay), Eigen::Vector2d(bx, by), b));
     return lb;
   };
-  BOOST_TEST(hit(2.0, 1.0, 2.5, 0.5));      // ends exactly at the corner (2.5, 0.5)
-  BOOST_TEST(hit(2.25, 0.25, 2.75, 0.75));  // grazes the corner (2.5, 0.5) only
-  BOOST_TEST(hit(2.25, 0.75, 2.75, 0.25));  // enters through the corner
-  BOOST_TEST(hit(2.6, -0.1, 3.0, 0.2));     // fully inside
-  BOOST_TEST(hit(2.9, 0.0, 2.9, 0.0));      // a point inside
-  BOOST_TEST(hit(0.0, 0.0, 10.0, 0.0));     // through the middle
-  BOOST_TEST(hit(0.0, 0.5, 10.0, 0.5));     // along the top edge
-  BOOST_TEST(hit(3.3, -3.0, 3.3, 3.0));     // along the right edge line, crossing the whole edge
-  BOOST_TEST(hit(2.0, 0.0, 2.5, 0.0));      // ends on the left edge
-  BOOST_TEST(!hit(2.4, -1.0, 2.4, 1.0));    // parallel to the left edge, 0.1 outside
-  BOOST_TEST(!hit(2.0, 0.0, 2.49, 0.0));    // stops 0.01 short
-  BOOST_TEST(!hit(2.4, 0.5, 2.5, 0.6));     // passes the corner (2.5, 0.5) at 0.1 / sqrt 2
+  BOOST_TEST(hit(2.0, 1.0, 2.5, 0.5));          // ends exactly at the corner (2.5, 0.5)
+  BOOST_TEST(hit(2.25, 0.25, 2.75, 0.75));      // grazes the corner (2.5, 0.5) only
+  BOOST_TEST(hit(2.25, 0.75, 2.75, 0.25));      // enters through the corner
+  BOOST_TEST(hit(2.6, -0.1, 3.0, 0.2));         // fully inside
+  BOOST_TEST(hit(2.9, 0.0, 2.9, 0.0));          // a point inside
+  BOOST_TEST(hit(0.0, 0.0, 10.0, 0.0));         // through the middle
+  BOOST_TEST(hit(0.0, 0.5, 10.0, 0.5));         // along the top edge
+  BOOST_TEST(hit(3.3, -3.0, 3.3, 3.0));         // along the right edge line, crossing the whole edge
+  BOOST_TEST(hit(2.0, 0.0, 2.5, 0.0));          // ends on the left edge
+  BOOST_TEST(!hit(2.4, -1.0, 2.4, 1.0));        // parallel to the left edge, 0.1 outside
+  BOOST_TEST(!hit(2.0, 0.0, 2.49, 0.0));        // stops 0.01 short
+  BOOST_TEST(!hit(2.4, 0.5, 2.5, 0.6));         // passes the corner (2.5, 0.5) at 0.1 / sqrt 2
   BOOST_TEST(!hit(2.0, 1.0, 3.0, 0.5 + 1e-9));  // ends 1e-9 above the top edge
-  BOOST_TEST(!hit(3.4, 0.6, 3.4, 0.6));     // a point outside
-  BOOST_TEST(!hit(0.0, 0.51, 10.0, 0.51));  // parallel above the top edge
-  BOOST_TEST(!hit(2.0, 0.0, 3.0, 2.0));     // diagonal passing above: at x = 2.5, y = 1
+  BOOST_TEST(!hit(3.4, 0.6, 3.4, 0.6));         // a point outside
+  BOOST_TEST(!hit(0.0, 0.51, 10.0, 0.51));      // parallel above the top edge
+  BOOST_TEST(!hit(2.0, 0.0, 3.0, 2.0));         // diagonal passing above: at x = 2.5, y = 1
 }
 
 BOOST_AUTO_TEST_SUITE_END()

@@ -67,10 +67,8 @@ struct NoGnuplot {
     ::setenv("PATH", empty_dir.c_str(), 1);
   }
   ~NoGnuplot() {
-    if (had)
-      ::setenv("PATH", saved.c_str(), 1);
-    else
-      ::unsetenv("PATH");
+    if (had) ::setenv("PATH", saved.c_str(), 1);
+    else ::unsetenv("PATH");
   }
 };
 
@@ -79,10 +77,10 @@ std::vector<bool> WriteAll(const std::string& dir, const std::string& stem) {
   std::vector<bool> ok;
   PlanarReacher task;
   // Coverage: two components.
-  ok.push_back(cli::PlotContextCoverage(dir + "/" + stem + "coverage", task.context_lower(), task.context_upper(),
-                                        {Eigen::Vector2d(5.0, 2.0), Eigen::Vector2d(6.0, -3.0)},
-                                        {Eigen::Matrix2d::Identity() * 0.2, Eigen::Matrix2d(Eigen::Vector2d(0.1, 0.5).asDiagonal())},
-                                        {0.7, 0.3}));
+  ok.push_back(cli::PlotContextCoverage(
+      dir + "/" + stem + "coverage", task.context_lower(), task.context_upper(),
+      {Eigen::Vector2d(5.0, 2.0), Eigen::Vector2d(6.0, -3.0)},
+      {Eigen::Matrix2d::Identity() * 0.2, Eigen::Matrix2d(Eigen::Vector2d(0.1, 0.5).asDiagonal())}, {0.7, 0.3}));
   // Postures: two targets, one with two postures (components 0 and 4), one with none.
   Eigen::VectorXd up = Eigen::VectorXd::Zero(10), bent = Eigen::VectorXd::Constant(10, -0.2);
   up[0] = 1.2;
@@ -93,7 +91,7 @@ std::vector<bool> WriteAll(const std::string& dir, const std::string& stem) {
                                         {Eigen::Vector2d(5.0, 4.0), Eigen::Vector2d(6.0, -2.0)}, postures));
   // Heat map 3 x 4.
   Eigen::MatrixXd s(3, 4);
-  s << 0, 0.25, 0.5, 1,  //
+  s << 0, 0.25, 0.5, 1,         //
       1, 0.5, std::nan(""), 0,  //
       0.1, 0.2, 0.3, 0.4;
   ok.push_back(cli::PlotSuccessHeatmap(dir + "/" + stem + "heat", Eigen::VectorXd::LinSpaced(4, 4.5, 7.0),
@@ -128,7 +126,8 @@ BOOST_AUTO_TEST_CASE(writes_data_scripts_and_pictures) {
   for (size_t i = 0; i < kPictures.size(); ++i) {
     const std::string p = dir + "/" + kPictures[i];
     BOOST_TEST_CONTEXT(kPictures[i]) {
-      if (kPictures[i] != "curve" && kPictures[i] != "traincurve") BOOST_TEST(Exists(p + ".dat"));  // the learning curve's data is the CSV
+      if (kPictures[i] != "curve" && kPictures[i] != "traincurve")
+        BOOST_TEST(Exists(p + ".dat"));  // the learning curve's data is the CSV
       BOOST_TEST(Exists(p + ".gp"));
       if (gnuplot) {
         BOOST_TEST(ok[i]);
@@ -198,12 +197,13 @@ BOOST_AUTO_TEST_CASE(bad_input_names_the_field) {
                         std::invalid_argument, (MessageHas{"covariances[0]", "semi-definite"}));
   BOOST_CHECK_EXCEPTION(cli::PlotReacherPostures(p, PlanarReacher::Obstacles(), {Eigen::Vector2d(5, 0)}, {}),
                         std::invalid_argument, (MessageHas{"postures.size() = 0"}));
-  BOOST_CHECK_EXCEPTION(cli::PlotSuccessHeatmap(p, Eigen::VectorXd::LinSpaced(3, 0, 1), Eigen::VectorXd::LinSpaced(2, 0, 1),
-                                                Eigen::MatrixXd::Zero(3, 2), "t"),
+  BOOST_CHECK_EXCEPTION(cli::PlotSuccessHeatmap(p, Eigen::VectorXd::LinSpaced(3, 0, 1),
+                                                Eigen::VectorXd::LinSpaced(2, 0, 1), Eigen::MatrixXd::Zero(3, 2), "t"),
                         std::invalid_argument, (MessageHas{"success = 3 x 2", "2 x 3"}));
-  BOOST_CHECK_EXCEPTION(cli::PlotSuccessHeatmap(p, Eigen::VectorXd::LinSpaced(2, 0, 1), Eigen::VectorXd::LinSpaced(2, 0, 1),
-                                                Eigen::MatrixXd::Constant(2, 2, 1.5), "t"),
-                        std::invalid_argument, (MessageHas{"success(0, 0) = 1.5"}));
+  BOOST_CHECK_EXCEPTION(
+      cli::PlotSuccessHeatmap(p, Eigen::VectorXd::LinSpaced(2, 0, 1), Eigen::VectorXd::LinSpaced(2, 0, 1),
+                              Eigen::MatrixXd::Constant(2, 2, 1.5), "t"),
+      std::invalid_argument, (MessageHas{"success(0, 0) = 1.5"}));
   {
     std::ofstream f(tmp.path + "/p.csv");
     f << "iteration,mean_reward\n0,1\n";

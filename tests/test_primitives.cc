@@ -95,61 +95,61 @@ BOOST_AUTO_TEST_CASE(basis_derivative_matches_finite_differences) {
 // A trajectory made by the primitive itself is reproduced exactly (weights to 1e-9, positions to 1e-12).
 BOOST_AUTO_TEST_CASE(reproduces_a_known_trajectory) {
   for (double width : {0.5773502691896258, 1.5})
-  for (bool zero_start : {false, true}) {
-    ProMPOptions o;
-    o.num_joints = 2;
-    o.basis_per_joint = 10;
-    o.zero_start = zero_start;
-    o.width = width;
-    o.duration = 2.0;
-    const ProMP mp(o);
-    const double dt = 0.01;
-    const int steps = 201;  // t in [0, 2] = the whole duration
-    Eigen::VectorXd q0(2), qd0 = Eigen::VectorXd::Zero(2);
-    q0 << Curve(0, 0.0), Curve(1, 0.0);
-    // Design matrix of joint 0 (the basis is shared by the joints): column i = trajectory for weight e_i.
-    const int K = o.basis_per_joint;
-    Eigen::MatrixXd A(steps, K), q, qd;
-    for (int i = 0; i < K; ++i) {
-      Eigen::VectorXd w = Eigen::VectorXd::Zero(mp.num_parameters());
-      w(mp.weight_index(0, i)) = 1.0;
-      mp.Trajectory(w, q0, qd0, dt, steps, &q, &qd);
-      A.col(i) = q.col(0) - (zero_start ? Eigen::VectorXd::Constant(steps, q0(0)) : Eigen::VectorXd::Zero(steps));
-    }
-    const auto qr = A.colPivHouseholderQr();
-    BOOST_TEST(qr.rank() == K);  // the zero-start basis has no parameter direction without effect
-    Eigen::VectorXd params(mp.num_parameters());
-    Eigen::MatrixXd target(steps, 2);
-    for (int j = 0; j < 2; ++j) {
-      Eigen::VectorXd y(steps);
-      for (int k = 0; k < steps; ++k) {
-        y(k) = Curve(j, k * dt / o.duration);
-        target(k, j) = y(k);
+    for (bool zero_start : {false, true}) {
+      ProMPOptions o;
+      o.num_joints = 2;
+      o.basis_per_joint = 10;
+      o.zero_start = zero_start;
+      o.width = width;
+      o.duration = 2.0;
+      const ProMP mp(o);
+      const double dt = 0.01;
+      const int steps = 201;  // t in [0, 2] = the whole duration
+      Eigen::VectorXd q0(2), qd0 = Eigen::VectorXd::Zero(2);
+      q0 << Curve(0, 0.0), Curve(1, 0.0);
+      // Design matrix of joint 0 (the basis is shared by the joints): column i = trajectory for weight e_i.
+      const int K = o.basis_per_joint;
+      Eigen::MatrixXd A(steps, K), q, qd;
+      for (int i = 0; i < K; ++i) {
+        Eigen::VectorXd w = Eigen::VectorXd::Zero(mp.num_parameters());
+        w(mp.weight_index(0, i)) = 1.0;
+        mp.Trajectory(w, q0, qd0, dt, steps, &q, &qd);
+        A.col(i) = q.col(0) - (zero_start ? Eigen::VectorXd::Constant(steps, q0(0)) : Eigen::VectorXd::Zero(steps));
       }
-      const Eigen::VectorXd rhs = zero_start ? Eigen::VectorXd(y.array() - q0(j)) : y;
-      params.segment(j * K, K) = qr.solve(rhs);
+      const auto qr = A.colPivHouseholderQr();
+      BOOST_TEST(qr.rank() == K);  // the zero-start basis has no parameter direction without effect
+      Eigen::VectorXd params(mp.num_parameters());
+      Eigen::MatrixXd target(steps, 2);
+      for (int j = 0; j < 2; ++j) {
+        Eigen::VectorXd y(steps);
+        for (int k = 0; k < steps; ++k) {
+          y(k) = Curve(j, k * dt / o.duration);
+          target(k, j) = y(k);
+        }
+        const Eigen::VectorXd rhs = zero_start ? Eigen::VectorXd(y.array() - q0(j)) : y;
+        params.segment(j * K, K) = qr.solve(rhs);
+      }
+      mp.Trajectory(params, q0, qd0, dt, steps, &q, &qd);
+      const double tol = width < 1.0 ? 3e-2 : 1e-3;
+      for (int j = 0; j < 2; ++j) {
+        const double range = target.col(j).maxCoeff() - target.col(j).minCoeff();
+        const double err = (q.col(j) - target.col(j)).cwiseAbs().maxCoeff();
+        BOOST_TEST_MESSAGE("width " << width << " zero_start " << zero_start << " joint " << j << " max error " << err
+                                    << " (range " << range << ")");
+        BOOST_TEST(err < tol * range);
+      }
+      // Round trip: weights -> trajectory -> least-squares weights.
+      const Eigen::VectorXd w_true = RandomVector(mp.num_parameters(), 41);
+      mp.Trajectory(w_true, q0, qd0, dt, steps, &q, &qd);
+      for (int j = 0; j < 2; ++j) {
+        const Eigen::VectorXd rhs = zero_start ? Eigen::VectorXd(q.col(j).array() - q0(j)) : Eigen::VectorXd(q.col(j));
+        params.segment(j * K, K) = qr.solve(rhs);
+      }
+      BOOST_TEST((params - w_true).cwiseAbs().maxCoeff() < 1e-9);
+      Eigen::MatrixXd q2, qd2;
+      mp.Trajectory(params, q0, qd0, dt, steps, &q2, &qd2);
+      BOOST_TEST((q2 - q).cwiseAbs().maxCoeff() < 1e-12);
     }
-    mp.Trajectory(params, q0, qd0, dt, steps, &q, &qd);
-    const double tol = width < 1.0 ? 3e-2 : 1e-3;
-    for (int j = 0; j < 2; ++j) {
-      const double range = target.col(j).maxCoeff() - target.col(j).minCoeff();
-      const double err = (q.col(j) - target.col(j)).cwiseAbs().maxCoeff();
-      BOOST_TEST_MESSAGE("width " << width << " zero_start " << zero_start << " joint " << j << " max error "
-                                  << err << " (range " << range << ")");
-      BOOST_TEST(err < tol * range);
-    }
-    // Round trip: weights -> trajectory -> least-squares weights.
-    const Eigen::VectorXd w_true = RandomVector(mp.num_parameters(), 41);
-    mp.Trajectory(w_true, q0, qd0, dt, steps, &q, &qd);
-    for (int j = 0; j < 2; ++j) {
-      const Eigen::VectorXd rhs = zero_start ? Eigen::VectorXd(q.col(j).array() - q0(j)) : Eigen::VectorXd(q.col(j));
-      params.segment(j * K, K) = qr.solve(rhs);
-    }
-    BOOST_TEST((params - w_true).cwiseAbs().maxCoeff() < 1e-9);
-    Eigen::MatrixXd q2, qd2;
-    mp.Trajectory(params, q0, qd0, dt, steps, &q2, &qd2);
-    BOOST_TEST((q2 - q).cwiseAbs().maxCoeff() < 1e-12);
-  }
 }
 
 BOOST_AUTO_TEST_CASE(zero_start_starts_at_q0) {
@@ -232,7 +232,8 @@ BOOST_AUTO_TEST_CASE(duration_outside_the_range_is_invalid) {
   BOOST_TEST(moeps::DurationValid(1.0, 0.45, 1.7));
   BOOST_TEST(!moeps::DurationValid(2.0, 0.45, 1.7));
   BOOST_TEST(!moeps::DurationValid(std::nan(""), 0.45, 1.7));
-  BOOST_TEST(moeps::MovementPrimitive::DurationViolation(2.0, 0.45, 1.7) == 2.0 - 1.7, boost::test_tools::tolerance(1e-15));
+  BOOST_TEST(moeps::MovementPrimitive::DurationViolation(2.0, 0.45, 1.7) == 2.0 - 1.7,
+             boost::test_tools::tolerance(1e-15));
   BOOST_TEST(moeps::MovementPrimitive::DurationViolation(1.0, 0.45, 1.7) == 0.0);
 }
 
@@ -383,8 +384,7 @@ BOOST_AUTO_TEST_CASE(converges_to_the_goal) {
     p0.head(15).setZero();
     dmp.Trajectory(p0, q0, Eigen::VectorXd::Zero(3), dt, steps, &q, &qd);
     for (int j = 0; j < 3; ++j)
-      for (int k = 1; k < steps; ++k)
-        BOOST_TEST(std::abs(q(k, j) - g(j)) <= std::abs(q(k - 1, j) - g(j)) + 1e-15);
+      for (int k = 1; k < steps; ++k) BOOST_TEST(std::abs(q(k, j) - g(j)) <= std::abs(q(k - 1, j) - g(j)) + 1e-15);
   }
 }
 

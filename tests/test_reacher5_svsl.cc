@@ -27,17 +27,18 @@ BOOST_AUTO_TEST_CASE(short_run_improves_the_reward) {
   config.samples_component = 120;
   moeps::SvslRunSettings run;
   run.seed = 2;
-  SvslTrainer trainer(config, task->context_lower(), task->context_upper(), task->parameter_dim(),
-                      [&](const Eigen::MatrixXd& c, const Eigen::MatrixXd& th, SampleEvaluation* out) {
-                        TaskOutcome o;
-                        worker->Evaluate(c, th, &o);
-                        out->reward = o.reward;
-                        out->simulated = o.simulated;
-                        out->success = (o.distance.array() <= task->success_distance()).cast<int>();
-                        simulated += o.simulated.sum();
-                        rows += o.reward.size();
-                      },
-                      run);
+  SvslTrainer trainer(
+      config, task->context_lower(), task->context_upper(), task->parameter_dim(),
+      [&](const Eigen::MatrixXd& c, const Eigen::MatrixXd& th, SampleEvaluation* out) {
+        TaskOutcome o;
+        worker->Evaluate(c, th, &o);
+        out->reward = o.reward;
+        out->simulated = o.simulated;
+        out->success = (o.distance.array() <= task->success_distance()).cast<int>();
+        simulated += o.simulated.sum();
+        rows += o.reward.size();
+      },
+      run);
   double first = 0, last = 0;
   int n_last = 0;
   while (!trainer.done()) {
@@ -49,9 +50,10 @@ BOOST_AUTO_TEST_CASE(short_run_improves_the_reward) {
     }
   }
   last /= n_last;
-  std::printf("reacher5-sparse, 1 component, 40 iterations: fresh-sample reward %.2f (iterations 1-3) -> %.2f "
-              "(last 5); %ld of %ld rows simulated; %ld rejected steps\n",
-              first, last, simulated, rows, trainer.rejected_total());
+  std::printf(
+      "reacher5-sparse, 1 component, 40 iterations: fresh-sample reward %.2f (iterations 1-3) -> %.2f "
+      "(last 5); %ld of %ld rows simulated; %ld rejected steps\n",
+      first, last, simulated, rows, trainer.rejected_total());
   // Measured: -208 -> -143 (seed 2, 31 % better; 72 of 5618 rows rejected before simulation). Asserted: >= 25 %.
   BOOST_TEST(last > first + 0.25 * std::abs(first));
   BOOST_TEST(trainer.rejected_total() == 0);

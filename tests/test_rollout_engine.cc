@@ -22,7 +22,6 @@ using moeps_test::MessageHas;
 
 namespace {
 
-
 void RequireIdentical(const TaskOutcome& a, const TaskOutcome& b) {
   BOOST_REQUIRE(a.reward.size() == b.reward.size());
   // Bitwise: the same doubles, not merely close.
@@ -81,7 +80,7 @@ BOOST_AUTO_TEST_CASE(identical_results_for_1_2_and_3_threads) {
   moeps_test::ReacherBatch(1000, 7, &c, &th);
   TaskOutcome direct;
   task.Evaluate(c, th, &direct);
-  BOOST_TEST(direct.collision.sum() > 0);       // the batch exercises collisions
+  BOOST_TEST(direct.collision.sum() > 0);         // the batch exercises collisions
   BOOST_TEST(direct.context_valid.sum() < 1000);  // and contexts outside the box
   for (int threads : {1, 2, 3}) {
     RolloutEngine engine(task, threads);

@@ -269,9 +269,11 @@ BOOST_AUTO_TEST_CASE(each_invalid_field_is_named) {
     std::vector<std::string> expect;
   };
   const std::vector<Case> cases = {
-      {"gradient_tolerance 0", [](SolverOptions* o) { o->gradient_tolerance = 0; },
+      {"gradient_tolerance 0",
+       [](SolverOptions* o) { o->gradient_tolerance = 0; },
        {"solver.gradient_tolerance", "= 0"}},
-      {"gradient_tolerance < 0", [](SolverOptions* o) { o->gradient_tolerance = -1e-8; },
+      {"gradient_tolerance < 0",
+       [](SolverOptions* o) { o->gradient_tolerance = -1e-8; },
        {"solver.gradient_tolerance", "-1e-08"}},
       {"gradient_tolerance nan",
        [](SolverOptions* o) { o->gradient_tolerance = std::numeric_limits<double>::quiet_NaN(); },
@@ -289,7 +291,8 @@ BOOST_AUTO_TEST_CASE(each_invalid_field_is_named) {
       {"max_seconds < 0", [](SolverOptions* o) { o->max_seconds = -1; }, {"solver.max_seconds", "-1"}},
       {"max_seconds inf", [](SolverOptions* o) { o->max_seconds = kInf; }, {"solver.max_seconds", "inf"}},
       {"lbfgs_memory 0", [](SolverOptions* o) { o->lbfgs_memory = 0; }, {"solver.lbfgs_memory", "= 0"}},
-      {"unknown backend option", [](SolverOptions* o) { o->backend_options["foo"] = "1"; },
+      {"unknown backend option",
+       [](SolverOptions* o) { o->backend_options["foo"] = "1"; },
        {"solver.backend_options", "'foo'", "unknown"}},
       {"bare ipopt. prefix",
        [](SolverOptions* o) {
@@ -297,7 +300,8 @@ BOOST_AUTO_TEST_CASE(each_invalid_field_is_named) {
          o->backend_options["ipopt."] = "1";
        },
        {"solver.backend_options", "'ipopt.'"}},
-      {"ipopt key with the exact backend", [](SolverOptions* o) { o->backend_options["ipopt.tol"] = "1e-9"; },
+      {"ipopt key with the exact backend",
+       [](SolverOptions* o) { o->backend_options["ipopt.tol"] = "1e-9"; },
        {"solver.backend_options", "'ipopt.tol'", "exact"}},
   };
   for (const Case& c : cases) {
@@ -362,8 +366,7 @@ BOOST_DATA_TEST_CASE(solve_rejects_invalid_options, bdata::make(kBackends), back
   SolverOptions o = OptionsFor(backend);
   o.max_iterations = 0;
   std::vector<double> x;
-  BOOST_CHECK_EXCEPTION(moeps::SolveDual(p, o, &x), std::invalid_argument,
-                        (MessageHas{"solver.max_iterations", "0"}));
+  BOOST_CHECK_EXCEPTION(moeps::SolveDual(p, o, &x), std::invalid_argument, (MessageHas{"solver.max_iterations", "0"}));
   o = OptionsFor(backend);
   o.backend_options["foo"] = "bar";
   BOOST_CHECK_EXCEPTION(moeps::SolveDual(p, o, &x), std::invalid_argument, (MessageHas{"'foo'"}));
@@ -394,7 +397,7 @@ BOOST_DATA_TEST_CASE(solver_rejects_options_for_another_backend, bdata::make(kBa
   BOOST_TEST(moeps::ToString(solver->backend()) == backend);
   SolverOptions o;
   o.backend = solver->backend() == SolverBackend::kExactNewton ? moeps::AvailableBackends().back()
-                                                                : SolverBackend::kExactNewton;
+                                                               : SolverBackend::kExactNewton;
   if (o.backend == solver->backend()) return;  // only one backend in this build
   const OneDimDual p(0.01, true);
   std::vector<double> x;

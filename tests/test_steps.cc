@@ -250,8 +250,7 @@ BOOST_AUTO_TEST_CASE(backends_agree) {
           const auto r = MoreStep(WithBackend(p.options, b)).Update(p.old, p.surrogate);
           BOOST_TEST_REQUIRE(r.summary.accepted);
           BOOST_TEST(RelativeError(r.summary.eta, ref.summary.eta) <= kAgreementTolerance);
-          if (spec.entropy_active)
-            BOOST_TEST(RelativeError(r.summary.omega, ref.summary.omega) <= kAgreementTolerance);
+          if (spec.entropy_active) BOOST_TEST(RelativeError(r.summary.omega, ref.summary.omega) <= kAgreementTolerance);
           CheckGaussian(r.distribution, ref.distribution, kAgreementTolerance);
         }
       }
@@ -416,8 +415,7 @@ BOOST_AUTO_TEST_CASE(backends_agree) {
           const auto r = ContextualMoreStep(WithBackend(p.options, b)).Update(p.old, p.surrogate, p.contexts);
           BOOST_TEST_REQUIRE(r.summary.accepted);
           BOOST_TEST(RelativeError(r.summary.eta, ref.summary.eta) <= kAgreementTolerance);
-          if (spec.entropy_active)
-            BOOST_TEST(RelativeError(r.summary.omega, ref.summary.omega) <= kAgreementTolerance);
+          if (spec.entropy_active) BOOST_TEST(RelativeError(r.summary.omega, ref.summary.omega) <= kAgreementTolerance);
           CheckLinearGaussian(r.distribution, ref.distribution, kAgreementTolerance);
         }
       }
@@ -534,8 +532,7 @@ BOOST_AUTO_TEST_CASE(backends_agree) {
           const auto r = RepsStep(WithBackend(p.options, b)).Update(p.old, p.rewards);
           BOOST_TEST_REQUIRE(r.summary.accepted);
           BOOST_TEST(RelativeError(r.summary.eta, ref.summary.eta) <= kAgreementTolerance);
-          if (spec.entropy_active)
-            BOOST_TEST(RelativeError(r.summary.omega, ref.summary.omega) <= kAgreementTolerance);
+          if (spec.entropy_active) BOOST_TEST(RelativeError(r.summary.omega, ref.summary.omega) <= kAgreementTolerance);
           BOOST_TEST(RelativeError(r.distribution.probabilities(), ref.distribution.probabilities()) <=
                      kAgreementTolerance);
         }
@@ -699,8 +696,7 @@ BOOST_AUTO_TEST_CASE(step_options_fields) {
        },
        {"step.entropy_bound.h0 = nan"}},
       {"kl_slack < 0", [](StepOptions* o) { o->kl_slack = -0.1; }, {"step.kl_slack = -0.1"}},
-      {"solver max_iterations 0", [](StepOptions* o) { o->solver.max_iterations = 0; },
-       {"solver.max_iterations = 0"}},
+      {"solver max_iterations 0", [](StepOptions* o) { o->solver.max_iterations = 0; }, {"solver.max_iterations = 0"}},
       {"solver unknown key", [](StepOptions* o) { o->solver.backend_options["foo"] = "1"; }, {"'foo'"}},
   };
   for (const Case& c : cases) {
@@ -735,8 +731,7 @@ BOOST_AUTO_TEST_CASE(more_sample_update) {
                         (MessageHas{"samples size", "x3"}));
   Eigen::MatrixXd bad = s.theta;
   bad(2, 1) = kNan;
-  BOOST_CHECK_EXCEPTION(step.Update(p.old, bad, s.rewards), std::invalid_argument,
-                        (MessageHas{"samples(2, 1) = nan"}));
+  BOOST_CHECK_EXCEPTION(step.Update(p.old, bad, s.rewards), std::invalid_argument, (MessageHas{"samples(2, 1) = nan"}));
   bad = s.theta;
   bad(0, 3) = -kInf;
   BOOST_CHECK_EXCEPTION(step.Update(p.old, bad, s.rewards), std::invalid_argument,

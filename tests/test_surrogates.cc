@@ -145,8 +145,7 @@ BOOST_AUTO_TEST_CASE(model_evaluation_by_hand) {
   ctx << 2.0;
   // -4 + theta^T (B c + a) = (1, 2) . (3, 3) = 9; -1/2 * 4 * 4 + 0.5 * 2 + 3 = -4
   BOOST_TEST(c.Evaluate(ctx, x)(0) == -4.0 + 9.0 - 4.0, tt::tolerance(1e-15));
-  BOOST_CHECK_EXCEPTION(c.Evaluate(Eigen::MatrixXd::Zero(2, 1), x), std::invalid_argument,
-                        (MessageHas{"theta size"}));
+  BOOST_CHECK_EXCEPTION(c.Evaluate(Eigen::MatrixXd::Zero(2, 1), x), std::invalid_argument, (MessageHas{"theta size"}));
 }
 
 BOOST_AUTO_TEST_SUITE_END()
@@ -302,8 +301,7 @@ BOOST_AUTO_TEST_CASE(r_squared_with_and_without_noise) {
   // The reported R^2 is the weighted R^2 of the returned model.
   BOOST_TEST(fit.diagnostics.r_squared == RSquared(fit.model, z, noisy, w), tt::tolerance(1e-9));
   const double ybar = noisy.dot(w) / w.sum();
-  BOOST_TEST(fit.diagnostics.target_std ==
-                 std::sqrt((noisy.array() - ybar).square().matrix().dot(w) / w.sum()),
+  BOOST_TEST(fit.diagnostics.target_std == std::sqrt((noisy.array() - ybar).square().matrix().dot(w) / w.sum()),
              tt::tolerance(1e-12));
 }
 
@@ -560,9 +558,9 @@ BOOST_AUTO_TEST_CASE(huber_resists_punishment_outliers) {
   const double err_hb = error(fit_with(Loss::kHuber, 1.0));  // the default loss_scale
   const double err_hb_tight = error(fit_with(Loss::kHuber, 0.1));
   const double err_cauchy_tight = error(fit_with(Loss::kCauchy, 0.1));
-  BOOST_TEST_MESSAGE("A/a relative error with 10% outliers at -30: squared " << err_sq << ", huber(1) " << err_hb
-                                                                             << ", huber(0.1) " << err_hb_tight
-                                                                             << ", cauchy(0.1) " << err_cauchy_tight);
+  BOOST_TEST_MESSAGE("A/a relative error with 10% outliers at -30: squared "
+                     << err_sq << ", huber(1) " << err_hb << ", huber(0.1) " << err_hb_tight << ", cauchy(0.1) "
+                     << err_cauchy_tight);
   BOOST_TEST(err_sq > 0.1);  // the outliers do hurt the squared loss
   BOOST_TEST(err_hb < err_sq);
   // loss_scale is in units of the target std, which the outliers inflate: a tighter bend resists far better.

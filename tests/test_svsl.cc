@@ -147,9 +147,9 @@ BOOST_AUTO_TEST_CASE(importance_weights_are_aligned_with_their_samples) {
   // The test discriminates: misaligned weights would differ from the right ones by a wide margin.
   Eigen::VectorXd column_j(n), reversed(n), first_component(n);
   for (Eigen::Index j = 0; j < n; ++j) {
-    column_j(j) = ratio(j, j % 3);                  // column j instead of o_j
+    column_j(j) = ratio(j, j % 3);                   // column j instead of o_j
     reversed(j) = ratio(n - 1 - j, s.component[j]);  // another sample order
-    first_component(j) = ratio(j, 0);               // one component's column for all
+    first_component(j) = ratio(j, 0);                // one component's column for all
   }
   BOOST_TEST((column_j - expected).cwiseAbs().maxCoeff() > 0.1);
   BOOST_TEST((reversed - expected).cwiseAbs().maxCoeff() > 0.1);
@@ -300,10 +300,9 @@ BOOST_AUTO_TEST_CASE(small_training_on_the_planar_reacher_improves) {
   eo.entropy_draws = 2;
   const moeps::SkillEvalReport before = moeps::EvaluateSkillLibrary(untrained, task, eo);
   const moeps::SkillEvalReport after = moeps::EvaluateSkillLibrary(trainer.model(), task, eo);
-  BOOST_TEST_MESSAGE("training " << Seconds(t0) << " s; untrained mean reward " << before.mean_reward
-                                 << ", trained " << after.mean_reward << " (success " << after.success_rate
-                                 << ", within 0.25 " << after.success_rate_025 << ", components "
-                                 << after.components << ")");
+  BOOST_TEST_MESSAGE("training " << Seconds(t0) << " s; untrained mean reward " << before.mean_reward << ", trained "
+                                 << after.mean_reward << " (success " << after.success_rate << ", within 0.25 "
+                                 << after.success_rate_025 << ", components " << after.components << ")");
   // Measured with this seed (grid 20 x 20, 20 draws): untrained -55.1, trained -3.15 (three of the four components
   // kept; with the wider initialisation of the first version, Sigma = I: -97.2 -> -9.85). Asserted with margin:
   // > -8 and an improvement of more than 30.
@@ -378,7 +377,8 @@ BOOST_AUTO_TEST_CASE(malformed_config_is_rejected_clearly) {
                         (MessageHas{"alpha", "'1e400'", "outside the range of a double"}));
   BOOST_CHECK_EXCEPTION(c.ApplyText("alpha 0.1\n", "run.cfg"), std::invalid_argument,
                         (MessageHas{"line 1", "key = value"}));
-  BOOST_CHECK_EXCEPTION(c.Set("preset", "nope"), std::invalid_argument, (MessageHas{"preset", "nope", "planar-reacher"}));
+  BOOST_CHECK_EXCEPTION(c.Set("preset", "nope"), std::invalid_argument,
+                        (MessageHas{"preset", "nope", "planar-reacher"}));
   // Run settings are not config keys; ApplyText hands them to the run settings when given some.
   BOOST_CHECK_EXCEPTION(c.Set("seed", "3"), std::invalid_argument, (MessageHas{"seed", "run setting"}));
   BOOST_CHECK_EXCEPTION(c.ApplyText("threads = 2\n", "run.cfg"), std::invalid_argument,
@@ -471,12 +471,13 @@ BOOST_AUTO_TEST_CASE(malformed_checkpoint_is_rejected_clearly) {
   // A checkpoint of another task is refused, naming both.
   {
     std::ofstream(path, std::ios::binary) << text;
-    BOOST_CHECK_EXCEPTION(SvslTrainer::LoadCheckpoint(path, "planar-reacher-reference", task.context_lower(),
-                                                      task.context_upper(), task.parameter_dim(),
-                                                      ReacherEvaluator(task)),
-                          std::invalid_argument,
-                          (MessageHas{path, "checkpoint was written for task planar-reacher, not "
-                                            "planar-reacher-reference"}));
+    BOOST_CHECK_EXCEPTION(
+        SvslTrainer::LoadCheckpoint(path, "planar-reacher-reference", task.context_lower(), task.context_upper(),
+                                    task.parameter_dim(), ReacherEvaluator(task)),
+        std::invalid_argument,
+        (MessageHas{path,
+                    "checkpoint was written for task planar-reacher, not "
+                    "planar-reacher-reference"}));
   }
   // Truncated at line boundaries: inside the config, after it, inside the model, inside the states, before 'end'.
   const std::size_t nl = line_starts.size();
@@ -496,8 +497,7 @@ BOOST_AUTO_TEST_CASE(malformed_checkpoint_is_rejected_clearly) {
   BOOST_CHECK_EXCEPTION(load(""), std::invalid_argument, (MessageHas{path}));
   std::remove(path.c_str());
   BOOST_CHECK_EXCEPTION(SvslTrainer::LoadCheckpoint("/nonexistent/x.ckpt", "", task.context_lower(),
-                                                    task.context_upper(), task.parameter_dim(),
-                                                    ReacherEvaluator(task)),
+                                                    task.context_upper(), task.parameter_dim(), ReacherEvaluator(task)),
                         std::invalid_argument, (MessageHas{"/nonexistent/x.ckpt"}));
 }
 

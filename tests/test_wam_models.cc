@@ -668,10 +668,8 @@ BOOST_AUTO_TEST_CASE(thin_cup_walls_hold_fast_balls) {
       for (int k = 0; k < 60; ++k) StepPdHold(m, d, kQStart, true);  // 0.3 s
       const double r = Eigen::Vector2d(d->qpos[7] - axis.x(), d->qpos[8] - axis.y()).norm();
       BOOST_TEST_CONTEXT("v = " << v << (inside ? " from inside" : " from outside")) {
-        if (inside)
-          BOOST_TEST(r < 0.071 - 0.025 + 1e-3);
-        else
-          BOOST_TEST(r > 0.081 + 0.025);
+        if (inside) BOOST_TEST(r < 0.071 - 0.025 + 1e-3);
+        else BOOST_TEST(r > 0.081 + 0.025);
       }
     }
   }

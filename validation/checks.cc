@@ -140,11 +140,11 @@ void DualVsPrimal(const std::vector<MoreCase>& more, const std::vector<Contextua
       const StepOptions o = WithBackend(c.p.options, SolverBackend::kExactNewton);
       const StepResult<Gaussian> dual = MoreStep(o).Update(c.p.old, c.p.surrogate);
       const MorePrimalResult primal = SolveMorePrimal(c.p.old, c.p.surrogate, o);
-      const std::string note = "Ipopt " + primal.status_name + ", " + std::to_string(primal.iterations) +
-                               " it, multipliers " + Num(primal.kl_multiplier) + "/" + Num(primal.entropy_multiplier) +
-                               " vs dual " + Num(dual.summary.eta) + "/" + Num(dual.summary.omega) +
-                               ", KL - eps " + Num(primal.kl - o.epsilon) +
-                               (o.entropy_bound.enabled ? ", H - H_min " + Num(primal.entropy - primal.entropy_min) : "");
+      const std::string note =
+          "Ipopt " + primal.status_name + ", " + std::to_string(primal.iterations) + " it, multipliers " +
+          Num(primal.kl_multiplier) + "/" + Num(primal.entropy_multiplier) + " vs dual " + Num(dual.summary.eta) + "/" +
+          Num(dual.summary.omega) + ", KL - eps " + Num(primal.kl - o.epsilon) +
+          (o.entropy_bound.enabled ? ", H - H_min " + Num(primal.entropy - primal.entropy_min) : "");
       if (!dual.summary.accepted || !primal.succeeded) {
         const std::string why = !dual.summary.accepted ? "dual step rejected: " + dual.summary.message : note;
         mean.Add(c.label, kInf, why);
@@ -172,11 +172,11 @@ void DualVsPrimal(const std::vector<MoreCase>& more, const std::vector<Contextua
       const StepOptions o = WithBackend(c.p.options, SolverBackend::kExactNewton);
       const StepResult<LinearGaussian> dual = ContextualMoreStep(o).Update(c.p.old, c.p.surrogate, c.p.contexts);
       const ContextualMorePrimalResult primal = SolveContextualMorePrimal(c.p.old, c.p.surrogate, c.p.contexts, o);
-      const std::string note = "Ipopt " + primal.status_name + ", " + std::to_string(primal.iterations) +
-                               " it, multipliers " + Num(primal.kl_multiplier) + "/" + Num(primal.entropy_multiplier) +
-                               " vs dual " + Num(dual.summary.eta) + "/" + Num(dual.summary.omega) +
-                               ", KL - eps " + Num(primal.kl - o.epsilon) +
-                               (o.entropy_bound.enabled ? ", H - H_min " + Num(primal.entropy - primal.entropy_min) : "");
+      const std::string note =
+          "Ipopt " + primal.status_name + ", " + std::to_string(primal.iterations) + " it, multipliers " +
+          Num(primal.kl_multiplier) + "/" + Num(primal.entropy_multiplier) + " vs dual " + Num(dual.summary.eta) + "/" +
+          Num(dual.summary.omega) + ", KL - eps " + Num(primal.kl - o.epsilon) +
+          (o.entropy_bound.enabled ? ", H - H_min " + Num(primal.entropy - primal.entropy_min) : "");
       if (!dual.summary.accepted || !primal.succeeded) {
         const std::string why = !dual.summary.accepted ? "dual step rejected: " + dual.summary.message : note;
         mean.Add(c.label, kInf, why);
@@ -207,8 +207,8 @@ void DualVsPrimal(const std::vector<MoreCase>& more, const std::vector<Contextua
 
 void Backends(const std::vector<MoreCase>& more, const std::vector<ContextualCase>& cmore,
               const std::vector<RepsCase>& reps, std::vector<CheckResult>* out) {
-  Check eta("backends.agree.eta", 1e-8), omega("backends.agree.omega", 1e-8),
-      known("backends.agree.known_eta", 1e-10), kl("kl_equals_epsilon", 1e-6);
+  Check eta("backends.agree.eta", 1e-8), omega("backends.agree.omega", 1e-8), known("backends.agree.known_eta", 1e-10),
+      kl("kl_equals_epsilon", 1e-6);
   const std::vector<SolverBackend> backends = AvailableBackends();
 
   // One family at a time: the exact step is the reference; every other backend is compared with it.
@@ -219,8 +219,9 @@ void Backends(const std::vector<MoreCase>& more, const std::vector<ContextualCas
       known.Add(label, kInf, "exact step rejected: " + ref.message);
       kl.Add(label, kInf, "exact step rejected");
     } else {
-      known.Add(label, RelDiff(ref.eta, known_eta),
-                "eta " + Num(ref.eta) + (known_omega > 0 ? ", omega rel. err. " + Num(RelDiff(ref.omega, known_omega)) : ""));
+      known.Add(
+          label, RelDiff(ref.eta, known_eta),
+          "eta " + Num(ref.eta) + (known_omega > 0 ? ", omega rel. err. " + Num(RelDiff(ref.omega, known_omega)) : ""));
       kl.Add(label, std::abs(ref.kl - epsilon) / epsilon);
     }
     for (size_t b = 1; b < runs.size(); ++b) {
@@ -245,7 +246,8 @@ void Backends(const std::vector<MoreCase>& more, const std::vector<ContextualCas
   for (const ContextualCase& c : cmore) {
     std::vector<StepSummary> runs;
     for (SolverBackend b : backends)
-      runs.push_back(ContextualMoreStep(WithBackend(c.p.options, b)).Update(c.p.old, c.p.surrogate, c.p.contexts).summary);
+      runs.push_back(
+          ContextualMoreStep(WithBackend(c.p.options, b)).Update(c.p.old, c.p.surrogate, c.p.contexts).summary);
     compare(c.label, c.p.eta, c.p.omega, c.p.options.epsilon, runs);
   }
   for (const RepsCase& c : reps) {
@@ -322,8 +324,9 @@ void DualDerivatives(const std::vector<MoreCase>& more, const std::vector<Contex
                                    o.entropy_bound.enabled, EntropyMinimum(o.entropy_bound, c.p.old.Entropy()));
     ProbeDual(c.label, dual, c.p.eta, c.p.omega, &gradient, &second);
   }
-  gradient.Note("moeps::CheckGradient (central differences, relative step 1e-4) at (0.5 eta*, 0.5 omega* + 0.1) "
-                "and (2 eta*, 2 omega* + 0.1)");
+  gradient.Note(
+      "moeps::CheckGradient (central differences, relative step 1e-4) at (0.5 eta*, 0.5 omega* + 0.1) "
+      "and (2 eta*, 2 omega* + 0.1)");
   second.Note("SecondDerivative(x, 0) vs the central difference of dg/deta with h = 1e-4 eta");
   out->push_back(gradient.Result());
   out->push_back(second.Result());
@@ -387,7 +390,8 @@ struct Fitted {
 
 Fitted Fit(const QuadraticFitter& fitter, const SurrogateData& s, const Eigen::VectorXd& y, const Eigen::VectorXd& w) {
   Fitted f;
-  if (s.contextual) f.model_c = FitContextualSurrogate(fitter, s.old_c, s.samples.contexts, s.samples.theta, y, w).model;
+  if (s.contextual)
+    f.model_c = FitContextualSurrogate(fitter, s.old_c, s.samples.contexts, s.samples.theta, y, w).model;
   else f.model = FitGaussianSurrogate(fitter, s.old, s.samples.theta, y, w).model;
   return f;
 }
@@ -431,7 +435,6 @@ void Surrogates(std::vector<CheckResult>* out) {
   out->push_back(ridge_check.Result());
 #endif
 }
-
 
 }  // namespace
 

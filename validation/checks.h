@@ -14,7 +14,7 @@ struct CheckResult {
   double value = 0.0;      // the measured error (or the measured quantity, see name)
   double tolerance = 0.0;  // passed iff value <= tolerance
   bool passed = false;
-  std::string detail;      // a human-readable note
+  std::string detail;  // a human-readable note
 };
 
 // The core's checks: dual vs primal (MORE, contextual MORE; needs Ipopt — skipped with a note otherwise),

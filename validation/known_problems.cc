@@ -24,8 +24,7 @@ void PickMultipliers(const KnownProblemSpec& spec, Rng& rng, double* eta, double
   *omega = spec.entropy_active ? 0.2 + rng.Uniform() : 0.0;
 }
 
-void SetOptions(const KnownProblemSpec& spec, double epsilon, double entropy_old, double entropy_new,
-                StepOptions* o) {
+void SetOptions(const KnownProblemSpec& spec, double epsilon, double entropy_old, double entropy_new, StepOptions* o) {
   o->epsilon = epsilon;
   o->entropy_bonus = spec.entropy_bonus;
   o->entropy_bound.enabled = spec.entropy_active;
@@ -54,7 +53,8 @@ KnownMoreProblem MakeKnownMoreProblem(int dim, std::uint64_t seed, const KnownPr
 
 KnownContextualMoreProblem MakeKnownContextualMoreProblem(int d, int m, int n, std::uint64_t seed,
                                                           const KnownProblemSpec& spec) {
-  MOEPS_REQUIRE(d >= 1 && m >= 0 && n >= 1, "problem size", std::to_string(d) + "/" + std::to_string(m) + "/" + std::to_string(n),
+  MOEPS_REQUIRE(d >= 1 && m >= 0 && n >= 1, "problem size",
+                std::to_string(d) + "/" + std::to_string(m) + "/" + std::to_string(n),
                 "needs dim >= 1, context_dim >= 0, num_contexts >= 1");
   Rng rng(seed);
   KnownContextualMoreProblem p;

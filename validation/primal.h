@@ -29,23 +29,23 @@ namespace moeps::validation {
 struct PrimalOptions {
   double tolerance = 1e-12;  // Ipopt tol (and, unscaled, dual_inf_tol / constr_viol_tol / compl_inf_tol)
   int max_iterations = 3000;
-  int lbfgs_memory = 20;     // Ipopt limited_memory_max_history
+  int lbfgs_memory = 20;  // Ipopt limited_memory_max_history
 };
 
 // The primal optimum and how it was reached.
 template <typename Distribution>
 struct PrimalResult {
-  Distribution distribution;      // the primal optimum q*
-  double objective = 0.0;         // E[r] + tau_H H(q*) (reward units, constants of r included)
-  double expected_reward = 0.0;   // E_c E_q*[r]
-  double entropy = 0.0;           // H(q*)
-  double kl = 0.0;                // E_c KL(q*(.|c) || q_old(.|c)), the KL constraint's value (<= epsilon)
-  double entropy_min = 0.0;       // H_min (-inf if the bound is off)
-  double kl_multiplier = 0.0;     // Ipopt's multiplier of the KL constraint (the dual's eta)
+  Distribution distribution;        // the primal optimum q*
+  double objective = 0.0;           // E[r] + tau_H H(q*) (reward units, constants of r included)
+  double expected_reward = 0.0;     // E_c E_q*[r]
+  double entropy = 0.0;             // H(q*)
+  double kl = 0.0;                  // E_c KL(q*(.|c) || q_old(.|c)), the KL constraint's value (<= epsilon)
+  double entropy_min = 0.0;         // H_min (-inf if the bound is off)
+  double kl_multiplier = 0.0;       // Ipopt's multiplier of the KL constraint (the dual's eta)
   double entropy_multiplier = 0.0;  // and of the entropy constraint (omega; 0 if the bound is off)
-  int status = 0;                 // Ipopt's ApplicationReturnStatus, verbatim
+  int status = 0;                   // Ipopt's ApplicationReturnStatus, verbatim
   std::string status_name;
-  bool succeeded = false;         // Solve_Succeeded or Solved_To_Acceptable_Level
+  bool succeeded = false;  // Solve_Succeeded or Solved_To_Acceptable_Level
   int iterations = 0;
   double seconds = 0.0;
 };

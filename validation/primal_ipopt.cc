@@ -19,7 +19,6 @@
 #include <string>
 #include <vector>
 
-
 #include "moeps/objectives/more_step.h"
 #include "moeps/common/check.h"
 #include "moeps/solvers/ipopt_util.h"
@@ -28,9 +27,9 @@
 namespace moeps::validation {
 namespace {
 
+using internal::IpoptStatusName;
 using Ipopt::Index;
 using Ipopt::Number;
-using internal::IpoptStatusName;
 
 // Ipopt's default nlp_lower_bound_inf / nlp_upper_bound_inf are -/+1e19: anything beyond is "no bound".
 constexpr double kNoBound = 2e19;
@@ -39,11 +38,11 @@ const double kLog2PiE = std::log(2.0 * std::acos(-1.0)) + 1.0;
 // The step's data, in the caller's coordinates (no whitening: the primal is meant to be independent).
 struct PrimalData {
   int d = 0, m = 0;
-  Eigen::MatrixXd A, B;        // A symmetrised
+  Eigen::MatrixXd A, B;  // A symmetrised
   Eigen::VectorXd a;
-  double mean_f = 0.0;         // E_c[f(c)]
-  Eigen::VectorXd cbar;        // E[c]
-  Eigen::MatrixXd S;           // E[c c^T]
+  double mean_f = 0.0;   // E_c[f(c)]
+  Eigen::VectorXd cbar;  // E[c]
+  Eigen::MatrixXd S;     // E[c c^T]
   Eigen::MatrixXd K0, L0, Lambda0;
   Eigen::VectorXd k0;
   double logdet0 = 0.0;
@@ -147,7 +146,7 @@ class PrimalTnlp final : public Ipopt::TNLP {
     n = n_;
     m = p_.with_entropy ? 2 : 1;
     nnz_jac_g = n_ + (p_.with_entropy ? p_.d : 0);  // KL: dense; H: the log-diagonal entries only
-    nnz_h_lag = 0;                                   // limited-memory Hessian
+    nnz_h_lag = 0;                                  // limited-memory Hessian
     index_style = C_STYLE;
     return true;
   }

@@ -152,8 +152,8 @@ struct Batch {
 
 struct Logs {
   Eigen::MatrixXd resp, gating, expert, context;  // N x K
-  Eigen::VectorXd density, marginal;             // log pi(theta|c), log pi(c)
-  Eigen::VectorXd prior;                         // K
+  Eigen::VectorXd density, marginal;              // log pi(theta|c), log pi(c)
+  Eigen::VectorXd prior;                          // K
 };
 
 Logs ComputeLogs(const Mixture& mix, const Batch& b) {
@@ -181,8 +181,8 @@ void Eq3Eq4(const Mixture& mix, const Batch& b, const Logs& l, double alpha, dou
     first(i) = b.reward(i) + alpha * l.resp(i, o) + (beta - alpha) * l.gating(i, o);
     rest(i) = -alpha * l.expert(i, o) - beta * l.context(i, o) - beta * l.prior(o);
     const double eq4 = first(i) + rest(i);
-    const double scale = std::abs(b.reward(i)) + alpha * (std::abs(l.density(i)) + std::abs(l.resp(i, o)) +
-                                                         std::abs(l.expert(i, o))) +
+    const double scale = std::abs(b.reward(i)) +
+                         alpha * (std::abs(l.density(i)) + std::abs(l.resp(i, o)) + std::abs(l.expert(i, o))) +
                          beta * (std::abs(l.marginal(i)) + std::abs(l.context(i, o)) + std::abs(l.prior(o))) +
                          std::abs(beta - alpha) * std::abs(l.gating(i, o));
     const double d = std::abs(eq3(i) - eq4);
@@ -206,15 +206,15 @@ void Eq3Eq4(const Mixture& mix, const Batch& b, const Logs& l, double alpha, dou
   const double z = InSe(j3 - j4, se);
   out->push_back(Make("svsl.eq3_eq4.expectation", z, 3.0,
                       "|J_Eq3 - J_Eq4(analytic entropies)| in paired MC standard errors; n = " + std::to_string(n) +
-                          ", J_Eq3 = " + Num(j3) + " (se " + Num(StdErr(eq3)) + "), J_Eq4 = " + Num(j4) +
-                          ", diff " + Num(j3 - j4) + ", paired se " + Num(se)));
+                          ", J_Eq3 = " + Num(j3) + " (se " + Num(StdErr(eq3)) + "), J_Eq4 = " + Num(j4) + ", diff " +
+                          Num(j3 - j4) + ", paired se " + Num(se)));
 }
 
 // ------------------------------------------------------------------------------------------- Eq. 11
 
 struct GapEstimates {
-  Eigen::VectorXd gap;        // J_i - L_i (o summed out)
-  Eigen::VectorXd kl;         // alpha KL(r||r~) + (beta-alpha) KL(g||g~) per sample (Categorical::KL)
+  Eigen::VectorXd gap;  // J_i - L_i (o summed out)
+  Eigen::VectorXd kl;   // alpha KL(r||r~) + (beta-alpha) KL(g||g~) per sample (Categorical::KL)
   Eigen::VectorXd kl_resp, kl_gating;
   Eigen::VectorXd library_gap;  // from ContextRewards at the sampled o
   double worst_identity = 0;    // max |gap_i - kl_i| / max(1, |J_i|, |L_i|)
@@ -236,16 +236,17 @@ GapEstimates Gap(const Mixture& mix, const Mixture& aux, const Batch& b, const L
   for (Eigen::Index i = 0; i < n; ++i) {
     // Shared terms E_i = -alpha sum_o r_o log pi(theta|c,o) - beta sum_o g_o [log pi(c|o) + log pi(o)].
     ctx_prior = lg.context.row(i) + lg.prior.transpose();
-    const double shared = -alpha * Expect(lg.resp.row(i), lg.expert.row(i)) - beta * Expect(lg.gating.row(i), ctx_prior);
+    const double shared =
+        -alpha * Expect(lg.resp.row(i), lg.expert.row(i)) - beta * Expect(lg.gating.row(i), ctx_prior);
     js(i) = b.reward(i) + alpha * Expect(lg.resp.row(i), lg.resp.row(i)) +
             (beta - alpha) * Expect(lg.gating.row(i), lg.gating.row(i)) + shared;
     ls(i) = b.reward(i) + alpha * Expect(lg.resp.row(i), resp_aux.row(i)) +
             (beta - alpha) * Expect(lg.gating.row(i), gating_aux.row(i)) + shared;
     g.gap(i) = js(i) - ls(i);
-    g.kl_resp(i) = Categorical::FromLogits(lg.resp.row(i).transpose()).KL(
-        Categorical::FromLogits(resp_aux.row(i).transpose()));
-    g.kl_gating(i) = Categorical::FromLogits(lg.gating.row(i).transpose()).KL(
-        Categorical::FromLogits(gating_aux.row(i).transpose()));
+    g.kl_resp(i) =
+        Categorical::FromLogits(lg.resp.row(i).transpose()).KL(Categorical::FromLogits(resp_aux.row(i).transpose()));
+    g.kl_gating(i) = Categorical::FromLogits(lg.gating.row(i).transpose())
+                         .KL(Categorical::FromLogits(gating_aux.row(i).transpose()));
     g.kl(i) = alpha * g.kl_resp(i) + (beta - alpha) * g.kl_gating(i);
     const double d = std::abs(g.gap(i) - g.kl(i)) / std::max({1.0, std::abs(js(i)), std::abs(ls(i))});
     g.worst_identity = std::max(g.worst_identity, std::isnan(d) ? kInf : d);
@@ -286,23 +287,23 @@ void Eq11(const Mixture& mix, const Batch& b, const Logs& lg, double alpha, doub
     const GapEstimates g = Gap(mix, aux, b, lg, alpha, beta);
     const double mean_gap = g.gap.mean(), mean_kl = g.kl.mean();
     const double mean_rel = std::abs(mean_gap - mean_kl) / std::max({1.0, std::abs(g.j), std::abs(g.l)});
-    out->push_back(Make("svsl.eq11.identity", std::max(g.worst_identity, mean_rel), 1e-10,
-                        "J - L = alpha E KL(resp) + (beta-alpha) E KL(gating), pi~ perturbed; max per-sample rel. diff " +
-                            Num(g.worst_identity) + ", of the means " + Num(mean_rel) + "; J = " + Num(g.j) +
-                            ", L = " + Num(g.l) + ", J - L = " + Num(mean_gap) + " = " + Num(alpha) + " x " +
-                            Num(g.kl_resp.mean()) + " + " + Num(beta - alpha) + " x " + Num(g.kl_gating.mean()) +
-                            "; " + coeffs));
+    out->push_back(
+        Make("svsl.eq11.identity", std::max(g.worst_identity, mean_rel), 1e-10,
+             "J - L = alpha E KL(resp) + (beta-alpha) E KL(gating), pi~ perturbed; max per-sample rel. diff " +
+                 Num(g.worst_identity) + ", of the means " + Num(mean_rel) + "; J = " + Num(g.j) + ", L = " + Num(g.l) +
+                 ", J - L = " + Num(mean_gap) + " = " + Num(alpha) + " x " + Num(g.kl_resp.mean()) + " + " +
+                 Num(beta - alpha) + " x " + Num(g.kl_gating.mean()) + "; " + coeffs));
     const Eigen::VectorXd diff = g.library_gap - g.kl;
     const double se = StdErr(diff);
     const double z = InSe(diff.mean(), se);
     out->push_back(Make("svsl.eq11.library_rewards", z, 3.0,
                         "gap from ContextRewards(pi) - ContextRewards(pi~) at the sampled o vs the KL terms, in "
-                        "paired MC standard errors: mean " + Num(g.library_gap.mean()) + " vs " + Num(mean_kl) +
-                            " (se " + Num(se) + "); " + coeffs));
+                        "paired MC standard errors: mean " +
+                            Num(g.library_gap.mean()) + " vs " + Num(mean_kl) + " (se " + Num(se) + "); " + coeffs));
     const double min_gap = g.kl.minCoeff();
-    out->push_back(Make("svsl.eq11.gap_nonnegative", std::max(0.0, -min_gap), 1e-12,
-                        "beta >= alpha: min per-sample gap " + Num(min_gap) + ", mean gap " + Num(mean_kl) + "; " +
-                            coeffs));
+    out->push_back(
+        Make("svsl.eq11.gap_nonnegative", std::max(0.0, -min_gap), 1e-12,
+             "beta >= alpha: min per-sample gap " + Num(min_gap) + ", mean gap " + Num(mean_kl) + "; " + coeffs));
   }
   {
     // beta < alpha: only the context distributions move, so the gating KL dominates.
@@ -313,8 +314,8 @@ void Eq11(const Mixture& mix, const Batch& b, const Logs& lg, double alpha, doub
     CheckResult r = Make("svsl.eq11.beta_below_alpha", gap, kReportOnly,
                          std::string(gap < 0 ? "bound can fail when beta < alpha: gap = "
                                              : "bound can fail when beta < alpha (not on these samples): gap = ") +
-                             Num(gap) + " = " + Num(a2) + " x " + Num(g.kl_resp.mean()) + " + " + Num(b2 - a2) +
-                             " x " + Num(g.kl_gating.mean()) + "; alpha " + Num(a2) + ", beta " + Num(b2) +
+                             Num(gap) + " = " + Num(a2) + " x " + Num(g.kl_resp.mean()) + " + " + Num(b2 - a2) + " x " +
+                             Num(g.kl_gating.mean()) + "; alpha " + Num(a2) + ", beta " + Num(b2) +
                              ", pi~ moves only pi(c|o), pi(o); a report, not a requirement");
     r.passed = true;
     out->push_back(r);
@@ -322,8 +323,8 @@ void Eq11(const Mixture& mix, const Batch& b, const Logs& lg, double alpha, doub
   {
     const Mixture aux = Mixture::Parse(mix.Serialize(), "copy");
     const GapEstimates g = Gap(mix, aux, b, lg, alpha, beta);
-    const double worst = std::max({g.gap.cwiseAbs().maxCoeff(), g.kl.cwiseAbs().maxCoeff(),
-                                   g.library_gap.cwiseAbs().maxCoeff()});
+    const double worst =
+        std::max({g.gap.cwiseAbs().maxCoeff(), g.kl.cwiseAbs().maxCoeff(), g.library_gap.cwiseAbs().maxCoeff()});
     out->push_back(Make("svsl.eq11.tight", worst, 1e-12,
                         std::string("pi~ = pi (Serialize/Parse copy, ") + (aux == mix ? "==" : "NOT ==") +
                             "): max |J_i - L_i|, |KL_i| and |library gap_i|; " + coeffs));
@@ -356,8 +357,8 @@ void Monotone(std::uint64_t seed, std::vector<CheckResult>* out) {
     trainer.model().SampleJoint(n, rng, &b.comp, &b.c, &b.theta);
     TaskOutcome o;
     task.Evaluate(b.c, b.theta, &o);
-    *per_sample = o.reward - alpha * trainer.model().LogDensity(b.c, b.theta) -
-                  beta * trainer.model().LogContextMarginal(b.c);
+    *per_sample =
+        o.reward - alpha * trainer.model().LogDensity(b.c, b.theta) - beta * trainer.model().LogContextMarginal(b.c);
   };
   Eigen::VectorXd prev, cur;
   std::vector<double> js, zs;
@@ -398,7 +399,6 @@ void Monotone(std::uint64_t seed, std::vector<CheckResult>* out) {
                           " paired se (after iteration " + std::to_string(worst_at) + "), " + Num(-worst_unpaired) +
                           " unpaired se; J: " + traj));
 }
-
 
 }  // namespace
 
@@ -444,9 +444,9 @@ std::vector<CheckResult> RunSvslChecks(const Mixture* model, std::uint64_t seed)
     const std::size_t first = out.size();
     Eq3Eq4(mix, b, lg, alpha, beta, &out);
     Eq11(mix, b, lg, alpha, beta, seed, &out);
-    const std::string what = std::string(model ? "given model" : "random model") + " (K " +
-                             std::to_string(mix.size()) + ", m " + std::to_string(mix.context_dim()) + ", d " +
-                             std::to_string(mix.parameter_dim()) + "), " + reward.name();
+    const std::string what = std::string(model ? "given model" : "random model") + " (K " + std::to_string(mix.size()) +
+                             ", m " + std::to_string(mix.context_dim()) + ", d " + std::to_string(mix.parameter_dim()) +
+                             "), " + reward.name();
     for (std::size_t i = first; i < out.size(); ++i) out[i].detail += "; " + what;
   });
   Guarded("svsl.monotone", &out, [&] { Monotone(seed, &out); });

@@ -73,9 +73,10 @@ int main(int argc, char** argv) {
     seconds.push_back(std::chrono::duration<double>(t1 - t0).count());
     large += g_large_allocations.load() - before;
   }
-  std::printf("consumer step (table tennis, d = 22, m = 4, N = 567): median %.1f us over %d steps, "
-              "%.2f allocations >= 64 KiB per step, KL %.17g, checksum %a\n",
-              moeps::bench::util::Median(seconds) * 1e6, repeats, static_cast<double>(large) / repeats, kl, checksum);
+  std::printf(
+      "consumer step (table tennis, d = 22, m = 4, N = 567): median %.1f us over %d steps, "
+      "%.2f allocations >= 64 KiB per step, KL %.17g, checksum %a\n",
+      moeps::bench::util::Median(seconds) * 1e6, repeats, static_cast<double>(large) / repeats, kl, checksum);
   if (check && large > 0) {
     std::fprintf(stderr, "FAILED: the step made %ld allocations >= 64 KiB over %d steps (expected none)\n", large,
                  repeats);

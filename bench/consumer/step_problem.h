@@ -30,8 +30,8 @@ inline ContextualStepProblem MakeContextualStepProblem(int d, int m, int n, std:
   p.theta = p.old.Sample(p.contexts, rng);
   p.rewards.resize(n);
   for (int i = 0; i < n; ++i)
-    p.rewards(i) = util::ReacherLikeReward(p.contexts.row(i).transpose(), p.theta.row(i).transpose()) +
-                   0.1 * rng.Normal();
+    p.rewards(i) =
+        util::ReacherLikeReward(p.contexts.row(i).transpose(), p.theta.row(i).transpose()) + 0.1 * rng.Normal();
   return p;
 }
 

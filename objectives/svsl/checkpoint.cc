@@ -67,8 +67,9 @@ std::string SvslTrainer::SerializeCheckpoint() const {
   os << "prior_started " << (prior_started_ ? 1 : 0) << '\n';
   os << "finished " << (finished_ ? 1 : 0) << '\n';
   AppendNumbers(os, "warm_prior", Eigen::RowVector2d(warm_prior_.eta, warm_prior_.omega));
-  AppendNumbers(os, "frozen_prior", prior_started_ ? Eigen::MatrixXd(frozen_prior_.log_probabilities().transpose())
-                                                   : Eigen::MatrixXd(1, 0));
+  AppendNumbers(
+      os, "frozen_prior",
+      prior_started_ ? Eigen::MatrixXd(frozen_prior_.log_probabilities().transpose()) : Eigen::MatrixXd(1, 0));
   os << "deleted " << deleted_.size() << '\n';
   for (const std::string& d : deleted_) os << "# " << d << '\n';
   const std::string model = model_.Serialize();
@@ -81,8 +82,9 @@ std::string SvslTrainer::SerializeCheckpoint() const {
     char buf[64];
     std::snprintf(buf, sizeof buf, "%.17g", s.last_reward);
     os << "last_reward " << buf << '\n';
-    AppendNumbers(os, "warm", Eigen::RowVector4d(s.warm_component.eta, s.warm_component.omega, s.warm_context.eta,
-                                                 s.warm_context.omega));
+    AppendNumbers(
+        os, "warm",
+        Eigen::RowVector4d(s.warm_component.eta, s.warm_component.omega, s.warm_context.eta, s.warm_context.omega));
     AppendBuffer(os, "component_buffer", s.component_buffer);
     AppendBuffer(os, "context_buffer", s.context_buffer);
   }
@@ -156,8 +158,8 @@ SvslTrainer SvslTrainer::LoadCheckpoint(const std::string& path, const std::stri
   auto header = [&](const std::string& key) {
     do {
       if (!std::getline(in, line))
-        throw std::invalid_argument(path + ": line " + std::to_string(line_no + 1) + ": truncated: expected '" +
-                                    key + "'");
+        throw std::invalid_argument(path + ": line " + std::to_string(line_no + 1) + ": truncated: expected '" + key +
+                                    "'");
       ++line_no;
     } while (!line.empty() && line[0] == '#');
     const std::string where = path + ": line " + std::to_string(line_no) + ": ";

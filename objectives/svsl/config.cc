@@ -113,6 +113,8 @@ E ParseEnum(const std::string& key, const std::string& value, const EnumNames<E>
   Bad(key, value, "must be one of " + known);
 }
 
+// Not formatted: clang-format reads the #name at the start of a continuation line as a directive.
+// clang-format off
 #define MOEPS_INT(name)                                                                                   \
   Entry{#name, [](const SvslConfig& c) { return std::to_string(c.name); },                               \
         [](SvslConfig& c, const std::string& v) { c.name = static_cast<int>(ParseLong(#name, v)); }}
@@ -127,6 +129,7 @@ E ParseEnum(const std::string& key, const std::string& value, const EnumNames<E>
         [](SvslConfig& c, const std::string& v) { c.name = ParseEnum(#name, v, names()); }}
 #define MOEPS_STR(name)                                                                                   \
   Entry{#name, [](const SvslConfig& c) { return c.name; }, [](SvslConfig& c, const std::string& v) { c.name = v; }}
+// clang-format on
 
 const std::vector<Entry>& Entries() {
   static const std::vector<Entry> entries = {
@@ -211,14 +214,16 @@ bool MagnitudesValid(const SvslConfig& c, std::string* why) {
   if (c.alpha > kMaxWeight) return fail("alpha", weight);
   if (c.beta > kMaxWeight) return fail("beta", weight);
   if (c.beta_w > kMaxWeight) return fail("beta_w", weight);
-  if (!(std::abs(c.entropy_bound_h0) <= 1e6)) return fail("entropy_bound_h0", "must be in [-1e6, 1e6] (an entropy in nats)");
+  if (!(std::abs(c.entropy_bound_h0) <= 1e6))
+    return fail("entropy_bound_h0", "must be in [-1e6, 1e6] (an entropy in nats)");
   const char* spread = "must be at most 1e6 (its square is a variance)";
   if (c.init_context_mean_spread > kMaxSpread) return fail("init_context_mean_spread", spread);
   if (c.init_context_std > kMaxSpread) return fail("init_context_std", spread);
   if (c.init_expert_mean_std > kMaxSpread) return fail("init_expert_mean_std", spread);
   if (c.init_expert_std > kMaxSpread) return fail("init_expert_std", spread);
   if (c.init_expert_std_first > kMaxSpread) return fail("init_expert_std_first", spread);
-  if (!(c.value_bandwidth >= 1e-12 && c.value_bandwidth <= 1e12)) return fail("value_bandwidth", "must be in [1e-12, 1e12]");
+  if (!(c.value_bandwidth >= 1e-12 && c.value_bandwidth <= 1e12))
+    return fail("value_bandwidth", "must be in [1e-12, 1e12]");
   if (!(c.delete_margin <= 1e12)) return fail("delete_margin", "must be at most 1e12");
   // The schedule counts iterations in an int: components x iterations_per_component + prior_iterations.
   const long long total = static_cast<long long>(c.components) * c.iterations_per_component + c.prior_iterations;
@@ -278,8 +283,10 @@ SvslConfig SvslConfig::Preset(const std::string& name) {
   throw std::invalid_argument("preset = '" + name + "': unknown (known presets: " + known + ")");
 }
 
-std::vector<std::string> SvslConfig::PresetNames() { return {"planar-reacher",     "planar-reacher-reference", "planar-reacher-small", "reacher5-sparse",
-          "reacher5-svsl",      "reacher5-svsl-eq15",       "reacher5-svsl-eq16"}; }
+std::vector<std::string> SvslConfig::PresetNames() {
+  return {"planar-reacher", "planar-reacher-reference", "planar-reacher-small", "reacher5-sparse",
+          "reacher5-svsl",  "reacher5-svsl-eq15",       "reacher5-svsl-eq16"};
+}
 
 void SvslConfig::Set(const std::string& key, const std::string& value) {
   if (key == "preset") {
@@ -302,7 +309,7 @@ void SvslConfig::ApplyText(const std::string& text, const std::string& source, S
   std::string line;
   int no = 0;
   std::map<std::string, int> seen;  // key -> the line that set it
-  int first_other_line = 0;          // the first line that sets a key other than preset
+  int first_other_line = 0;         // the first line that sets a key other than preset
   while (std::getline(in, line)) {
     ++no;
     const auto hash = line.find('#');
@@ -317,20 +324,18 @@ void SvslConfig::ApplyText(const std::string& text, const std::string& source, S
     // A key set twice would silently keep the last value; preset after other keys would silently reset them.
     const auto [it, fresh] = seen.emplace(key, no);
     if (!fresh)
-      throw std::invalid_argument(where + FieldMessage(key, QuoteValue(Trim(line.substr(eq + 1))),
-                                                       "config key " + QuoteValue(key) + " is set twice (lines " +
-                                                           std::to_string(it->second) + " and " +
-                                                           std::to_string(no) + ")"));
+      throw std::invalid_argument(where +
+                                  FieldMessage(key, QuoteValue(Trim(line.substr(eq + 1))),
+                                               "config key " + QuoteValue(key) + " is set twice (lines " +
+                                                   std::to_string(it->second) + " and " + std::to_string(no) + ")"));
     if (key == "preset" && first_other_line > 0)
       throw std::invalid_argument(where + "preset must come before every other key (it resets them; line " +
                                   std::to_string(first_other_line) + " sets one)");
     if (key != "preset" && first_other_line == 0) first_other_line = no;
     try {
       const std::string value = Trim(line.substr(eq + 1));
-      if (run && SvslRunSettings::IsKey(key))
-        run->Set(key, value);
-      else
-        Set(key, value);
+      if (run && SvslRunSettings::IsKey(key)) run->Set(key, value);
+      else Set(key, value);
     } catch (const std::invalid_argument& e) {
       throw std::invalid_argument(where + e.what());
     }
@@ -394,14 +399,10 @@ bool SvslRunSettings::IsKey(const std::string& key) {
 }
 
 void SvslRunSettings::Set(const std::string& key, const std::string& value) {
-  if (key == "seed")
-    seed = ParseInteger<std::uint64_t>(key, value);
-  else if (key == "threads")
-    threads = ParseInteger<int>(key, value, 1, ThreadPool::kMaxThreads);
-  else if (key == "checkpoint_every")
-    checkpoint_every = ParseInteger<int>(key, value, 0);
-  else
-    throw std::invalid_argument("run setting '" + key + "' is unknown (known: seed, threads, checkpoint_every)");
+  if (key == "seed") seed = ParseInteger<std::uint64_t>(key, value);
+  else if (key == "threads") threads = ParseInteger<int>(key, value, 1, ThreadPool::kMaxThreads);
+  else if (key == "checkpoint_every") checkpoint_every = ParseInteger<int>(key, value, 0);
+  else throw std::invalid_argument("run setting '" + key + "' is unknown (known: seed, threads, checkpoint_every)");
 }
 
 std::string SvslRunSettings::Get(const std::string& key) const {

@@ -16,22 +16,22 @@ struct SvslRunSettings;
 
 // The options that name a choice, parsed once from their text (config files, --set); a value outside the list
 // is an error naming the key and the value. Get() / Serialize() write the names given here.
-enum class SurrogateFitterKind { kRidge, kCeres };   // fitter: "ridge" | "ceres"
-enum class ContextStepSamples { kShared, kOwn };     // context_step_samples: "shared" | "own"
-enum class KlContexts { kBuffer, kFresh };           // component_kl_contexts: "buffer" | "fresh"
+enum class SurrogateFitterKind { kRidge, kCeres };  // fitter: "ridge" | "ceres"
+enum class ContextStepSamples { kShared, kOwn };    // context_step_samples: "shared" | "own"
+enum class KlContexts { kBuffer, kFresh };          // component_kl_contexts: "buffer" | "fresh"
 
 struct SvslConfig {
   // Schedule (Algorithm 1).
-  int components = 60;                // N: components added in total
-  int iterations_per_component = 350; // K: iterations each new component is trained
-  int finetune_every = 50;            // H: every H-th iteration all components are updated
-  int prior_iterations = 450;         // prior steps (Eq. 14) after the last addition
-  double prune_threshold = 1e-5;      // components with pi(o) below this are removed at the end
+  int components = 60;                 // N: components added in total
+  int iterations_per_component = 350;  // K: iterations each new component is trained
+  int finetune_every = 50;             // H: every H-th iteration all components are updated
+  int prior_iterations = 450;          // prior steps (Eq. 14) after the last addition
+  double prune_threshold = 1e-5;       // components with pi(o) below this are removed at the end
   // Objective (Eq. 3).
   double alpha = 1e-4;
   double beta = 1.0;
   double beta_w = 1.0;
-  bool use_responsibilities = true;   // false: the paper's ablation (log pi~ terms set to zero)
+  bool use_responsibilities = true;  // false: the paper's ablation (log pi~ terms set to zero)
   // Steps.
   double epsilon_component = 0.01;
   double epsilon_context = 0.001;
@@ -42,11 +42,11 @@ struct SvslConfig {
   SolverBackend solver = SolverBackend::kExactNewton;  // "exact" | "nlopt" | "ipopt"
   SurrogateFitterKind fitter = SurrogateFitterKind::kRidge;
   // Samples.
-  int buffer_component = 136;         // FIFO replay buffer per component (0 = 1.5 x features)
+  int buffer_component = 136;  // FIFO replay buffer per component (0 = 1.5 x features)
   int buffer_context = 9;
-  int samples_component = 81;         // fresh samples per component update
+  int samples_component = 81;  // fresh samples per component update
   int samples_context = 5;
-  double value_bandwidth = 0.5;       // V(c) kernel exp(-|dc|^2 / bandwidth)
+  double value_bandwidth = 0.5;  // V(c) kernel exp(-|dc|^2 / bandwidth)
   // Prior phase (Eq. 14): fresh samples per component drawn into the component buffer when the phase starts;
   // they join the (refilled) context buffer's in the averages r_o (V(c) is regressed on the context buffers).
   // 0 = the context buffers alone.

@@ -72,8 +72,8 @@ class ResponsibilityCache {
   Eigen::MatrixXd log_expert_, log_context_;  // N x K
   ShiftedExpRows joint_, context_;            // x = log_expert + log_context, x = log_context
   Eigen::VectorXd log_prior_, lse_joint_, lse_context_;
-  bool gating_ = false;                                 // lse_context_ belongs to the last Update
-  std::vector<char> pending_rows_, pending_cols_;       // context_ changes not yet refreshed
+  bool gating_ = false;                            // lse_context_ belongs to the last Update
+  std::vector<char> pending_rows_, pending_cols_;  // context_ changes not yet refreshed
   long densities_computed_ = 0, densities_requested_ = 0;
 };
 

@@ -118,8 +118,9 @@ PriorObjective::PriorObjective(const Mixture& model, const Categorical& frozen_p
   MOEPS_REQUIRE(frozen_prior.size() == model.size(), "frozen_prior.size()", frozen_prior.size(),
                 "must equal the number of components " + std::to_string(model.size()));
   for (const PriorSamples* ps : {&samples_, &value_samples_}) {
-    MOEPS_REQUIRE(static_cast<Eigen::Index>(ps->component.size()) == ps->contexts.rows(), "prior_samples.component.size()",
-                  ps->component.size(), "must equal the number of samples " + std::to_string(ps->contexts.rows()));
+    MOEPS_REQUIRE(static_cast<Eigen::Index>(ps->component.size()) == ps->contexts.rows(),
+                  "prior_samples.component.size()", ps->component.size(),
+                  "must equal the number of samples " + std::to_string(ps->contexts.rows()));
     for (int o : ps->component)
       MOEPS_REQUIRE(o >= 0 && o < model.size(), "prior_samples.component", o,
                     "must be in [0, " + std::to_string(model.size()) + ")");
@@ -134,9 +135,8 @@ PriorObjective::PriorObjective(const Mixture& model, const Categorical& frozen_p
   // kernel is scaled by exp(+min_j d2_ij / bandwidth), which leaves the Nadaraya-Watson ratio unchanged and
   // keeps it defined for a context far from every value sample (an unscaled row would underflow to 0).
   std::vector<bool> use(mv, true);
-  if (!value_samples_.in_region.empty() &&
-      std::find(value_samples_.in_region.begin(), value_samples_.in_region.end(), true) !=
-          value_samples_.in_region.end())
+  if (!value_samples_.in_region.empty() && std::find(value_samples_.in_region.begin(), value_samples_.in_region.end(),
+                                                     true) != value_samples_.in_region.end())
     use = value_samples_.in_region;
   // kernel_ first holds the squared distances, then (in place) the scaled kernel.
   kernel_.resize(n, mv);
@@ -147,8 +147,8 @@ PriorObjective::PriorObjective(const Mixture& model, const Categorical& frozen_p
   for (Eigen::Index j = 0; j < mv; ++j)
     if (use[j]) nearest = nearest.cwiseMin(kernel_.col(j));
   for (Eigen::Index j = 0; j < mv; ++j)
-    kernel_.col(j) = use[j] ? Eigen::VectorXd((-(kernel_.col(j) - nearest) / bandwidth).array().exp())
-                            : Eigen::VectorXd::Zero(n);
+    kernel_.col(j) =
+        use[j] ? Eigen::VectorXd((-(kernel_.col(j) - nearest) / bandwidth).array().exp()) : Eigen::VectorXd::Zero(n);
 }
 
 bool PriorObjective::SameComponents(const Mixture& current) const {
@@ -176,9 +176,8 @@ Eigen::VectorXd PriorObjective::OwnLogNormalised(const ShiftedExpRows& x, const 
 
 Eigen::VectorXd PriorObjective::ImportanceWeights(const Mixture& current) const {
   const Eigen::VectorXd log_gating =
-      SameComponents(current)
-          ? OwnLogNormalised(value_context_, current.prior(), value_samples_.component)
-          : OwnColumn(current.LogGating(value_samples_.contexts), value_samples_.component);
+      SameComponents(current) ? OwnLogNormalised(value_context_, current.prior(), value_samples_.component)
+                              : OwnColumn(current.LogGating(value_samples_.contexts), value_samples_.component);
   return (log_gating - log_gating_hat_).array().exp().matrix();
 }
 

@@ -98,9 +98,9 @@ class PriorObjective {
 
   PriorSamples samples_, value_samples_;
   SvslCoefficients k_;
-  Mixture model_;                       // the components at construction
-  Eigen::VectorXd log_gating_hat_;      // log pi_hat(o_i|c_i) of the value samples
-  Eigen::MatrixXd kernel_;              // N x M
+  Mixture model_;                   // the components at construction
+  Eigen::VectorXd log_gating_hat_;  // log pi_hat(o_i|c_i) of the value samples
+  Eigen::MatrixXd kernel_;          // N x M
   // Of the construction model, with their shifted exponentials: only pi(o) changes during the prior phase, so
   // each step's gating and responsibilities cost multiplies, not exps (responsibility_cache.h).
   ShiftedExpRows context_;        // x = log pi(c_j|o') of the samples (N x K)

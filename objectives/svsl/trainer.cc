@@ -42,8 +42,8 @@ StepOptions MakeStepOptions(const SvslConfig& c, double epsilon, double tau, boo
 int BufferSize(int configured, int dim) { return configured > 0 ? configured : RecommendedSampleCount(dim); }
 
 // cache->Update(...), counting its work into *computed / *requested.
-ResponsibilityCache& UpdateCache(std::shared_ptr<ResponsibilityCache>* p, const Mixture& model,
-                                 const ReplayBuffer& b, int rows, bool gating, long* computed, long* requested) {
+ResponsibilityCache& UpdateCache(std::shared_ptr<ResponsibilityCache>* p, const Mixture& model, const ReplayBuffer& b,
+                                 int rows, bool gating, long* computed, long* requested) {
   if (!*p) *p = std::make_shared<ResponsibilityCache>();
   ResponsibilityCache& c = **p;
   const long c0 = c.densities_computed(), r0 = c.densities_requested();
@@ -189,7 +189,7 @@ struct SvslTrainer::Work {
   double mean_reward = 0, success = 0, seconds_sampling = 0, seconds_evaluation = 0, seconds_resp = 0;
   long densities_computed = 0, densities_requested = 0;  // by the responsibility caches
   int fresh = 0;
-  long counted = 0;  // fresh rows that count as environment samples
+  long counted = 0;                    // fresh rows that count as environment samples
   ContextualQuadraticModel surrogate;  // component step: its fitted surrogate
 };
 
@@ -219,8 +219,7 @@ void SvslTrainer::UpdateComponents(const std::vector<int>& which, IterationMetri
   const SvslCoefficients coef{config_.alpha, config_.beta, config_.use_responsibilities};
   const std::shared_ptr<const QuadraticFitter> step_fitter = MakeFitter(config_.fitter);
   const ContextualMoreStep step(
-      MakeStepOptions(config_, config_.epsilon_component, config_.alpha, config_.component_entropy_bound),
-      step_fitter);
+      MakeStepOptions(config_, config_.epsilon_component, config_.alpha, config_.component_entropy_bound), step_fitter);
   std::vector<Work> work(which.size());
   ForEach(which, [&](std::size_t i) {
     const int o = which[i];
@@ -244,8 +243,8 @@ void SvslTrainer::UpdateComponents(const std::vector<int>& which, IterationMetri
       r += coef.alpha * cache.LogResponsibility(o);
     }
     w.seconds_resp = Since(t0);
-    const Multipliers* warm = config_.warm_start && s.updates > 0 && s.warm_component.eta > 0 ? &s.warm_component
-                                                                                               : nullptr;
+    const Multipliers* warm =
+        config_.warm_start && s.updates > 0 && s.warm_component.eta > 0 ? &s.warm_component : nullptr;
     // Rows of this iteration's fresh samples in the FIFO buffer (the last w.fresh pushed, ending before head).
     Eigen::VectorXd weights;
     if (config_.component_stale_weight != 1.0 && b.count > w.fresh) {
@@ -257,8 +256,7 @@ void SvslTrainer::UpdateComponents(const std::vector<int>& which, IterationMetri
       // Rows whose context lies outside the task's box carry the task's punishment, a step in c the quadratic
       // cannot represent; leave them out of the fit (weight 0) unless too few rows would remain.
       Eigen::VectorXd inbox(b.count);
-      for (int j = 0; j < b.count; ++j)
-        inbox(j) = b.in_region(j) != 0 ? 1.0 : 0.0;
+      for (int j = 0; j < b.count; ++j) inbox(j) = b.in_region(j) != 0 ? 1.0 : 0.0;
       const int dims = model_.context_dim() + parameter_dim_;
       const double needed = std::max(0.75 * b.count, 0.5 * (dims + 1) * (dims + 2));  // the quadratic's terms
       if (inbox.sum() < b.count && inbox.sum() >= needed) {
@@ -270,10 +268,9 @@ void SvslTrainer::UpdateComponents(const std::vector<int>& which, IterationMetri
     ContextualQuadraticFit fit = FitContextualSurrogate(*step_fitter, model_.expert(o), b.contexts.topRows(b.count),
                                                         b.theta.topRows(b.count), r, weights);
     const double seconds_fit = Since(tf);
-    StepResult<LinearGaussian> res =
-        config_.component_kl_contexts == KlContexts::kFresh
-            ? step.Update(model_.expert(o), fit.model, c, warm)
-            : step.Update(model_.expert(o), fit.model, b.contexts.topRows(b.count), warm);
+    StepResult<LinearGaussian> res = config_.component_kl_contexts == KlContexts::kFresh
+                                         ? step.Update(model_.expert(o), fit.model, c, warm)
+                                         : step.Update(model_.expert(o), fit.model, b.contexts.topRows(b.count), warm);
     res.summary.surrogate = fit.diagnostics;
     res.summary.seconds_fit = seconds_fit;
     w.surrogate = std::move(fit.model);

@@ -47,8 +47,8 @@ struct SampleEvaluation {
   Eigen::VectorXi in_region;
 };
 // contexts N x m, theta N x d. Must be thread-safe (called concurrently for different components).
-using SampleEvaluator = std::function<void(const Eigen::MatrixXd& contexts, const Eigen::MatrixXd& theta,
-                                           SampleEvaluation* out)>;
+using SampleEvaluator =
+    std::function<void(const Eigen::MatrixXd& contexts, const Eigen::MatrixXd& theta, SampleEvaluation* out)>;
 
 struct ComponentState {
   ReplayBuffer component_buffer, context_buffer;
@@ -63,19 +63,19 @@ struct ComponentState {
 
 // One row of metrics.csv.
 struct IterationMetrics {
-  long iteration = 0;            // 1-based
-  std::string phase;             // "add", "finetune", "prior"
+  long iteration = 0;  // 1-based
+  std::string phase;   // "add", "finetune", "prior"
   int components = 0;
-  int trained = -1;              // component trained (-1 = all / prior)
-  double mean_reward = 0;        // mean task reward of this iteration's fresh component samples
-  double success_rate = 0;       // their success fraction
-  double mean_kl = 0;            // mean achieved KL of this iteration's component steps
+  int trained = -1;         // component trained (-1 = all / prior)
+  double mean_reward = 0;   // mean task reward of this iteration's fresh component samples
+  double success_rate = 0;  // their success fraction
+  double mean_kl = 0;       // mean achieved KL of this iteration's component steps
   double mean_eta = 0;
-  double expert_entropy = 0;     // mean entropy of the trained experts
+  double expert_entropy = 0;  // mean entropy of the trained experts
   double context_entropy = 0;
   long rejected_total = 0;
-  long env_samples = 0;          // cumulative
-  double seconds = 0;            // cumulative wall time of training (excludes checkpoint writing)
+  long env_samples = 0;  // cumulative
+  double seconds = 0;    // cumulative wall time of training (excludes checkpoint writing)
 };
 
 // Cumulative wall time per part.
