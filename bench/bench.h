@@ -19,5 +19,8 @@ int RunReacherOptimum(const std::vector<std::string>& args);
 // moeps bench rollouts [--task NAME] [--threads N] [--episodes E] [--repeats R] [--json FILE]: episodes/s and
 // MuJoCo steps/s of a simulated task against a bare mj_step loop on the same model, and 1 -> N thread scaling.
 int RunRollouts(const std::vector<std::string>& args);
+// moeps bench kernels [--json FILE] [--repeats N]: the kernels of models/kernels.h per copy (baseline, AVX2)
+// against the Eigen code doing the same work, and the copies' results compared bit for bit.
+int RunKernels(const std::vector<std::string>& args);
 
 }  // namespace moeps::bench
