@@ -67,7 +67,7 @@ bool CopiesAgree(const std::function<void()>& compute, const std::vector<double>
   if (!avx2) return true;
   k::ForceIsa(k::Isa::kBaseline);
   compute();
-  const std::vector<double> base = out;
+  const std::vector<double> base(out.begin(), out.end());  // a snapshot: compute() rewrites out
   k::ForceIsa(k::Isa::kAvx2);
   compute();
   return SameBits(base.data(), out.data(), out.size());
