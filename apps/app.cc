@@ -19,6 +19,7 @@
 #include "cli.h"
 #include "commands.h"
 #include "train.h"
+#include "moeps/models/kernels.h"
 #include "moeps/objectives/svsl/config.h"
 #include "moeps/rollouts/task.h"
 #include "moeps_config/config.h"
@@ -330,6 +331,12 @@ void CommandLine::ValidateTrain() {
 }
 
 void CommandLine::Validate() {
+  // The environment's choice of kernel copy (models/kernels.h), checked before anything runs.
+  try {
+    kernels::ActiveIsa();
+  } catch (const std::invalid_argument& e) {
+    throw ExitError(kExitUsage, e.what());
+  }
   if (app_.got_subcommand(train_)) {
     ValidateTrain();
   } else if (app_.got_subcommand(eval_)) {

@@ -212,6 +212,14 @@ expect(out_under_file 1 "afile/sub.*Not a directory" train --out ${WORK}/afile/s
 expect(json_under_file 1 "afile/x.json.*Not a directory" eval --model ${model} --grid 2 --draws 1
        --json ${WORK}/afile/x.json)
 expect(json_is_directory 1 "adir.*(Is a directory|rename)" eval --model ${model} --grid 2 --draws 1 --json ${WORK}/adir)
+# The environment's choice of kernel copy: an unknown value is a usage error before anything runs.
+math(EXPR cases "${cases} + 1")
+execute_process(COMMAND ${CMAKE_COMMAND} -E env MOEPS_KERNELS=sse9 ${MOEPS} train --out ${WORK}/kernels ${small}
+                RESULT_VARIABLE got ERROR_VARIABLE err OUTPUT_QUIET TIMEOUT 60)
+if(NOT got STREQUAL "2" OR NOT err MATCHES "MOEPS_KERNELS = sse9: must be baseline or avx2" OR EXISTS ${WORK}/kernels)
+  message(STATUS "FAILED moeps_kernels_env: expected exit 2, the variable named and no run directory, got exit ${got}: ${err}")
+  set(failed "${failed} moeps_kernels_env")
+endif()
 math(EXPR cases "${cases} + 1")
 file(GLOB_RECURSE tmps ${WORK}/*.tmp)
 if(tmps)
