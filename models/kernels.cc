@@ -109,13 +109,15 @@ MOEPS_INLINE void DensityLoop(long n, int d, int m, const double* theta, long ld
                               long ld_contexts, const double* inv_l, long ld_inv_l, const double* gain, long ld_gain,
                               const double* offset, double log_norm, double* out) {
   constexpr int kLanes = 8;
+  // Without a gain (m = 0) contexts may be null, and null + i is undefined: it is then never offset nor read.
+  auto ctx = [&](long i) { return m > 0 ? contexts + i : contexts; };
   long i = 0;
   for (; i + kLanes <= n; i += kLanes)
-    DensityLanes<kLanes>(d, m, theta + i, ld_theta, contexts + i, ld_contexts, inv_l, ld_inv_l, gain, ld_gain, offset,
+    DensityLanes<kLanes>(d, m, theta + i, ld_theta, ctx(i), ld_contexts, inv_l, ld_inv_l, gain, ld_gain, offset,
                          log_norm, out + i);
   for (; i < n; ++i)
-    DensityLanes<1>(d, m, theta + i, ld_theta, contexts + i, ld_contexts, inv_l, ld_inv_l, gain, ld_gain, offset,
-                    log_norm, out + i);
+    DensityLanes<1>(d, m, theta + i, ld_theta, ctx(i), ld_contexts, inv_l, ld_inv_l, gain, ld_gain, offset, log_norm,
+                    out + i);
 }
 
 // ---------------------------------------------------------------- Gram matrix
