@@ -39,7 +39,9 @@ void ShiftedExpRows::Refresh(const std::vector<char>& dirty_rows, const std::vec
     for (Eigen::Index j = old; j < k; ++j) cols[j] = 1;
   }
   Eigen::VectorXd s(n);
-  for (Eigen::Index i = 0; i < n; ++i) s(i) = RowShift(k > 0 ? x.row(i).maxCoeff() : 0.0);
+  // The row maxima in column sweeps (x is column-major; a strided row walk per row cost more than the sweep).
+  const Eigen::VectorXd row_max = k > 0 ? Eigen::VectorXd(x.rowwise().maxCoeff()) : Eigen::VectorXd::Zero(n);
+  for (Eigen::Index i = 0; i < n; ++i) s(i) = RowShift(row_max(i));
   // Rows recomputed whole: changed samples and changed shifts; the other rows only in the changed columns.
   std::vector<Eigen::Index> full;
   for (Eigen::Index i = 0; i < n; ++i)
