@@ -109,7 +109,17 @@ BOOST_AUTO_TEST_CASE(a_failed_worker_start_unwinds_cleanly) {
   BOOST_CHECK_EXCEPTION(moeps::RolloutEngine(task, 1000), std::invalid_argument, MessageHas({"threads = 1000"}));
 }
 
-#if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
+// Sanitizer runtimes reserve terabytes of shadow address space and die under an address-space limit
+// (TSan: "internal allocator is out of memory", exit 66). GCC says so by __SANITIZE_*__, clang by __has_feature.
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || __has_feature(memory_sanitizer)
+#define MOEPS_TEST_UNDER_SANITIZER 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define MOEPS_TEST_UNDER_SANITIZER 1
+#endif
+#if !defined(MOEPS_TEST_UNDER_SANITIZER)
 BOOST_AUTO_TEST_CASE(a_real_thread_start_failure_under_an_address_space_limit) {
   // In a child process: limit the address space to what is mapped now + 48 MB, then ask for 256 threads
   // (8 MB stack each): std::thread fails part-way, and the engine must throw, not hang or abort.
