@@ -73,8 +73,22 @@ MOEPS_INLINE double ExpOne(double x) {
   return (p * Pow2(k1)) * Pow2(k2);
 }
 
+// Blocks of kExpBlock values; a block wholly below kExpLowest is written as zeros without the polynomial (ExpOne
+// gives exactly 0 there too). Such blocks are common: a far component's shifted joint density underflows for
+// every sample of a buffer.
+constexpr int kExpBlock = 32;
 MOEPS_INLINE void ExpLoop(long n, const double* x, double* out) {
-  for (long i = 0; i < n; ++i) out[i] = ExpOne(x[i]);
+  long i = 0;
+  for (; i + kExpBlock <= n; i += kExpBlock) {
+    int under = 0;
+    for (int l = 0; l < kExpBlock; ++l) under += x[i + l] < kExpLowest ? 1 : 0;
+    if (under == kExpBlock) {
+      for (int l = 0; l < kExpBlock; ++l) out[i + l] = 0.0;
+    } else {
+      for (int l = 0; l < kExpBlock; ++l) out[i + l] = ExpOne(x[i + l]);
+    }
+  }
+  for (; i < n; ++i) out[i] = ExpOne(x[i]);
 }
 
 // ---------------------------------------------------------------- whitened Gaussian log densities

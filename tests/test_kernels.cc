@@ -127,6 +127,41 @@ BOOST_AUTO_TEST_CASE(exp_special_values) {
   }
 }
 
+BOOST_AUTO_TEST_CASE(exp_blocks_that_underflow_are_zero_and_mixed_blocks_are_computed) {
+  // The vector form skips the polynomial for a block of values all below the underflow point; a block with one
+  // value above it, or a NaN, or the tail after the last whole block, must still give the scalar form's double.
+  IsaGuard guard;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  Rng rng(3);
+  const int n = 64 * 32 + 17;  // whole blocks of every kind, and a tail
+  Eigen::VectorXd x(n);
+  for (int i = 0; i < n; ++i) x(i) = -746.0 - 1000.0 * rng.Uniform();
+  x(0) = -kInf;
+  for (int b = 1; b < 64; ++b) {
+    const int i = 32 * b + static_cast<int>(32 * rng.Uniform());
+    if (b % 4 == 1) x(i) = -745.0;  // rounds to the smallest subnormal, not to 0
+    if (b % 4 == 2) x(i) = -3.0;
+    if (b % 4 == 3) x(i) = nan;
+  }
+  x(n - 1) = -1.0;  // in the tail
+  for (k::Isa isa : AvailableIsas()) {
+    k::ForceIsa(isa);
+    Eigen::VectorXd got(n);
+    k::Exp(n, x.data(), got.data());
+    int mismatches = 0;
+    for (int i = 0; i < n; ++i) {
+      const double want = k::Exp(x(i));
+      mismatches += std::isnan(want) ? !std::isnan(got(i)) : !(std::memcmp(&want, &got(i), sizeof want) == 0);
+    }
+    BOOST_TEST_CONTEXT(k::IsaName(isa)) {
+      BOOST_TEST(mismatches == 0);
+      BOOST_TEST(got(0) == 0.0);
+      BOOST_TEST(got(n - 1) == k::Exp(-1.0));
+      BOOST_TEST(k::Exp(-745.0) > 0.0);
+    }
+  }
+}
+
 BOOST_AUTO_TEST_CASE(densities_match_a_triangular_solve_and_do_not_depend_on_the_batch) {
   IsaGuard guard;
   Rng rng(2);
