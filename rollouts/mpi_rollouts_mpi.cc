@@ -164,6 +164,7 @@ void DistributedEvaluator::Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& con
       out->context_valid.segment(b0, e0 - b0) = mine.context_valid;
       out->simulated.segment(b0, e0 - b0) = mine.simulated;
       out->unstable.segment(b0, e0 - b0) = mine.unstable;
+      out->success.segment(b0, e0 - b0) = mine.success;
     } catch (...) {
       own_error = std::current_exception();
     }
@@ -185,7 +186,7 @@ void DistributedEvaluator::Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& con
         continue;
       }
       dbuf.resize(2 * rows);
-      ibuf.resize(4 * rows);
+      ibuf.resize(5 * rows);
       RecvDoubles(dbuf.data(), dbuf.size(), r, kReply);
       RecvInts(ibuf.data(), ibuf.size(), r, kReply);
       out->reward.segment(b, rows) = dbuf.head(rows);
@@ -194,6 +195,7 @@ void DistributedEvaluator::Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& con
       out->context_valid.segment(b, rows) = ibuf.segment(rows, rows);
       out->simulated.segment(b, rows) = ibuf.segment(2 * rows, rows);
       out->unstable.segment(b, rows) = ibuf.segment(3 * rows, rows);
+      out->success.segment(b, rows) = ibuf.segment(4 * rows, rows);
     }
     if (own_error) std::rethrow_exception(own_error);
     if (!server_error.empty()) throw std::runtime_error(server_error);
@@ -235,10 +237,10 @@ std::int64_t DistributedEvaluator::Serve() {
       const std::int64_t reply[2] = {0, 0};
       MPI_Send(reply, 2, MPI_INT64_T, 0, kReply, MPI_COMM_WORLD);
       dbuf.resize(2 * rows);
-      ibuf.resize(4 * rows);
+      ibuf.resize(5 * rows);
       if (rows > 0) {
         dbuf << o.reward, o.distance;
-        ibuf << o.collision, o.context_valid, o.simulated, o.unstable;
+        ibuf << o.collision, o.context_valid, o.simulated, o.unstable, o.success;
       }
       SendDoubles(dbuf.data(), dbuf.size(), 0, kReply);
       SendInts(ibuf.data(), ibuf.size(), 0, kReply);

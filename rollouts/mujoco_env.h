@@ -140,6 +140,12 @@ class MujocoEnv {
                    const Eigen::Ref<const Eigen::VectorXd>& q_des, const Eigen::Ref<const Eigen::VectorXd>& qd_des,
                    int substeps, Eigen::VectorXd* ctrl = nullptr);
 
+  // One physics step around a caller's control law: mj_step1 (positions, velocities, contacts and bias forces
+  // qfrc_bias of the current state), then control(raw_data()) writes ctrl, qfrc_applied or xfrc_applied from
+  // them, then mj_step2; checked like Step(). control returning false (its forces were not finite) ends the
+  // step with kNonFinite before integrating. After the step the poses and contacts MuJoCo holds are those of
+  // the state the step started from.
+  SimStatus StepControlled(const std::function<bool(mjData_*)>& control);
   // Recomputes positions (site/body poses) of the current state (mj_kinematics): after Step/StepPd the poses
   // MuJoCo holds are those before the last integration.
   void UpdateKinematics();

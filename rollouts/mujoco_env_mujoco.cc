@@ -336,6 +336,19 @@ SimStatus MujocoEnv::StepPd(const PdController& pd, const std::vector<MujocoMode
   });
 }
 
+SimStatus MujocoEnv::StepControlled(const std::function<bool(mjData_*)>& control) {
+  if (status_ != SimStatus::kOk) return status_;
+  const mjModel* m = model_->raw();
+  const int warnings = WarningCount();
+  return Guarded([&] {
+    mj_step1(m, data_);
+    if (WarningCount() > warnings) return Fail(SimStatus::kWarning);
+    if (!control(data_)) return Fail(SimStatus::kNonFinite);
+    mj_step2(m, data_);
+    return Check(warnings);
+  });
+}
+
 void MujocoEnv::UpdateKinematics() {
   if (status_ != SimStatus::kOk) return;
   try {

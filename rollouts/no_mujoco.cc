@@ -4,6 +4,7 @@
 #include <string>
 
 #include "moeps/common/check.h"
+#include "moeps/rollouts/beerpong.h"
 #include "moeps/rollouts/mujoco_env.h"
 #include "moeps/rollouts/reacher5.h"
 
@@ -55,6 +56,7 @@ SimStatus MujocoEnv::StepPd(const PdController&, const std::vector<MujocoModel::
                             Eigen::VectorXd*) {
   NoMujoco("MujocoEnv");
 }
+SimStatus MujocoEnv::StepControlled(const std::function<bool(mjData_*)>&) { NoMujoco("MujocoEnv"); }
 void MujocoEnv::UpdateKinematics() { NoMujoco("MujocoEnv"); }
 Eigen::Map<const Eigen::VectorXd> MujocoEnv::qpos() const { NoMujoco("MujocoEnv"); }
 Eigen::Map<const Eigen::VectorXd> MujocoEnv::qvel() const { NoMujoco("MujocoEnv"); }
@@ -77,6 +79,22 @@ void Reacher5::Evaluate(const Eigen::Ref<const Eigen::MatrixXd>&, const Eigen::R
 std::unique_ptr<TaskWorker> Reacher5::MakeWorker() const { NoMujoco("task " + options_.name); }
 double Reacher5::BareLoop(const Eigen::Ref<const Eigen::MatrixXd>&, double*) const {
   NoMujoco("task " + options_.name);
+}
+
+// The beer-pong task needs the simulator for its joint limits already.
+Beerpong::Beerpong(BeerpongOptions options) : options_(std::move(options)) { NoMujoco("Beerpong"); }
+Beerpong::~Beerpong() = default;
+void Beerpong::Evaluate(const Eigen::Ref<const Eigen::MatrixXd>&, const Eigen::Ref<const Eigen::MatrixXd>&,
+                        TaskOutcome*) const {
+  NoMujoco("Beerpong");
+}
+std::unique_ptr<TaskWorker> Beerpong::MakeWorker() const { NoMujoco("Beerpong"); }
+Beerpong::Trace Beerpong::Replay(const Eigen::Ref<const Eigen::VectorXd>&, const Eigen::Ref<const Eigen::VectorXd>&) const {
+  NoMujoco("Beerpong");
+}
+double Beerpong::BareLoop(const Eigen::Ref<const Eigen::MatrixXd>&, const Eigen::Ref<const Eigen::MatrixXd>&,
+                          double*) const {
+  NoMujoco("Beerpong");
 }
 
 }  // namespace moeps

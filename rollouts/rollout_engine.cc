@@ -76,6 +76,7 @@ void RolloutEngine::Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& contexts,
       RequireLength(local.context_valid, rows, "context_valid");
       RequireLength(local.simulated, rows, "simulated");
       RequireLength(local.unstable, rows, "unstable");
+      RequireLength(local.success, rows, "success");
       // Distinct rows per chunk: no lock needed.
       out->reward.segment(begin, rows) = local.reward;
       out->distance.segment(begin, rows) = local.distance;
@@ -83,6 +84,7 @@ void RolloutEngine::Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& contexts,
       out->context_valid.segment(begin, rows) = local.context_valid;
       out->simulated.segment(begin, rows) = local.simulated;
       out->unstable.segment(begin, rows) = local.unstable;
+      out->success.segment(begin, rows) = local.success;
     });
   }
   std::lock_guard<std::mutex> lock(counter_mutex_);

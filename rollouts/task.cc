@@ -3,6 +3,7 @@
 #include <functional>
 #include <utility>
 
+#include "moeps/rollouts/beerpong.h"
 #include "moeps/rollouts/planar_reacher.h"
 #include "moeps/rollouts/reacher5.h"
 #include "moeps/models/linalg.h"
@@ -28,6 +29,17 @@ const std::vector<std::pair<std::string, std::function<std::unique_ptr<Task>()>>
       {"reacher5-svsl", [] { return MakeReacher5(Reacher5SvslOptions(Reacher5Reward::kEq17)); }},
       {"reacher5-svsl-eq15", [] { return MakeReacher5(Reacher5SvslOptions(Reacher5Reward::kEq15)); }},
       {"reacher5-svsl-eq16", [] { return MakeReacher5(Reacher5SvslOptions(Reacher5Reward::kEq16)); }},
+      // SVSL's beer pong with the 7-DoF WAM (rollouts/beerpong.h), and its variant with the reference's two
+      // defects corrected (qd_des / L, no -500 abort on a link touching the table).
+      {"beerpong", [] { return MakeBeerpong(); }},
+      {"beerpong-corrected",
+       [] {
+         BeerpongOptions o;
+         o.name = "beerpong-corrected";
+         o.corrected_velocity = true;
+         o.table_contact_abort = false;
+         return MakeBeerpong(o);
+       }},
   };
   return tasks;
 }
@@ -47,6 +59,7 @@ void TaskOutcome::Resize(Eigen::Index n) {
   context_valid.resize(n);
   simulated.setOnes(n);
   unstable.setZero(n);
+  success.setZero(n);
 }
 
 namespace {

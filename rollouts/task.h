@@ -26,6 +26,9 @@ struct TaskOutcome {
   // 1 if the simulation became unstable (NaN/Inf, divergence, a MuJoCo warning) and the episode was ended with
   // the task's punishment.
   Eigen::VectorXi unstable;
+  // 1 where the task's own success test passed, for tasks whose success is not a distance test (beer pong: the
+  // ball on the cup floor at the last step); such tasks override Task::Success to read it. Resize() sets 0.
+  Eigen::VectorXi success;
   void Resize(Eigen::Index n);
 };
 

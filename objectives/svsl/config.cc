@@ -73,6 +73,29 @@ bool ParseBool(const std::string& key, const std::string& v) {
 // readable and still reproduce the run bit for bit.
 std::string Num(double x) { return FormatDouble(x); }
 
+// A list of numbers as "a, b, c" (empty list: empty string) and back; each item read by ParseDouble, so a bad
+// one is named with its key and position.
+std::string JoinNumbers(const std::vector<double>& v) {
+  std::string out;
+  for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + FormatDouble(v[i]);
+  return out;
+}
+std::vector<double> SplitNumbers(const std::string& key, const std::string& text) {
+  std::vector<double> out;
+  if (text.find_first_not_of(" \t") == std::string::npos) return out;
+  std::size_t start = 0;
+  for (;;) {
+    const std::size_t comma = text.find(',', start);
+    std::string item = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    const auto a = item.find_first_not_of(" \t"), b = item.find_last_not_of(" \t");
+    item = a == std::string::npos ? "" : item.substr(a, b - a + 1);
+    out.push_back(ParseDouble(key + "[" + std::to_string(out.size()) + "]", item));
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return out;
+}
+
 template <typename E>
 using EnumNames = std::vector<std::pair<E, const char*>>;
 
@@ -170,6 +193,8 @@ const std::vector<Entry>& Entries() {
       MOEPS_DBL(init_expert_mean_std),
       MOEPS_DBL(init_expert_std),
       MOEPS_DBL(init_expert_std_first),
+      Entry{"init_expert_variances", [](const SvslConfig& c) { return JoinNumbers(c.init_expert_variances); },
+            [](SvslConfig& c, const std::string& v) { c.init_expert_variances = SplitNumbers("init_expert_variances", v); }},
       MOEPS_BOOL(delete_stuck),
       MOEPS_DBL(delete_margin),
   };
@@ -222,6 +247,11 @@ bool MagnitudesValid(const SvslConfig& c, std::string* why) {
   if (c.init_expert_mean_std > kMaxSpread) return fail("init_expert_mean_std", spread);
   if (c.init_expert_std > kMaxSpread) return fail("init_expert_std", spread);
   if (c.init_expert_std_first > kMaxSpread) return fail("init_expert_std_first", spread);
+  if (c.init_expert_variances.size() > 100000)
+    return fail("init_expert_variances", "must have at most 100000 entries (one per parameter)");
+  for (double v : c.init_expert_variances)
+    if (!(v > 0 && v <= kMaxSpread * kMaxSpread))
+      return fail("init_expert_variances", "every entry must be in (0, 1e12] (a variance)");
   if (!(c.value_bandwidth >= 1e-12 && c.value_bandwidth <= 1e12))
     return fail("value_bandwidth", "must be in [1e-12, 1e12]");
   if (!(c.delete_margin <= 1e12)) return fail("delete_margin", "must be at most 1e12");
@@ -270,6 +300,31 @@ SvslConfig SvslConfig::Preset(const std::string& name) {
     }
     if (!c.preset.empty()) return c;
   }
+  if (name == "beerpong" || name == "beerpong-corrected") {
+    // SVSL Table 1 (alpha, beta, beta_w, 70 components, K = 750, H = 50) and the public reference's beer-pong
+    // run: KL bounds 0.01 / 0.005 / 0.01, component buffer 256 = 1.5 x the features of the 17-D (c, theta)
+    // quadratic, 24 new component samples and 12 context samples per iteration, and its component start: mean
+    // 0 (so the duration starts below its valid range and the first samples are punished, not simulated) and
+    // variances 0.25 / 5 alternating over the seven joints of each basis row, 0.25 for the duration. Not
+    // given there, our choices: the context buffer's automatic size (9), the context start and the prior
+    // phase of the planar preset.
+    c.preset = name;
+    c.alpha = 1e-3, c.beta = 0.5, c.beta_w = 2.5;
+    c.components = 70;
+    c.iterations_per_component = 750;
+    c.finetune_every = 50;
+    c.epsilon_component = 0.01, c.epsilon_context = 0.005, c.epsilon_prior = 0.01;
+    c.buffer_component = 256;
+    c.buffer_context = 0;
+    c.samples_component = 24;
+    c.samples_context = 12;
+    c.init_expert_mean_std = 0.0;
+    const std::vector<double> row = {0.25, 5, 0.25, 5, 0.25, 5, 0.25};
+    c.init_expert_variances = row;
+    c.init_expert_variances.insert(c.init_expert_variances.end(), row.begin(), row.end());
+    c.init_expert_variances.push_back(0.25);
+    return c;
+  }
   if (name == "planar-reacher-small") {
     // A short run for tests and the smoke check: 4 components of 150 iterations.
     c.preset = name;
@@ -285,7 +340,8 @@ SvslConfig SvslConfig::Preset(const std::string& name) {
 
 std::vector<std::string> SvslConfig::PresetNames() {
   return {"planar-reacher", "planar-reacher-reference", "planar-reacher-small", "reacher5-sparse",
-          "reacher5-svsl",  "reacher5-svsl-eq15",       "reacher5-svsl-eq16"};
+          "reacher5-svsl",  "reacher5-svsl-eq15",       "reacher5-svsl-eq16",   "beerpong",
+          "beerpong-corrected"};
 }
 
 void SvslConfig::Set(const std::string& key, const std::string& value) {

@@ -94,6 +94,10 @@ struct SvslConfig {
   double init_expert_mean_std = 0.3;      // k ~ N(0, std^2 I), K = 0
   double init_expert_std = 0.5;           // Sigma = std^2 I
   double init_expert_std_first = 0.0;     // std of the first parameter (0 = init_expert_std)
+  // Optional per-parameter initial variances, Sigma = diag(init_expert_variances) (one entry per parameter,
+  // each > 0), replacing init_expert_std and init_expert_std_first; empty: not used. Written and read as a
+  // comma-separated list ("0.25, 5, 0.25"). The beer-pong preset sets the reference's start.
+  std::vector<double> init_expert_variances;
   // Optional deletion of a newly trained component stuck in a local optimum (Algorithm 1, line 13): delete it
   // if its mean task reward over its buffer is below the median of the other components' by more than margin.
   bool delete_stuck = false;
