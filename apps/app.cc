@@ -121,7 +121,7 @@ CommandLine::CommandLine() {
   train_
       ->add_option("--task", t.task,
                    "the task (planar-reacher, planar-reacher-reference, planar-reacher-small, "
-                   "reacher5-*)")
+                   "reacher5-*, beerpong, beerpong-corrected); its name selects the preset")
       ->capture_default_str();
   train_->add_option("--config", t.config, "config file: 'key = value' lines, '#' comments");
   train_

@@ -424,6 +424,31 @@ static std::vector<std::string> CsvColumns(const std::string& csv_path, std::ifs
   return names;
 }
 
+bool PlotSeries(const std::string& out_prefix, const std::vector<std::tuple<int, std::vector<double>, std::vector<double>>>& series,
+                const std::string& title, const std::string& xlabel, const std::string& ylabel) {
+  MOEPS_REQUIRE(!series.empty(), "series", "(empty)", "must hold at least one series");
+  std::ostringstream dat;
+  for (std::size_t i = 0; i < series.size(); ++i) {
+    const auto& [component, t, v] = series[i];
+    MOEPS_REQUIRE(component >= 0, "series[" + std::to_string(i) + "] component", component, "must be >= 0");
+    MOEPS_REQUIRE(t.size() == v.size(), "series[" + std::to_string(i) + "] values", v.size(),
+                  "must have one value per time (" + std::to_string(t.size()) + ")");
+    dat << "# series " << i << ", component " << component << "\n";
+    for (std::size_t k = 0; k < t.size(); ++k) dat << Num(t[k]) << " " << Num(v[k]) << " " << component << "\n";
+    dat << "\n\n";
+  }
+  MakeParentDirectory(out_prefix);
+  const std::string dat_path = out_prefix + ".dat";
+  WriteFileAtomically(dat_path, dat.str());
+  std::ostringstream g;
+  g << "reset\nset encoding utf8\nset termoption noenhanced\n" << kComponentColours;
+  g << "set title " << Q(title) << "\nset xlabel " << Q(xlabel) << "\nset ylabel " << Q(ylabel) << "\n";
+  g << "set grid back lt 1 lc rgb '#dddddd' lw 1 dt 1\nset key off\n";
+  g << "plot for [i=0:" << series.size() - 1 << "] " << Q(dat_path)
+    << " index i using 1:2:(int($3) % 9 + 1) with lines lc variable lw 1.5\n";
+  return Render(out_prefix, g.str(), 900, 560);
+}
+
 bool PlotLearningCurve(const std::string& out_prefix, const std::string& csv_path, const std::string& x_column,
                        const std::vector<std::string>& y_columns) {
   MOEPS_REQUIRE(!y_columns.empty(), "y_columns", "(empty)", "must name at least one column");

@@ -21,6 +21,7 @@
 #include "moeps/models/text_io.h"
 #include "moeps/objectives/svsl/trainer.h"
 #include "moeps/rollouts/mpi_rollouts.h"
+#include "moeps/rollouts/beerpong.h"
 #include "moeps/rollouts/planar_reacher.h"
 #include "moeps/rollouts/rollout_engine.h"
 #include "moeps/rollouts/skill_eval.h"
@@ -200,7 +201,32 @@ SkillEvalReport EvaluateAndDraw(const Mixture& model, const Task& task, const Sk
     PlotContextCoverage(dir + "/context_coverage", task.context_lower(), task.context_upper(), means, covs, weights);
     PlotSuccessHeatmap(
         dir + "/success_heatmap", rep.xs, rep.ys, rep.success_grid,
-        "success rate within " + std::to_string(task.success_distance()).substr(0, 4) + " (no collision), per context");
+        "success rate (" + task.SuccessDescription() + "), per context");
+  }
+  if (const auto* bp = dynamic_cast<const Beerpong*>(&task)) {
+    // The ball's height over time for 20 draws from the gating at one cup position (SVSL Fig. 2g), each the
+    // drawn component's mean; different components may throw differently (straight in, one bounce, ...).
+    const Eigen::Vector2d cup(0.0, -1.7);
+    Eigen::MatrixXd c(20, 2);
+    c.rowwise() = cup.transpose();
+    std::vector<int> comp;
+    Rng rng(eo.seed + 19);
+    const Eigen::MatrixXd theta = model.Act(c, rng, true, &comp);
+    std::vector<std::tuple<int, std::vector<double>, std::vector<double>>> series;
+    int in_cup = 0;
+    for (int i = 0; i < c.rows(); ++i) {
+      const Beerpong::Trace tr = bp->Replay(cup, theta.row(i).transpose());
+      if (tr.time.empty()) continue;  // a draw rejected before simulation
+      in_cup += tr.success ? 1 : 0;
+      std::vector<double> z;
+      for (const Eigen::Vector3d& b : tr.ball) z.push_back(b.z());
+      series.emplace_back(comp[i], tr.time, z);
+    }
+    if (!series.empty())
+      PlotSeries(dir + "/ball_heights", series,
+                 "ball height, 20 draws at the cup position (0, -1.7), one colour per component; " +
+                     std::to_string(in_cup) + " in the cup",
+                 "time [s]", "ball z [m]");
   }
   if (const auto* reacher = dynamic_cast<const PlanarReacher*>(&task)) {
     // Six contexts over the box (as in the paper's Fig. 1a); per context the mean posture of every component

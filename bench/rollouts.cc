@@ -38,6 +38,7 @@
 #include "moeps/bench/bench.h"
 #include "moeps/bench/bench_util.h"
 #include "moeps/models/random.h"
+#include "moeps/rollouts/beerpong.h"
 #include "moeps/rollouts/reacher5.h"
 #include "moeps/rollouts/rollout_engine.h"
 #include "moeps/rollouts/task.h"
@@ -74,7 +75,7 @@ int ParseInt(const std::string& flag, const std::string& v, int lo, int hi) {
 
 bool SameOutcome(const TaskOutcome& a, const TaskOutcome& b) {
   return a.reward == b.reward && a.distance == b.distance && a.simulated == b.simulated && a.unstable == b.unstable &&
-         a.context_valid == b.context_valid && a.collision == b.collision;
+         a.context_valid == b.context_valid && a.collision == b.collision && a.success == b.success;
 }
 
 }  // namespace
@@ -104,10 +105,10 @@ int RunRollouts(const std::vector<std::string>& args) {
   }
   const std::unique_ptr<Task> task = MakeTask(task_name);
   const auto* reacher = dynamic_cast<const Reacher5*>(task.get());
-  MOEPS_REQUIRE(reacher != nullptr, "--task", "'" + task_name + "'",
-                "must be a MuJoCo reacher task (reacher5-*): the bare loop is written for its model");
+  const auto* beerpong = dynamic_cast<const Beerpong*>(task.get());
+  MOEPS_REQUIRE(reacher != nullptr || beerpong != nullptr, "--task", "'" + task_name + "'",
+                "must be a MuJoCo task with a bare loop (reacher5-*, beerpong*)");
   const int d = task->parameter_dim(), m = task->context_dim();
-  const long steps_per_episode = static_cast<long>(reacher->options().steps) * reacher->options().frame_skip;
 
   Rng rng(20240601);
   Eigen::MatrixXd contexts(episodes, m), theta(episodes, d);
@@ -115,13 +116,25 @@ int RunRollouts(const std::vector<std::string>& args) {
     for (int j = 0; j < m; ++j)
       contexts(r, j) = task->context_lower()[j] + (task->context_upper()[j] - task->context_lower()[j]) * rng.Uniform();
     for (int j = 0; j < d; ++j) theta(r, j) = 0.3 * rng.Normal();
+    // Beer pong: a valid duration (the last parameter), uniform over the middle of its range.
+    if (beerpong) theta(r, d - 1) = 0.3 + 0.9 * rng.Uniform();
   }
+  // MuJoCo steps of each row's episode (beer pong: two settling steps, the trajectory's N, the flight).
+  Eigen::VectorXd row_steps(episodes);
+  for (int r = 0; r < episodes; ++r)
+    row_steps[r] = reacher ? static_cast<double>(reacher->options().steps) * reacher->options().frame_skip
+                           : 2.0 + Beerpong::TrajectoryLength(theta(r, d - 1)) + beerpong->options().flight_steps;
+  const double steps_per_episode = row_steps.mean();
+  auto bare_loop = [&](Eigen::Index begin, Eigen::Index rows, double* cs) {
+    return reacher ? reacher->BareLoop(theta.middleRows(begin, rows), cs)
+                   : beerpong->BareLoop(contexts.middleRows(begin, rows), theta.middleRows(begin, rows), cs);
+  };
 
   std::printf(
-      "bench rollouts: task %s, %d episodes x %d control steps x %d MuJoCo steps, %d threads, %d repeats "
+      "bench rollouts: task %s, %d episodes x %.1f MuJoCo steps (mean), %d threads, %d repeats "
       "(MuJoCo %s, %u hardware threads)\n",
-      task_name.c_str(), episodes, reacher->options().steps, reacher->options().frame_skip, threads, repeats,
-      MujocoVersion().c_str(), std::thread::hardware_concurrency());
+      task_name.c_str(), episodes, steps_per_episode, threads, repeats, MujocoVersion().c_str(),
+      std::thread::hardware_concurrency());
 
   std::unique_ptr<TaskWorker> worker = task->MakeWorker();
   TaskOutcome ours_out, e1_out, eN_out;
@@ -137,7 +150,7 @@ int RunRollouts(const std::vector<std::string>& args) {
       const Eigen::Index begin = std::min<Eigen::Index>(t * share, episodes);
       const Eigen::Index rows = std::min<Eigen::Index>(share, episodes - begin);
       if (rows > 0)
-        pool.emplace_back([&, t, begin, rows] { loop_seconds[t] = reacher->BareLoop(theta.middleRows(begin, rows)); });
+        pool.emplace_back([&, t, begin, rows] { loop_seconds[t] = bare_loop(begin, rows, nullptr); });
     }
     for (std::thread& th : pool) th.join();
     return *std::max_element(loop_seconds.begin(), loop_seconds.end());
@@ -161,7 +174,7 @@ int RunRollouts(const std::vector<std::string>& args) {
     worker->Evaluate(contexts, theta, &ours_out);
     auto b = Clock::now();
     double cs = 0.0;
-    const double bare = reacher->BareLoop(theta, &cs);
+    const double bare = bare_loop(0, episodes, &cs);
     checksum += cs;
     const double cpu0 = CpuSeconds();
     auto c = Clock::now();
@@ -185,8 +198,11 @@ int RunRollouts(const std::vector<std::string>& args) {
   const double load_after = LoadAverage();
   const long simulated_rows = ours_out.simulated.sum();
   const long unstable_rows = ours_out.unstable.sum();
-  const long ours_steps = simulated_rows * steps_per_episode;  // no row was cut short (checked below)
-  const long bare_steps = static_cast<long>(episodes) * steps_per_episode;
+  double ours_steps_sum = 0.0;  // no row was cut short (checked below)
+  for (int r = 0; r < episodes; ++r)
+    if (ours_out.simulated[r]) ours_steps_sum += row_steps[r];
+  const long ours_steps = static_cast<long>(ours_steps_sum);
+  const long bare_steps = static_cast<long>(row_steps.sum());
   const double ours = Median(t_ours), bare = Median(t_bare), e1 = Median(t_e1), eN = Median(t_eN);
   const double episodes_per_second = episodes / ours;
   const double steps_per_second = ours_steps / ours;
@@ -200,8 +216,7 @@ int RunRollouts(const std::vector<std::string>& args) {
   // threads (a busy shared machine) the wall-clock efficiency drops while this one stays near 1.
   const double cpu_efficiency = Median(cpu_e1) / Median(cpu_eN);
   const double cores_used = Median(cpu_eN) / eN;  // CPU seconds per wall second of the N-thread run
-  const double success =
-      static_cast<double>((ours_out.distance.array() <= task->success_distance()).count()) / episodes;
+  const double success = static_cast<double>(task->Success(ours_out).sum()) / episodes;
   const bool all_simulated = simulated_rows == episodes && unstable_rows == 0;
 
   std::printf("  %-34s %12s %14s %12s\n", "", "median s", "episodes/s", "MuJoCo steps/s");
@@ -233,7 +248,7 @@ int RunRollouts(const std::vector<std::string>& args) {
     js["task"] = task_name;
     js["mujoco"] = MujocoVersion();
     js["episodes"] = episodes;
-    js["control_steps_per_episode"] = reacher->options().steps;
+    if (reacher) js["control_steps_per_episode"] = reacher->options().steps;
     js["mujoco_steps_per_episode"] = steps_per_episode;
     js["threads"] = threads;
     js["hardware_threads"] = std::thread::hardware_concurrency();

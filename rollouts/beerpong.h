@@ -104,6 +104,7 @@ class Beerpong : public Task {
   double success_distance() const override { return 0.026; }
   // The last step's contact flag (TaskOutcome::success).
   Eigen::VectorXi Success(const TaskOutcome& outcome) const override;
+  std::string SuccessDescription() const override { return "ball on the cup floor at the last step"; }
   const BeerpongOptions& options() const { return options_; }
 
   void Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& contexts, const Eigen::Ref<const Eigen::MatrixXd>& theta,

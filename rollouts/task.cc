@@ -8,6 +8,7 @@
 #include "moeps/rollouts/reacher5.h"
 #include "moeps/models/linalg.h"
 #include "moeps/common/check.h"
+#include "moeps/common/numbers.h"
 
 namespace moeps {
 
@@ -51,6 +52,8 @@ Eigen::VectorXi Task::Success(const TaskOutcome& outcome) const {
                 "must equal the distance's " + std::to_string(outcome.distance.size()));
   return ((outcome.distance.array() <= success_distance()) && (outcome.collision.array() == 0)).cast<int>();
 }
+
+std::string Task::SuccessDescription() const { return "within " + FormatDouble(success_distance()) + " (no collision)"; }
 
 void TaskOutcome::Resize(Eigen::Index n) {
   reward.resize(n);

@@ -57,6 +57,8 @@ class Task {
   // default is distance <= success_distance() and no collision; the trainer's evaluators and the evaluation
   // protocol all ask this instead of repeating the test.
   virtual Eigen::VectorXi Success(const TaskOutcome& outcome) const;
+  // What Success() tests, in words for reports and pictures ("within 0.1 (no collision)").
+  virtual std::string SuccessDescription() const;
   // contexts N x m, theta N x d, all finite (std::invalid_argument naming the field otherwise).
   virtual void Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& contexts,
                         const Eigen::Ref<const Eigen::MatrixXd>& theta, TaskOutcome* out) const = 0;
