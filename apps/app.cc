@@ -144,9 +144,20 @@ CommandLine::CommandLine() {
                    "same N for the same rows")
       ->capture_default_str()
       ->check(CLI::Range(0, 1000000000));
+  train_
+      ->add_option("--eval-grid", t.eval_grid,
+                   "the final evaluation's contexts per axis (as moeps eval --grid), in [1, 1000]")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000));
+  train_
+      ->add_option("--eval-draws", t.eval_draws,
+                   "the final evaluation's component draws per context (as moeps eval --draws), in [1, 10000000]; "
+                   "--eval-grid^2 * --eval-draws <= 10,000,000")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 10000000));
   train_->add_flag("--resume", t.resume,
                    "continue the run in --out from its checkpoint (only --threads, "
-                   "--checkpoint-every and --eval-every may change)");
+                   "--checkpoint-every, --eval-every and the final evaluation's options may change)");
   train_->add_flag("--quiet", t.quiet, "no progress line");
   train_->add_flag("--no-pictures", t.no_pictures, "no gnuplot pictures");
   train_->footer(kFooter);
@@ -280,6 +291,12 @@ void CommandLine::ValidateTrain() {
   t.has_task = train_->count("--task") > 0;
   RequireKnownTask(t.task);
   if (train_->count("--config") > 0 && t.config.empty()) ThrowUsage("--config", "''", "needs a file name");
+  const std::int64_t final_rollouts = std::int64_t{t.eval_grid} * t.eval_grid * t.eval_draws;
+  if (final_rollouts > kMaxEvalRollouts)
+    throw ExitError(kExitUsage, "--eval-grid = " + std::to_string(t.eval_grid) + ", --eval-draws = " +
+                                    std::to_string(t.eval_draws) + ": --eval-grid^2 * --eval-draws = " +
+                                    std::to_string(final_rollouts) + " rollouts, must be <= " +
+                                    std::to_string(kMaxEvalRollouts));
   if (t.resume) {
     // Named one by one: the option (and for --set its key) that a resume cannot change.
     const char* rule =

@@ -73,6 +73,7 @@ struct TrainOptions {
   int threads = 1;
   int checkpoint_every = 0;
   int eval_every = 50;  // the whole model on the fixed test contexts every N iterations and at the last (0: off)
+  int eval_grid = 30, eval_draws = 100;  // the final evaluation's grid per axis and draws per context
   bool resume = false, quiet = false, no_pictures = false;
 };
 

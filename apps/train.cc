@@ -463,6 +463,8 @@ int CmdTrain(const TrainOptions& a) {
   }
 
   SkillEvalOptions eo;
+  eo.grid = a.eval_grid;
+  eo.draws = a.eval_draws;
   eo.seed = trainer->run_settings().seed;
   eo.threads = trainer->run_settings().threads;
   const SkillEvalReport rep = EvaluateAndDraw(trainer->model(), *task, eo, dir, !a.no_pictures);

@@ -18,3 +18,22 @@ if(NOT out MATCHES "2 MPI ranks")
   message(FATAL_ERROR "the 2-rank run did not report 2 MPI ranks: ${out}")
 endif()
 message(STATUS "2-rank model.txt = single-process model.txt")
+
+# The same for a MuJoCo task whose success flag travels with the outcome (beer pong), if this build has it.
+execute_process(COMMAND ${MOEPS} backends OUTPUT_VARIABLE backends ERROR_QUIET)
+if(backends MATCHES "mujoco +available")
+  set(bp train --task beerpong --set components=1 --set iterations_per_component=20 --set prior_iterations=2
+      --seed 3 --threads 1 --quiet --no-pictures --eval-every 10 --eval-grid 2 --eval-draws 3)
+  execute_process(COMMAND ${MOEPS} ${bp} --out ${WORK}/bp_single RESULT_VARIABLE rc OUTPUT_VARIABLE out
+                  ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "single-process beerpong train failed (rc=${rc}): ${out} ${err}")
+  endif()
+  execute_process(COMMAND ${MPIRUN} ${MOEPS} ${bp} --out ${WORK}/bp_ranks2 RESULT_VARIABLE rc OUTPUT_VARIABLE out
+                  ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "2-rank beerpong train failed (rc=${rc}): ${out} ${err}")
+  endif()
+  moeps_require_same_file(${WORK}/bp_single/model.txt ${WORK}/bp_ranks2/model.txt "beerpong model.txt of the 2-rank run")
+  message(STATUS "beerpong: 2-rank model.txt = single-process model.txt")
+endif()
