@@ -63,11 +63,12 @@ class CommandLine {
   std::vector<std::string> BenchArgs(CLI::App* which) const;
 
   CLI::App app_{"moeps " MOEPS_VERSION " - mixture-of-experts policy search", "moeps"};
-  CLI::App *train_, *eval_, *optimize_, *demo_, *validate_, *bench_, *backends_;
+  CLI::App *train_, *eval_, *replay_, *optimize_, *demo_, *validate_, *bench_, *backends_;
   CLI::App *bench_duals_, *bench_step_, *bench_optimum_, *bench_rollouts_, *bench_kernels_;
   TrainOptions train_opt_;
   std::vector<std::string> train_sets_;
   EvalOptions eval_opt_;
+  ReplayOptions replay_opt_;
   OptimizeOptions optimize_opt_;
   DemoOptions demo_opt_;
   ValidateOptions validate_opt_;
@@ -180,6 +181,22 @@ CommandLine::CommandLine() {
   AddSeed(eval_, &e.seed);
   AddThreads(eval_, &e.threads, "rollout worker threads");
   eval_->footer(kFooter);
+
+  // ---- replay
+  replay_ = app_.add_subcommand("replay",
+                                "run one episode of a skill library at one context and write its joint and ball "
+                                "trajectories (trajectory.csv, replay.json) and pictures");
+  ReplayOptions& rp = replay_opt_;
+  replay_->add_option("--model", rp.model, "the model file (moeps train's model.txt)")->required();
+  replay_->add_option("--task", rp.task, "the task the model was trained for (beerpong, beerpong-corrected)")
+      ->capture_default_str();
+  replay_->add_option("--context", rp.context, "the context, comma-separated (beer pong: the cup's x,y)")->required();
+  replay_->add_option("--component", rp.component,
+                      "run this component's mean (default: a component drawn from the gating at the context)")
+      ->check(CLI::Range(0, 1000000));
+  replay_->add_option("--out", rp.out, "output directory (created)")->required();
+  AddSeed(replay_, &rp.seed);
+  replay_->footer(kFooter);
 
   // ---- optimize
   optimize_ = app_.add_subcommand("optimize", "minimise a test function with the stand-alone MORE optimizer");
@@ -367,6 +384,11 @@ void CommandLine::Validate() {
                                       ": --grid^2 * --draws = " + std::to_string(rollouts) +
                                       " rollouts, must be <= " + std::to_string(kMaxEvalRollouts));
     RequireKnownTask(e.task);
+  } else if (app_.got_subcommand(replay_)) {
+    ReplayOptions& r = replay_opt_;
+    if (r.model.empty()) ThrowUsage("--model", "''", "needs a file name");
+    RequireOutputName("--out", r.out, "a directory");
+    RequireKnownTask(r.task);
   } else if (app_.got_subcommand(optimize_)) {
     OptimizeOptions& o = optimize_opt_;
     o.has_target = optimize_->count("--target") > 0;
@@ -409,6 +431,7 @@ std::vector<std::string> CommandLine::BenchArgs(CLI::App* which) const {
 int CommandLine::Execute() {
   if (app_.got_subcommand(train_)) return CmdTrain(train_opt_);
   if (app_.got_subcommand(eval_)) return CmdEval(eval_opt_);
+  if (app_.got_subcommand(replay_)) return CmdReplay(replay_opt_);
   if (app_.got_subcommand(optimize_)) return CmdOptimize(optimize_opt_);
   if (app_.got_subcommand(demo_)) return CmdDemo(demo_opt_);
   if (app_.got_subcommand(validate_)) return CmdValidate(validate_opt_);

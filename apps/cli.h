@@ -83,6 +83,12 @@ struct EvalOptions {
   std::int64_t seed = 0;
 };
 
+struct ReplayOptions {
+  std::string model, task = "beerpong", context, out;  // context: "x,y" (the task's m numbers)
+  int component = -1;                                   // -1: drawn from the gating pi(o|c)
+  std::int64_t seed = 0;
+};
+
 // Limit of the evaluation protocol's rollouts, grid^2 * draws (the default 30 x 30 x 100 = 90,000).
 constexpr std::int64_t kMaxEvalRollouts = 10'000'000;
 

@@ -529,4 +529,93 @@ int CmdEval(const EvalOptions& a) {
   return 0;
 }
 
+int CmdReplay(const ReplayOptions& a) {
+  RequireInputFile("--model", a.model);
+  const std::unique_ptr<Task> task = WithExitCode(kExitUsage, [&] { return MakeTask(a.task); });
+  const auto* bp = dynamic_cast<const Beerpong*>(task.get());
+  if (!bp)
+    throw ExitError(kExitUsage, "--task = '" + a.task + "': replay is written for the beer-pong tasks (beerpong, "
+                                                        "beerpong-corrected)");
+  const Mixture model = WithExitCode(kExitBadInput, [&] { return Mixture::Load(a.model); });
+  RequireModelFitsTask(model, *task, a.model, a.task);
+  // The context: m comma-separated numbers.
+  std::vector<double> values;
+  WithExitCode(kExitUsage, [&] {
+    std::size_t start = 0;
+    for (;;) {
+      const std::size_t comma = a.context.find(',', start);
+      const std::string item = a.context.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+      values.push_back(ParseDouble("--context[" + std::to_string(values.size()) + "]", item));
+      if (comma == std::string::npos) break;
+      start = comma + 1;
+    }
+    MOEPS_REQUIRE(static_cast<int>(values.size()) == task->context_dim(), "--context", "'" + a.context + "'",
+                  "must hold " + std::to_string(task->context_dim()) + " comma-separated numbers");
+    return 0;
+  });
+  const Eigen::Vector2d c(values[0], values[1]);
+  if (a.component >= model.size())
+    throw ExitError(kExitUsage, "--component = " + std::to_string(a.component) + ": the model has " +
+                                    std::to_string(model.size()) + " components (0.." +
+                                    std::to_string(model.size() - 1) + ")");
+  int o = a.component;
+  Eigen::VectorXd theta;
+  if (o >= 0) {
+    theta = model.expert(o).gain() * c + model.expert(o).offset();
+  } else {
+    Rng rng(static_cast<std::uint64_t>(a.seed));
+    std::vector<int> comp;
+    theta = model.Act(c.transpose(), rng, true, &comp).row(0).transpose();
+    o = comp[0];
+  }
+  MakeDirectories(a.out);
+  const Beerpong::Trace tr = bp->Replay(c, theta);
+  std::ostringstream csv;
+  csv << "t,q1,q2,q3,q4,q5,q6,q7,ball_x,ball_y,ball_z,torque_sq\n";
+  for (std::size_t k = 0; k < tr.time.size(); ++k) {
+    csv << FormatDouble(tr.time[k]);
+    for (int j = 0; j < 7; ++j) csv << ',' << FormatDouble(tr.q[k][j]);
+    for (int j = 0; j < 3; ++j) csv << ',' << FormatDouble(tr.ball[k][j]);
+    csv << ',' << FormatDouble(tr.torque_sq[k]) << '\n';
+  }
+  WriteFileAtomically(a.out + "/trajectory.csv", csv.str());
+  nlohmann::ordered_json js;
+  js["task"] = a.task;
+  js["model"] = a.model;
+  js["context"] = values;
+  js["component"] = o;
+  js["component_drawn"] = a.component < 0;
+  js["theta"] = std::vector<double>(theta.data(), theta.data() + theta.size());
+  js["simulated"] = !tr.time.empty();
+  js["steps"] = tr.time.size();
+  js["reward"] = tr.reward;
+  js["success"] = tr.success;
+  js["in_cup"] = tr.in_cup;
+  js["touched"] = tr.touched;
+  js["table_contact"] = tr.table_contact;
+  js["unstable"] = tr.unstable;
+  WriteFileAtomically(a.out + "/replay.json", js.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n");
+  if (!tr.time.empty()) {
+    std::vector<double> z;
+    for (const Eigen::Vector3d& b : tr.ball) z.push_back(b.z());
+    const std::string what = "component " + std::to_string(o) + " at (" + FormatDouble(c[0]) + ", " +
+                             FormatDouble(c[1]) + "): reward " + FormatDouble(tr.reward) +
+                             (tr.success ? ", in the cup" : ", missed");
+    PlotSeries(a.out + "/ball_height", {{o, tr.time, z}}, "ball height, " + what, "time [s]", "ball z [m]");
+    std::vector<std::tuple<int, std::vector<double>, std::vector<double>>> joints;
+    for (int j = 0; j < 7; ++j) {
+      std::vector<double> q;
+      for (const auto& qk : tr.q) q.push_back(qk[j]);
+      joints.emplace_back(j, tr.time, q);
+    }
+    PlotSeries(a.out + "/joints", joints, "joint positions q1..q7 (one colour each), " + what, "time [s]", "q [rad]");
+  }
+  std::printf("component %d at context (%s, %s): %s, reward %s, %s\n", o, FormatDouble(c[0]).c_str(),
+              FormatDouble(c[1]).c_str(), tr.time.empty() ? "not simulated (rejected before simulation)" : "simulated",
+              FormatDouble(tr.reward).c_str(), tr.success ? "ball in the cup" : "no success");
+  std::printf("results in %s/: trajectory.csv, replay.json%s\n", a.out.c_str(),
+              tr.time.empty() ? "" : ", ball_height.png, joints.png (and .svg)");
+  return 0;
+}
+
 }  // namespace moeps::cli

@@ -13,6 +13,8 @@ namespace moeps::cli {
 
 int CmdTrain(const TrainOptions& options);
 int CmdEval(const EvalOptions& options);
+// `moeps replay`: one episode of the model at one context (beer pong), its trajectories as CSV and pictures.
+int CmdReplay(const ReplayOptions& options);
 // A model whose sizes do not match the task (a model trained for another task): ExitError(3) naming both.
 void RequireModelFitsTask(const Mixture& model, const Task& task, const std::string& model_path,
                           const std::string& task_name);

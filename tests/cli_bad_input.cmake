@@ -167,6 +167,16 @@ else()
   expect(task_not_built 2 "--task = 'reacher5-sparse': not built into this moeps" eval
          --model ${DATA}/model_good.txt --task reacher5-sparse --grid 2)
 endif()
+expect(replay_task_without_replay 2 "--task = 'planar-reacher': replay is written for the beer-pong tasks" replay
+       --model ${DATA}/model_good.txt --task planar-reacher --context 5,0 --out ${WORK}/replay_planar)
+expect(replay_no_context 2 "--context is required" replay --model ${DATA}/model_good.txt --out ${WORK}/replay_nc)
+expect(train_eval_grid_zero 2 "--eval-grid" train --out ${WORK}/eg0 --eval-grid 0)
+expect(train_eval_too_many 2 "--eval-grid\\^2 \\* --eval-draws = 100000000 rollouts" train --out ${WORK}/eg1
+       --eval-grid 1000 --eval-draws 100)
+if(backends MATCHES "mujoco +available")
+  expect(replay_model_other_task 3 "does not fit --task = 'beerpong'" replay --model ${DATA}/model_good.txt
+         --task beerpong --context 0,-1.7 --out ${WORK}/replay_other)
+endif()
 foreach(solver nlopt ipopt)
   if(NOT backends MATCHES "${solver} +available")
     expect(solver_${solver}_not_built 2 "--solver = '${solver}': not built into this moeps" optimize --solver ${solver})
