@@ -7,12 +7,14 @@
 #include <boost/test/unit_test.hpp>
 
 #include <cmath>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
 
 #include "moeps/objectives/svsl/config.h"
+#include "moeps/objectives/svsl/trainer.h"
 #include "moeps/rollouts/beerpong.h"
 #include "moeps/rollouts/rollout_engine.h"
 #include "moeps/rollouts/task.h"
@@ -310,6 +312,46 @@ BOOST_AUTO_TEST_CASE(the_task_is_registered_with_its_variant) {
   BeerpongOptions bad;
   bad.duration_upper = 0.05;
   BOOST_CHECK_EXCEPTION(Beerpong{bad}, std::invalid_argument, MessageHas({"duration_upper", "0.05"}));
+}
+
+// A short SVSL run with the preset (one component, the reference's start: mean 0, so most durations start
+// invalid) improves the test-free training reward, and only simulated rows count as environment samples.
+BOOST_AUTO_TEST_CASE(a_short_training_improves_the_reward) {
+  const Beerpong task;
+  const std::unique_ptr<moeps::TaskWorker> worker = task.MakeWorker();
+  moeps::SvslConfig config = moeps::SvslConfig::Preset("beerpong");
+  config.components = 1;
+  config.iterations_per_component = 35;
+  config.prior_iterations = 0;
+  moeps::SvslRunSettings run;
+  run.seed = 2;
+  long simulated = 0;
+  moeps::SvslTrainer trainer(
+      config, task.context_lower(), task.context_upper(), task.parameter_dim(),
+      [&](const Eigen::MatrixXd& c, const Eigen::MatrixXd& th, moeps::SampleEvaluation* out) {
+        TaskOutcome o;
+        worker->Evaluate(c, th, &o);
+        out->reward = o.reward;
+        out->simulated = o.simulated;
+        out->success = task.Success(o);
+        out->in_region = o.context_valid;
+        simulated += o.simulated.sum();
+      },
+      run);
+  double first = 0, last = 0;
+  while (!trainer.done()) {
+    const moeps::IterationMetrics m = trainer.Step();
+    if (m.iteration <= 5) first += m.mean_reward / 5.0;
+    if (m.iteration > trainer.total_iterations() - 5) last += m.mean_reward / 5.0;
+  }
+  BOOST_TEST_MESSAGE("beerpong, 1 component, " << trainer.total_iterations() << " iterations: reward " << first
+                                               << " (iterations 1-5) -> " << last << " (last 5); " << simulated
+                                               << " rows simulated, " << trainer.env_samples()
+                                               << " environment samples");
+  // Measured (seed 2, 35 iterations, 6 s): -24.0 -> -11.9 (most of it the durations becoming valid; in the
+  // cup needs far longer runs). Asserted: 40 % better.
+  BOOST_TEST(last > first + 0.4 * std::abs(first));
+  BOOST_TEST(trainer.env_samples() == simulated);
 }
 
 #endif  // MOEPS_HAVE_MUJOCO
