@@ -36,12 +36,20 @@ find_package(mujoco QUIET)
 set_package_properties(mujoco PROPERTIES TYPE OPTIONAL PURPOSE "MuJoCo 2.2 simulated tasks")
 find_package(MPI QUIET COMPONENTS CXX)
 set_package_properties(MPI PROPERTIES TYPE OPTIONAL PURPOSE "rollouts distributed over processes (mpirun)")
+find_package(OpenGL QUIET COMPONENTS EGL OpenGL)
+find_package(ZLIB QUIET)
+if(mujoco_FOUND AND OpenGL_EGL_FOUND AND OpenGL_OpenGL_FOUND AND ZLIB_FOUND)
+  set(moeps_render_found ON)
+else()
+  set(moeps_render_found OFF)
+endif()
 
 option(MOEPS_WITH_NLOPT "Build the NLopt dual-solver backend" ${NLopt_FOUND})
 option(MOEPS_WITH_IPOPT "Build the Ipopt dual-solver backend" ${IPOPT_FOUND})
 option(MOEPS_WITH_CERES "Build the Ceres surrogate fitter" ${Ceres_FOUND})
 option(MOEPS_WITH_MUJOCO "Build the MuJoCo tasks" ${mujoco_FOUND})
 option(MOEPS_WITH_MPI "Build the MPI-distributed rollouts" ${MPI_CXX_FOUND})
+option(MOEPS_WITH_RENDER "Build the headless MuJoCo renderer (EGL) into the moeps executable" ${moeps_render_found})
 option(BUILD_TESTING "Build the Boost.Test suite" ON)
 option(BUILD_SHARED_LIBS "Build the moeps libraries as shared libraries" OFF)
 option(MOEPS_NATIVE_ARCH "Compile moeps' own targets for this machine's instruction set (-march=native). \
@@ -54,9 +62,10 @@ add_feature_info(MOEPS_WITH_IPOPT MOEPS_WITH_IPOPT "Ipopt backend")
 add_feature_info(MOEPS_WITH_CERES MOEPS_WITH_CERES "Ceres surrogate fitter")
 add_feature_info(MOEPS_WITH_MUJOCO MOEPS_WITH_MUJOCO "MuJoCo tasks")
 add_feature_info(MOEPS_WITH_MPI MOEPS_WITH_MPI "MPI-distributed rollouts")
+add_feature_info(MOEPS_WITH_RENDER MOEPS_WITH_RENDER "headless rendering (EGL) in the moeps executable")
 add_feature_info(MOEPS_NATIVE_ARCH MOEPS_NATIVE_ARCH "-march=native")
 
-foreach(b NLOPT IPOPT CERES MUJOCO MPI)
+foreach(b NLOPT IPOPT CERES MUJOCO MPI RENDER)
   if(MOEPS_WITH_${b})
     set(MOEPS_HAVE_${b} 1)
   else()
@@ -78,6 +87,10 @@ endif()
 if(MOEPS_WITH_MPI AND NOT MPI_CXX_FOUND)
   message(FATAL_ERROR "MOEPS_WITH_MPI=ON but MPI (C++) was not found (apt-get install libopenmpi-dev openmpi-bin)")
 endif()
+if(MOEPS_WITH_RENDER AND NOT (MOEPS_WITH_MUJOCO AND OpenGL_EGL_FOUND AND OpenGL_OpenGL_FOUND AND ZLIB_FOUND))
+  message(FATAL_ERROR "MOEPS_WITH_RENDER=ON needs MuJoCo, EGL, OpenGL and zlib (apt-get install libegl-dev "
+                      "libopengl-dev zlib1g-dev)")
+endif()
 
 # Headers are included as "moeps/<folder>/<file>.h". In the build tree that prefix is a link to the
 # source root; installed, it is a real directory.
@@ -91,14 +104,14 @@ configure_file(cmake/config.h.in ${MOEPS_BUILD_INCLUDE}/moeps_config/config.h @O
 # ---------------------------------------------------------------- sources
 # Backend files follow a naming rule so that nobody edits this list to add one:
 #   *_nlopt.cc / no_nlopt.cc, *_ipopt.cc / no_ipopt.cc, *_ceres.cc / no_ceres.cc, *_mujoco.cc / no_mujoco.cc,
-#   *_mpi.cc / no_mpi.cc
+#   *_mpi.cc / no_mpi.cc, *_render.cc / no_render.cc
 # are compiled only with / only without the backend.
 function(moeps_filter_backends out)
   set(kept)
   foreach(f ${ARGN})
     get_filename_component(n ${f} NAME_WE)
     set(keep TRUE)
-    foreach(b nlopt ipopt ceres mujoco mpi)
+    foreach(b nlopt ipopt ceres mujoco mpi render)
       string(TOUPPER ${b} B)
       if(n MATCHES "_${b}$" AND NOT n MATCHES "^no_${b}$" AND NOT MOEPS_WITH_${B})
         set(keep FALSE)
@@ -194,6 +207,16 @@ add_library(moeps INTERFACE)
 add_library(moeps::moeps ALIAS moeps)
 target_link_libraries(moeps INTERFACE moeps_core moeps_svsl moeps_rollouts moeps_validation)
 
+# render/: the headless renderer and image files, used by the moeps executable and the tests; not installed.
+file(GLOB MOEPS_RENDER_SOURCES CONFIGURE_DEPENDS render/*.cc)
+moeps_filter_backends(moeps_render_sources ${MOEPS_RENDER_SOURCES})
+add_library(moeps_render STATIC ${moeps_render_sources})
+target_link_libraries(moeps_render PUBLIC moeps_rollouts)
+if(MOEPS_WITH_RENDER)
+  target_link_libraries(moeps_render PRIVATE mujoco::mujoco OpenGL::EGL OpenGL::OpenGL ZLIB::ZLIB)
+endif()
+moeps_use_build_flags(moeps_render)
+
 # The moeps executable (apps/) and the benchmarks it runs (bench/).
 file(GLOB MOEPS_APP_SOURCES CONFIGURE_DEPENDS apps/*.cc)
 if(MOEPS_BUILD_BENCH)
@@ -203,7 +226,7 @@ endif()
 add_executable(moeps_cli ${MOEPS_APP_SOURCES})
 set_target_properties(moeps_cli PROPERTIES OUTPUT_NAME moeps)
 target_compile_definitions(moeps_cli PRIVATE MOEPS_BUILD_BENCH=$<BOOL:${MOEPS_BUILD_BENCH}>)
-target_link_libraries(moeps_cli PRIVATE moeps Threads::Threads nlohmann_json::nlohmann_json)
+target_link_libraries(moeps_cli PRIVATE moeps moeps_render Threads::Threads nlohmann_json::nlohmann_json)
 moeps_use_build_flags(moeps_cli)
 
 # ---------------------------------------------------------------- tests
@@ -214,7 +237,8 @@ if(BUILD_TESTING)
   foreach(t ${MOEPS_TESTS})
     get_filename_component(name ${t} NAME_WE)
     add_executable(${name} ${t})
-    target_link_libraries(${name} PRIVATE moeps Boost::unit_test_framework Threads::Threads nlohmann_json::nlohmann_json)
+    target_link_libraries(${name} PRIVATE moeps moeps_render Boost::unit_test_framework Threads::Threads
+                          nlohmann_json::nlohmann_json)
     target_compile_definitions(${name} PRIVATE BOOST_TEST_DYN_LINK)
     moeps_use_build_flags(${name})
     add_test(NAME ${name} COMMAND ${name} --log_level=test_suite --report_level=short)

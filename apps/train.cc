@@ -21,6 +21,7 @@
 #include "moeps/models/text_io.h"
 #include "moeps/objectives/svsl/trainer.h"
 #include "moeps/rollouts/mpi_rollouts.h"
+#include "moeps/render/offscreen.h"
 #include "moeps/rollouts/beerpong.h"
 #include "moeps/rollouts/planar_reacher.h"
 #include "moeps/rollouts/rollout_engine.h"
@@ -610,11 +611,28 @@ int CmdReplay(const ReplayOptions& a) {
     }
     PlotSeries(a.out + "/joints", joints, "joint positions q1..q7 (one colour each), " + what, "time [s]", "q [rad]");
   }
+  std::string rendered;
+  if (!tr.time.empty() && render::Available()) {
+    // Frames from the "side" camera: every 0.1 s for the animation (half size), six evenly spaced for the strip.
+    render::Offscreen view(bp->model());
+    const std::vector<Eigen::Vector3d> cup = {Beerpong::CupPosition(c)};
+    std::vector<render::Image> frames, strip;
+    const std::size_t n = tr.time.size(), every = 20;  // 20 steps of 5 ms
+    for (std::size_t k = 0; k < n; k += every)
+      frames.push_back(render::Downscale2(view.Render(bp->StateQpos(tr.q[k], tr.ball[k]), cup, "side")));
+    for (int i = 0; i < 6; ++i) {
+      const std::size_t k = (n - 1) * static_cast<std::size_t>(i) / 5;
+      strip.push_back(render::Downscale2(view.Render(bp->StateQpos(tr.q[k], tr.ball[k]), cup, "side")));
+    }
+    WriteFileAtomically(a.out + "/throw.gif", render::EncodeGif(frames, 10));
+    WriteFileAtomically(a.out + "/throw_strip.png", render::EncodePng(render::Strip(strip)));
+    rendered = ", throw.gif, throw_strip.png";
+  }
   std::printf("component %d at context (%s, %s): %s, reward %s, %s\n", o, FormatDouble(c[0]).c_str(),
               FormatDouble(c[1]).c_str(), tr.time.empty() ? "not simulated (rejected before simulation)" : "simulated",
               FormatDouble(tr.reward).c_str(), tr.success ? "ball in the cup" : "no success");
-  std::printf("results in %s/: trajectory.csv, replay.json%s\n", a.out.c_str(),
-              tr.time.empty() ? "" : ", ball_height.png, joints.png (and .svg)");
+  std::printf("results in %s/: trajectory.csv, replay.json%s%s\n", a.out.c_str(),
+              tr.time.empty() ? "" : ", ball_height.png, joints.png (and .svg)", rendered.c_str());
   return 0;
 }
 

@@ -140,6 +140,10 @@ class Beerpong : public Task {
     double reward = 0.0;
   };
   Trace Replay(const Eigen::Ref<const Eigen::VectorXd>& context, const Eigen::Ref<const Eigen::VectorXd>& theta) const;
+  // The model's qpos (nq) of a trace step: the arm at q, the ball at ball. For pictures (render/offscreen.h).
+  Eigen::VectorXd StateQpos(const Eigen::Matrix<double, 7, 1>& q, const Eigen::Vector3d& ball) const;
+  // The cup body's position for a context (the model's only mocap body).
+  static Eigen::Vector3d CupPosition(const Eigen::Vector2d& context) { return {context[0], context[1], 0.84}; }
 
   // The benchmark floor: one episode per row as a bare MuJoCo loop on the same model (the same PD law inline,
   // the same ball carrying, no checks, no contact scan, no rewards). Returns the wall-clock seconds.

@@ -284,6 +284,14 @@ Beerpong::Beerpong(BeerpongOptions options) : options_(std::move(options)), lowe
 
 Beerpong::~Beerpong() = default;
 
+Eigen::VectorXd Beerpong::StateQpos(const Eigen::Matrix<double, 7, 1>& q, const Eigen::Vector3d& ball) const {
+  const mjModel* m = model_->raw();
+  Eigen::VectorXd qpos = Eigen::Map<const Eigen::VectorXd>(m->qpos0, m->nq);
+  for (int j = 0; j < kJoints; ++j) qpos[qpos_adr_[j]] = q[j];
+  for (int i = 0; i < 3; ++i) qpos[ball_qpos_ + i] = ball[i];
+  return qpos;
+}
+
 void Beerpong::Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& contexts, const Eigen::Ref<const Eigen::MatrixXd>& theta,
                         TaskOutcome* out) const {
   BeerpongWorker worker(*this);

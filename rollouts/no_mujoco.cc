@@ -89,6 +89,9 @@ void Beerpong::Evaluate(const Eigen::Ref<const Eigen::MatrixXd>&, const Eigen::R
   NoMujoco("Beerpong");
 }
 std::unique_ptr<TaskWorker> Beerpong::MakeWorker() const { NoMujoco("Beerpong"); }
+Eigen::VectorXd Beerpong::StateQpos(const Eigen::Matrix<double, 7, 1>&, const Eigen::Vector3d&) const {
+  NoMujoco("Beerpong");
+}
 Beerpong::Trace Beerpong::Replay(const Eigen::Ref<const Eigen::VectorXd>&, const Eigen::Ref<const Eigen::VectorXd>&) const {
   NoMujoco("Beerpong");
 }

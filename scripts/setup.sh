@@ -6,7 +6,8 @@ set -euo pipefail
 packages=(build-essential cmake pkg-config
           libeigen3-dev libnlopt-cxx-dev coinor-libipopt-dev libsuitesparse-dev libceres-dev
           libboost-test-dev libmujoco-dev libqhull-dev gnuplot-nox
-          libopenmpi-dev openmpi-bin nlohmann-json3-dev libcli11-dev)
+          libopenmpi-dev openmpi-bin nlohmann-json3-dev libcli11-dev
+          libegl-dev libopengl-dev libegl-mesa0 libgl1-mesa-dri zlib1g-dev)
 if [ "${1:-}" = "ci" ]; then
   packages+=(clang-14 libclang-rt-14-dev clang-format-14 clang-tidy-14 doxygen ccache)
 fi
