@@ -1,11 +1,12 @@
-// Stand-ins for the MuJoCo parts of rollouts/ (mujoco_env_mujoco.cc, reacher5_mujoco.cc) in a build without
-// MuJoCo (MOEPS_WITH_MUJOCO=OFF): everything links, and every use throws std::invalid_argument
+// Stand-ins for the MuJoCo parts of rollouts/ (mujoco_env_mujoco.cc, reacher5_mujoco.cc, table_tennis_mujoco.cc)
+// in a build without MuJoCo (MOEPS_WITH_MUJOCO=OFF): everything links, and every use throws std::invalid_argument
 // "<what> = mujoco: this build of moeps has no MuJoCo (...)", the same shape as a missing NLopt, Ipopt or Ceres.
 #include <string>
 
 #include "moeps/common/check.h"
 #include "moeps/rollouts/mujoco_env.h"
 #include "moeps/rollouts/reacher5.h"
+#include "moeps/rollouts/table_tennis.h"
 
 namespace moeps {
 
@@ -76,6 +77,21 @@ void Reacher5::Evaluate(const Eigen::Ref<const Eigen::MatrixXd>&, const Eigen::R
 }
 std::unique_ptr<TaskWorker> Reacher5::MakeWorker() const { NoMujoco("task " + options_.name); }
 double Reacher5::BareLoop(const Eigen::Ref<const Eigen::MatrixXd>&, double*) const {
+  NoMujoco("task " + options_.name);
+}
+
+TableTennis::TableTennis(TableTennisOptions options) : options_(std::move(options)) { NoMujoco("task " + options_.name); }
+void TableTennis::Evaluate(const Eigen::Ref<const Eigen::MatrixXd>&, const Eigen::Ref<const Eigen::MatrixXd>&,
+                           TaskOutcome*) const {
+  NoMujoco("task " + options_.name);
+}
+std::unique_ptr<TaskWorker> TableTennis::MakeWorker() const { NoMujoco("task " + options_.name); }
+TableTennisEpisode TableTennis::Simulate(const Eigen::Vector2d&, const Eigen::Vector3d&, const Eigen::Vector3d&,
+                                         const Eigen::Ref<const Eigen::MatrixXd>&, Eigen::MatrixXd*) const {
+  NoMujoco("task " + options_.name);
+}
+double TableTennis::BareLoop(const Eigen::Ref<const Eigen::VectorXd>&, const Eigen::Ref<const Eigen::MatrixXd>&, long*,
+                             double*) const {
   NoMujoco("task " + options_.name);
 }
 

@@ -5,6 +5,7 @@
 
 #include "moeps/rollouts/planar_reacher.h"
 #include "moeps/rollouts/reacher5.h"
+#include "moeps/rollouts/table_tennis.h"
 #include "moeps/models/linalg.h"
 #include "moeps/common/check.h"
 
@@ -28,6 +29,8 @@ const std::vector<std::pair<std::string, std::function<std::unique_ptr<Task>()>>
       {"reacher5-svsl", [] { return MakeReacher5(Reacher5SvslOptions(Reacher5Reward::kEq17)); }},
       {"reacher5-svsl-eq15", [] { return MakeReacher5(Reacher5SvslOptions(Reacher5Reward::kEq15)); }},
       {"reacher5-svsl-eq16", [] { return MakeReacher5(Reacher5SvslOptions(Reacher5Reward::kEq16)); }},
+      // SVSL's 4-D table tennis with the WAM (rollouts/table_tennis.h; std::invalid_argument without MuJoCo).
+      {"table-tennis-4d", [] { return MakeTableTennis(TableTennisOptions()); }},
   };
   return tasks;
 }

@@ -270,6 +270,40 @@ SvslConfig SvslConfig::Preset(const std::string& name) {
     }
     if (!c.preset.empty()) return c;
   }
+  if (name == "table-tennis-4d") {
+    // SVSL's 4-D table tennis: paper Table 1 (alpha 1e-5, beta = beta_w = 0.2, N = 50, K = 800, H = 50; the
+    // public reference's run script trains K = 1000 iterations per component instead) and the reference's other
+    // settings: KL bounds 0.01 / 0.01 / 0.5 (component / context / prior), buffers 1.5 x the features of the
+    // quadratic surrogate (26-D (c, theta): 567; 4-D c: 22), 0.4 x those fresh samples per update (226 / 8),
+    // 100 prior iterations, pruning below 1e-5, no deletion of stuck components.
+    // Component initialisation: not in the paper. The reference's run script starts every expert at mean 0
+    // (so T = 0 lies outside [0.1, 5]: the first samples are punished unsimulated) with covariance I, and draws
+    // the context mean around the box centre with per-axis std (0.625, 0.75, 0.58, 0.75) and a context
+    // covariance diag(0.32, 0.375, 0.29, 0.375); on our per-range knobs that is a mean spread of ~0.6 and a
+    // context std of ~0.5 of the box's range per axis (0.47-0.57 there).
+    c.preset = name;
+    c.components = 50;
+    c.iterations_per_component = 800;
+    c.finetune_every = 50;
+    c.prior_iterations = 100;
+    c.prune_threshold = 1e-5;
+    c.alpha = 1e-5;
+    c.beta = 0.2;
+    c.beta_w = 0.2;
+    c.epsilon_component = 0.01;
+    c.epsilon_context = 0.01;
+    c.epsilon_prior = 0.5;
+    c.buffer_component = 567;
+    c.buffer_context = 22;
+    c.samples_component = 226;
+    c.samples_context = 8;
+    c.delete_stuck = false;
+    c.init_context_mean_spread = 0.6;
+    c.init_context_std = 0.5;
+    c.init_expert_mean_std = 0.0;
+    c.init_expert_std = 1.0;
+    return c;
+  }
   if (name == "planar-reacher-small") {
     // A short run for tests and the smoke check: 4 components of 150 iterations.
     c.preset = name;
@@ -285,7 +319,7 @@ SvslConfig SvslConfig::Preset(const std::string& name) {
 
 std::vector<std::string> SvslConfig::PresetNames() {
   return {"planar-reacher", "planar-reacher-reference", "planar-reacher-small", "reacher5-sparse",
-          "reacher5-svsl",  "reacher5-svsl-eq15",       "reacher5-svsl-eq16"};
+          "reacher5-svsl",  "reacher5-svsl-eq15",       "reacher5-svsl-eq16",        "table-tennis-4d"};
 }
 
 void SvslConfig::Set(const std::string& key, const std::string& value) {
