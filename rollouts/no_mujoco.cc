@@ -80,7 +80,9 @@ double Reacher5::BareLoop(const Eigen::Ref<const Eigen::MatrixXd>&, double*) con
   NoMujoco("task " + options_.name);
 }
 
-TableTennis::TableTennis(TableTennisOptions options) : options_(std::move(options)) { NoMujoco("task " + options_.name); }
+TableTennis::TableTennis(TableTennisOptions options) : options_(std::move(options)) {
+  NoMujoco("task " + options_.name);
+}
 void TableTennis::Evaluate(const Eigen::Ref<const Eigen::MatrixXd>&, const Eigen::Ref<const Eigen::MatrixXd>&,
                            TaskOutcome*) const {
   NoMujoco("task " + options_.name);

@@ -15,8 +15,8 @@ namespace moeps {
 namespace {
 constexpr int kJoints = 7;
 constexpr int kBasis = 3;
-constexpr double kDt = 0.002;              // control step = physics step
-constexpr double kDeceleration = 2.0;      // s (the reference's 2-D variant used 1.5)
+constexpr double kDt = 0.002;          // control step = physics step
+constexpr double kDeceleration = 2.0;  // s (the reference's 2-D variant used 1.5)
 constexpr double kMinDuration = 0.1, kMaxDuration = 5.0;
 }  // namespace
 
@@ -58,7 +58,8 @@ double TableTennis::ContextViolation(const Eigen::Ref<const Eigen::VectorXd>& c)
   MOEPS_REQUIRE(c.size() == 4, "context.size()", c.size(), "must be 4 (x_des, y_des, x_inc, y_inc)");
   double sum = 0.0;
   for (int i = 0; i < 4; ++i) {
-    // Strict comparisons as the reference's: the box's faces are inside.
+    // Strict comparisons as the reference's: the box's faces are inside. REFERENCE QUIRK: the reference sums the
+    // absolute violations (L1); the paper's squared distance is the kPaperSquared option.
     const double v = c[i] > upper_[i] ? c[i] - upper_[i] : (c[i] < lower_[i] ? lower_[i] - c[i] : 0.0);
     sum += options_.context_penalty == TableTennisContextPenalty::kReferenceL1 ? v : v * v;
   }
@@ -99,7 +100,7 @@ void TableTennis::DesiredTrajectory(const Eigen::Ref<const Eigen::VectorXd>& the
       sum += b[i];
     }
     for (int i = 0; i < kBasis; ++i) b[i] /= sum;
-    // The blend s(t) in single precision, as the reference computes it.
+    // The blend s(t) in single precision (REFERENCE QUIRK: the reference casts its argument to float32).
     const float x = static_cast<float>(12.0 * t / T - 6.0);
     const float s = 1.0f / (1.0f + std::exp(-x));
     for (int j = 0; j < kJoints; ++j) {
@@ -121,6 +122,7 @@ void TableTennis::DesiredTrajectory(const Eigen::Ref<const Eigen::VectorXd>& the
   }
 }
 
+// REFERENCE: each mean runs over the violating entries only (the paper writes a mean over all time steps).
 double TableTennis::TrajectoryPenalty(const Eigen::Ref<const Eigen::MatrixXd>& q) const {
   MOEPS_REQUIRE(q.cols() == kJoints, "q", ShapeString(q.rows(), q.cols()), "must have 7 columns");
   const Eigen::Matrix<double, 7, 1>& lo = ClipLow();

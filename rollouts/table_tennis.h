@@ -112,8 +112,8 @@ struct TableTennisOptions {
 
 // One simulated episode in detail (TableTennis::Simulate).
 struct TableTennisEpisode {
-  double reward = 0.0;      // the running maximum of the stage reward (or -1 when unstable)
-  int steps = 0;            // steps simulated
+  double reward = 0.0;  // the running maximum of the stage reward (or -1 when unstable)
+  int steps = 0;        // steps simulated
   SimStatus status = SimStatus::kOk;
   bool hit = false;
   int hit_step = -1;

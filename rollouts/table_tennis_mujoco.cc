@@ -76,7 +76,8 @@ class TableTennisWorker final : public TaskWorker {
       double q_now[kJoints];  // the arm's positions of the state this step measures
       for (int j = 0; j < kJoints; ++j) q_now[j] = d->qpos[j];
       for (int j = 0; j < kJoints; ++j) ctrl_[j] = std::min(std::max(q_des(k, j), lo[j]), hi[j]);
-      // The bias MuJoCo holds now: the start state's at k = 0, the previous step's state's afterwards.
+      // The bias MuJoCo holds now: the start state's at k = 0, the previous step's state's afterwards
+      // (REFERENCE: its step loop writes qfrc_applied from this one-step-old bias before each mj_step).
       for (int j = 0; j < kJoints; ++j) d->qfrc_applied[j] = d->qfrc_bias[j];
       const SimStatus st = env_.Step(ctrl_, 1);
       if (st != SimStatus::kOk) {
@@ -102,6 +103,7 @@ class TableTennisWorker final : public TaskWorker {
         ep.hit = true;
         ep.hit_step = k;
       }
+      // d_hit: running minimum over all steps, unsquared (REFERENCE; the paper writes tanh of squared distances).
       d_hit = std::min(d_hit, (ball - paddle).norm());
       double r = (ep.hit ? 2.0 : 0.2) * (1.0 - std::tanh(d_hit));
       if (ep.hit) {
@@ -138,8 +140,8 @@ class TableTennisWorker final : public TaskWorker {
   }
 
  private:
-  // A contact between the ball and geom g in the current contact list: the whole list, or (the reference's
-  // defect) only its first entry.
+  // A contact between the ball and geom g in the current contact list: the whole list, or (REFERENCE QUIRK,
+  // first_contact_only) only its first entry, as the reference's test, which returns after entry 0.
   bool InContact(const mjData* d, int g, bool first_only) const {
     const int n = first_only ? std::min(d->ncon, 1) : d->ncon;
     const int ball = task_.ball_geom_;
@@ -153,7 +155,7 @@ class TableTennisWorker final : public TaskWorker {
   void Row(const Eigen::VectorXd& c, const Eigen::VectorXd& theta, TaskOutcome* out, Eigen::Index r) {
     out->collision[r] = 0;
     out->distance[r] = kTableTennisNoLanding;
-    // 1. Context outside the box.
+    // 1. Context outside the box (L1 by default: the reference's; see ContextViolation).
     const double violation = task_.ContextViolation(c);
     out->context_valid[r] = violation == 0.0 && task_.InContextBox(c) ? 1 : 0;
     if (!out->context_valid[r]) {
@@ -161,7 +163,7 @@ class TableTennisWorker final : public TaskWorker {
       out->simulated[r] = 0;
       return;
     }
-    // 2. Duration outside [0.1, 5] s (with the reference's extra -1).
+    // 2. Duration outside [0.1, 5] s. REFERENCE QUIRK: the extra -1 is the reference's, not the paper's.
     const double T = theta[21];
     if (T < 0.1 || T > 5.0) {
       out->reward[r] = -3.0 * (T < 0.1 ? 0.1 - T : T - 5.0) - 1.0;
@@ -177,8 +179,8 @@ class TableTennisWorker final : public TaskWorker {
       return;
     }
     // 4. The episode (reward -1 if it became unstable).
-    const TableTennisEpisode ep = Simulate(Eigen::Vector2d(c[0], c[1]), TableTennis::BallStart(c),
-                                           TableTennis::BallVelocity(), q_des_, nullptr);
+    const TableTennisEpisode ep =
+        Simulate(Eigen::Vector2d(c[0], c[1]), TableTennis::BallStart(c), TableTennis::BallVelocity(), q_des_, nullptr);
     out->reward[r] = ep.reward;
     out->unstable[r] = ep.status == SimStatus::kOk ? 0 : 1;
     out->distance[r] = ep.status == SimStatus::kOk && ep.table_first ? ep.landing_distance : kTableTennisNoLanding;
@@ -212,10 +214,10 @@ TableTennis::TableTennis(TableTennisOptions options) : options_(std::move(option
   const char* slides[3] = {"ball_x", "ball_y", "ball_z"};
   for (int i = 0; i < 3; ++i) {
     const int j = model_->JointId(slides[i]);
-    MOEPS_REQUIRE(m->jnt_type[j] == mjJNT_SLIDE && m->jnt_qposadr[j] == kBallQpos + i &&
-                      m->jnt_dofadr[j] == kBallQpos + i,
-                  std::string("joint ") + slides[i], "misplaced", "must be the slide at qpos[" +
-                  std::to_string(kBallQpos + i) + "]");
+    MOEPS_REQUIRE(
+        m->jnt_type[j] == mjJNT_SLIDE && m->jnt_qposadr[j] == kBallQpos + i && m->jnt_dofadr[j] == kBallQpos + i,
+        std::string("joint ") + slides[i], "misplaced",
+        "must be the slide at qpos[" + std::to_string(kBallQpos + i) + "]");
   }
   for (int j = 0; j < kJoints; ++j)
     MOEPS_REQUIRE(m->key_qpos[j] == StartPosture()[j], "keyframe 0 qpos[" + std::to_string(j) + "]", m->key_qpos[j],
@@ -243,8 +245,8 @@ TableTennisEpisode TableTennis::Simulate(const Eigen::Vector2d& target, const Ei
   MOEPS_REQUIRE(q_des.cols() == kJoints && q_des.rows() >= 1, "q_des", ShapeString(q_des.rows(), q_des.cols()),
                 "must have 7 columns and at least one row");
   RequireFinite("q_des", q_des);
-  MOEPS_REQUIRE(target.allFinite() && ball_pos.allFinite() && ball_vel.allFinite(), "target/ball state",
-                "non-finite", "must be finite");
+  MOEPS_REQUIRE(target.allFinite() && ball_pos.allFinite() && ball_vel.allFinite(), "target/ball state", "non-finite",
+                "must be finite");
   TableTennisWorker worker(*this);
   return worker.Simulate(target, ball_pos, ball_vel, q_des, trace);
 }

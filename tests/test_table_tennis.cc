@@ -44,10 +44,10 @@ namespace {
 // A strike for the context (-0.7, 0, -0.7, 0): found offline by a cross-entropy search on this task's reward
 // (48 samples per iteration, 78 iterations from mean 0 with T = 1). The arm meets the ball on its way up after
 // the bounce and sends it over the net onto the opponent's half, 0.08 m from the target.
-const double kStrike[22] = {0.58490428868121602,  0.60327051137457477,  0.19792712083600911,  -0.9405724140632693,
-                            -0.38954996121306273, 1.034172865946613,    -0.25034584066567389, -1.1768655778459363,
-                            0.22754434793271333,  1.8099007518710097,   3.2638259858488818,   -0.78306645332913316,
-                            -1.3832946545493381,  -0.36293808981266484, -0.35483180184738505, -0.49363915258111468,
+const double kStrike[22] = {0.58490428868121602,  0.60327051137457477,  0.19792712083600911,   -0.9405724140632693,
+                            -0.38954996121306273, 1.034172865946613,    -0.25034584066567389,  -1.1768655778459363,
+                            0.22754434793271333,  1.8099007518710097,   3.2638259858488818,    -0.78306645332913316,
+                            -1.3832946545493381,  -0.36293808981266484, -0.35483180184738505,  -0.49363915258111468,
                             1.892338502364314,    0.82074503956997158,  -0.015137080268602748, -1.2582950818111347,
                             -1.2117205363831278,  0.84259395976695117};
 const Eigen::Vector4d kStrikeContext(-0.7, 0.0, -0.7, 0.0);
@@ -88,26 +88,24 @@ Racket RacketAtStart(const mjModel* m) {
 }
 
 // The contacts of the start posture with the ball at p (at rest): geom pairs in MuJoCo's list order.
-std::vector<std::pair<int, int>> ContactsWithBallAt(const mjModel* m, const Eigen::Vector3d& p) {
+std::vector<std::pair<int, int> > ContactsWithBallAt(const mjModel* m, const Eigen::Vector3d& p) {
   mjData* d = mj_makeData(m);
   mj_resetDataKeyframe(m, d, 0);
   for (int i = 0; i < 3; ++i) d->qpos[7 + i] = p[i];
   mj_forward(m, d);
-  std::vector<std::pair<int, int>> list;
+  std::vector<std::pair<int, int> > list;
   for (int i = 0; i < d->ncon; ++i) list.emplace_back(d->contact[i].geom1, d->contact[i].geom2);
   mj_deleteData(d);
   return list;
 }
 
-bool HasPair(const std::vector<std::pair<int, int>>& list, int a, int b) {
+bool HasPair(const std::vector<std::pair<int, int> >& list, int a, int b) {
   for (const auto& p : list)
     if ((p.first == a && p.second == b) || (p.first == b && p.second == a)) return true;
   return false;
 }
 
-int Geom(const TableTennis& task, const char* name) {
-  return mj_name2id(task.model()->raw(), mjOBJ_GEOM, name);
-}
+int Geom(const TableTennis& task, const char* name) { return mj_name2id(task.model()->raw(), mjOBJ_GEOM, name); }
 
 Eigen::MatrixXd HoldRows(int n) {
   Eigen::MatrixXd q(n, 7);
@@ -259,9 +257,9 @@ BOOST_AUTO_TEST_CASE(a_strike_returns_the_ball_onto_the_target) {
   const TableTennisEpisode ep = task.Simulate(kStrikeContext.head<2>(), TableTennis::BallStart(kStrikeContext),
                                               TableTennis::BallVelocity(), q, &trace);
   BOOST_TEST_MESSAGE("strike: reward " << o.reward[0] << ", hit at step " << ep.hit_step << " (d_hit "
-                                       << ep.hit_distance << "), lands at " << ep.landing_xy.transpose()
-                                       << " at step " << ep.landing_step << ", " << o.distance[0]
-                                       << " m from the target; " << ep.steps << " steps");
+                                       << ep.hit_distance << "), lands at " << ep.landing_xy.transpose() << " at step "
+                                       << ep.landing_step << ", " << o.distance[0] << " m from the target; " << ep.steps
+                                       << " steps");
   BOOST_TEST(o.simulated[0] == 1);
   BOOST_TEST(o.unstable[0] == 0);
   BOOST_TEST(ep.hit);
@@ -437,11 +435,11 @@ BOOST_AUTO_TEST_CASE(identical_for_threads_and_batch_order) {
     c.row(r) = kStrikeContext.transpose();
     th.row(r) = Strike().transpose();
   }
-  c(1, 3) = 0.05;                   // the strike at a nearby context
+  c(1, 3) = 0.05;                     // the strike at a nearby context
   th.row(2) = Hold(0.5).transpose();  // no hit
-  c(3, 0) = 0.5;                    // context outside
-  th(4, 21) = -1;                   // duration outside
-  th.row(5) *= 100;                 // bounds violated
+  c(3, 0) = 0.5;                      // context outside
+  th(4, 21) = -1;                     // duration outside
+  th.row(5) *= 100;                   // bounds violated
   th(5, 21) = 1.0;
   th.row(6) = (Strike() * 0.5).transpose();  // another motion
   th(6, 21) = 0.9;

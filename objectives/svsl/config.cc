@@ -319,7 +319,7 @@ SvslConfig SvslConfig::Preset(const std::string& name) {
 
 std::vector<std::string> SvslConfig::PresetNames() {
   return {"planar-reacher", "planar-reacher-reference", "planar-reacher-small", "reacher5-sparse",
-          "reacher5-svsl",  "reacher5-svsl-eq15",       "reacher5-svsl-eq16",        "table-tennis-4d"};
+          "reacher5-svsl",  "reacher5-svsl-eq15",       "reacher5-svsl-eq16",   "table-tennis-4d"};
 }
 
 void SvslConfig::Set(const std::string& key, const std::string& value) {
