@@ -1,7 +1,7 @@
 // Tests of the 4-D table-tennis task (rollouts/table_tennis.h): registration and preset, the desired
 // trajectory against an independent evaluation of its formula, every penalty reached by a constructed context
 // or theta (and their order), a strike given by theta that returns the ball onto the target, injected ball
-// states that reach the table-first and floor-first reward cases, a hit only through the front blade "bat",
+// states that reach the reward cases (table first on either half, floor first), a hit only through the front blade "bat",
 // the reference's first-contact defect on a constructed scene, the running-max reward recomputed from the
 // episode's trace, identical outcomes for 1 and 2 threads and for any batch order, and the success test.
 #define BOOST_TEST_MODULE table_tennis
@@ -345,6 +345,14 @@ BOOST_AUTO_TEST_CASE(injected_balls_reach_the_table_and_floor_cases) {
     BOOST_TEST(ep.reward == 2 * (1 - std::tanh(ep.hit_distance)) + 4 * (1 - std::tanh(ep.landing_distance)) + 1,
                boost::test_tools::tolerance(1e-9));
   }
+  // Pushed gently off the blade it lands on the robot's own half: the landing terms without the +1, no success.
+  const TableTennisEpisode own = task.Simulate(Eigen::Vector2d(-0.7, 0), front, Eigen::Vector3d(-1.0, 0.5, 0.0), hold);
+  BOOST_REQUIRE(own.table_first);
+  BOOST_TEST_MESSAGE("injected short ball lands at " << own.landing_xy.transpose());
+  BOOST_TEST(own.landing_xy.x() > 0.0);
+  BOOST_TEST(!own.success);
+  BOOST_TEST(own.reward == 2 * (1 - std::tanh(own.hit_distance)) + 4 * (1 - std::tanh(own.landing_distance)),
+             boost::test_tools::tolerance(1e-9));
   // Dropped: the floor first; reward 2 (1 - tanh d_hit) + 1 - tanh d_virt, d_virt from the fall through the
   // band 0.78 < z < 0.8 above x = 1.5.
   const Eigen::Vector2d target(-0.7, 0.0);
