@@ -1,9 +1,9 @@
 // Tests of the 4-D table-tennis task (rollouts/table_tennis.h): registration and preset, the desired
 // trajectory against an independent evaluation of its formula, every penalty reached by a constructed context
 // or theta (and their order), a strike given by theta that returns the ball onto the target, injected ball
-// states that reach the reward cases (table first on either half, floor first), a hit only through the front blade "bat",
-// the reference's first-contact defect on a constructed scene, the running-max reward recomputed from the
-// episode's trace, identical outcomes for 1 and 2 threads and for any batch order, and the success test.
+// states that reach the reward cases (table first on either half, floor first), a hit only through the front
+// blade "bat", the reference's first-contact defect on a constructed scene, the running-max reward recomputed
+// from the episode's trace, identical outcomes for 1 and 2 threads and for any batch order, the success test.
 #define BOOST_TEST_MODULE table_tennis
 #include <boost/test/unit_test.hpp>
 
