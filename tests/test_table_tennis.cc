@@ -31,6 +31,7 @@ BOOST_AUTO_TEST_CASE(without_mujoco_the_task_throws) {
 #include <mujoco/mujoco.h>
 
 #include "moeps/objectives/svsl/config.h"
+#include "moeps/objectives/svsl/trainer.h"
 #include "moeps/rollouts/rollout_engine.h"
 #include "moeps_config/mjcf_table_tennis.h"
 
@@ -494,6 +495,57 @@ BOOST_AUTO_TEST_CASE(success_needs_a_simulated_stable_landing_within_the_radius)
   BOOST_TEST(s[2] == 0);
   BOOST_TEST(s[3] == 0);
   BOOST_TEST(s[4] == 0);
+}
+
+// A short SVSL run with the preset (one component, the reference's initialisation) improves the fresh samples'
+// reward, and the trainer counts only the simulated rows as environment samples.
+BOOST_AUTO_TEST_CASE(short_training_improves_the_reward) {
+  const TableTennis& task = Task();
+  const std::unique_ptr<moeps::TaskWorker> worker = task.MakeWorker();
+  long simulated = 0, rows = 0;
+  moeps::SvslConfig config = moeps::SvslConfig::Preset("table-tennis-4d");
+  config.components = 1;
+  config.iterations_per_component = 20;
+  config.prior_iterations = 0;
+  moeps::SvslRunSettings run;
+  run.seed = 1;
+  moeps::SvslTrainer trainer(
+      config, task.context_lower(), task.context_upper(), task.parameter_dim(),
+      [&](const Eigen::MatrixXd& c, const Eigen::MatrixXd& th, moeps::SampleEvaluation* out) {
+        TaskOutcome o;
+        worker->Evaluate(c, th, &o);
+        out->reward = o.reward;
+        out->simulated = o.simulated;
+        out->success = task.Success(o);
+        simulated += o.simulated.sum();
+        rows += o.reward.size();
+      },
+      run);
+  double first = 0, last = 0;
+  long sim_first = 0, sim_last = 0;
+  while (!trainer.done()) {
+    const long before = simulated;
+    const moeps::IterationMetrics m = trainer.Step();
+    if (m.iteration <= 3) {
+      first += m.mean_reward / 3.0;
+      sim_first += simulated - before;
+    }
+    if (m.iteration > trainer.total_iterations() - 3) {
+      last += m.mean_reward / 3.0;
+      sim_last += simulated - before;
+    }
+  }
+  BOOST_TEST_MESSAGE("table-tennis-4d, 1 component, " << trainer.total_iterations() << " iterations: reward " << first
+                                                      << " (iterations 1-3) -> " << last << " (last 3); "
+                                                      << "simulated rows " << sim_first << " -> " << sim_last << "; "
+                                                      << simulated << " of " << rows << " rows simulated");
+  // Measured (seed 1, 20 iterations, 4 s): -14.5 -> -1.7, simulated rows 13 -> 122 per 3 iterations (of 702): the
+  // punished share falls as the context distribution moves into the box and the durations become valid (the
+  // task reward proper needs far longer runs). Asserted: 25 % better and more rows simulated at the end.
+  BOOST_TEST(last > first + 0.25 * std::abs(first));
+  BOOST_TEST(sim_last > sim_first);
+  BOOST_TEST(trainer.rejected_total() == 0);
+  BOOST_TEST(trainer.env_samples() == simulated);
 }
 
 #endif  // MOEPS_HAVE_MUJOCO
