@@ -539,7 +539,7 @@ BOOST_AUTO_TEST_CASE(short_training_improves_the_reward) {
                                                       << " (iterations 1-3) -> " << last << " (last 3); "
                                                       << "simulated rows " << sim_first << " -> " << sim_last << "; "
                                                       << simulated << " of " << rows << " rows simulated");
-  // Measured (seed 1, 20 iterations, 4 s): -14.5 -> -1.7, simulated rows 13 -> 122 per 3 iterations (of 702): the
+  // Measured (seed 1, 20 iterations, 4 s): -14.5 -> -1.7, simulated rows 13 -> 122 per 3 iterations: the
   // punished share falls as the context distribution moves into the box and the durations become valid (the
   // task reward proper needs far longer runs). Asserted: 25 % better and more rows simulated at the end.
   BOOST_TEST(last > first + 0.25 * std::abs(first));
