@@ -94,8 +94,8 @@ TableTennisEpisode TableTennis::Simulate(const Eigen::Vector2d&, const Eigen::Ve
                                          const Eigen::Ref<const Eigen::MatrixXd>&, Eigen::MatrixXd*) const {
   NoMujoco("task " + options_.name);
 }
-double TableTennis::BareLoop(const Eigen::Ref<const Eigen::VectorXd>&, const Eigen::Ref<const Eigen::MatrixXd>&, long*,
-                             double*) const {
+double TableTennis::BareLoop(const Eigen::Ref<const Eigen::MatrixXd>&, const Eigen::Ref<const Eigen::MatrixXd>&,
+                             double*, long*) const {
   NoMujoco("task " + options_.name);
 }
 

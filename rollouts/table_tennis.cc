@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "moeps/common/check.h"
+#include "moeps/common/numbers.h"
 #include "moeps/models/linalg.h"
 
 namespace moeps {
@@ -151,13 +152,14 @@ Eigen::Vector3d TableTennis::BallStart(const Eigen::Ref<const Eigen::VectorXd>& 
 Eigen::Vector3d TableTennis::BallVelocity() { return Eigen::Vector3d(2.5, 0.0, 1.0); }
 
 Eigen::VectorXi TableTennis::Success(const TaskOutcome& outcome) const {
-  const Eigen::Index n = outcome.distance.size();
-  MOEPS_REQUIRE(outcome.simulated.size() == n && outcome.unstable.size() == n, "outcome.simulated size",
-                outcome.simulated.size(), "simulated and unstable must have the distance's " + std::to_string(n));
-  Eigen::VectorXi s(n);
-  for (Eigen::Index r = 0; r < n; ++r)
-    s[r] = outcome.simulated[r] != 0 && outcome.unstable[r] == 0 && outcome.distance[r] < options_.success_distance;
-  return s;
+  MOEPS_REQUIRE(outcome.success.size() == outcome.reward.size(), "outcome.success size", outcome.success.size(),
+                "must equal the reward's " + std::to_string(outcome.reward.size()) + " (a table-tennis outcome)");
+  return outcome.success;
+}
+
+std::string TableTennis::SuccessDescription() const {
+  return "first table contact after the hit on the opponent's half within " + FormatDouble(options_.success_distance) +
+         " m of the target";
 }
 
 std::unique_ptr<Task> MakeTableTennis(const TableTennisOptions& options) {

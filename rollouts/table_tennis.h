@@ -58,10 +58,11 @@
 // Outcome: distance = |landing_xy - target| if the ball's first contact with the table or the floor after the
 // hit is the table (either half); otherwise (no hit, floor first, still in flight at the end, not simulated,
 // unstable) distance = kTableTennisNoLanding (10 m, finite so that means stay finite, beyond any distance on
-// the table). Success (Di-SkilL's test; the reference computes none): the ball's first post-hit table contact
-// is on the opponent's half (x < 0) within 0.2 m of the target. Task::Success() returns distance < 0.2 on
-// simulated stable rows: inside the context box the target has x <= -0.2, so a landing within 0.2 m of it has
-// x < 0. collision = 0 (the task has no collision notion).
+// the table). Success (Di-SkilL's test; the reference computes none): the ball's first post-hit contact with
+// the table or the floor is the table, on the opponent's half (x < 0), strictly within 0.2 m of the target, in a
+// simulated stable episode; Evaluate() writes it to TaskOutcome::success, which Success() returns. (Inside the
+// context box the target has x <= -0.2, so distance < 0.2 alone implies x < 0.) collision = 0 (the task has no
+// collision notion).
 //
 // Further reference details reproduced or consciously changed:
 //   - the sigmoid is evaluated in single precision, as the reference's (its argument is cast to float32);
@@ -139,8 +140,9 @@ class TableTennis : public Task {
   const Eigen::VectorXd& context_lower() const override { return lower_; }
   const Eigen::VectorXd& context_upper() const override { return upper_; }
   double success_distance() const override { return options_.success_distance; }
-  // distance < success_distance on rows that were simulated and stable (see the header comment).
+  // TaskOutcome::success, which Evaluate() sets from the episode's own test (see the header comment).
   Eigen::VectorXi Success(const TaskOutcome& outcome) const override;
+  std::string SuccessDescription() const override;
   const TableTennisOptions& options() const { return options_; }
 
   // contexts N x 4, theta N x 22, finite. Builds a temporary worker; for many calls use MakeWorker().
@@ -170,13 +172,13 @@ class TableTennis : public Task {
                               const Eigen::Vector3d& ball_vel, const Eigen::Ref<const Eigen::MatrixXd>& q_des,
                               Eigen::MatrixXd* trace = nullptr) const;
 
-  // The benchmark floor: one episode per row of theta (each valid: T in [0.1, 5]; std::invalid_argument
-  // otherwise) as a bare MuJoCo loop on the same scene and context c (4): keyframe reset, ball placed, then per
-  // step the clipped servo targets, qfrc_applied = qfrc_bias and mj_step. No checks, no reward; the desired
-  // trajectories are computed before the timed loop. Returns the loop's seconds; *steps (if given) the steps
-  // simulated; *checksum (if given) sums the final ball positions.
-  double BareLoop(const Eigen::Ref<const Eigen::VectorXd>& c, const Eigen::Ref<const Eigen::MatrixXd>& theta,
-                  long* steps = nullptr, double* checksum = nullptr) const;
+  // The benchmark floor: one episode per row of (contexts N x 4, theta N x 22; each T in [0.1, 5], else
+  // std::invalid_argument) as a bare MuJoCo loop on the same scene: keyframe reset, ball placed, then per step
+  // the clipped servo targets, qfrc_applied = qfrc_bias and mj_step. No checks, no contact scan, no reward; the
+  // desired trajectories are computed before the timed loop. Returns the loop's wall-clock seconds; *checksum
+  // (if given) sums the final ball positions, *steps (if given) counts the steps simulated.
+  double BareLoop(const Eigen::Ref<const Eigen::MatrixXd>& contexts, const Eigen::Ref<const Eigen::MatrixXd>& theta,
+                  double* checksum = nullptr, long* steps = nullptr) const;
 
   static const Eigen::Matrix<double, 7, 1>& StartPosture();
   static const Eigen::Matrix<double, 7, 1>& ClipLow();

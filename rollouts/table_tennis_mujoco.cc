@@ -184,6 +184,7 @@ class TableTennisWorker final : public TaskWorker {
     out->reward[r] = ep.reward;
     out->unstable[r] = ep.status == SimStatus::kOk ? 0 : 1;
     out->distance[r] = ep.status == SimStatus::kOk && ep.table_first ? ep.landing_distance : kTableTennisNoLanding;
+    out->success[r] = ep.status == SimStatus::kOk && ep.success ? 1 : 0;
   }
 
   const TableTennis& task_;
@@ -251,17 +252,15 @@ TableTennisEpisode TableTennis::Simulate(const Eigen::Vector2d& target, const Ei
   return worker.Simulate(target, ball_pos, ball_vel, q_des, trace);
 }
 
-double TableTennis::BareLoop(const Eigen::Ref<const Eigen::VectorXd>& c, const Eigen::Ref<const Eigen::MatrixXd>& theta,
-                             long* steps, double* checksum) const {
-  MOEPS_REQUIRE(c.size() == 4, "context.size()", c.size(), "must be 4");
-  MOEPS_REQUIRE(theta.cols() == 22, "theta", ShapeString(theta.rows(), theta.cols()), "must have 22 columns");
-  RequireFinite("theta", theta);
+double TableTennis::BareLoop(const Eigen::Ref<const Eigen::MatrixXd>& contexts,
+                             const Eigen::Ref<const Eigen::MatrixXd>& theta, double* checksum, long* steps) const {
+  RequireBatch(contexts, theta);
   const Eigen::Index n = theta.rows();
   std::vector<Eigen::MatrixXd> qdes(n);
   for (Eigen::Index r = 0; r < n; ++r) DesiredTrajectory(theta.row(r).transpose(), &qdes[r]);
   const mjModel* m = model_->raw();
   mjData* d = mj_makeData(m);
-  const Eigen::Vector3d p = BallStart(c), v = BallVelocity();
+  const Eigen::Vector3d v = BallVelocity();
   const Eigen::Matrix<double, 7, 1>& lo = ClipLow();
   const Eigen::Matrix<double, 7, 1>& hi = ClipHigh();
   long total = 0;
@@ -269,6 +268,7 @@ double TableTennis::BareLoop(const Eigen::Ref<const Eigen::VectorXd>& c, const E
   const auto t0 = std::chrono::steady_clock::now();
   for (Eigen::Index e = 0; e < n; ++e) {
     const Eigen::MatrixXd& q = qdes[e];
+    const Eigen::Vector3d p = BallStart(contexts.row(e).transpose());
     mj_resetDataKeyframe(m, d, 0);
     for (int i = 0; i < 3; ++i) {
       d->qpos[kBallQpos + i] = p[i];

@@ -480,21 +480,47 @@ BOOST_AUTO_TEST_CASE(identical_for_threads_and_batch_order) {
   }
 }
 
-BOOST_AUTO_TEST_CASE(success_needs_a_simulated_stable_landing_within_the_radius) {
+// Success is the episode's own test, carried in TaskOutcome::success: it agrees with the episode's landing, and
+// Success() refuses an outcome without it.
+BOOST_AUTO_TEST_CASE(success_is_the_episodes_landing_test) {
+  const TableTennis& task = Task();
+  Eigen::MatrixXd c(3, 4), th(3, 22);
+  c.row(0) = kStrikeContext.transpose();  // success
+  c.row(1) = kStrikeContext.transpose();
+  c(1, 0) -= 0.5;  // the same landing 0.5 m short of this target: no success
+  c.row(2) = kStrikeContext.transpose();
+  for (int r = 0; r < 3; ++r) th.row(r) = Strike().transpose();
+  th.row(2) = Hold(0.5).transpose();  // no hit
   TaskOutcome o;
-  o.Resize(5);
-  o.reward.setZero();
-  o.collision.setZero();
-  o.context_valid.setOnes();
-  o.distance << 0.1, 0.2, 0.1, 0.1, moeps::kTableTennisNoLanding;
-  o.unstable[2] = 1;
-  o.simulated[3] = 0;
-  const Eigen::VectorXi s = Task().Success(o);
+  task.Evaluate(c, th, &o);
+  const Eigen::VectorXi s = task.Success(o);
   BOOST_TEST(s[0] == 1);
-  BOOST_TEST(s[1] == 0);  // strict
+  BOOST_TEST(s[1] == 0);
   BOOST_TEST(s[2] == 0);
-  BOOST_TEST(s[3] == 0);
-  BOOST_TEST(s[4] == 0);
+  BOOST_TEST((s.array() == o.success.array()).all());
+  BOOST_TEST((s.array() == (o.distance.array() < 0.2).cast<int>()).all());
+  BOOST_TEST(task.SuccessDescription().find("0.2 m") != std::string::npos);
+  TaskOutcome none;
+  none.reward.setZero(3);
+  BOOST_CHECK_THROW(task.Success(none), std::invalid_argument);
+}
+
+// The benchmark floor simulates the same number of steps as the task's episodes and refuses invalid durations.
+BOOST_AUTO_TEST_CASE(bare_loop_runs_the_episodes_steps) {
+  const TableTennis& task = Task();
+  Eigen::MatrixXd c(2, 4), th(2, 22);
+  c.row(0) = kStrikeContext.transpose();
+  c.row(1) = kStrikeContext.transpose();
+  th.row(0) = Strike().transpose();
+  th.row(1) = Hold(0.3).transpose();
+  long steps = 0;
+  double checksum = 0;
+  const double seconds = task.BareLoop(c, th, &checksum, &steps);
+  BOOST_TEST(seconds > 0);
+  BOOST_TEST(std::isfinite(checksum));
+  BOOST_TEST(steps == TableTennis::HitSteps(Strike()[21]) + TableTennis::DecelerationSteps(Strike()[21]) + 150 + 1000);
+  th(1, 21) = 0.05;
+  BOOST_CHECK_THROW(task.BareLoop(c, th), std::invalid_argument);
 }
 
 // A short SVSL run with the preset (one component, the reference's initialisation) improves the fresh samples'
