@@ -6,6 +6,7 @@
 #include "moeps/rollouts/beerpong.h"
 #include "moeps/rollouts/planar_reacher.h"
 #include "moeps/rollouts/reacher5.h"
+#include "moeps/rollouts/table_tennis.h"
 #include "moeps/models/linalg.h"
 #include "moeps/common/check.h"
 #include "moeps/common/numbers.h"
@@ -41,6 +42,8 @@ const std::vector<std::pair<std::string, std::function<std::unique_ptr<Task>()>>
          o.table_contact_abort = false;
          return MakeBeerpong(o);
        }},
+      // SVSL's 4-D table tennis with the WAM (rollouts/table_tennis.h; std::invalid_argument without MuJoCo).
+      {"table-tennis-4d", [] { return MakeTableTennis(TableTennisOptions()); }},
   };
   return tasks;
 }
