@@ -80,7 +80,9 @@ void RequireFitterBuilt(const std::string& field, const std::string& name) {
 }
 
 void RequireTaskBuilt(const std::string& field, const std::string& name) {
-  if (name.rfind("reacher5", 0) == 0 && !MOEPS_HAVE_MUJOCO) ThrowNotBuilt(field, name, "MuJoCo");
+  const bool mujoco_task = name.rfind("reacher5", 0) == 0 || name.rfind("beerpong", 0) == 0 ||
+                           name.rfind("table-tennis", 0) == 0;
+  if (mujoco_task && !MOEPS_HAVE_MUJOCO) ThrowNotBuilt(field, name, "MuJoCo");
 }
 
 void WriteFileAtomically(const std::string& path, const std::string& text) {

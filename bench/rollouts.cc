@@ -40,6 +40,7 @@
 #include "moeps/models/random.h"
 #include "moeps/rollouts/beerpong.h"
 #include "moeps/rollouts/reacher5.h"
+#include "moeps/rollouts/table_tennis.h"
 #include "moeps/rollouts/rollout_engine.h"
 #include "moeps/rollouts/task.h"
 #include "moeps/common/check.h"
@@ -106,8 +107,9 @@ int RunRollouts(const std::vector<std::string>& args) {
   const std::unique_ptr<Task> task = MakeTask(task_name);
   const auto* reacher = dynamic_cast<const Reacher5*>(task.get());
   const auto* beerpong = dynamic_cast<const Beerpong*>(task.get());
-  MOEPS_REQUIRE(reacher != nullptr || beerpong != nullptr, "--task", "'" + task_name + "'",
-                "must be a MuJoCo task with a bare loop (reacher5-*, beerpong*)");
+  const auto* tennis = dynamic_cast<const TableTennis*>(task.get());
+  MOEPS_REQUIRE(reacher != nullptr || beerpong != nullptr || tennis != nullptr, "--task", "'" + task_name + "'",
+                "must be a MuJoCo task with a bare loop (reacher5-*, beerpong*, table-tennis-4d)");
   const int d = task->parameter_dim(), m = task->context_dim();
 
   Rng rng(20240601);
@@ -118,16 +120,25 @@ int RunRollouts(const std::vector<std::string>& args) {
     for (int j = 0; j < d; ++j) theta(r, j) = 0.3 * rng.Normal();
     // Beer pong: a valid duration (the last parameter), uniform over the middle of its range.
     if (beerpong) theta(r, d - 1) = 0.3 + 0.9 * rng.Uniform();
+    // Table tennis: a duration in [0.5, 1.5] s (the strikes found take about 0.85 s).
+    if (tennis) {
+      theta.row(r) *= 0.5;  // N(0, 0.15^2) weights: inside the servo bounds, so every row is simulated
+      theta(r, d - 1) = 0.5 + rng.Uniform();
+    }
   }
   // MuJoCo steps of each row's episode (beer pong: two settling steps, the trajectory's N, the flight).
   Eigen::VectorXd row_steps(episodes);
-  for (int r = 0; r < episodes; ++r)
-    row_steps[r] = reacher ? static_cast<double>(reacher->options().steps) * reacher->options().frame_skip
-                           : 2.0 + Beerpong::TrajectoryLength(theta(r, d - 1)) + beerpong->options().flight_steps;
+  for (int r = 0; r < episodes; ++r) {
+    const double T = theta(r, d - 1);
+    if (reacher) row_steps[r] = static_cast<double>(reacher->options().steps) * reacher->options().frame_skip;
+    if (beerpong) row_steps[r] = 2.0 + Beerpong::TrajectoryLength(T) + beerpong->options().flight_steps;
+    if (tennis) row_steps[r] = TableTennis::HitSteps(T) + TableTennis::DecelerationSteps(T);
+  }
   const double steps_per_episode = row_steps.mean();
   auto bare_loop = [&](Eigen::Index begin, Eigen::Index rows, double* cs) {
-    return reacher ? reacher->BareLoop(theta.middleRows(begin, rows), cs)
-                   : beerpong->BareLoop(contexts.middleRows(begin, rows), theta.middleRows(begin, rows), cs);
+    if (reacher) return reacher->BareLoop(theta.middleRows(begin, rows), cs);
+    if (beerpong) return beerpong->BareLoop(contexts.middleRows(begin, rows), theta.middleRows(begin, rows), cs);
+    return tennis->BareLoop(contexts.middleRows(begin, rows), theta.middleRows(begin, rows), cs);
   };
 
   std::printf(

@@ -46,7 +46,7 @@ SkillEvalReport EvaluateSkillLibrary(const Mixture& model, const Task& task, con
   if (!options.IsValid(&why)) throw std::invalid_argument("eval." + why);
   RequireModelFitsTask(model, task);
   const int m = task.context_dim();
-  MOEPS_REQUIRE(m == 1 || m == 2, "task.context_dim()", m, "the grid protocol supports 1-D and 2-D contexts");
+  MOEPS_REQUIRE(m >= 1, "task.context_dim()", m, "must be >= 1");
   const int g = options.grid;
   const Eigen::VectorXd& lo = task.context_lower();
   const Eigen::VectorXd& hi = task.context_upper();
@@ -57,13 +57,25 @@ SkillEvalReport EvaluateSkillLibrary(const Mixture& model, const Task& task, con
   rep.ys.resize(gy);
   for (int j = 0; j < gy; ++j)
     rep.ys(j) = m == 1 || g == 1 ? (m == 2 ? 0.5 * (lo(1) + hi(1)) : 0.0) : lo(1) + (hi(1) - lo(1)) * j / (g - 1);
-  const int n_ctx = g * gy;
+  const int n_ctx = m > 2 ? g * g : g * gy;
   Eigen::MatrixXd grid(n_ctx, m);
-  for (int j = 0; j < gy; ++j)
-    for (int i = 0; i < g; ++i) {
-      grid(j * g + i, 0) = rep.xs(i);
-      if (m == 2) grid(j * g + i, 1) = rep.ys(j);
-    }
+  if (m > 2) {
+    // More than two context dimensions: g^2 contexts drawn uniformly from the box (a stream of its own, fixed
+    // by the seed) instead of a grid; the per-context maps hold them in draw order (g x g).
+    rep.ys.resize(g);
+    for (int j = 0; j < g; ++j) rep.ys(j) = j;
+    for (int i = 0; i < g; ++i) rep.xs(i) = i;
+    Rng crng(options.seed ^ 0xc0ffeeULL);
+    for (int r = 0; r < n_ctx; ++r)
+      for (int k = 0; k < m; ++k) grid(r, k) = lo(k) + (hi(k) - lo(k)) * crng.Uniform();
+  } else {
+    for (int j = 0; j < gy; ++j)
+      for (int i = 0; i < g; ++i) {
+        grid(j * g + i, 0) = rep.xs(i);
+        if (m == 2) grid(j * g + i, 1) = rep.ys(j);
+      }
+  }
+  const int rows_g = m > 2 ? g : gy;
   const int draws = options.draws;
   Eigen::MatrixXd contexts(n_ctx * draws, m);
   for (int k = 0; k < draws; ++k) contexts.middleRows(k * n_ctx, n_ctx) = grid;
@@ -77,8 +89,8 @@ SkillEvalReport EvaluateSkillLibrary(const Mixture& model, const Task& task, con
   } else {
     task.Evaluate(contexts, theta, &out);
   }
-  rep.success_grid.setZero(gy, g);
-  rep.components_grid.setZero(gy, g);
+  rep.success_grid.setZero(rows_g, g);
+  rep.components_grid.setZero(rows_g, g);
   double succ = 0, succ025 = 0, coll = 0;
   std::vector<std::set<int>> used(n_ctx);
   Eigen::VectorXd ctx_success = Eigen::VectorXd::Zero(n_ctx);

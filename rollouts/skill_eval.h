@@ -1,7 +1,9 @@
 // The evaluation protocol of a skill library on a task (`moeps eval`; README "Evaluation protocol"):
-// on a grid x grid of contexts over the task's valid box, draw a component from the gating pi(o|c) `draws`
-// times and execute its mean K_o c + k_o. A draw succeeds if the task distance is <= the task's success
-// distance (0.1 for the planar reacher) and nothing collided; success_rate_025 uses 0.25 instead.
+// on a grid x grid of contexts over the task's valid box (1-D: a line of grid contexts; more than two
+// dimensions: grid^2 contexts drawn uniformly from the box, a stream fixed by the seed), draw a component from
+// the gating pi(o|c) `draws` times and execute its mean K_o c + k_o. A draw succeeds by the task's own test
+// (Task::Success: for the reachers the task distance <= the task's success distance, 0.1 for the planar
+// reacher, and nothing collided); success_rate_025 is distance <= 0.25 with no collision (a reacher measure).
 // covered_fraction: the fraction of grid contexts whose success rate (within the task's distance) is >= 50 %.
 // components_per_context: distinct components drawn per context, averaged. mixture_entropy: the expected
 // entropy E_c H[pi(theta|c)] over the grid contexts (Monte Carlo, entropy_draws samples per context).
