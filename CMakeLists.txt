@@ -226,7 +226,11 @@ endif()
 add_executable(moeps_cli ${MOEPS_APP_SOURCES})
 set_target_properties(moeps_cli PROPERTIES OUTPUT_NAME moeps)
 target_compile_definitions(moeps_cli PRIVATE MOEPS_BUILD_BENCH=$<BOOL:${MOEPS_BUILD_BENCH}>)
-target_link_libraries(moeps_cli PRIVATE moeps moeps_render Threads::Threads nlohmann_json::nlohmann_json)
+# MPI first: the sequential MUMPS behind Ipopt exports stub MPI functions (rank 0 everywhere), and the dynamic
+# linker binds each symbol to the first library that has it (mpi::Init checks this at run time).
+set(moeps_mpi_first $<$<BOOL:${MOEPS_WITH_MPI}>:MPI::MPI_CXX>)
+target_link_libraries(moeps_cli PRIVATE ${moeps_mpi_first} moeps moeps_render Threads::Threads
+                      nlohmann_json::nlohmann_json)
 moeps_use_build_flags(moeps_cli)
 
 # ---------------------------------------------------------------- tests
@@ -237,8 +241,8 @@ if(BUILD_TESTING)
   foreach(t ${MOEPS_TESTS})
     get_filename_component(name ${t} NAME_WE)
     add_executable(${name} ${t})
-    target_link_libraries(${name} PRIVATE moeps moeps_render Boost::unit_test_framework Threads::Threads
-                          nlohmann_json::nlohmann_json)
+    target_link_libraries(${name} PRIVATE ${moeps_mpi_first} moeps moeps_render Boost::unit_test_framework
+                          Threads::Threads nlohmann_json::nlohmann_json)
     target_compile_definitions(${name} PRIVATE BOOST_TEST_DYN_LINK)
     moeps_use_build_flags(${name})
     add_test(NAME ${name} COMMAND ${name} --log_level=test_suite --report_level=short)

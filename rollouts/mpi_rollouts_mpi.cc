@@ -41,6 +41,21 @@ void Init(int* argc, char*** argv) {
   int provided = 0;
   MPI_Init_thread(argc, argv, MPI_THREAD_SERIALIZED, &provided);
   g_we_initialised = true;
+  // The sequential MUMPS that Debian's Ipopt links (libdmumps_seq) exports stub MPI functions that always say
+  // rank 0. If the dynamic linker binds MPI_Comm_rank to them (the stub library comes first in the program's
+  // library order), every rank would act as rank 0 and the run would hang: compare with the launcher's rank.
+  const char* launcher_rank = std::getenv("OMPI_COMM_WORLD_RANK");
+  if (!launcher_rank) launcher_rank = std::getenv("PMIX_RANK");
+  if (!launcher_rank) launcher_rank = std::getenv("PMI_RANK");
+  if (launcher_rank) {
+    int r = -1;
+    MPI_Comm_rank(MPI_COMM_WORLD, &r);
+    if (std::to_string(r) != launcher_rank)
+      throw std::runtime_error(std::string("MPI: MPI_Comm_rank says ") + std::to_string(r) +
+                               " but the launcher started this process as rank " + launcher_rank +
+                               ": MPI_Comm_rank is bound to a stub MPI (e.g. the sequential MUMPS that Ipopt links); "
+                               "link the MPI library before Ipopt");
+  }
   if (provided < MPI_THREAD_SERIALIZED)
     std::fprintf(stderr, "moeps: warning: the MPI library provides thread level %d < MPI_THREAD_SERIALIZED\n",
                  provided);
