@@ -191,8 +191,9 @@ CommandLine::CommandLine() {
   replay_->add_option("--task", rp.task, "the task the model was trained for (beerpong, beerpong-corrected)")
       ->capture_default_str();
   replay_->add_option("--context", rp.context, "the context, comma-separated (beer pong: the cup's x,y)")->required();
-  replay_->add_option("--component", rp.component,
-                      "run this component's mean (default: a component drawn from the gating at the context)")
+  replay_
+      ->add_option("--component", rp.component,
+                   "run this component's mean (default: a component drawn from the gating at the context)")
       ->check(CLI::Range(0, 1000000));
   replay_->add_option("--out", rp.out, "output directory (created)")->required();
   AddSeed(replay_, &rp.seed);
@@ -310,10 +311,10 @@ void CommandLine::ValidateTrain() {
   if (train_->count("--config") > 0 && t.config.empty()) ThrowUsage("--config", "''", "needs a file name");
   const std::int64_t final_rollouts = std::int64_t{t.eval_grid} * t.eval_grid * t.eval_draws;
   if (final_rollouts > kMaxEvalRollouts)
-    throw ExitError(kExitUsage, "--eval-grid = " + std::to_string(t.eval_grid) + ", --eval-draws = " +
-                                    std::to_string(t.eval_draws) + ": --eval-grid^2 * --eval-draws = " +
-                                    std::to_string(final_rollouts) + " rollouts, must be <= " +
-                                    std::to_string(kMaxEvalRollouts));
+    throw ExitError(kExitUsage, "--eval-grid = " + std::to_string(t.eval_grid) +
+                                    ", --eval-draws = " + std::to_string(t.eval_draws) +
+                                    ": --eval-grid^2 * --eval-draws = " + std::to_string(final_rollouts) +
+                                    " rollouts, must be <= " + std::to_string(kMaxEvalRollouts));
   if (t.resume) {
     // Named one by one: the option (and for --set its key) that a resume cannot change.
     const char* rule =

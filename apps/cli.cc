@@ -80,8 +80,8 @@ void RequireFitterBuilt(const std::string& field, const std::string& name) {
 }
 
 void RequireTaskBuilt(const std::string& field, const std::string& name) {
-  const bool mujoco_task = name.rfind("reacher5", 0) == 0 || name.rfind("beerpong", 0) == 0 ||
-                           name.rfind("table-tennis", 0) == 0;
+  const bool mujoco_task =
+      name.rfind("reacher5", 0) == 0 || name.rfind("beerpong", 0) == 0 || name.rfind("table-tennis", 0) == 0;
   if (mujoco_task && !MOEPS_HAVE_MUJOCO) ThrowNotBuilt(field, name, "MuJoCo");
 }
 

@@ -85,7 +85,7 @@ struct EvalOptions {
 
 struct ReplayOptions {
   std::string model, task = "beerpong", context, out;  // context: "x,y" (the task's m numbers)
-  int component = -1;                                   // -1: drawn from the gating pi(o|c)
+  int component = -1;                                  // -1: drawn from the gating pi(o|c)
   std::int64_t seed = 0;
 };
 

@@ -424,7 +424,8 @@ static std::vector<std::string> CsvColumns(const std::string& csv_path, std::ifs
   return names;
 }
 
-bool PlotSeries(const std::string& out_prefix, const std::vector<std::tuple<int, std::vector<double>, std::vector<double>>>& series,
+bool PlotSeries(const std::string& out_prefix,
+                const std::vector<std::tuple<int, std::vector<double>, std::vector<double>>>& series,
                 const std::string& title, const std::string& xlabel, const std::string& ylabel) {
   MOEPS_REQUIRE(!series.empty(), "series", "(empty)", "must hold at least one series");
   std::ostringstream dat;

@@ -58,7 +58,8 @@ bool PlotSuccessHeatmap(const std::string& out_prefix, const Eigen::VectorXd& xs
 // Time series, one line per series, coloured by its component id (e.g. the ball's height over time for several
 // draws at one context, SVSL Fig. 2g): series[i] = (component id >= 0, times, values), times and values of equal
 // length. Data: one block per series, rows "t value component".
-bool PlotSeries(const std::string& out_prefix, const std::vector<std::tuple<int, std::vector<double>, std::vector<double>>>& series,
+bool PlotSeries(const std::string& out_prefix,
+                const std::vector<std::tuple<int, std::vector<double>, std::vector<double>>>& series,
                 const std::string& title, const std::string& xlabel, const std::string& ylabel);
 
 // Learning curves from a CSV file with a header line of comma-separated column names: each of y_columns

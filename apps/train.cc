@@ -200,9 +200,8 @@ SkillEvalReport EvaluateAndDraw(const Mixture& model, const Task& task, const Sk
       weights.push_back(p(o));
     }
     PlotContextCoverage(dir + "/context_coverage", task.context_lower(), task.context_upper(), means, covs, weights);
-    PlotSuccessHeatmap(
-        dir + "/success_heatmap", rep.xs, rep.ys, rep.success_grid,
-        "success rate (" + task.SuccessDescription() + "), per context");
+    PlotSuccessHeatmap(dir + "/success_heatmap", rep.xs, rep.ys, rep.success_grid,
+                       "success rate (" + task.SuccessDescription() + "), per context");
   }
   if (const auto* bp = dynamic_cast<const Beerpong*>(&task)) {
     // The ball's height over time for 20 draws from the gating at one cup position (SVSL Fig. 2g), each the
@@ -535,8 +534,9 @@ int CmdReplay(const ReplayOptions& a) {
   const std::unique_ptr<Task> task = WithExitCode(kExitUsage, [&] { return MakeTask(a.task); });
   const auto* bp = dynamic_cast<const Beerpong*>(task.get());
   if (!bp)
-    throw ExitError(kExitUsage, "--task = '" + a.task + "': replay is written for the beer-pong tasks (beerpong, "
-                                                        "beerpong-corrected)");
+    throw ExitError(kExitUsage, "--task = '" + a.task +
+                                    "': replay is written for the beer-pong tasks (beerpong, "
+                                    "beerpong-corrected)");
   const Mixture model = WithExitCode(kExitBadInput, [&] { return Mixture::Load(a.model); });
   RequireModelFitsTask(model, *task, a.model, a.task);
   // The context: m comma-separated numbers.
@@ -595,7 +595,8 @@ int CmdReplay(const ReplayOptions& a) {
   js["touched"] = tr.touched;
   js["table_contact"] = tr.table_contact;
   js["unstable"] = tr.unstable;
-  WriteFileAtomically(a.out + "/replay.json", js.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n");
+  WriteFileAtomically(a.out + "/replay.json",
+                      js.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n");
   if (!tr.time.empty()) {
     std::vector<double> z;
     for (const Eigen::Vector3d& b : tr.ball) z.push_back(b.z());

@@ -160,8 +160,7 @@ int RunRollouts(const std::vector<std::string>& args) {
     for (int t = 0; t < threads; ++t) {
       const Eigen::Index begin = std::min<Eigen::Index>(t * share, episodes);
       const Eigen::Index rows = std::min<Eigen::Index>(share, episodes - begin);
-      if (rows > 0)
-        pool.emplace_back([&, t, begin, rows] { loop_seconds[t] = bare_loop(begin, rows, nullptr); });
+      if (rows > 0) pool.emplace_back([&, t, begin, rows] { loop_seconds[t] = bare_loop(begin, rows, nullptr); });
     }
     for (std::thread& th : pool) th.join();
     return *std::max_element(loop_seconds.begin(), loop_seconds.end());

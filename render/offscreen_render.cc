@@ -76,10 +76,21 @@ Offscreen::Offscreen(std::shared_ptr<const MujocoModel> model) : impl_(std::make
   Impl& s = *impl_;
   s.model = std::move(model);
   s.display = Display();
-  const EGLint config_attributes[] = {EGL_SURFACE_TYPE, EGL_PBUFFER_BIT, EGL_RED_SIZE,        8,
-                                      EGL_GREEN_SIZE,   8,               EGL_BLUE_SIZE,       8,
-                                      EGL_ALPHA_SIZE,   8,               EGL_DEPTH_SIZE,      24,
-                                      EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_NONE};
+  const EGLint config_attributes[] = {EGL_SURFACE_TYPE,
+                                      EGL_PBUFFER_BIT,
+                                      EGL_RED_SIZE,
+                                      8,
+                                      EGL_GREEN_SIZE,
+                                      8,
+                                      EGL_BLUE_SIZE,
+                                      8,
+                                      EGL_ALPHA_SIZE,
+                                      8,
+                                      EGL_DEPTH_SIZE,
+                                      24,
+                                      EGL_RENDERABLE_TYPE,
+                                      EGL_OPENGL_BIT,
+                                      EGL_NONE};
   EGLConfig config;
   EGLint count = 0;
   if (!eglChooseConfig(s.display, config_attributes, &config, 1, &count) || count < 1)

@@ -14,9 +14,9 @@ namespace moeps {
 
 namespace {
 
-constexpr double kDt = 0.005;          // the model's timestep (checked against it at load)
-constexpr double kBasisWidth = 0.01;   // variance of the phase Gaussians
-constexpr double kReferenceRate = 3.5;  // the reference's velocity divisor (see the header)
+constexpr double kDt = 0.005;                          // the model's timestep (checked against it at load)
+constexpr double kBasisWidth = 0.01;                   // variance of the phase Gaussians
+constexpr double kReferenceRate = 3.5;                 // the reference's velocity divisor (see the header)
 const double kCentres[4] = {-0.01, 0.33, 0.67, 1.01};  // linspace(-0.01, 1.01, 4)
 
 }  // namespace
@@ -48,11 +48,13 @@ bool BeerpongOptions::IsValid(std::string* why) const {
 }
 
 const Eigen::Matrix<double, 7, 1>& Beerpong::StartPosture() {
-  static const Eigen::Matrix<double, 7, 1> q = (Eigen::Matrix<double, 7, 1>() << 0, 1.35, 0, 1.18, 0, -0.786, -1.59).finished();
+  static const Eigen::Matrix<double, 7, 1> q =
+      (Eigen::Matrix<double, 7, 1>() << 0, 1.35, 0, 1.18, 0, -0.786, -1.59).finished();
   return q;
 }
 const Eigen::Matrix<double, 7, 1>& Beerpong::Kp() {
-  static const Eigen::Matrix<double, 7, 1> k = (Eigen::Matrix<double, 7, 1>() << 200, 300, 100, 100, 10, 10, 2.5).finished();
+  static const Eigen::Matrix<double, 7, 1> k =
+      (Eigen::Matrix<double, 7, 1>() << 200, 300, 100, 100, 10, 10, 2.5).finished();
   return k;
 }
 const Eigen::Matrix<double, 7, 1>& Beerpong::Kd() {
@@ -73,9 +75,9 @@ void Beerpong::DesiredTrajectory(const Eigen::Ref<const Eigen::VectorXd>& theta,
                 "must be " + std::to_string(parameter_dim()));
   RequireFinite("theta", theta);
   const double L = theta[2 * kJoints];
-  MOEPS_REQUIRE(L >= options_.duration_lower && L <= options_.duration_upper, "theta[14] (duration)", L,
-                "must be in [" + FormatDouble(options_.duration_lower) + ", " + FormatDouble(options_.duration_upper) +
-                    "] s");
+  MOEPS_REQUIRE(
+      L >= options_.duration_lower && L <= options_.duration_upper, "theta[14] (duration)", L,
+      "must be in [" + FormatDouble(options_.duration_lower) + ", " + FormatDouble(options_.duration_upper) + "] s");
   const int n = TrajectoryLength(L);
   q->resize(n, kJoints);
   qd->resize(n, kJoints);

@@ -70,8 +70,8 @@ namespace moeps {
 struct BeerpongOptions {
   std::string name = "beerpong";
   // The reference's defects, reproduced by default (see the header above).
-  bool corrected_velocity = false;   // qd_des divided by L instead of 3.5
-  bool table_contact_abort = true;   // a link touching the table contact box ends the episode with -500
+  bool corrected_velocity = false;  // qd_des divided by L instead of 3.5
+  bool table_contact_abort = true;  // a link touching the table contact box ends the episode with -500
   double duration_lower = 0.1, duration_upper = 1.3;  // valid L (s)
   double weight_scale = 0.1414213562373095;           // sqrt(0.02)
   int flight_steps = 500;                             // steps after the trajectory's N
@@ -113,8 +113,7 @@ class Beerpong : public Task {
 
   // The desired trajectory of theta (N x 7 positions and velocities; N from theta's L). theta must have a
   // duration in [duration_lower, duration_upper] (std::invalid_argument otherwise).
-  void DesiredTrajectory(const Eigen::Ref<const Eigen::VectorXd>& theta, Eigen::MatrixXd* q,
-                         Eigen::MatrixXd* qd) const;
+  void DesiredTrajectory(const Eigen::Ref<const Eigen::VectorXd>& theta, Eigen::MatrixXd* q, Eigen::MatrixXd* qd) const;
   // N of a duration L.
   static int TrajectoryLength(double duration);
   // Checks 1-3 for one row: true if it is to be simulated; otherwise *punishment is its reward and *reason

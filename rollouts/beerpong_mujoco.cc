@@ -19,7 +19,7 @@ namespace moeps {
 
 namespace {
 
-const char* const kJointNames[Beerpong::kJoints] = {"base_yaw_joint",   "shoulder_pitch_joint", "shoulder_yaw_joint",
+const char* const kJointNames[Beerpong::kJoints] = {"base_yaw_joint",    "shoulder_pitch_joint", "shoulder_yaw_joint",
                                                     "elbow_pitch_joint", "wrist_yaw_joint",      "wrist_pitch_joint",
                                                     "palm_yaw_joint"};
 constexpr double kCupHeight = 0.84;  // the cup body's z; the context sets x and y
@@ -131,7 +131,8 @@ class BeerpongWorker final : public TaskWorker {
           if (other == t.cup_floor_geom_) floor_now = true;
           if (t.is_cup_geom_[other] || other == t.table_contact_geom_ || other == t.wall_geom_) e.touched = true;
         }
-        if ((g1 == t.table_contact_geom_ && t.is_robot_geom_[g2]) || (g2 == t.table_contact_geom_ && t.is_robot_geom_[g1]))
+        if ((g1 == t.table_contact_geom_ && t.is_robot_geom_[g2]) ||
+            (g2 == t.table_contact_geom_ && t.is_robot_geom_[g1]))
           table_contact = true;
       }
       e.in_cup = e.in_cup || floor_now;
@@ -256,10 +257,11 @@ Beerpong::Beerpong(BeerpongOptions options) : options_(std::move(options)), lowe
   for (int b : {bx, by, bz}) {
     const double* a = m->jnt_axis + 3 * b;
     const bool unit = a[axis] == 1.0 && a[(axis + 1) % 3] == 0.0 && a[(axis + 2) % 3] == 0.0;
-    MOEPS_REQUIRE(m->jnt_type[b] == mjJNT_SLIDE && m->jnt_bodyid[b] == ball_body && unit &&
-                      m->qpos0[m->jnt_qposadr[b]] == m->body_pos[3 * ball_body + axis],
-                  "ball joint", b, "must slide along world axis " + std::to_string(axis) +
-                                       " with its ref equal to the ball body's position");
+    MOEPS_REQUIRE(
+        m->jnt_type[b] == mjJNT_SLIDE && m->jnt_bodyid[b] == ball_body && unit &&
+            m->qpos0[m->jnt_qposadr[b]] == m->body_pos[3 * ball_body + axis],
+        "ball joint", b,
+        "must slide along world axis " + std::to_string(axis) + " with its ref equal to the ball body's position");
     ++axis;
   }
   ball_site_ = model_->SiteId("ball_site");
@@ -292,8 +294,8 @@ Eigen::VectorXd Beerpong::StateQpos(const Eigen::Matrix<double, 7, 1>& q, const 
   return qpos;
 }
 
-void Beerpong::Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& contexts, const Eigen::Ref<const Eigen::MatrixXd>& theta,
-                        TaskOutcome* out) const {
+void Beerpong::Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& contexts,
+                        const Eigen::Ref<const Eigen::MatrixXd>& theta, TaskOutcome* out) const {
   BeerpongWorker worker(*this);
   worker.Evaluate(contexts, theta, out);
 }
@@ -311,8 +313,8 @@ Beerpong::Trace Beerpong::Replay(const Eigen::Ref<const Eigen::VectorXd>& contex
   return trace;
 }
 
-double Beerpong::BareLoop(const Eigen::Ref<const Eigen::MatrixXd>& contexts, const Eigen::Ref<const Eigen::MatrixXd>& theta,
-                          double* checksum) const {
+double Beerpong::BareLoop(const Eigen::Ref<const Eigen::MatrixXd>& contexts,
+                          const Eigen::Ref<const Eigen::MatrixXd>& theta, double* checksum) const {
   RequireBatch(contexts, theta);
   const Eigen::Index rows = theta.rows();
   std::vector<Eigen::MatrixXd> qs(rows), qds(rows);

@@ -110,7 +110,8 @@ std::unique_ptr<TaskWorker> Beerpong::MakeWorker() const { NoMujoco("Beerpong");
 Eigen::VectorXd Beerpong::StateQpos(const Eigen::Matrix<double, 7, 1>&, const Eigen::Vector3d&) const {
   NoMujoco("Beerpong");
 }
-Beerpong::Trace Beerpong::Replay(const Eigen::Ref<const Eigen::VectorXd>&, const Eigen::Ref<const Eigen::VectorXd>&) const {
+Beerpong::Trace Beerpong::Replay(const Eigen::Ref<const Eigen::VectorXd>&,
+                                 const Eigen::Ref<const Eigen::VectorXd>&) const {
   NoMujoco("Beerpong");
 }
 double Beerpong::BareLoop(const Eigen::Ref<const Eigen::MatrixXd>&, const Eigen::Ref<const Eigen::MatrixXd>&,

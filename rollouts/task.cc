@@ -56,7 +56,9 @@ Eigen::VectorXi Task::Success(const TaskOutcome& outcome) const {
   return ((outcome.distance.array() <= success_distance()) && (outcome.collision.array() == 0)).cast<int>();
 }
 
-std::string Task::SuccessDescription() const { return "within " + FormatDouble(success_distance()) + " (no collision)"; }
+std::string Task::SuccessDescription() const {
+  return "within " + FormatDouble(success_distance()) + " (no collision)";
+}
 
 void TaskOutcome::Resize(Eigen::Index n) {
   reward.resize(n);

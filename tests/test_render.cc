@@ -19,7 +19,8 @@ using moeps_test::MessageHas;
 
 BOOST_AUTO_TEST_CASE(without_the_renderer_it_says_so) {
   BOOST_TEST(!moeps::render::Available());
-  BOOST_CHECK_EXCEPTION(moeps::render::EncodePng(Image{}), std::invalid_argument, MessageHas({"no offscreen renderer"}));
+  BOOST_CHECK_EXCEPTION(moeps::render::EncodePng(Image{}), std::invalid_argument,
+                        MessageHas({"no offscreen renderer"}));
 }
 
 #else
@@ -65,7 +66,7 @@ std::vector<std::uint8_t> DecodeGifFrame(const std::string& g, std::size_t* at, 
     *at += n;
   }
   const int clear = 1 << min_size, end = clear + 1;
-  std::vector<std::vector<std::uint8_t>> table;
+  std::vector<std::vector<std::uint8_t> > table;
   auto reset = [&] {
     table.assign(clear + 2, {});
     for (int i = 0; i < clear; ++i) table[i] = {static_cast<std::uint8_t>(i)};
@@ -119,7 +120,8 @@ BOOST_AUTO_TEST_CASE(png_decodes_to_the_image) {
   BOOST_TEST(png.compare(idat + 4, 4, "IDAT") == 0);
   const std::uint32_t len = Be32(png, idat);
   const std::uint32_t crc = Be32(png, idat + 8 + len);
-  BOOST_TEST(crc == static_cast<std::uint32_t>(crc32(0L, reinterpret_cast<const Bytef*>(png.data() + idat + 4), len + 4)));
+  BOOST_TEST(crc ==
+             static_cast<std::uint32_t>(crc32(0L, reinterpret_cast<const Bytef*>(png.data() + idat + 4), len + 4)));
   std::vector<std::uint8_t> raw((3 * 37 + 1) * 11);
   uLongf raw_len = raw.size();
   BOOST_REQUIRE(uncompress(raw.data(), &raw_len, reinterpret_cast<const Bytef*>(png.data() + idat + 8), len) == Z_OK);

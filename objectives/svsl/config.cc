@@ -194,7 +194,9 @@ const std::vector<Entry>& Entries() {
       MOEPS_DBL(init_expert_std),
       MOEPS_DBL(init_expert_std_first),
       Entry{"init_expert_variances", [](const SvslConfig& c) { return JoinNumbers(c.init_expert_variances); },
-            [](SvslConfig& c, const std::string& v) { c.init_expert_variances = SplitNumbers("init_expert_variances", v); }},
+            [](SvslConfig& c, const std::string& v) {
+              c.init_expert_variances = SplitNumbers("init_expert_variances", v);
+            }},
       MOEPS_BOOL(delete_stuck),
       MOEPS_DBL(delete_margin),
   };

@@ -71,10 +71,10 @@ SvslTrainer::SvslTrainer(SvslConfig config, Eigen::VectorXd box_lo, Eigen::Vecto
     MOEPS_REQUIRE(std::isfinite(box_lo_(i)) && std::isfinite(box_hi_(i)) && box_lo_(i) < box_hi_(i),
                   "context box axis " + std::to_string(i), box_hi_(i) - box_lo_(i), "needs finite lower < upper");
   MOEPS_REQUIRE(parameter_dim >= 1, "parameter_dim", parameter_dim, "must be >= 1");
-  MOEPS_REQUIRE(config_.init_expert_variances.empty() ||
-                    static_cast<int>(config_.init_expert_variances.size()) == parameter_dim,
-                "init_expert_variances", config_.Get("init_expert_variances"),
-                "must have one entry per parameter (" + std::to_string(parameter_dim) + ") or none");
+  MOEPS_REQUIRE(
+      config_.init_expert_variances.empty() || static_cast<int>(config_.init_expert_variances.size()) == parameter_dim,
+      "init_expert_variances", config_.Get("init_expert_variances"),
+      "must have one entry per parameter (" + std::to_string(parameter_dim) + ") or none");
   MOEPS_REQUIRE(static_cast<bool>(evaluator_), "evaluator", "empty", "a sample evaluator is required");
   MOEPS_REQUIRE(IsBackendAvailable(config_.solver), "solver", config_.Get("solver"),
                 "this build does not have that backend");
