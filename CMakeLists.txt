@@ -44,13 +44,11 @@ option(MOEPS_WITH_IPOPT "Build the Ipopt dual-solver backend" ${IPOPT_FOUND})
 option(MOEPS_WITH_CERES "Build the Ceres surrogate fitter" ${Ceres_FOUND})
 option(MOEPS_WITH_MUJOCO "Build the MuJoCo tasks" ${mujoco_FOUND})
 option(MOEPS_WITH_MPI "Build the MPI-distributed rollouts" ${MPI_CXX_FOUND})
-# The renderer's default follows MOEPS_WITH_MUJOCO (a build without MuJoCo has nothing to render).
-if(MOEPS_WITH_MUJOCO AND OpenGL_EGL_FOUND AND OpenGL_OpenGL_FOUND AND ZLIB_FOUND)
-  set(moeps_render_found ON)
-else()
-  set(moeps_render_found OFF)
-endif()
-option(MOEPS_WITH_RENDER "Build the headless MuJoCo renderer (EGL) into the moeps executable" ${moeps_render_found})
+# The renderer needs MuJoCo, EGL, OpenGL and zlib: ON by default when all are there, forced OFF otherwise (also
+# when a build directory configured before with MuJoCo is reconfigured without it).
+include(CMakeDependentOption)
+cmake_dependent_option(MOEPS_WITH_RENDER "Build the headless MuJoCo renderer (EGL) into the moeps executable" ON
+                       "MOEPS_WITH_MUJOCO;OpenGL_EGL_FOUND;OpenGL_OpenGL_FOUND;ZLIB_FOUND" OFF)
 option(BUILD_TESTING "Build the Boost.Test suite" ON)
 option(BUILD_SHARED_LIBS "Build the moeps libraries as shared libraries" OFF)
 option(MOEPS_NATIVE_ARCH "Compile moeps' own targets for this machine's instruction set (-march=native). \
