@@ -108,8 +108,8 @@ void Beerpong::DesiredTrajectory(const Eigen::Ref<const Eigen::VectorXd>& theta,
 }
 
 bool Beerpong::PassesPreChecks(const Eigen::Ref<const Eigen::VectorXd>& context,
-                               const Eigen::Ref<const Eigen::VectorXd>& theta, double* punishment,
-                               std::string* reason) const {
+                               const Eigen::Ref<const Eigen::VectorXd>& theta, double* punishment, std::string* reason,
+                               Eigen::MatrixXd* q_out, Eigen::MatrixXd* qd_out) const {
   MOEPS_REQUIRE(context.size() == 2 && theta.size() == parameter_dim(), "context/theta size",
                 std::to_string(context.size()) + "/" + std::to_string(theta.size()),
                 "must be 2/" + std::to_string(parameter_dim()));
@@ -131,8 +131,9 @@ bool Beerpong::PassesPreChecks(const Eigen::Ref<const Eigen::VectorXd>& context,
     d2 += v * v;
   }
   if (d2 > 0.0) return fail("context", -o.invalid_punishment - d2);
-  Eigen::MatrixXd q, qd;
-  DesiredTrajectory(theta, &q, &qd);
+  Eigen::MatrixXd q_local, qd_local;
+  Eigen::MatrixXd& q = q_out ? *q_out : q_local;
+  DesiredTrajectory(theta, &q, qd_out ? qd_out : &qd_local);
   for (int k = 0; k < q.rows(); ++k)
     for (int j = 0; j < kJoints; ++j)
       if (q(k, j) >= joint_upper_[j] || q(k, j) <= joint_lower_[j]) return fail("joint-limits", -o.invalid_punishment);

@@ -117,9 +117,11 @@ class Beerpong : public Task {
   // N of a duration L.
   static int TrajectoryLength(double duration);
   // Checks 1-3 for one row: true if it is to be simulated; otherwise *punishment is its reward and *reason
-  // names the check ("duration", "context", "joint-limits").
+  // names the check ("duration", "context", "joint-limits"). Check 3 builds the desired trajectory: q and qd,
+  // if given, receive it (whenever the duration and the context passed), so a caller need not build it again.
   bool PassesPreChecks(const Eigen::Ref<const Eigen::VectorXd>& context, const Eigen::Ref<const Eigen::VectorXd>& theta,
-                       double* punishment, std::string* reason = nullptr) const;
+                       double* punishment, std::string* reason = nullptr, Eigen::MatrixXd* q = nullptr,
+                       Eigen::MatrixXd* qd = nullptr) const;
 
   static const Eigen::Matrix<double, 7, 1>& StartPosture();
   static const Eigen::Matrix<double, 7, 1>& Kp();

@@ -76,12 +76,11 @@ class BeerpongWorker final : public TaskWorker {
     e.distance = Distance(d, t.floor_site_);  // what rows that are not simulated or go unstable report
 
     double punishment = 0.0;
-    if (!t.PassesPreChecks(c, theta, &punishment)) {
+    if (!t.PassesPreChecks(c, theta, &punishment, nullptr, &q_des_, &qd_des_)) {
       e.reward = punishment;
       return e;
     }
     e.simulated = true;
-    t.DesiredTrajectory(theta, &q_des_, &qd_des_);
     const int n = static_cast<int>(q_des_.rows());
     const int steps = n + o.flight_steps;
 
