@@ -168,7 +168,11 @@ CommandLine::CommandLine() {
                               "evaluate a skill library on a context grid (success rates, coverage, "
                               "versatility)");
   EvalOptions& e = eval_opt_;
-  eval_->add_option("--model", e.model, "the model file (moeps train's model.txt)")->required();
+  eval_
+      ->add_option("--model", e.model,
+                   "the model file (moeps train's model.txt), or a run's checkpoint.txt to evaluate the model as "
+                   "it stands in an unfinished run")
+      ->required();
   eval_->add_option("--task", e.task, "the task the model was trained for")->capture_default_str();
   eval_->add_option("--grid", e.grid, "contexts per axis, in [1, 1000]; --grid^2 * --draws <= 10,000,000")
       ->check(CLI::Range(1, 1000))
@@ -176,6 +180,9 @@ CommandLine::CommandLine() {
   eval_->add_option("--draws", e.draws, "component draws per context, in [1, 10000000]")
       ->check(CLI::Range(1, 10000000))
       ->capture_default_str();
+  eval_->add_flag("--exclude-last", e.exclude_last,
+                  "leave out the newest component (the last one added, still in training when a run ends; SVSL's "
+                  "test protocol)");
   eval_->add_option("--json", e.json, "write the numbers as JSON to FILE");
   eval_->add_option("--out", e.out, "draw the pictures into DIR");
   AddSeed(eval_, &e.seed);

@@ -80,6 +80,7 @@ struct TrainOptions {
 struct EvalOptions {
   std::string model, task = "planar-reacher", json, out;  // json, out: empty = none
   int grid = 30, draws = 100, threads = 1;
+  bool exclude_last = false;  // leave out the newest component (SVSL's test protocol)
   std::int64_t seed = 0;
 };
 

@@ -19,6 +19,7 @@
 #include "cli.h"
 #include "moeps/models/kernels.h"
 #include "moeps/models/text_io.h"
+#include "moeps/objectives/svsl/checkpoint.h"
 #include "moeps/objectives/svsl/trainer.h"
 #include "moeps/rollouts/mpi_rollouts.h"
 #include "moeps/render/offscreen.h"
@@ -227,6 +228,39 @@ SkillEvalReport EvaluateAndDraw(const Mixture& model, const Task& task, const Sk
                  "ball height, 20 draws at the cup position (0, -1.7), one colour per component; " +
                      std::to_string(in_cup) + " in the cup",
                  "time [s]", "ball z [m]");
+    // The distinct ball paths of the successful throws at twelve cup positions, 100 draws each (App. C.2.1).
+    const std::vector<BallPathsAtContext> paths =
+        BeerpongBallPaths(model, *bp, BallPathContexts(*bp), 100, eo.seed + 23);
+    nlohmann::ordered_json pj = nlohmann::ordered_json::array();
+    int several = 0;
+    std::printf("ball paths of the successful draws (100 draws per cup position, component means):\n");
+    for (const BallPathsAtContext& p : paths) {
+      nlohmann::ordered_json e;
+      e["context"] = {p.context[0], p.context[1]};
+      e["draws"] = p.draws;
+      e["successes"] = p.successes;
+      e["components"] = p.components;
+      nlohmann::ordered_json counts = nlohmann::ordered_json::object();
+      std::string line;
+      for (const auto& [name, n] : p.paths) {
+        counts[name] = n;
+        line += (line.empty() ? "" : ", ") + name + " " + std::to_string(n);
+      }
+      e["paths"] = counts;
+      pj.push_back(e);
+      several += p.paths.size() > 1 ? 1 : 0;
+      std::printf("  (%6.3f, %6.3f): %3d successes from %2d components: %s\n", p.context[0], p.context[1], p.successes,
+                  p.components, line.empty() ? "-" : line.c_str());
+    }
+    std::printf("  %d of %zu cup positions show more than one ball path\n", several, paths.size());
+    nlohmann::ordered_json doc;
+    doc["protocol"] =
+        "per cup position 100 components drawn from pi(o|c), each executing its mean; successful draws "
+        "grouped by the ball's contacts in flight (table, wall) before it reaches the cup floor";
+    doc["positions_with_several_paths"] = several;
+    doc["positions"] = pj;
+    WriteFileAtomically(dir + "/ball_paths.json",
+                        doc.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n");
   }
   if (const auto* reacher = dynamic_cast<const PlanarReacher*>(&task)) {
     // Six contexts over the box (as in the paper's Fig. 1a); per context the mean posture of every component
@@ -514,8 +548,37 @@ int CmdTrain(const TrainOptions& a) {
 int CmdEval(const EvalOptions& a) {
   RequireInputFile("--model", a.model);
   const std::unique_ptr<Task> task = WithExitCode(kExitUsage, [&] { return MakeTask(a.task); });
-  const Mixture model = WithExitCode(kExitBadInput, [&] { return Mixture::Load(a.model); });
+  Mixture model;
+  std::string first_line;
+  {
+    std::ifstream f(a.model);
+    std::getline(f, first_line);
+  }
+  if (first_line.rfind(kSvslCheckpointMagic, 0) == 0) {
+    // A run's checkpoint (after its integrity check): the model as it stands at the checkpoint's iteration. The
+    // evaluator is never called: the trainer is only read.
+    const SampleEvaluator unused = [](const Eigen::MatrixXd&, const Eigen::MatrixXd&, SampleEvaluation*) {
+      throw std::logic_error("eval: a checkpoint's trainer must not sample");
+    };
+    const SvslTrainer trainer = WithExitCode(kExitBadInput, [&] {
+      return SvslTrainer::LoadCheckpoint(a.model, a.task, task->context_lower(), task->context_upper(),
+                                         task->parameter_dim(), unused);
+    });
+    model = trainer.model();
+    std::printf("model of the checkpoint at iteration %ld of %ld (%d components%s)\n", trainer.iteration(),
+                trainer.total_iterations(), model.size(),
+                trainer.done() ? "" : "; an unfinished run: the prior pi(o) is still the uniform one of training");
+  } else {
+    model = WithExitCode(kExitBadInput, [&] { return Mixture::Load(a.model); });
+  }
   RequireModelFitsTask(model, *task, a.model, a.task);
+  if (a.exclude_last) {
+    if (model.size() < 2)
+      throw ExitError(kExitBadInput, "--exclude-last: the model '" + Shorten(a.model) + "' has " +
+                                         std::to_string(model.size()) + " component; nothing would be left");
+    model.Remove(model.size() - 1);  // the prior is renormalised over the rest
+    std::printf("the newest component (%d) left out: %d components evaluated\n", model.size(), model.size());
+  }
   SkillEvalOptions eo;
   eo.grid = a.grid;
   eo.draws = a.draws;

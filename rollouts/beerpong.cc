@@ -2,13 +2,16 @@
 // before simulation, the success flag.
 #include "moeps/rollouts/beerpong.h"
 
+#include <algorithm>
 #include <cmath>
+#include <map>
 #include <sstream>
 #include <stdexcept>
 
 #include "moeps/common/check.h"
 #include "moeps/common/numbers.h"
 #include "moeps/models/linalg.h"
+#include "moeps/models/random.h"
 
 namespace moeps {
 
@@ -142,6 +145,16 @@ bool Beerpong::PassesPreChecks(const Eigen::Ref<const Eigen::VectorXd>& context,
   return true;
 }
 
+std::string Beerpong::BallPathName(const std::string& bounces) {
+  if (bounces.empty()) return "direct";
+  std::string name;
+  for (char b : bounces) {
+    if (!name.empty()) name += '-';
+    name += b == 'T' ? "table" : b == 'W' ? "wall" : "?";
+  }
+  return name;
+}
+
 Eigen::VectorXi Beerpong::Success(const TaskOutcome& outcome) const {
   MOEPS_REQUIRE(outcome.success.size() == outcome.reward.size(), "outcome.success size", outcome.success.size(),
                 "must equal the reward's " + std::to_string(outcome.reward.size()) + " (a beer-pong outcome)");
@@ -150,6 +163,59 @@ Eigen::VectorXi Beerpong::Success(const TaskOutcome& outcome) const {
 
 std::unique_ptr<Task> MakeBeerpong(const BeerpongOptions& options) {
   return std::unique_ptr<Task>(new Beerpong(options));
+}
+
+Eigen::MatrixXd BallPathContexts(const Beerpong& task) {
+  const Eigen::VectorXd& lo = task.context_lower();
+  const Eigen::VectorXd& hi = task.context_upper();
+  Eigen::MatrixXd c(12, 2);
+  for (int j = 0; j < 3; ++j)
+    for (int i = 0; i < 4; ++i) {
+      c(j * 4 + i, 0) = lo(0) + (hi(0) - lo(0)) * (i + 0.5) / 4.0;
+      c(j * 4 + i, 1) = lo(1) + (hi(1) - lo(1)) * (j + 0.5) / 3.0;
+    }
+  return c;
+}
+
+std::vector<BallPathsAtContext> BeerpongBallPaths(const Mixture& model, const Beerpong& task,
+                                                  const Eigen::Ref<const Eigen::MatrixXd>& contexts, int draws,
+                                                  std::uint64_t seed) {
+  MOEPS_REQUIRE(model.context_dim() == 2 && model.parameter_dim() == task.parameter_dim(), "model dimensions",
+                std::to_string(model.context_dim()) + " x " + std::to_string(model.parameter_dim()),
+                "must be 2 x " + std::to_string(task.parameter_dim()) + " for beer pong");
+  MOEPS_REQUIRE(model.size() >= 1, "model.size()", model.size(), "the model has no components");
+  MOEPS_REQUIRE(contexts.cols() == 2 && contexts.allFinite(), "contexts", contexts.cols(),
+                "must have 2 finite columns");
+  MOEPS_REQUIRE(draws >= 1, "draws", draws, "must be >= 1");
+  std::vector<BallPathsAtContext> out;
+  Rng rng(seed);
+  for (Eigen::Index r = 0; r < contexts.rows(); ++r) {
+    BallPathsAtContext a;
+    a.context = contexts.row(r).transpose();
+    a.draws = draws;
+    Eigen::MatrixXd c(draws, 2);
+    c.rowwise() = contexts.row(r);
+    std::vector<int> comp;
+    const Eigen::MatrixXd theta = model.Act(c, rng, /*use_mean=*/true, &comp);
+    std::map<int, std::pair<int, int>> picked;  // component -> (draws, first row)
+    for (int i = 0; i < draws; ++i) {
+      auto it = picked.try_emplace(comp[i], 0, i).first;
+      ++it->second.first;
+    }
+    a.components = static_cast<int>(picked.size());
+    std::map<std::string, int> paths;
+    for (const auto& [o, use] : picked) {
+      const int n = use.first;
+      const Beerpong::Trace tr = task.Replay(a.context, theta.row(use.second).transpose());
+      if (!tr.success) continue;
+      a.successes += n;
+      paths[Beerpong::BallPathName(tr.bounces)] += n;
+    }
+    a.paths.assign(paths.begin(), paths.end());
+    std::stable_sort(a.paths.begin(), a.paths.end(), [](const auto& x, const auto& y) { return x.second > y.second; });
+    out.push_back(std::move(a));
+  }
+  return out;
 }
 
 }  // namespace moeps

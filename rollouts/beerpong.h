@@ -56,12 +56,15 @@
 // Without MuJoCo (MOEPS_WITH_MUJOCO=OFF) the constructor throws std::invalid_argument.
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
 
+#include "moeps/models/mixture.h"
 #include "moeps/rollouts/mujoco_env.h"
 #include "moeps/rollouts/task.h"
 
@@ -110,6 +113,7 @@ class Beerpong : public Task {
   void Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& contexts, const Eigen::Ref<const Eigen::MatrixXd>& theta,
                 TaskOutcome* out) const override;
   std::unique_ptr<TaskWorker> MakeWorker() const override;
+  bool deterministic() const override { return true; }  // MuJoCo episodes without noise
 
   // The desired trajectory of theta (N x 7 positions and velocities; N from theta's L). theta must have a
   // duration in [duration_lower, duration_upper] (std::invalid_argument otherwise).
@@ -139,7 +143,13 @@ class Beerpong : public Task {
     std::vector<double> torque_sq;  // |tau_k|^2 of the applied generalised forces (bias included)
     bool in_cup = false, touched = false, success = false, table_contact = false, unstable = false;
     double reward = 0.0;
+    // The ball's path once released (from control step N + 1 on) until it first touches the cup floor: the
+    // onsets of its contacts with the table ('T': "table_contact_geom" or the table below it) and the wall ('W'),
+    // in order. Empty for a direct throw. Touches of the cup's staves and rim are not part of the path.
+    std::string bounces;
   };
+  // A path's name for reports: "direct", or the bounces spelt out ("table", "table-wall", "table-table", ...).
+  static std::string BallPathName(const std::string& bounces);
   Trace Replay(const Eigen::Ref<const Eigen::VectorXd>& context, const Eigen::Ref<const Eigen::VectorXd>& theta) const;
   // The model's qpos (nq) of a trace step: the arm at q, the ball at ball. For pictures (render/offscreen.h).
   Eigen::VectorXd StateQpos(const Eigen::Matrix<double, 7, 1>& q, const Eigen::Vector3d& ball) const;
@@ -159,10 +169,27 @@ class Beerpong : public Task {
   // Ids in the model.
   std::vector<int> qpos_adr_, dof_adr_;
   int ball_qpos_ = -1, ball_dof_ = -1, ball_site_ = -1, cup_mocap_ = -1, rim_site_ = -1, floor_site_ = -1;
-  int ball_geom_ = -1, cup_floor_geom_ = -1, table_contact_geom_ = -1, wall_geom_ = -1;
+  int ball_geom_ = -1, cup_floor_geom_ = -1, table_contact_geom_ = -1, table_geom_ = -1, wall_geom_ = -1;
   std::vector<char> is_cup_geom_, is_robot_geom_;
 };
 
 std::unique_ptr<Task> MakeBeerpong(const BeerpongOptions& options = {});
+
+// The distinct ball paths of a skill library at some cup positions (SVSL App. C.2.1's comparison): per context,
+// `draws` components drawn from the gating pi(o|c) (one stream fixed by the seed), each executing its mean; the
+// successful draws grouped by their ball path (Beerpong::Trace::bounces). Each distinct component is simulated
+// once per context (the episode is deterministic) and counts for every draw that picked it.
+struct BallPathsAtContext {
+  Eigen::Vector2d context = Eigen::Vector2d::Zero();
+  int draws = 0, successes = 0;
+  int components = 0;  // distinct components drawn
+  // (path name, successful draws), most frequent first, ties by name.
+  std::vector<std::pair<std::string, int>> paths;
+};
+std::vector<BallPathsAtContext> BeerpongBallPaths(const Mixture& model, const Beerpong& task,
+                                                  const Eigen::Ref<const Eigen::MatrixXd>& contexts, int draws,
+                                                  std::uint64_t seed);
+// The twelve cup positions of that comparison: the centres of a 4 x 3 partition of the context box.
+Eigen::MatrixXd BallPathContexts(const Beerpong& task);
 
 }  // namespace moeps

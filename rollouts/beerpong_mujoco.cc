@@ -102,6 +102,7 @@ class BeerpongWorker final : public TaskWorker {
       trace->q.reserve(steps);
       trace->ball.reserve(steps);
     }
+    bool was_on_table = false, was_on_wall = false;  // for Trace::bounces
     int k = 0;
     for (; k < steps; ++k) {
       const int i = std::min(k, n - 1);
@@ -133,6 +134,21 @@ class BeerpongWorker final : public TaskWorker {
         if ((g1 == t.table_contact_geom_ && t.is_robot_geom_[g2]) ||
             (g2 == t.table_contact_geom_ && t.is_robot_geom_[g1]))
           table_contact = true;
+      }
+      if (trace && k > n && !e.in_cup && !floor_now) {
+        // The path in flight: a contact that was not there at the previous step is a new bounce.
+        bool on_table = false, on_wall = false;
+        for (int ci = 0; ci < d->ncon; ++ci) {
+          const int g1 = d->contact[ci].geom1, g2 = d->contact[ci].geom2;
+          if (g1 != t.ball_geom_ && g2 != t.ball_geom_) continue;
+          const int other = g1 == t.ball_geom_ ? g2 : g1;
+          on_table = on_table || other == t.table_contact_geom_ || other == t.table_geom_;
+          on_wall = on_wall || other == t.wall_geom_;
+        }
+        if (on_table && !was_on_table) trace->bounces += 'T';
+        if (on_wall && !was_on_wall) trace->bounces += 'W';
+        was_on_table = on_table;
+        was_on_wall = on_wall;
       }
       e.in_cup = e.in_cup || floor_now;
       const double top = Distance(d, t.rim_site_);
@@ -272,6 +288,7 @@ Beerpong::Beerpong(BeerpongOptions options) : options_(std::move(options)), lowe
   ball_geom_ = GeomId(m, "ball_geom");
   cup_floor_geom_ = GeomId(m, "cup_base_table_contact");
   table_contact_geom_ = GeomId(m, "table_contact_geom");
+  table_geom_ = mj_name2id(m, mjOBJ_GEOM, "table");  // optional (-1 if absent)
   wall_geom_ = GeomId(m, "wall");
   const int robot_root = model_->BodyId("base_link");
   is_cup_geom_.assign(m->ngeom, 0);

@@ -54,6 +54,7 @@ class PlanarReacher : public Task {
   const Eigen::VectorXd& context_lower() const override { return lower_; }
   const Eigen::VectorXd& context_upper() const override { return upper_; }
   double success_distance() const override { return kSuccessDistance; }
+  bool deterministic() const override { return true; }  // analytic
   const PlanarReacherOptions& options() const { return options_; }
 
   // contexts N x 2, theta N x 10, all finite; otherwise std::invalid_argument naming "contexts" or "theta"

@@ -118,6 +118,7 @@ class Reacher5 : public Task {
                 TaskOutcome* out) const override;
   // A worker with its own mjData and buffers. Results do not depend on the worker or the row order.
   std::unique_ptr<TaskWorker> MakeWorker() const override;
+  bool deterministic() const override { return true; }  // MuJoCo episodes without noise
 
   // The goal region (disk or right half-disk of radius reach) and the Euclidean distance to it (0 inside).
   bool InContextRegion(const Eigen::Ref<const Eigen::VectorXd>& c) const;

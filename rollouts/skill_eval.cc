@@ -2,7 +2,10 @@
 
 #include "moeps/common/json.h"
 
+#include <algorithm>
 #include <cstdio>
+#include <utility>
+#include <vector>
 #include <limits>
 #include <set>
 #include <sstream>
@@ -82,12 +85,65 @@ SkillEvalReport EvaluateSkillLibrary(const Mixture& model, const Task& task, con
   Rng rng(options.seed);
   std::vector<int> comp;
   const Eigen::MatrixXd theta = model.Act(contexts, rng, /*use_mean=*/true, &comp);
-  TaskOutcome out;
+  // The rows to evaluate: every draw, or for a deterministic task the first draw of each (context, component).
+  std::vector<Eigen::Index> source(static_cast<std::size_t>(n_ctx) * draws);  // row -> evaluated row
+  std::vector<Eigen::Index> unique_rows;
+  if (options.reuse_repeats && task.deterministic()) {
+    std::vector<std::vector<std::pair<int, Eigen::Index>>> seen(n_ctx);  // per context: (component, evaluated row)
+    for (Eigen::Index r = 0; r < contexts.rows(); ++r) {
+      auto& s = seen[r % n_ctx];
+      auto it = std::find_if(s.begin(), s.end(), [&](const auto& e) { return e.first == comp[r]; });
+      if (it == s.end()) {
+        s.emplace_back(comp[r], static_cast<Eigen::Index>(unique_rows.size()));
+        source[r] = static_cast<Eigen::Index>(unique_rows.size());
+        unique_rows.push_back(r);
+      } else {
+        source[r] = it->second;
+      }
+    }
+  } else {
+    for (Eigen::Index r = 0; r < contexts.rows(); ++r) source[r] = r;
+  }
+  const bool reused = !unique_rows.empty();
+  Eigen::MatrixXd eval_c, eval_t;
+  if (reused) {
+    eval_c.resize(static_cast<Eigen::Index>(unique_rows.size()), m);
+    eval_t.resize(eval_c.rows(), theta.cols());
+    for (Eigen::Index k = 0; k < eval_c.rows(); ++k) {
+      eval_c.row(k) = contexts.row(unique_rows[k]);
+      eval_t.row(k) = theta.row(unique_rows[k]);
+    }
+  }
+  const Eigen::MatrixXd& ec = reused ? eval_c : contexts;
+  const Eigen::MatrixXd& et = reused ? eval_t : theta;
+  TaskOutcome evaluated;
   if (options.threads > 1) {
     RolloutEngine engine(task, options.threads);
-    engine.Evaluate(contexts, theta, &out);
+    engine.Evaluate(ec, et, &evaluated);
   } else {
-    task.Evaluate(contexts, theta, &out);
+    task.Evaluate(ec, et, &evaluated);
+  }
+  rep.episodes = static_cast<long>(ec.rows());
+  TaskOutcome out;
+  if (reused) {
+    // Copy the evaluated rows to every draw they stand for; a field the task left empty stays empty.
+    auto spread = [&](const auto& from, auto* to) {
+      if (from.size() != ec.rows()) {
+        to->resize(0);
+        return;
+      }
+      to->resize(contexts.rows());
+      for (Eigen::Index r = 0; r < contexts.rows(); ++r) (*to)(r) = from(source[r]);
+    };
+    spread(evaluated.reward, &out.reward);
+    spread(evaluated.distance, &out.distance);
+    spread(evaluated.collision, &out.collision);
+    spread(evaluated.context_valid, &out.context_valid);
+    spread(evaluated.simulated, &out.simulated);
+    spread(evaluated.unstable, &out.unstable);
+    spread(evaluated.success, &out.success);
+  } else {
+    out = std::move(evaluated);
   }
   rep.success_grid.setZero(rows_g, g);
   rep.components_grid.setZero(rows_g, g);
@@ -160,6 +216,7 @@ std::string SkillEvalReport::Json() const {
   j["contexts"] = contexts;
   j["draws"] = draws;
   j["components"] = components;
+  j["episodes"] = episodes;
   std::string text = JsonText(j, -1);
   text.pop_back();  // one line without the newline: callers embed it (summary.json) or add their own
   return text;
@@ -177,9 +234,10 @@ std::string SkillEvalReport::Table() const {
                 "collision_rate          %10.4f\n"
                 "mean_distance           %10.4f\n"
                 "components              %10d\n"
-                "contexts x draws        %6d x %d\n",
+                "contexts x draws        %6d x %d\n"
+                "episodes evaluated      %10ld\n",
                 mean_reward, success_rate, success_rate_025, covered_fraction, components_per_context, mixture_entropy,
-                collision_rate, mean_distance, components, contexts, draws);
+                collision_rate, mean_distance, components, contexts, draws, episodes);
   return buf;
 }
 

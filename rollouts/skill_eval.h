@@ -28,6 +28,10 @@ struct SkillEvalOptions {
   double loose_distance = 0.25;
   std::uint64_t seed = 0;
   int threads = 1;  // rollout engine workers (results do not depend on it)
+  // For a deterministic task (Task::deterministic()) simulate each distinct (grid context, component) pair once
+  // and copy its outcome to the other draws that picked the same component there: the same report, bit for bit,
+  // from far fewer episodes (a context's draws mostly repeat a few components). false: every draw is evaluated.
+  bool reuse_repeats = true;
   bool IsValid(std::string* why) const;
 };
 
@@ -41,6 +45,7 @@ struct SkillEvalReport {
   double collision_rate = 0;
   double mean_distance = 0;
   int contexts = 0, draws = 0, components = 0;
+  long episodes = 0;  // rows the task evaluated (fewer than contexts x draws when repeats were reused)
   // Per grid context (rows = y index, cols = x index), for pictures.
   Eigen::VectorXd xs, ys;
   Eigen::MatrixXd success_grid, components_grid;

@@ -149,6 +149,7 @@ class TableTennis : public Task {
   void Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& contexts, const Eigen::Ref<const Eigen::MatrixXd>& theta,
                 TaskOutcome* out) const override;
   std::unique_ptr<TaskWorker> MakeWorker() const override;
+  bool deterministic() const override { return true; }  // MuJoCo episodes without noise
 
   // The penalty of check 1 (0 inside the box; > 0 outside): sum |v_i| or sum v_i^2 per the option.
   double ContextViolation(const Eigen::Ref<const Eigen::VectorXd>& c) const;

@@ -72,6 +72,12 @@ class Task {
 
   // A worker for one thread. The default forwards to Evaluate() (analytic tasks are stateless).
   virtual std::unique_ptr<TaskWorker> MakeWorker() const;
+
+  // True if a row's outcome is a function of its (context, theta) alone (no noise, no dependence on the row's
+  // position or on earlier rows). The evaluation protocol then simulates each distinct executed row once and
+  // copies its outcome to the repeats (rollouts/skill_eval.h). The default, false, is the safe answer for a task
+  // that draws noise; every task moeps ships is deterministic and says so.
+  virtual bool deterministic() const { return false; }
 };
 
 // The tasks moeps knows by name ("planar-reacher", ...). Throws std::invalid_argument naming the unknown name

@@ -216,6 +216,33 @@ execute_process(COMMAND ${MOEPS} train --out ${WORK}/ref --task planar-reacher-r
 expect(resume_other_task 3 "written for task planar-reacher-reference, not planar-reacher" train --out ${WORK}/ref
        --resume --task planar-reacher)
 
+# eval reads a run's checkpoint as its model: a finished run's checkpoint gives the numbers of its model.txt; a
+# damaged checkpoint or one of another task is refused like a resume would refuse it.
+foreach(src model checkpoint)
+  execute_process(COMMAND ${MOEPS} eval --model ${WORK}/run/${src}.txt --grid 4 --draws 3 --json ${WORK}/e_${src}.json
+                  RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(STATUS "FAILED eval_of_${src}: exit ${rc}: ${err}")
+    set(failed "${failed} eval_of_${src}")
+  endif()
+endforeach()
+file(READ ${WORK}/e_model.json from_model)
+file(READ ${WORK}/e_checkpoint.json from_checkpoint)
+if(NOT from_model STREQUAL from_checkpoint OR from_model STREQUAL "")
+  message(STATUS "FAILED eval_checkpoint_equals_model: '${from_model}' vs '${from_checkpoint}'")
+  set(failed "${failed} eval_checkpoint_equals_model")
+endif()
+expect(eval_checkpoint_damaged 3 "checkpoint.txt.*(line|checksum|iteration)" eval
+       --model ${WORK}/k_iteration/checkpoint.txt)
+expect(eval_checkpoint_other_task 3 "written for task planar-reacher-reference, not planar-reacher" eval
+       --model ${WORK}/ref/checkpoint.txt)
+# --exclude-last needs a second component to keep.
+execute_process(COMMAND ${MOEPS} train --out ${WORK}/one --set preset=planar-reacher-small --set components=1
+                --set iterations_per_component=5 --set prior_iterations=2 --no-pictures --quiet
+                RESULT_VARIABLE rc OUTPUT_QUIET ERROR_QUIET)
+expect(exclude_last_single 3 "--exclude-last: the model '.*model.txt' has 1 component" eval
+       --model ${WORK}/one/model.txt --exclude-last)
+
 # ---------------------------------------------------------------- outputs that cannot be written (exit 1)
 file(WRITE ${WORK}/afile "not a directory\n")
 expect(out_under_file 1 "afile/sub.*Not a directory" train --out ${WORK}/afile/sub ${small})

@@ -6,6 +6,7 @@
 #define BOOST_TEST_MODULE beerpong
 #include <boost/test/unit_test.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <string>
@@ -13,6 +14,7 @@
 
 #include <Eigen/Core>
 
+#include "moeps/models/mixture.h"
 #include "moeps/objectives/svsl/config.h"
 #include "moeps/objectives/svsl/trainer.h"
 #include "moeps/rollouts/beerpong.h"
@@ -204,6 +206,61 @@ BOOST_AUTO_TEST_CASE(a_throw_into_the_cup_scores_the_in_cup_reward) {
   BOOST_TEST(tr.reward == o.reward[0]);
   // The carried phase: the ball follows the hand until step n, then flies.
   BOOST_TEST(tr.ball[n / 2].z() > 0.5);
+}
+
+BOOST_AUTO_TEST_CASE(the_ball_path_of_a_throw_is_read_from_its_contacts) {
+  BOOST_TEST(Beerpong::BallPathName("") == "direct");
+  BOOST_TEST(Beerpong::BallPathName("T") == "table");
+  BOOST_TEST(Beerpong::BallPathName("TW") == "table-wall");
+  const Beerpong task;
+  const Eigen::VectorXd theta = InCupTheta();
+  // The bounces seen in the ball's own track, independently of the contact list: after the release, before the
+  // ball first comes within the cup's floor disk, a step where its vertical motion turns from falling to rising
+  // with its centre near the table top (0.8125 m) plus its radius (up to 3 cm lower: the soft contact lets the
+  // ball sink 1-2 cm into the table at a bounce), over the table's footprint.
+  const int n = Beerpong::TrajectoryLength(theta[14]);
+  auto table_bounces = [&](const Beerpong::Trace& tr, const Eigen::Vector2d& cup) {
+    int bounces = 0;
+    const Eigen::Vector3d f = Floor(cup);
+    for (std::size_t k = static_cast<std::size_t>(n) + 2; k + 1 < tr.ball.size(); ++k) {
+      const Eigen::Vector3d& b = tr.ball[k];
+      if (std::hypot(b.x() - f.x(), b.y() - f.y()) < 0.08 && b.z() < 0.95) break;  // inside the cup
+      const bool turns = tr.ball[k - 1].z() > b.z() && tr.ball[k + 1].z() > b.z();
+      const bool at_top = b.z() > 0.8375 - 0.03 && b.z() < 0.8375 + 0.005 && std::abs(b.x()) < 0.4 && b.y() < -1.25;
+      bounces += turns && at_top ? 1 : 0;
+    }
+    return bounces;
+  };
+  const Beerpong::Trace tr = task.Replay(kCup, theta);
+  BOOST_REQUIRE(tr.success);
+  int seen_bounces = 0;
+  for (const Eigen::Vector2d& cup :
+       {kCup, Eigen::Vector2d(0.1, -1.8), Eigen::Vector2d(-0.3, -1.3), Eigen::Vector2d(0.3, -2.1)}) {
+    const Beerpong::Trace t = task.Replay(cup, theta);
+    const int from_track = table_bounces(t, cup);
+    BOOST_TEST_MESSAGE("cup (" << cup.transpose() << "): path '" << Beerpong::BallPathName(t.bounces)
+                               << "', in the cup " << t.in_cup << ", table bounces from the track " << from_track);
+    BOOST_TEST(static_cast<int>(std::count(t.bounces.begin(), t.bounces.end(), 'T')) == from_track);
+    seen_bounces += from_track;
+  }
+  BOOST_TEST(seen_bounces >= 1);  // the comparison has met a bounce
+  // A one-component library executing that throw: every draw succeeds, along that path.
+  moeps::Mixture mix(2, 15);
+  mix.Add(moeps::LinearGaussian(Eigen::MatrixXd::Zero(15, 2), theta, Eigen::MatrixXd::Identity(15, 15) * 1e-4),
+          moeps::Gaussian(kCup, Eigen::Matrix2d::Identity()));
+  Eigen::MatrixXd where(2, 2);
+  where << kCup.x(), kCup.y(), 0.1, -1.8;
+  const std::vector<moeps::BallPathsAtContext> paths = moeps::BeerpongBallPaths(mix, task, where, 7, 3);
+  BOOST_REQUIRE(paths.size() == 2u);
+  BOOST_TEST(paths[0].draws == 7);
+  BOOST_TEST(paths[0].successes == 7);
+  BOOST_TEST(paths[0].components == 1);
+  BOOST_REQUIRE(paths[0].paths.size() == 1u);
+  BOOST_TEST(paths[0].paths[0].first == Beerpong::BallPathName(tr.bounces));
+  BOOST_TEST(paths[0].paths[0].second == 7);
+  BOOST_TEST(paths[1].successes == 0);  // the same throw misses the moved cup
+  BOOST_TEST(paths[1].paths.empty());
+  BOOST_TEST(moeps::BallPathContexts(task).rows() == 12);
 }
 
 BOOST_AUTO_TEST_CASE(misses_with_and_without_a_touch) {

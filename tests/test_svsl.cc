@@ -21,6 +21,7 @@
 #include "moeps/models/gaussian.h"
 #include "moeps/models/linear_gaussian.h"
 #include "moeps/models/mixture.h"
+#include "moeps/models/random.h"
 #include "moeps/objectives/svsl/svsl.h"
 #include "moeps/objectives/svsl/checkpoint.h"
 #include "moeps/objectives/svsl/config.h"
@@ -617,6 +618,74 @@ BOOST_AUTO_TEST_CASE(fixed_posture_has_a_hand_computed_success_rate) {
   BOOST_TEST(rep.collision_rate == 0.0);
   BOOST_TEST(rep.components_per_context == 1.0);
   BOOST_TEST(rep.contexts == 900);
+}
+
+namespace {
+// The planar reacher under a name that does not claim determinism: the protocol must evaluate every draw.
+class UndeclaredReacher final : public moeps::Task {
+ public:
+  std::string name() const override { return "undeclared"; }
+  int context_dim() const override { return 2; }
+  int parameter_dim() const override { return 10; }
+  const Eigen::VectorXd& context_lower() const override { return inner_.context_lower(); }
+  const Eigen::VectorXd& context_upper() const override { return inner_.context_upper(); }
+  double success_distance() const override { return inner_.success_distance(); }
+  void Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& c, const Eigen::Ref<const Eigen::MatrixXd>& t,
+                moeps::TaskOutcome* out) const override {
+    inner_.Evaluate(c, t, out);
+  }
+
+ private:
+  PlanarReacher inner_;
+};
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(reusing_repeated_draws_gives_the_same_report) {
+  // Six components spread over the context box, so that contexts draw several of them.
+  Mixture mix(2, 10);
+  moeps::Rng rng(7);
+  for (int o = 0; o < 6; ++o) {
+    Eigen::MatrixXd K(10, 2);
+    Eigen::VectorXd k(10);
+    for (int i = 0; i < 10; ++i) {
+      K(i, 0) = 0.05 * rng.Normal();
+      K(i, 1) = 0.05 * rng.Normal();
+      k(i) = 0.4 * rng.Normal();
+    }
+    mix.Add(LinearGaussian(K, k, Eigen::MatrixXd::Identity(10, 10) * 0.01),
+            Gaussian(Eigen::Vector2d(4.5 + 0.5 * o, -6.0 + 2.4 * o), Eigen::Matrix2d::Identity() * 4.0));
+  }
+  const PlanarReacher task;
+  BOOST_REQUIRE(task.deterministic());
+  moeps::SkillEvalOptions eo;
+  eo.grid = 12;
+  eo.draws = 40;
+  eo.entropy_draws = 2;
+  const moeps::SkillEvalReport reused = moeps::EvaluateSkillLibrary(mix, task, eo);
+  eo.reuse_repeats = false;
+  const moeps::SkillEvalReport all = moeps::EvaluateSkillLibrary(mix, task, eo);
+  BOOST_TEST_MESSAGE("episodes: " << reused.episodes << " reused vs " << all.episodes << "; components per context "
+                                  << all.components_per_context);
+  BOOST_TEST(all.episodes == 144L * 40L);
+  BOOST_TEST(reused.episodes < all.episodes);
+  BOOST_TEST(reused.components_per_context > 1.5);  // the reuse is exercised with several components per context
+  // Bit for bit: the same doubles, not merely close ones.
+  BOOST_TEST(reused.mean_reward == all.mean_reward);
+  BOOST_TEST(reused.mean_distance == all.mean_distance);
+  BOOST_TEST(reused.success_rate == all.success_rate);
+  BOOST_TEST(reused.success_rate_025 == all.success_rate_025);
+  BOOST_TEST(reused.collision_rate == all.collision_rate);
+  BOOST_TEST(reused.covered_fraction == all.covered_fraction);
+  BOOST_TEST(reused.components_per_context == all.components_per_context);
+  BOOST_TEST(reused.mixture_entropy == all.mixture_entropy);
+  BOOST_TEST((reused.success_grid.array() == all.success_grid.array()).all());
+  BOOST_TEST((reused.components_grid.array() == all.components_grid.array()).all());
+  // A task that does not declare itself deterministic gets every draw evaluated.
+  eo.reuse_repeats = true;
+  const UndeclaredReacher undeclared;
+  const moeps::SkillEvalReport plain = moeps::EvaluateSkillLibrary(mix, undeclared, eo);
+  BOOST_TEST(plain.episodes == all.episodes);
+  BOOST_TEST(plain.mean_reward == all.mean_reward);
 }
 
 BOOST_AUTO_TEST_SUITE_END()
