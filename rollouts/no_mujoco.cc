@@ -98,6 +98,12 @@ double TableTennis::BareLoop(const Eigen::Ref<const Eigen::MatrixXd>&, const Eig
                              double*, long*) const {
   NoMujoco("task " + options_.name);
 }
+Eigen::Vector3d TableTennis::BladeNormal(const Eigen::Ref<const Eigen::VectorXd>&) const {
+  NoMujoco("task " + options_.name);
+}
+Eigen::VectorXd TableTennis::StateQpos(const Eigen::Ref<const Eigen::VectorXd>&, const Eigen::Vector3d&) const {
+  NoMujoco("task " + options_.name);
+}
 
 // The beer-pong task needs the simulator for its joint limits already.
 Beerpong::Beerpong(BeerpongOptions options) : options_(std::move(options)) { NoMujoco("Beerpong"); }

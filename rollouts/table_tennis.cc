@@ -151,6 +151,94 @@ Eigen::Vector3d TableTennis::BallStart(const Eigen::Ref<const Eigen::VectorXd>& 
 }
 Eigen::Vector3d TableTennis::BallVelocity() { return Eigen::Vector3d(2.5, 0.0, 1.0); }
 
+const char* TableTennisCheckName(TableTennisCheck check) {
+  switch (check) {
+    case TableTennisCheck::kPassed: return "passed";
+    case TableTennisCheck::kContext: return "context";
+    case TableTennisCheck::kDuration: return "duration";
+    case TableTennisCheck::kTrajectoryBounds: return "trajectory-bounds";
+  }
+  return "?";
+}
+
+const char* StrikeSideName(StrikeSide side) {
+  switch (side) {
+    case StrikeSide::kNone: return "none";
+    case StrikeSide::kForehand: return "forehand";
+    case StrikeSide::kBackhand: return "backhand";
+  }
+  return "?";
+}
+
+TableTennisCheck TableTennis::PreCheck(const Eigen::Ref<const Eigen::VectorXd>& c,
+                                       const Eigen::Ref<const Eigen::VectorXd>& theta, double* punishment,
+                                       Eigen::MatrixXd* q_des) const {
+  MOEPS_REQUIRE(theta.size() == 22, "theta.size()", theta.size(), "must be 22 (21 weights, duration)");
+  double r = 0.0;
+  TableTennisCheck check = TableTennisCheck::kPassed;
+  // 1. Context outside the box (L1 by default: the reference's; see ContextViolation).
+  const double violation = ContextViolation(c);
+  const double T = theta[21];
+  Eigen::MatrixXd local;
+  Eigen::MatrixXd& q = q_des ? *q_des : local;
+  if (!(violation == 0.0 && InContextBox(c))) {
+    r = -options_.context_penalty_factor * violation;
+    check = TableTennisCheck::kContext;
+  } else if (T < kMinDuration || T > kMaxDuration) {
+    // 2. Duration outside [0.1, 5] s. REFERENCE QUIRK: the extra -1 is the reference's, not the paper's.
+    r = -3.0 * (T < kMinDuration ? kMinDuration - T : T - kMaxDuration) - 1.0;
+    check = TableTennisCheck::kDuration;
+  } else {
+    // 3. Desired positions outside the clip bounds.
+    DesiredTrajectory(theta, &q);
+    const double penalty = TrajectoryPenalty(q);
+    if (penalty > 0.0) {
+      r = -penalty;
+      check = TableTennisCheck::kTrajectoryBounds;
+    }
+  }
+  if (punishment) *punishment = r;
+  return check;
+}
+
+TableTennisReplay TableTennis::Replay(const Eigen::Ref<const Eigen::VectorXd>& c,
+                                      const Eigen::Ref<const Eigen::VectorXd>& theta) const {
+  MOEPS_REQUIRE(c.size() == 4, "context.size()", c.size(), "must be 4 (x_des, y_des, x_inc, y_inc)");
+  RequireFinite("context", c);
+  RequireFinite("theta", theta);
+  TableTennisReplay out;
+  Eigen::MatrixXd q;
+  out.check = PreCheck(c, theta, &out.reward, &q);
+  out.trace.resize(0, 13);
+  if (!out.simulated()) return out;
+  // 4. The episode, scored as Evaluate() scores it (reward -1 if it became unstable).
+  out.episode = Simulate(Eigen::Vector2d(c[0], c[1]), BallStart(c), BallVelocity(), q, &out.trace);
+  const TableTennisEpisode& ep = out.episode;
+  const bool ok = ep.status == SimStatus::kOk;
+  out.reward = ep.reward;
+  out.unstable = !ok;
+  out.distance = ok && ep.table_first ? ep.landing_distance : kTableTennisNoLanding;
+  out.success = ok && ep.success;
+  if (ok && ep.hit) out.strike_side = ClassifyStrike(out.trace, ep.hit_step, &out.strike_offset);
+  return out;
+}
+
+StrikeSide TableTennis::ClassifyStrike(const Eigen::Ref<const Eigen::MatrixXd>& trace, int hit_step,
+                                       double* offset) const {
+  MOEPS_REQUIRE(trace.cols() == 13, "trace", ShapeString(trace.rows(), trace.cols()),
+                "must have 13 columns (q1..q7, ball xyz, paddle xyz)");
+  MOEPS_REQUIRE(hit_step < trace.rows(), "hit_step", hit_step,
+                "must be a row of the trace (" + std::to_string(trace.rows()) + " rows)");
+  if (offset) *offset = 0.0;
+  if (hit_step < 0) return StrikeSide::kNone;
+  const Eigen::VectorXd q = trace.row(hit_step).head<7>().transpose();
+  const Eigen::Vector3d ball = trace.row(hit_step).segment<3>(7).transpose();
+  const Eigen::Vector3d paddle = trace.row(hit_step).segment<3>(10).transpose();
+  const double s = (ball - paddle).dot(BladeNormal(q));
+  if (offset) *offset = s;
+  return s >= 0.0 ? StrikeSide::kForehand : StrikeSide::kBackhand;
+}
+
 Eigen::VectorXi TableTennis::Success(const TaskOutcome& outcome) const {
   MOEPS_REQUIRE(outcome.success.size() == outcome.reward.size(), "outcome.success size", outcome.success.size(),
                 "must equal the reward's " + std::to_string(outcome.reward.size()) + " (a table-tennis outcome)");

@@ -74,6 +74,17 @@
 //     positions and velocities, so its results depended slightly on the previous episode. Ours depend on the
 //     row alone (any thread count, any batch order give the same outcomes).
 //
+// Strike side (TableTennis::ClassifyStrike). Which face of the racket meets the ball: at the hit step (the first
+// step with a ball-"bat" contact) the ball centre b, the paddle centre p (the blade's centre) and the blade's
+// front normal n (the racket body's x axis, the side of "bat"'s front face; computed from the traced arm
+// positions) give s = (b - p) . n. s > 0: the ball is on the front face's side, a FOREHAND; s < 0: it is on the
+// back face's side ("bat_back"), a BACKHAND. The racket is rigidly mounted on the palm, so, as with a fixed
+// grip, a strike on one side of the arm meets the ball with one face and a strike on the other side with the
+// other face: the two faces are the two strokes. (Which face is called the forehand one is our naming: the red
+// front blade "bat".) The ball's centre lies about its radius plus the blade's half-thickness (3 cm) off the
+// blade plane at first contact, so the sign is well determined for a ball meeting a face; an edge contact gives
+// |s| well below 3 cm. No hit: no strike side.
+//
 // Without MuJoCo (MOEPS_WITH_MUJOCO=OFF) the constructor and MakeTableTennis() throw std::invalid_argument.
 #pragma once
 
@@ -128,8 +139,34 @@ struct TableTennisEpisode {
   bool success = false;  // table_first, landing x < 0, landing_distance < success_distance
 };
 
+// Checks 1-3 of the header comment, in their order (TableTennis::PreCheck).
+enum class TableTennisCheck { kPassed, kContext, kDuration, kTrajectoryBounds };
+// "passed", "context", "duration", "trajectory-bounds".
+const char* TableTennisCheckName(TableTennisCheck check);
+
+enum class StrikeSide { kNone, kForehand, kBackhand };
+// "none", "forehand", "backhand".
+const char* StrikeSideName(StrikeSide side);
+
+// One row (context, theta) as Evaluate() runs it, in detail (TableTennis::Replay): the checks, and for a row
+// that passed them the episode and its trace.
+struct TableTennisReplay {
+  TableTennisCheck check = TableTennisCheck::kPassed;  // the first check that failed, or kPassed (simulated)
+  double reward = 0.0;                                 // Evaluate()'s reward for the row
+  bool success = false;                                // Evaluate()'s TaskOutcome::success
+  double distance = kTableTennisNoLanding;             // Evaluate()'s TaskOutcome::distance
+  bool unstable = false;
+  TableTennisEpisode episode;  // default (no hit, 0 steps) for a row not simulated
+  Eigen::MatrixXd trace;       // episode.steps rows as Simulate() writes them (0 rows if not simulated)
+  StrikeSide strike_side = StrikeSide::kNone;
+  double strike_offset = 0.0;  // s = (b - p) . n at the hit step (0 without a hit)
+  bool simulated() const { return check == TableTennisCheck::kPassed; }
+};
+
 class TableTennis : public Task {
  public:
+  static constexpr double kTimestep = 0.002;  // s, the control step = the physics step (trace rows are kTimestep apart)
+
   // Loads the scene (std::invalid_argument for invalid options or a scene of the wrong structure).
   explicit TableTennis(TableTennisOptions options = {});
   ~TableTennis() override;
@@ -180,6 +217,25 @@ class TableTennis : public Task {
   double BareLoop(const Eigen::Ref<const Eigen::MatrixXd>& contexts, const Eigen::Ref<const Eigen::MatrixXd>& theta,
                   double* checksum = nullptr, long* steps = nullptr) const;
 
+  // Checks 1-3 for one row, as Evaluate() applies them: kPassed if the row is to be simulated; otherwise
+  // *punishment (if given) receives its reward. q_des (if given) receives the desired trajectory whenever check
+  // 3 built it (the row passed checks 1 and 2).
+  TableTennisCheck PreCheck(const Eigen::Ref<const Eigen::VectorXd>& context,
+                            const Eigen::Ref<const Eigen::VectorXd>& theta, double* punishment,
+                            Eigen::MatrixXd* q_des = nullptr) const;
+  // One row through the checks and, if it passes them, Simulate() with its trace: the same reward, success
+  // and distance as Evaluate() gives the row, plus the episode's details and its strike side.
+  TableTennisReplay Replay(const Eigen::Ref<const Eigen::VectorXd>& context,
+                           const Eigen::Ref<const Eigen::VectorXd>& theta) const;
+  // The blade's front normal (unit, world frame) at arm positions q: the racket body's x axis.
+  Eigen::Vector3d BladeNormal(const Eigen::Ref<const Eigen::VectorXd>& q) const;
+  // The strike side of an episode from its trace (Simulate()'s 13 columns) at hit_step (the header comment);
+  // hit_step < 0 (no hit): kNone. *offset (if given) receives s. hit_step must be a row of trace.
+  StrikeSide ClassifyStrike(const Eigen::Ref<const Eigen::MatrixXd>& trace, int hit_step,
+                            double* offset = nullptr) const;
+  // The model's qpos (nq) for the arm at q (7) and the ball centre at ball: for pictures (render/offscreen.h).
+  Eigen::VectorXd StateQpos(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Vector3d& ball) const;
+
   static const Eigen::Matrix<double, 7, 1>& StartPosture();
   static const Eigen::Matrix<double, 7, 1>& ClipLow();
   static const Eigen::Matrix<double, 7, 1>& ClipHigh();
@@ -191,6 +247,7 @@ class TableTennis : public Task {
   Eigen::VectorXd lower_, upper_;
   std::shared_ptr<const MujocoModel> model_;
   int ball_geom_ = -1, bat_ = -1, bat_back_ = -1, table_ = -1, floor_ = -1, ball_body_ = -1, paddle_ = -1;
+  int racket_ = -1;  // the body of "bat" (the racket; its x axis is the blade's front normal)
 };
 
 // The task as a Task pointer (what the registry uses).

@@ -155,26 +155,12 @@ class TableTennisWorker final : public TaskWorker {
   void Row(const Eigen::VectorXd& c, const Eigen::VectorXd& theta, TaskOutcome* out, Eigen::Index r) {
     out->collision[r] = 0;
     out->distance[r] = kTableTennisNoLanding;
-    // 1. Context outside the box (L1 by default: the reference's; see ContextViolation).
-    const double violation = task_.ContextViolation(c);
-    out->context_valid[r] = violation == 0.0 && task_.InContextBox(c) ? 1 : 0;
-    if (!out->context_valid[r]) {
-      out->reward[r] = -task_.options_.context_penalty_factor * violation;
-      out->simulated[r] = 0;
-      return;
-    }
-    // 2. Duration outside [0.1, 5] s. REFERENCE QUIRK: the extra -1 is the reference's, not the paper's.
-    const double T = theta[21];
-    if (T < 0.1 || T > 5.0) {
-      out->reward[r] = -3.0 * (T < 0.1 ? 0.1 - T : T - 5.0) - 1.0;
-      out->simulated[r] = 0;
-      return;
-    }
-    // 3. Desired positions outside the clip bounds.
-    task_.DesiredTrajectory(theta, &q_des_);
-    const double penalty = task_.TrajectoryPenalty(q_des_);
-    if (penalty > 0.0) {
-      out->reward[r] = -penalty;
+    // Checks 1-3 (TableTennis::PreCheck): a failing row gets its punishment and is not simulated.
+    double punishment = 0.0;
+    const TableTennisCheck check = task_.PreCheck(c, theta, &punishment, &q_des_);
+    out->context_valid[r] = check == TableTennisCheck::kContext ? 0 : 1;
+    if (check != TableTennisCheck::kPassed) {
+      out->reward[r] = punishment;
       out->simulated[r] = 0;
       return;
     }
@@ -230,6 +216,31 @@ TableTennis::TableTennis(TableTennisOptions options) : options_(std::move(option
   floor_ = GeomId(m, "floor");
   ball_body_ = m->geom_bodyid[ball_geom_];
   paddle_ = model_->SiteId("paddle_center");
+  racket_ = m->geom_bodyid[bat_];
+}
+
+Eigen::Vector3d TableTennis::BladeNormal(const Eigen::Ref<const Eigen::VectorXd>& q) const {
+  MOEPS_REQUIRE(q.size() == kJoints, "q.size()", q.size(), "must be 7 (the arm's joints)");
+  RequireFinite("q", q);
+  const mjModel* m = model_->raw();
+  mjData* d = mj_makeData(m);
+  MOEPS_REQUIRE(d != nullptr, "mj_makeData", "null", "MuJoCo could not allocate its data");
+  mj_resetDataKeyframe(m, d, 0);
+  for (int j = 0; j < kJoints; ++j) d->qpos[j] = q[j];
+  mj_kinematics(m, d);
+  // Column 0 of the body's rotation matrix (row-major 3 x 3): its x axis in the world frame.
+  const Eigen::Vector3d n(d->xmat[9 * racket_], d->xmat[9 * racket_ + 3], d->xmat[9 * racket_ + 6]);
+  mj_deleteData(d);
+  return n;
+}
+
+Eigen::VectorXd TableTennis::StateQpos(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Vector3d& ball) const {
+  MOEPS_REQUIRE(q.size() == kJoints, "q.size()", q.size(), "must be 7 (the arm's joints)");
+  const mjModel* m = model_->raw();
+  Eigen::VectorXd qpos = Eigen::Map<const Eigen::VectorXd>(m->key_qpos, m->nq);
+  for (int j = 0; j < kJoints; ++j) qpos[j] = q[j];
+  for (int i = 0; i < 3; ++i) qpos[kBallQpos + i] = ball[i];  // the slides' qpos are the world coordinates
+  return qpos;
 }
 
 void TableTennis::Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& contexts,

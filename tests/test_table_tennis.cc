@@ -3,7 +3,8 @@
 // or theta (and their order), a strike given by theta that returns the ball onto the target, injected ball
 // states that reach the reward cases (table first on either half, floor first), a hit only through the front
 // blade "bat", the reference's first-contact defect on a constructed scene, the running-max reward recomputed
-// from the episode's trace, identical outcomes for 1 and 2 threads and for any batch order, the success test.
+// from the episode's trace, identical outcomes for 1 and 2 threads and for any batch order, the success test;
+// Replay against Evaluate row by row, the blade normal, the strike sides of constructed strikes.
 #define BOOST_TEST_MODULE table_tennis
 #include <boost/test/unit_test.hpp>
 
@@ -297,6 +298,156 @@ BOOST_AUTO_TEST_CASE(a_strike_returns_the_ball_onto_the_target) {
   const TaskOutcome of = EvaluateOne(task, far, Strike());
   BOOST_TEST(of.distance[0] == (ep.landing_xy - far.head<2>()).norm(), boost::test_tools::tolerance(1e-12));
   BOOST_TEST(task.Success(of)[0] == 0);
+}
+
+// Replay (the checks, then the episode with its trace) gives every row the reward, success, distance and
+// simulated flag Evaluate() gives it; a simulated row's trace has one row per step.
+BOOST_AUTO_TEST_CASE(replay_matches_evaluate_row_by_row) {
+  const TableTennis& task = Task();
+  const int n = 6;
+  Eigen::MatrixXd c(n, 4), th(n, 22);
+  for (int r = 0; r < n; ++r) {
+    c.row(r) = kStrikeContext.transpose();
+    th.row(r) = Strike().transpose();
+  }
+  th.row(1) = Hold(0.5).transpose();  // no hit
+  c(2, 0) = 0.5;                      // context outside the box
+  th(3, 21) = 7.0;                    // duration outside
+  th.row(4) *= 100;                   // bounds violated
+  th(4, 21) = 1.0;
+  c(5, 3) = 0.05;  // the strike at a nearby serve
+  TaskOutcome ref;
+  task.Evaluate(c, th, &ref);
+  const moeps::TableTennisCheck expected[n] = {
+      moeps::TableTennisCheck::kPassed,   moeps::TableTennisCheck::kPassed,           moeps::TableTennisCheck::kContext,
+      moeps::TableTennisCheck::kDuration, moeps::TableTennisCheck::kTrajectoryBounds, moeps::TableTennisCheck::kPassed};
+  for (int r = 0; r < n; ++r) {
+    BOOST_TEST_CONTEXT("row " << r) {
+      const moeps::TableTennisReplay rp = task.Replay(c.row(r).transpose(), th.row(r).transpose());
+      BOOST_TEST(static_cast<int>(rp.check) == static_cast<int>(expected[r]));
+      BOOST_TEST(rp.reward == ref.reward[r]);
+      BOOST_TEST(rp.success == (ref.success[r] == 1));
+      BOOST_TEST(rp.distance == ref.distance[r]);
+      BOOST_TEST(rp.simulated() == (ref.simulated[r] == 1));
+      BOOST_TEST(rp.unstable == (ref.unstable[r] == 1));
+      if (rp.simulated()) {
+        const double T = th(r, 21);
+        BOOST_TEST(rp.episode.steps == TableTennis::HitSteps(T) + TableTennis::DecelerationSteps(T));
+        BOOST_TEST(rp.trace.rows() == rp.episode.steps);
+        BOOST_TEST(rp.trace.cols() == 13);
+        // The first traced state is the start: the arm at q0, the ball at its serve position.
+        BOOST_TEST((rp.trace.row(0).head<7>().transpose() - TableTennis::StartPosture()).norm() == 0.0);
+        BOOST_TEST((rp.trace.row(0).segment<3>(7).transpose() - TableTennis::BallStart(c.row(r).transpose())).norm() ==
+                   0.0);
+        BOOST_TEST((rp.strike_side != moeps::StrikeSide::kNone) == rp.episode.hit);
+      } else {
+        BOOST_TEST(rp.trace.rows() == 0);
+        BOOST_TEST(rp.episode.steps == 0);
+        BOOST_TEST(!rp.episode.hit);
+        BOOST_TEST(static_cast<int>(rp.strike_side) == static_cast<int>(moeps::StrikeSide::kNone));
+      }
+      // PreCheck alone: the same check and punishment.
+      double punishment = 1.0;
+      BOOST_TEST(static_cast<int>(task.PreCheck(c.row(r).transpose(), th.row(r).transpose(), &punishment)) ==
+                 static_cast<int>(expected[r]));
+      if (!rp.simulated()) BOOST_TEST(punishment == ref.reward[r]);
+      else BOOST_TEST(punishment == 0.0);
+    }
+  }
+  // The strike's replay is the strike's episode: the same landing as Simulate() gives.
+  const moeps::TableTennisReplay rp = task.Replay(kStrikeContext, Strike());
+  Eigen::MatrixXd q;
+  task.DesiredTrajectory(Strike(), &q);
+  const TableTennisEpisode ep =
+      task.Simulate(kStrikeContext.head<2>(), TableTennis::BallStart(kStrikeContext), TableTennis::BallVelocity(), q);
+  BOOST_TEST(rp.episode.hit_step == ep.hit_step);
+  BOOST_TEST(rp.episode.landing_step == ep.landing_step);
+  BOOST_TEST((rp.episode.landing_xy - ep.landing_xy).norm() == 0.0);
+  BOOST_TEST(rp.success);
+}
+
+// The blade normal is the racket body's x axis: at the start posture the one MuJoCo's own forward pass gives.
+BOOST_AUTO_TEST_CASE(blade_normal_at_the_start_posture) {
+  const TableTennis& task = Task();
+  const Racket rk = RacketAtStart(task.model()->raw());
+  const Eigen::Vector3d n = task.BladeNormal(TableTennis::StartPosture());
+  BOOST_TEST((n - rk.normal).norm() < 1e-12);
+  BOOST_TEST(n.norm() == 1.0, boost::test_tools::tolerance(1e-12));
+  // The state's qpos puts the arm and the ball where asked.
+  const Eigen::VectorXd qpos = task.StateQpos(TableTennis::StartPosture(), Eigen::Vector3d(0.1, 0.2, 1.3));
+  BOOST_TEST(qpos.size() == task.model()->raw()->nq);
+  BOOST_TEST(qpos[3] == 1.5);
+  BOOST_TEST(qpos[7] == 0.1);
+  BOOST_TEST(qpos[9] == 1.3);
+}
+
+// Strike sides of constructed strikes: a ball flying at 2 m/s onto the front face of the racket held at its
+// start posture is a forehand; one flying onto the back face from behind is a backhand (it sinks into the soft
+// contact and touches "bat" too, so it is a hit), each with the ball about its radius plus the blade's
+// half-thickness off the blade at the hit step.
+BOOST_AUTO_TEST_CASE(strike_sides_of_constructed_strikes) {
+  const TableTennis& task = Task();
+  const Racket rk = RacketAtStart(task.model()->raw());
+  const Eigen::MatrixXd hold = HoldRows(200);
+  const double gap = 0.004;
+  struct Case {
+    const char* name;
+    Eigen::Vector3d pos, vel;
+    moeps::StrikeSide side;
+  };
+  const Case cases[2] = {
+      {"front", rk.centre + (0.005 + 0.025 + gap) * rk.normal, -2.0 * rk.normal, moeps::StrikeSide::kForehand},
+      {"back", rk.centre - (0.0051 + 0.025 + gap) * rk.normal, 2.0 * rk.normal, moeps::StrikeSide::kBackhand}};
+  for (const Case& k : cases) {
+    BOOST_TEST_CONTEXT(k.name) {
+      Eigen::MatrixXd trace;
+      const TableTennisEpisode ep = task.Simulate(Eigen::Vector2d(-0.7, 0), k.pos, k.vel, hold, &trace);
+      BOOST_REQUIRE(ep.hit);
+      BOOST_TEST(ep.hit_step > 0);  // it flew the gap first
+      double s = 0;
+      const moeps::StrikeSide side = task.ClassifyStrike(trace, ep.hit_step, &s);
+      BOOST_TEST_MESSAGE(k.name << ": hit at step " << ep.hit_step << ", s = " << s << " m, "
+                                << moeps::StrikeSideName(side));
+      BOOST_TEST(static_cast<int>(side) == static_cast<int>(k.side));
+      BOOST_TEST(std::fabs(s) > 0.02);
+      BOOST_TEST(std::fabs(s) < 0.031);
+    }
+  }
+  // No hit: no side.
+  const Eigen::MatrixXd trace = Eigen::MatrixXd::Zero(3, 13);
+  BOOST_TEST(static_cast<int>(task.ClassifyStrike(trace, -1)) == static_cast<int>(moeps::StrikeSide::kNone));
+  BOOST_CHECK_THROW(task.ClassifyStrike(trace, 3), std::invalid_argument);
+  BOOST_CHECK_THROW(task.ClassifyStrike(Eigen::MatrixXd::Zero(3, 12), 0), std::invalid_argument);
+  BOOST_TEST(std::string(moeps::StrikeSideName(moeps::StrikeSide::kBackhand)) == "backhand");
+}
+
+// The strike of kStrike: its side as the definition gives it from the trace, recomputed here with MuJoCo's own
+// forward kinematics of the traced arm positions at the hit step.
+BOOST_AUTO_TEST_CASE(strike_side_of_the_found_strike) {
+  const TableTennis& task = Task();
+  const moeps::TableTennisReplay rp = task.Replay(kStrikeContext, Strike());
+  BOOST_REQUIRE(rp.episode.hit);
+  const mjModel* m = task.model()->raw();
+  mjData* d = mj_makeData(m);
+  mj_resetDataKeyframe(m, d, 0);
+  for (int j = 0; j < 7; ++j) d->qpos[j] = rp.trace(rp.episode.hit_step, j);
+  mj_forward(m, d);
+  const int b = mj_name2id(m, mjOBJ_BODY, "racket");
+  const Eigen::Vector3d n(d->xmat[9 * b], d->xmat[9 * b + 3], d->xmat[9 * b + 6]);
+  const Eigen::Vector3d centre(d->xpos[3 * b], d->xpos[3 * b + 1], d->xpos[3 * b + 2]);
+  mj_deleteData(d);
+  const Eigen::Vector3d ball = rp.trace.row(rp.episode.hit_step).segment<3>(7).transpose();
+  const Eigen::Vector3d paddle = rp.trace.row(rp.episode.hit_step).segment<3>(10).transpose();
+  BOOST_TEST((centre - paddle).norm() < 1e-9);  // the paddle site is the racket's origin
+  const double s = (ball - paddle).dot(n);
+  BOOST_TEST_MESSAGE("found strike: hit at step " << rp.episode.hit_step << ", s = " << s << " m, "
+                                                  << moeps::StrikeSideName(rp.strike_side));
+  BOOST_TEST(rp.strike_offset == s, boost::test_tools::tolerance(1e-12));
+  BOOST_TEST(static_cast<int>(rp.strike_side) ==
+             static_cast<int>(s >= 0 ? moeps::StrikeSide::kForehand : moeps::StrikeSide::kBackhand));
+  BOOST_TEST(std::fabs(s) > 0.01);  // a face, not the rim
+  // Measured: the back face meets the ball (s = -0.028 m), a backhand.
+  BOOST_TEST(static_cast<int>(rp.strike_side) == static_cast<int>(moeps::StrikeSide::kBackhand));
 }
 
 // No hit: the arm holds still; the ball bounces off a link (not the racket): reward 0.2 (1 - tanh d_hit), no
