@@ -20,7 +20,7 @@ struct Offscreen::Impl {};
 Offscreen::Offscreen(std::shared_ptr<const MujocoModel>) { NoRender("render::Offscreen"); }
 Offscreen::~Offscreen() = default;
 Image Offscreen::Render(const Eigen::Ref<const Eigen::VectorXd>&, const std::vector<Eigen::Vector3d>&,
-                        const std::string&) {
+                        const std::string&, const std::vector<Marker>&) {
   NoRender("render::Offscreen");
 }
 Image Downscale2(const Image&) { NoRender("render::Downscale2"); }

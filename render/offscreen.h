@@ -30,6 +30,14 @@ struct Image {
   std::vector<std::uint8_t> rgb;  // 3 * width * height
 };
 
+// A marker drawn into a picture without being part of the model (it has no physics): a flat upright cylinder
+// (a disk for a small half_height) centred at position, e.g. a target region on a table.
+struct Marker {
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  double radius = 0.05, half_height = 0.001;  // m, > 0
+  float rgba[4] = {0.1f, 0.8f, 0.1f, 0.6f};   // each in [0, 1]
+};
+
 // True if this build renders (MOEPS_WITH_RENDER).
 bool Available();
 
@@ -40,9 +48,10 @@ class Offscreen {
   Offscreen(const Offscreen&) = delete;
   Offscreen& operator=(const Offscreen&) = delete;
   // The scene at positions qpos (nq entries) with the mocap bodies at mocap_pos (nmocap entries, or none: the
-  // model's), seen from the named camera (std::invalid_argument for an unknown camera or wrong sizes).
+  // model's), seen from the named camera, with the markers drawn in (std::invalid_argument for an unknown
+  // camera, wrong sizes or an invalid marker).
   Image Render(const Eigen::Ref<const Eigen::VectorXd>& qpos, const std::vector<Eigen::Vector3d>& mocap_pos,
-               const std::string& camera);
+               const std::string& camera, const std::vector<Marker>& markers = {});
 
  private:
   struct Impl;

@@ -2,6 +2,7 @@
 #include <EGL/egl.h>
 #include <mujoco/mujoco.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <mutex>
 #include <stdexcept>
@@ -120,12 +121,23 @@ Offscreen::Offscreen(std::shared_ptr<const MujocoModel> model) : impl_(std::make
 Offscreen::~Offscreen() = default;
 
 Image Offscreen::Render(const Eigen::Ref<const Eigen::VectorXd>& qpos, const std::vector<Eigen::Vector3d>& mocap_pos,
-                        const std::string& camera) {
+                        const std::string& camera, const std::vector<Marker>& markers) {
   Impl& s = *impl_;
   const mjModel* m = s.model->raw();
   MOEPS_REQUIRE(qpos.size() == m->nq, "qpos.size()", qpos.size(), "must be the model's nq = " + std::to_string(m->nq));
   MOEPS_REQUIRE(mocap_pos.empty() || static_cast<int>(mocap_pos.size()) == m->nmocap, "mocap_pos.size()",
                 mocap_pos.size(), "must be 0 or the model's nmocap = " + std::to_string(m->nmocap));
+  for (std::size_t i = 0; i < markers.size(); ++i) {
+    const Marker& mk = markers[i];
+    const std::string field = "markers[" + std::to_string(i) + "]";
+    MOEPS_REQUIRE(mk.position.allFinite(), field + ".position", "non-finite", "must be finite");
+    MOEPS_REQUIRE(std::isfinite(mk.radius) && mk.radius > 0, field + ".radius", mk.radius, "must be finite and > 0");
+    MOEPS_REQUIRE(std::isfinite(mk.half_height) && mk.half_height > 0, field + ".half_height", mk.half_height,
+                  "must be finite and > 0");
+    for (int k = 0; k < 4; ++k)
+      MOEPS_REQUIRE(mk.rgba[k] >= 0.0f && mk.rgba[k] <= 1.0f, field + ".rgba[" + std::to_string(k) + "]", mk.rgba[k],
+                    "must be in [0, 1]");
+  }
   const int cam = mj_name2id(m, mjOBJ_CAMERA, camera.c_str());
   MOEPS_REQUIRE(cam >= 0, "camera", "'" + camera + "'", "is not a camera of the model");
   s.MakeCurrent();
@@ -137,6 +149,16 @@ Image Offscreen::Render(const Eigen::Ref<const Eigen::VectorXd>& qpos, const std
   s.camera.type = mjCAMERA_FIXED;
   s.camera.fixedcamid = cam;
   mjv_updateScene(m, s.data, &s.option, nullptr, &s.camera, mjCAT_ALL, &s.scene);
+  // The markers as extra decoration geoms after the model's (as many as the scene has room for).
+  for (const Marker& mk : markers) {
+    if (s.scene.ngeom >= s.scene.maxgeom) break;
+    const mjtNum size[3] = {mk.radius, mk.half_height, 0};  // a cylinder's radius and half-height
+    const mjtNum pos[3] = {mk.position.x(), mk.position.y(), mk.position.z()};
+    const mjtNum mat[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    mjv_initGeom(&s.scene.geoms[s.scene.ngeom], mjGEOM_CYLINDER, size, pos, mat, mk.rgba);
+    s.scene.geoms[s.scene.ngeom].category = mjCAT_DECOR;
+    ++s.scene.ngeom;
+  }
   const mjrRect viewport = {0, 0, s.gl.offWidth, s.gl.offHeight};
   mjr_render(viewport, &s.scene, &s.gl);
   Image out;

@@ -41,40 +41,54 @@ bool IsValidContext(const TaskOutcome& out, Eigen::Index row) {
   return out.context_valid.size() == 0 || out.context_valid(row) != 0;
 }
 
-SkillEvalReport EvaluateSkillLibrary(const Mixture& model, const Task& task, const SkillEvalOptions& options) {
+Eigen::MatrixXd SkillEvalContexts(const Task& task, const SkillEvalOptions& options, Eigen::VectorXd* xs_out,
+                                  Eigen::VectorXd* ys_out) {
   std::string why;
   if (!options.IsValid(&why)) throw std::invalid_argument("eval." + why);
-  RequireModelFitsTask(model, task);
   const int m = task.context_dim();
   MOEPS_REQUIRE(m >= 1, "task.context_dim()", m, "must be >= 1");
   const int g = options.grid;
   const Eigen::VectorXd& lo = task.context_lower();
   const Eigen::VectorXd& hi = task.context_upper();
-  SkillEvalReport rep;
-  rep.xs.resize(g);
-  for (int i = 0; i < g; ++i) rep.xs(i) = g == 1 ? 0.5 * (lo(0) + hi(0)) : lo(0) + (hi(0) - lo(0)) * i / (g - 1);
+  Eigen::VectorXd xs(g);
+  for (int i = 0; i < g; ++i) xs(i) = g == 1 ? 0.5 * (lo(0) + hi(0)) : lo(0) + (hi(0) - lo(0)) * i / (g - 1);
   const int gy = m == 2 ? g : 1;
-  rep.ys.resize(gy);
+  Eigen::VectorXd ys(gy);
   for (int j = 0; j < gy; ++j)
-    rep.ys(j) = m == 1 || g == 1 ? (m == 2 ? 0.5 * (lo(1) + hi(1)) : 0.0) : lo(1) + (hi(1) - lo(1)) * j / (g - 1);
+    ys(j) = m == 1 || g == 1 ? (m == 2 ? 0.5 * (lo(1) + hi(1)) : 0.0) : lo(1) + (hi(1) - lo(1)) * j / (g - 1);
   const int n_ctx = m > 2 ? g * g : g * gy;
   Eigen::MatrixXd grid(n_ctx, m);
   if (m > 2) {
     // More than two context dimensions: g^2 contexts drawn uniformly from the box (a stream of its own, fixed
     // by the seed) instead of a grid; the per-context maps hold them in draw order (g x g).
-    rep.ys.resize(g);
-    for (int j = 0; j < g; ++j) rep.ys(j) = j;
-    for (int i = 0; i < g; ++i) rep.xs(i) = i;
+    ys.resize(g);
+    for (int j = 0; j < g; ++j) ys(j) = j;
+    for (int i = 0; i < g; ++i) xs(i) = i;
     Rng crng(options.seed ^ 0xc0ffeeULL);
     for (int r = 0; r < n_ctx; ++r)
       for (int k = 0; k < m; ++k) grid(r, k) = lo(k) + (hi(k) - lo(k)) * crng.Uniform();
   } else {
     for (int j = 0; j < gy; ++j)
       for (int i = 0; i < g; ++i) {
-        grid(j * g + i, 0) = rep.xs(i);
-        if (m == 2) grid(j * g + i, 1) = rep.ys(j);
+        grid(j * g + i, 0) = xs(i);
+        if (m == 2) grid(j * g + i, 1) = ys(j);
       }
   }
+  if (xs_out) *xs_out = xs;
+  if (ys_out) *ys_out = ys;
+  return grid;
+}
+
+SkillEvalReport EvaluateSkillLibrary(const Mixture& model, const Task& task, const SkillEvalOptions& options) {
+  std::string why;
+  if (!options.IsValid(&why)) throw std::invalid_argument("eval." + why);
+  RequireModelFitsTask(model, task);
+  const int m = task.context_dim();
+  const int g = options.grid;
+  SkillEvalReport rep;
+  const Eigen::MatrixXd grid = SkillEvalContexts(task, options, &rep.xs, &rep.ys);
+  const int gy = m == 2 ? g : 1;
+  const int n_ctx = static_cast<int>(grid.rows());
   const int rows_g = m > 2 ? g : gy;
   const int draws = options.draws;
   Eigen::MatrixXd contexts(n_ctx * draws, m);

@@ -53,6 +53,13 @@ struct SkillEvalReport {
 
 SkillEvalReport EvaluateSkillLibrary(const Mixture& model, const Task& task, const SkillEvalOptions& options);
 
+// The protocol's contexts (one row each, in the order of the report's per-context maps: row j * grid + i), as
+// EvaluateSkillLibrary() builds them; its draws are model.Act(these contexts stacked `draws` times, Rng(seed),
+// use_mean = true). Task-specific evaluations of the same draws (the table-tennis landing statistics of
+// `moeps eval`) start from here. xs and ys (if given) receive the report's axes.
+Eigen::MatrixXd SkillEvalContexts(const Task& task, const SkillEvalOptions& options, Eigen::VectorXd* xs = nullptr,
+                                  Eigen::VectorXd* ys = nullptr);
+
 // The pieces of the protocol that other evaluations share (rollouts/test_set_eval.h):
 // std::invalid_argument unless the model has a component and the task's context and parameter dimensions.
 void RequireModelFitsTask(const Mixture& model, const Task& task);
