@@ -188,9 +188,14 @@ CommandLine::CommandLine() {
                                 "trajectories (trajectory.csv, replay.json) and pictures");
   ReplayOptions& rp = replay_opt_;
   replay_->add_option("--model", rp.model, "the model file (moeps train's model.txt)")->required();
-  replay_->add_option("--task", rp.task, "the task the model was trained for (beerpong, beerpong-corrected)")
+  replay_
+      ->add_option("--task", rp.task,
+                   "the task the model was trained for (beerpong, beerpong-corrected, table-tennis-4d)")
       ->capture_default_str();
-  replay_->add_option("--context", rp.context, "the context, comma-separated (beer pong: the cup's x,y)")->required();
+  replay_
+      ->add_option("--context", rp.context,
+                   "the context, comma-separated (beer pong: the cup's x,y; table tennis: target x,y and serve x,y)")
+      ->required();
   replay_
       ->add_option("--component", rp.component,
                    "run this component's mean (default: a component drawn from the gating at the context)")

@@ -450,6 +450,59 @@ bool PlotSeries(const std::string& out_prefix,
   return Render(out_prefix, g.str(), 900, 560);
 }
 
+bool PlotScatter(const std::string& out_prefix, const std::vector<std::pair<int, Eigen::Matrix2Xd>>& groups,
+                 const std::vector<std::pair<int, Eigen::Vector2d>>& marks,
+                 const std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>>& boxes, const std::string& title,
+                 const std::string& xlabel, const std::string& ylabel) {
+  std::size_t points = 0;
+  for (std::size_t i = 0; i < groups.size(); ++i) {
+    const std::string field = "groups[" + std::to_string(i) + "]";
+    MOEPS_REQUIRE(groups[i].first >= 0, field + " colour", groups[i].first, "must be >= 0");
+    MOEPS_REQUIRE(groups[i].second.allFinite(), field + " points", "non-finite", "must be finite");
+    points += static_cast<std::size_t>(groups[i].second.cols());
+  }
+  for (std::size_t i = 0; i < marks.size(); ++i) {
+    const std::string field = "marks[" + std::to_string(i) + "]";
+    MOEPS_REQUIRE(marks[i].first >= 0, field + " colour", marks[i].first, "must be >= 0");
+    MOEPS_REQUIRE(marks[i].second.allFinite(), field + " point", "non-finite", "must be finite");
+  }
+  for (std::size_t i = 0; i < boxes.size(); ++i) {
+    const std::string field = "boxes[" + std::to_string(i) + "]";
+    MOEPS_REQUIRE(boxes[i].first.allFinite() && boxes[i].second.allFinite(), field, "non-finite", "must be finite");
+    MOEPS_REQUIRE((boxes[i].first.array() <= boxes[i].second.array()).all(), field, "lo > hi",
+                  "must have lo <= hi in x and y");
+  }
+  MOEPS_REQUIRE(points + marks.size() > 0, "groups/marks", "(empty)", "must hold at least one point or mark");
+  std::ostringstream dat;
+  dat << "# points: x y colour\n";
+  for (const auto& [colour, pts] : groups)
+    for (Eigen::Index k = 0; k < pts.cols(); ++k)
+      dat << Num(pts(0, k)) << " " << Num(pts(1, k)) << " " << colour << "\n";
+  if (points == 0) dat << "NaN NaN 0\n";
+  dat << "\n\n# marks: x y colour\n";
+  for (const auto& [colour, pt] : marks) dat << Num(pt.x()) << " " << Num(pt.y()) << " " << colour << "\n";
+  if (marks.empty()) dat << "NaN NaN 0\n";
+  dat << "\n\n# boxes: x y x0 x1 y0 y1 (centre, then the box)\n";
+  for (const auto& [lo, hi] : boxes)
+    dat << Num(0.5 * (lo.x() + hi.x())) << " " << Num(0.5 * (lo.y() + hi.y())) << " " << Num(lo.x()) << " "
+        << Num(hi.x()) << " " << Num(lo.y()) << " " << Num(hi.y()) << "\n";
+  if (boxes.empty()) dat << "NaN NaN NaN NaN NaN NaN\n";
+  MakeParentDirectory(out_prefix);
+  const std::string dat_path = out_prefix + ".dat";
+  WriteFileAtomically(dat_path, dat.str());
+  std::ostringstream g;
+  g << "reset\nset encoding utf8\nset termoption noenhanced\n" << kComponentColours;
+  g << "set title " << Q(title) << "\nset xlabel " << Q(xlabel) << "\nset ylabel " << Q(ylabel) << "\n";
+  g << "set size ratio -1\nset grid back lt 1 lc rgb '#e0e0e0' lw 1 dt 1\nset key off\n";
+  g << "plot ";
+  if (!boxes.empty())
+    g << Q(dat_path) << " index 2 using 1:2:3:4:5:6 with boxxyerror fs empty lc rgb '#888888' dt 2 lw 1.5"
+      << ", \\\n     ";
+  g << Q(dat_path) << " index 0 using 1:2:(int($3) % 9 + 1) with points pt 7 ps 1.2 lc variable, \\\n     "
+    << Q(dat_path) << " index 1 using 1:2:(int($3) % 9 + 1) with points pt 2 ps 3 lw 3 lc variable\n";
+  return Render(out_prefix, g.str(), 800, 640);
+}
+
 bool PlotLearningCurve(const std::string& out_prefix, const std::string& csv_path, const std::string& x_column,
                        const std::vector<std::string>& y_columns) {
   MOEPS_REQUIRE(!y_columns.empty(), "y_columns", "(empty)", "must name at least one column");

@@ -62,6 +62,17 @@ bool PlotSeries(const std::string& out_prefix,
                 const std::vector<std::tuple<int, std::vector<double>, std::vector<double>>>& series,
                 const std::string& title, const std::string& xlabel, const std::string& ylabel);
 
+// A scatter of points in the plane (e.g. where returned balls first touched the table): groups[i] = (colour id
+// >= 0, points 2 x n, n >= 0), each point a dot of its colour; marks[i] = (colour id >= 0, point), a large cross
+// of that colour (e.g. the targets the points aimed at); boxes[i] = (corner lo, corner hi, lo <= hi), dashed
+// grey rectangles behind the points (e.g. the table and its halves). Equal axis scales; at least one point or
+// mark; every number finite. Data: index 0 the points (x y colour), index 1 the marks (x y colour), index 2
+// the boxes (x y x0 x1 y0 y1, centre first); an empty part holds one NaN row.
+bool PlotScatter(const std::string& out_prefix, const std::vector<std::pair<int, Eigen::Matrix2Xd>>& groups,
+                 const std::vector<std::pair<int, Eigen::Vector2d>>& marks,
+                 const std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>>& boxes, const std::string& title,
+                 const std::string& xlabel, const std::string& ylabel);
+
 // Learning curves from a CSV file with a header line of comma-separated column names: each of y_columns
 // against x_column (e.g. iteration vs mean_reward). gnuplot reads the CSV itself (columns by index), so the
 // only file written besides the pictures is the script <out_prefix>.gp — the CSV is the data. Throws

@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -27,8 +28,10 @@
 #include "moeps/rollouts/rollout_engine.h"
 #include "moeps/rollouts/skill_eval.h"
 #include "moeps/rollouts/task.h"
+#include "moeps/rollouts/table_tennis.h"
 #include "moeps/rollouts/test_set_eval.h"
 #include "moeps/common/check.h"
+#include "moeps/common/thread_pool.h"
 #include "plots.h"
 
 namespace moeps::cli {
@@ -171,6 +174,204 @@ void CloseLog(std::FILE* f, const std::string& path) {
   if (std::fclose(f) != 0 || bad) throw std::runtime_error(path + ": cannot be written: " + std::strerror(errno));
 }
 
+// ------------------------------------------------------------------------------------------- table tennis
+// The landing statistics of table-tennis draws. A draw executes the drawn component's mean at its context, so
+// all draws of one component at one context are the same episode: every distinct (context, component) pair is
+// replayed once (TableTennis::Replay, the task's own checks and episode) and counted with its number of draws.
+struct TableTennisPairResult {
+  bool simulated = false, unstable = false, hit = false, table_first = false, success = false;
+  Eigen::Vector2d landing_xy = Eigen::Vector2d::Zero();
+  double landing_distance = kTableTennisNoLanding;
+  StrikeSide side = StrikeSide::kNone;
+};
+
+struct TableTennisLandings {
+  long draws = 0, executed = 0, hits = 0, on_table = 0, opponent_half = 0, successes = 0;
+  double landing_distance_sum = 0;  // over the draws that landed on the table
+  // Strike sides among the distinct (context, component) pairs whose episode hit the ball.
+  long pairs = 0, hitting_pairs = 0, forehand = 0, backhand = 0;
+  long contexts = 0, contexts_with_both = 0;
+  double hitting_components_sum = 0;  // distinct hitting components per context, summed over the contexts
+  // Per table-landing pair: landing minus target, and its strike side (pictures).
+  std::vector<Eigen::Vector2d> offsets;
+  std::vector<StrikeSide> offset_sides;
+
+  static double Rate(long k, long n) { return n > 0 ? static_cast<double>(k) / n : std::nan(""); }
+  std::string Table() const {
+    char buf[1024];
+    std::snprintf(buf, sizeof buf,
+                  "table tennis, over the executed (simulated) draws:\n"
+                  "  executed_draws          %6ld of %ld\n"
+                  "  hit_rate                %10.4f\n"
+                  "  table_rate              %10.4f\n"
+                  "  opponent_half_rate      %10.4f\n"
+                  "  mean_landing_distance   %10.4f  (draws landing on the table)\n"
+                  "  strikes among the %ld hitting (context, component) pairs: forehand %ld, backhand %ld\n"
+                  "  hitting_components_per_context %6.4f, contexts with both strikes %ld of %ld\n",
+                  executed, draws, Rate(hits, executed), Rate(on_table, executed), Rate(opponent_half, executed),
+                  on_table > 0 ? landing_distance_sum / on_table : std::nan(""), hitting_pairs, forehand, backhand,
+                  contexts > 0 ? hitting_components_sum / contexts : std::nan(""), contexts_with_both, contexts);
+    return buf;
+  }
+  nlohmann::ordered_json Json() const {
+    auto number = [](double v) { return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(); };
+    return {{"draws", draws},
+            {"executed_draws", executed},
+            {"hit_rate", number(Rate(hits, executed))},
+            {"table_rate", number(Rate(on_table, executed))},
+            {"opponent_half_rate", number(Rate(opponent_half, executed))},
+            {"mean_landing_distance", number(on_table > 0 ? landing_distance_sum / on_table : std::nan(""))},
+            {"success_rate", number(Rate(successes, draws))},
+            {"pairs", pairs},
+            {"hitting_pairs", hitting_pairs},
+            {"forehand_pairs", forehand},
+            {"backhand_pairs", backhand},
+            {"hitting_components_per_context", number(contexts > 0 ? hitting_components_sum / contexts : std::nan(""))},
+            {"contexts", contexts},
+            {"contexts_with_both_strikes", contexts_with_both}};
+  }
+};
+
+// Replays rows (context, theta) of distinct pairs on `threads` threads; results in row order.
+std::vector<TableTennisPairResult> ReplayPairs(const TableTennis& tt, const Eigen::MatrixXd& contexts,
+                                               const Eigen::MatrixXd& theta, int threads) {
+  std::vector<TableTennisPairResult> out(static_cast<std::size_t>(contexts.rows()));
+  ThreadPool pool(std::max(1, std::min(threads, ThreadPool::kMaxThreads)));
+  pool.ParallelFor(contexts.rows(), [&](std::int64_t i, int) {
+    const TableTennisReplay rp = tt.Replay(contexts.row(i).transpose(), theta.row(i).transpose());
+    TableTennisPairResult& r = out[static_cast<std::size_t>(i)];
+    r.simulated = rp.simulated();
+    r.unstable = rp.unstable;
+    r.hit = !rp.unstable && rp.episode.hit;
+    r.table_first = !rp.unstable && rp.episode.table_first;
+    r.success = rp.success;
+    r.landing_xy = rp.episode.landing_xy;
+    r.landing_distance = rp.distance;
+    r.side = rp.strike_side;
+  });
+  return out;
+}
+
+// The protocol's own draws (SkillEvalContexts, model.Act with Rng(seed) and component means), as
+// EvaluateSkillLibrary makes them, scored by landing.
+TableTennisLandings EvaluateLandings(const Mixture& model, const TableTennis& tt, const SkillEvalOptions& eo) {
+  const Eigen::MatrixXd grid = SkillEvalContexts(tt, eo);
+  const Eigen::Index n_ctx = grid.rows();
+  const int draws = eo.draws;
+  Eigen::MatrixXd contexts(n_ctx * draws, grid.cols());
+  for (int k = 0; k < draws; ++k) contexts.middleRows(k * n_ctx, n_ctx) = grid;
+  Rng rng(eo.seed);
+  std::vector<int> comp;
+  const Eigen::MatrixXd theta = model.Act(contexts, rng, /*use_mean=*/true, &comp);
+  // The distinct pairs: per context, per component its draw count and first row.
+  std::vector<Eigen::Index> pair_ctx, pair_row;
+  std::vector<long> pair_count;
+  for (Eigen::Index c = 0; c < n_ctx; ++c) {
+    std::map<int, std::pair<long, Eigen::Index>> seen;
+    for (int k = 0; k < draws; ++k) {
+      const Eigen::Index r = k * n_ctx + c;
+      auto it = seen.find(comp[r]);
+      if (it == seen.end()) seen.emplace(comp[r], std::make_pair(1L, r));
+      else ++it->second.first;
+    }
+    for (const auto& [o, cr] : seen) {
+      pair_ctx.push_back(c);
+      pair_row.push_back(cr.second);
+      pair_count.push_back(cr.first);
+    }
+  }
+  const Eigen::Index n_pairs = static_cast<Eigen::Index>(pair_row.size());
+  Eigen::MatrixXd pc(n_pairs, grid.cols()), pt(n_pairs, theta.cols());
+  for (Eigen::Index i = 0; i < n_pairs; ++i) {
+    pc.row(i) = contexts.row(pair_row[i]);
+    pt.row(i) = theta.row(pair_row[i]);
+  }
+  const std::vector<TableTennisPairResult> res = ReplayPairs(tt, pc, pt, eo.threads);
+  TableTennisLandings L;
+  L.draws = static_cast<long>(n_ctx) * draws;
+  L.pairs = n_pairs;
+  L.contexts = n_ctx;
+  std::vector<int> fore(n_ctx, 0), back(n_ctx, 0);
+  for (Eigen::Index i = 0; i < n_pairs; ++i) {
+    const TableTennisPairResult& r = res[static_cast<std::size_t>(i)];
+    const long n = pair_count[static_cast<std::size_t>(i)];
+    if (r.simulated) L.executed += n;
+    if (r.success) L.successes += n;
+    if (!r.hit) continue;
+    L.hits += n;
+    ++L.hitting_pairs;
+    if (r.side == StrikeSide::kForehand) ++L.forehand, ++fore[pair_ctx[i]];
+    if (r.side == StrikeSide::kBackhand) ++L.backhand, ++back[pair_ctx[i]];
+    if (!r.table_first) continue;
+    L.on_table += n;
+    L.landing_distance_sum += n * r.landing_distance;
+    if (r.landing_xy.x() < 0) L.opponent_half += n;
+    L.offsets.push_back(r.landing_xy - pc.row(i).head<2>().transpose());
+    L.offset_sides.push_back(r.side);
+  }
+  for (Eigen::Index c = 0; c < n_ctx; ++c) {
+    L.hitting_components_sum += fore[c] + back[c];
+    L.contexts_with_both += fore[c] > 0 && back[c] > 0;
+  }
+  return L;
+}
+
+// Landing-point pictures of a table-tennis model: landing_points (four fixed targets, one colour each, 20 draws
+// per target from the gating, the serve at (-0.7, 0)) and landing_offsets (landing minus target of every
+// table landing among the evaluation's (context, component) pairs, coloured by strike side).
+void DrawLandings(const Mixture& model, const TableTennis& tt, const SkillEvalOptions& eo, const TableTennisLandings& L,
+                  const std::string& dir) {
+  const std::vector<Eigen::Vector2d> targets = {{-0.45, -0.35}, {-0.45, 0.35}, {-0.95, -0.35}, {-0.95, 0.35}};
+  const int per_target = 20;
+  Eigen::MatrixXd c(per_target * static_cast<int>(targets.size()), 4);
+  for (std::size_t t = 0; t < targets.size(); ++t)
+    for (int k = 0; k < per_target; ++k) c.row(t * per_target + k) << targets[t].x(), targets[t].y(), -0.7, 0.0;
+  Rng rng(eo.seed + 23);
+  std::vector<int> comp;
+  const Eigen::MatrixXd theta = model.Act(c, rng, /*use_mean=*/true, &comp);
+  const std::vector<TableTennisPairResult> res = ReplayPairs(tt, c, theta, eo.threads);
+  std::vector<std::pair<int, Eigen::Matrix2Xd>> groups;
+  std::vector<std::pair<int, Eigen::Vector2d>> marks;
+  int landed = 0;
+  for (std::size_t t = 0; t < targets.size(); ++t) {
+    std::vector<Eigen::Vector2d> pts;
+    for (int k = 0; k < per_target; ++k) {
+      const TableTennisPairResult& r = res[t * per_target + k];
+      if (r.table_first) pts.push_back(r.landing_xy);
+    }
+    landed += static_cast<int>(pts.size());
+    Eigen::Matrix2Xd m(2, static_cast<Eigen::Index>(pts.size()));
+    for (std::size_t i = 0; i < pts.size(); ++i) m.col(static_cast<Eigen::Index>(i)) = pts[i];
+    groups.emplace_back(static_cast<int>(t), m);
+    marks.emplace_back(static_cast<int>(t), targets[t]);
+  }
+  // The table top, its opponent's half and the targets' box (dashed).
+  const std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> boxes = {
+      {Eigen::Vector2d(-1.37, -0.7625), Eigen::Vector2d(1.37, 0.7625)},
+      {Eigen::Vector2d(-1.37, -0.7625), Eigen::Vector2d(0.0, 0.7625)},
+      {tt.context_lower().head<2>(), tt.context_upper().head<2>()}};
+  PlotScatter(dir + "/landing_points", groups, marks, boxes,
+              "landing points, " + std::to_string(per_target) + " draws per target (cross), serve (-0.7, 0): " +
+                  std::to_string(landed) + " of " + std::to_string(c.rows()) + " on the table",
+              "x [m] (opponent's half x < 0)", "y [m]");
+  if (!L.offsets.empty()) {
+    std::vector<Eigen::Vector2d> fore, back;
+    for (std::size_t i = 0; i < L.offsets.size(); ++i)
+      (L.offset_sides[i] == StrikeSide::kBackhand ? back : fore).push_back(L.offsets[i]);
+    auto matrix = [](const std::vector<Eigen::Vector2d>& v) {
+      Eigen::Matrix2Xd m(2, static_cast<Eigen::Index>(v.size()));
+      for (std::size_t i = 0; i < v.size(); ++i) m.col(static_cast<Eigen::Index>(i)) = v[i];
+      return m;
+    };
+    const double r = tt.success_distance();
+    PlotScatter(dir + "/landing_offsets", {{0, matrix(fore)}, {1, matrix(back)}}, {{2, Eigen::Vector2d::Zero()}},
+                {{Eigen::Vector2d(-r, -r), Eigen::Vector2d(r, r)}},
+                "landing - target, per (context, component): " + std::to_string(fore.size()) + " forehand (blue), " +
+                    std::to_string(back.size()) + " backhand (orange); box +-" + FormatDouble(r) + " m",
+                "dx [m]", "dy [m]");
+  }
+}
+
 }  // namespace
 
 void RequireModelFitsTask(const Mixture& model, const Task& task, const std::string& model_path,
@@ -185,10 +386,27 @@ void RequireModelFitsTask(const Mixture& model, const Task& task, const std::str
   if (model.size() < 1) throw ExitError(kExitBadInput, "--model = '" + Shorten(model_path) + "': has no component");
 }
 
-SkillEvalReport EvaluateAndDraw(const Mixture& model, const Task& task, const SkillEvalOptions& eo,
-                                const std::string& dir, bool pictures) {
-  const SkillEvalReport rep = EvaluateSkillLibrary(model, task, eo);
-  if (!pictures) return rep;
+EvalResult EvaluateAndDraw(const Mixture& model, const Task& task, const SkillEvalOptions& eo, const std::string& dir,
+                           bool pictures) {
+  EvalResult result;
+  result.report = EvaluateSkillLibrary(model, task, eo);
+  const SkillEvalReport& rep = result.report;
+  result.table = rep.Table();
+  result.json = rep.Json();
+  const auto* tt = dynamic_cast<const TableTennis*>(&task);
+  if (tt) {
+    // The landing statistics of the same draws, as one more object of the JSON line.
+    const TableTennisLandings landings = EvaluateLandings(model, *tt, eo);
+    result.table += landings.Table();
+    MOEPS_REQUIRE(!result.json.empty() && result.json.back() == '}', "evaluation JSON", result.json,
+                  "must be one object");
+    result.json.pop_back();
+    result.json +=
+        ",\"table_tennis\":" + landings.Json().dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace) +
+        "}";
+    if (pictures) DrawLandings(model, *tt, eo, landings, dir);
+  }
+  if (!pictures) return result;
   if (task.context_dim() == 2) {
     std::vector<Eigen::Vector2d> means;
     std::vector<Eigen::Matrix2d> covs;
@@ -250,7 +468,7 @@ SkillEvalReport EvaluateAndDraw(const Mixture& model, const Task& task, const Sk
     }
     PlotReacherPostures(dir + "/postures", PlanarReacher::Obstacles(), targets, postures);
   }
-  return rep;
+  return result;
 }
 
 int CmdTrain(const TrainOptions& a) {
@@ -467,12 +685,12 @@ int CmdTrain(const TrainOptions& a) {
   eo.draws = a.eval_draws;
   eo.seed = trainer->run_settings().seed;
   eo.threads = trainer->run_settings().threads;
-  const SkillEvalReport rep = EvaluateAndDraw(trainer->model(), *task, eo, dir, !a.no_pictures);
+  const EvalResult ev = EvaluateAndDraw(trainer->model(), *task, eo, dir, !a.no_pictures);
   std::printf("evaluation (grid %d x %d, %d draws per context, component means):\n%s", eo.grid, eo.grid, eo.draws,
-              rep.Table().c_str());
-  WriteFileAtomically(dir + "/eval.json", rep.Json() + "\n");
+              ev.table.c_str());
+  WriteFileAtomically(dir + "/eval.json", ev.json + "\n");
   if (!a.no_pictures) PlotTrainingCurve(dir + "/learning_curve", dir + "/metrics.csv", "env_samples");
-  nlohmann::ordered_json eval_js = nlohmann::ordered_json::parse(rep.Json(), nullptr, false);
+  nlohmann::ordered_json eval_js = nlohmann::ordered_json::parse(ev.json, nullptr, false);
   if (eval_js.is_discarded()) {
     std::fprintf(stderr, "moeps: the evaluation's JSON is not valid JSON; summary.json has \"eval\": null\n");
     eval_js = nullptr;
@@ -523,20 +741,135 @@ int CmdEval(const EvalOptions& a) {
   eo.threads = a.threads;
   const bool pictures = !a.out.empty();
   if (pictures) MakeDirectories(a.out);
-  const SkillEvalReport rep = EvaluateAndDraw(model, *task, eo, pictures ? a.out : ".", pictures);
-  std::printf("%s", rep.Table().c_str());
-  if (!a.json.empty()) WriteFileAtomically(a.json, rep.Json() + "\n");
+  const EvalResult ev = EvaluateAndDraw(model, *task, eo, pictures ? a.out : ".", pictures);
+  std::printf("%s", ev.table.c_str());
+  if (!a.json.empty()) WriteFileAtomically(a.json, ev.json + "\n");
   return 0;
 }
+
+namespace {
+
+using Series = std::vector<std::tuple<int, std::vector<double>, std::vector<double>>>;
+
+// `moeps replay` for a table-tennis task: one row through TableTennis::Replay (the task's checks, then the
+// episode with its trace).
+int ReplayTableTennis(const ReplayOptions& a, const TableTennis& tt, const std::vector<double>& values,
+                      const Eigen::VectorXd& c, const Eigen::VectorXd& theta, int o) {
+  MakeDirectories(a.out);
+  const TableTennisReplay rp = tt.Replay(c, theta);
+  const TableTennisEpisode& ep = rp.episode;
+  const Eigen::MatrixXd& tr = rp.trace;
+  const double dt = TableTennis::kTimestep;
+  std::ostringstream csv;
+  csv << "t,q1,q2,q3,q4,q5,q6,q7,ball_x,ball_y,ball_z,paddle_x,paddle_y,paddle_z\n";
+  for (Eigen::Index k = 0; k < tr.rows(); ++k) {
+    csv << FormatDouble(k * dt);
+    for (Eigen::Index j = 0; j < tr.cols(); ++j) csv << ',' << FormatDouble(tr(k, j));
+    csv << '\n';
+  }
+  WriteFileAtomically(a.out + "/trajectory.csv", csv.str());
+  const bool simulated = rp.simulated();
+  nlohmann::ordered_json js;
+  js["task"] = a.task;
+  js["model"] = a.model;
+  js["context"] = values;
+  js["component"] = o;
+  js["component_drawn"] = a.component < 0;
+  js["theta"] = std::vector<double>(theta.data(), theta.data() + theta.size());
+  js["simulated"] = simulated;
+  js["rejected_by"] = simulated ? nlohmann::ordered_json() : nlohmann::ordered_json(TableTennisCheckName(rp.check));
+  js["steps"] = ep.steps;
+  js["reward"] = rp.reward;
+  js["success"] = rp.success;
+  js["hit"] = ep.hit;
+  js["hit_step"] = ep.hit_step;
+  js["hit_distance"] = simulated ? nlohmann::ordered_json(ep.hit_distance) : nlohmann::ordered_json();
+  js["table_first"] = ep.table_first;
+  js["floor_first"] = ep.floor_first;
+  js["landing_step"] = ep.landing_step;
+  js["landing_xy"] =
+      ep.table_first ? nlohmann::ordered_json({ep.landing_xy.x(), ep.landing_xy.y()}) : nlohmann::ordered_json();
+  js["landing_distance"] = ep.table_first ? nlohmann::ordered_json(ep.landing_distance) : nlohmann::ordered_json();
+  js["opponent_half"] = ep.table_first && ep.landing_xy.x() < 0;
+  js["unstable"] = rp.unstable;
+  js["strike_side"] = StrikeSideName(rp.strike_side);
+  js["strike_offset"] = rp.strike_offset;
+  WriteFileAtomically(a.out + "/replay.json",
+                      js.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n");
+  const std::string where = "(" + FormatDouble(c[0]) + ", " + FormatDouble(c[1]) + ", " + FormatDouble(c[2]) + ", " +
+                            FormatDouble(c[3]) + ")";
+  std::string outcome;
+  if (!simulated) outcome = std::string("not simulated (rejected by the ") + TableTennisCheckName(rp.check) + " check)";
+  else if (rp.unstable) outcome = "simulated, unstable";
+  else if (!ep.hit) outcome = "simulated, no hit";
+  else if (ep.table_first)
+    outcome = std::string("simulated, ") + StrikeSideName(rp.strike_side) + ", lands at (" +
+              FormatDouble(ep.landing_xy.x()) + ", " + FormatDouble(ep.landing_xy.y()) + "), " +
+              FormatDouble(ep.landing_distance) + " m from the target";
+  else
+    outcome = std::string("simulated, ") + StrikeSideName(rp.strike_side) + ", " +
+              (ep.floor_first ? "floor first" : "no landing");
+  std::string files;
+  if (tr.rows() > 0) {
+    std::vector<double> t, z;
+    for (Eigen::Index k = 0; k < tr.rows(); ++k) {
+      t.push_back(k * dt);
+      z.push_back(tr(k, 9));
+    }
+    const std::string what = "component " + std::to_string(o) + " at " + where + ": reward " + FormatDouble(rp.reward) +
+                             (rp.success ? ", success" : ", no success");
+    PlotSeries(a.out + "/ball_height", {{o, t, z}}, "ball height, " + what, "time [s]", "ball z [m]");
+    Series joints;
+    for (int j = 0; j < 7; ++j) {
+      std::vector<double> q(tr.col(j).data(), tr.col(j).data() + tr.rows());
+      joints.emplace_back(j, t, q);
+    }
+    PlotSeries(a.out + "/joints", joints, "joint positions q1..q7 (one colour each), " + what, "time [s]", "q [rad]");
+    files = ", ball_height.png, joints.png (and .svg)";
+  }
+  if (tr.rows() > 0 && render::Available()) {
+    // Frames from the "side" camera, with the target's success disk on the table top: every 0.05 s for the
+    // animation (half size, real time), six evenly spaced from the start to just after the landing (or to the
+    // end without one) for the strip.
+    render::Offscreen view(tt.model());
+    render::Marker target;
+    target.position = Eigen::Vector3d(c[0], c[1], 0.771);
+    target.radius = tt.success_distance();
+    target.half_height = 0.001;
+    const std::vector<render::Marker> markers = {target};
+    auto frame = [&](Eigen::Index k) {
+      return render::Downscale2(view.Render(
+          tt.StateQpos(tr.row(k).head<7>().transpose(), tr.row(k).segment<3>(7).transpose()), {}, "side", markers));
+    };
+    const Eigen::Index n = tr.rows();
+    const Eigen::Index every = std::max<Eigen::Index>(1, static_cast<Eigen::Index>(std::lround(0.05 / dt)));
+    std::vector<render::Image> frames, strip;
+    for (Eigen::Index k = 0; k < n; k += every) frames.push_back(frame(k));
+    const Eigen::Index last = ep.landing_step >= 0
+                                  ? std::min<Eigen::Index>(n - 1, ep.landing_step + static_cast<Eigen::Index>(0.1 / dt))
+                                  : n - 1;
+    for (int i = 0; i < 6; ++i) strip.push_back(frame(last * i / 5));
+    WriteFileAtomically(a.out + "/strike.gif", render::EncodeGif(frames, 5));
+    WriteFileAtomically(a.out + "/strike_strip.png", render::EncodePng(render::Strip(strip)));
+    files += ", strike.gif, strike_strip.png";
+  }
+  std::printf("component %d at context %s: %s, reward %s, %s\n", o, where.c_str(), outcome.c_str(),
+              FormatDouble(rp.reward).c_str(), rp.success ? "success" : "no success");
+  std::printf("results in %s/: trajectory.csv, replay.json%s\n", a.out.c_str(), files.c_str());
+  return 0;
+}
+
+}  // namespace
 
 int CmdReplay(const ReplayOptions& a) {
   RequireInputFile("--model", a.model);
   const std::unique_ptr<Task> task = WithExitCode(kExitUsage, [&] { return MakeTask(a.task); });
   const auto* bp = dynamic_cast<const Beerpong*>(task.get());
-  if (!bp)
+  const auto* tt = dynamic_cast<const TableTennis*>(task.get());
+  if (!bp && !tt)
     throw ExitError(kExitUsage, "--task = '" + a.task +
                                     "': replay is written for the beer-pong tasks (beerpong, "
-                                    "beerpong-corrected)");
+                                    "beerpong-corrected) and the table-tennis tasks (table-tennis-4d)");
   const Mixture model = WithExitCode(kExitBadInput, [&] { return Mixture::Load(a.model); });
   RequireModelFitsTask(model, *task, a.model, a.task);
   // The context: m comma-separated numbers.
@@ -554,7 +887,7 @@ int CmdReplay(const ReplayOptions& a) {
                   "must hold " + std::to_string(task->context_dim()) + " comma-separated numbers");
     return 0;
   });
-  const Eigen::Vector2d c(values[0], values[1]);
+  const Eigen::VectorXd c = Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
   if (a.component >= model.size())
     throw ExitError(kExitUsage, "--component = " + std::to_string(a.component) + ": the model has " +
                                     std::to_string(model.size()) + " components (0.." +
@@ -569,6 +902,7 @@ int CmdReplay(const ReplayOptions& a) {
     theta = model.Act(c.transpose(), rng, true, &comp).row(0).transpose();
     o = comp[0];
   }
+  if (tt) return ReplayTableTennis(a, *tt, values, c, theta, o);
   MakeDirectories(a.out);
   const Beerpong::Trace tr = bp->Replay(c, theta);
   std::ostringstream csv;
@@ -616,7 +950,7 @@ int CmdReplay(const ReplayOptions& a) {
   if (!tr.time.empty() && render::Available()) {
     // Frames from the "side" camera: every 0.1 s for the animation (half size), six evenly spaced for the strip.
     render::Offscreen view(bp->model());
-    const std::vector<Eigen::Vector3d> cup = {Beerpong::CupPosition(c)};
+    const std::vector<Eigen::Vector3d> cup = {Beerpong::CupPosition(Eigen::Vector2d(c[0], c[1]))};
     std::vector<render::Image> frames, strip;
     const std::size_t n = tr.time.size(), every = 20;  // 20 steps of 5 ms
     for (std::size_t k = 0; k < n; k += every)

@@ -176,6 +176,17 @@ expect(train_eval_too_many 2 "--eval-grid\\^2 \\* --eval-draws = 100000000 rollo
 if(backends MATCHES "mujoco +available")
   expect(replay_model_other_task 3 "does not fit --task = 'beerpong'" replay --model ${DATA}/model_good.txt
          --task beerpong --context 0,-1.7 --out ${WORK}/replay_other)
+  # Table tennis (model_table_tennis.txt: a valid 2-component model of its sizes): three context values for
+  # four, a component the model does not have, a planar-reacher model.
+  expect(replay_tt_context_count 2 "--context = '-0.7,0,-0.7': must hold 4 comma-separated numbers" replay
+         --model ${DATA}/model_table_tennis.txt --task table-tennis-4d --context -0.7,0,-0.7 --out ${WORK}/replay_tt1)
+  expect(replay_tt_context_not_number 2 "--context\\[3\\] = 'abc'" replay --model ${DATA}/model_table_tennis.txt
+         --task table-tennis-4d --context -0.7,0,-0.7,abc --out ${WORK}/replay_tt2)
+  expect(replay_tt_component_range 2 "--component = 2: the model has 2 components \\(0..1\\)" replay
+         --model ${DATA}/model_table_tennis.txt --task table-tennis-4d --context -0.7,0,-0.7,0 --component 2
+         --out ${WORK}/replay_tt3)
+  expect(replay_tt_model_other_task 3 "does not fit --task = 'table-tennis-4d'" replay
+         --model ${DATA}/model_good.txt --task table-tennis-4d --context -0.7,0,-0.7,0 --out ${WORK}/replay_tt4)
 endif()
 foreach(solver nlopt ipopt)
   if(NOT backends MATCHES "${solver} +available")

@@ -111,10 +111,17 @@ std::vector<bool> WriteAll(const std::string& dir, const std::string& stem) {
          "1,-100,0,10,,,0.1\n2,-50,0.2,20,-40,0.1,0.2\n3,-20,0.5,30,,,0.3\n4,-10,0.9,40,-5,0.8,0.4\n";
   }
   ok.push_back(cli::PlotTrainingCurve(dir + "/" + stem + "traincurve", train_csv, "env_samples"));
+  // Scatter: two groups (one empty), two marks, one box.
+  Eigen::Matrix2Xd pts(2, 3);
+  pts << -0.5, -0.6, -0.4, 0.1, -0.2, 0.3;
+  ok.push_back(cli::PlotScatter(dir + "/" + stem + "scatter", {{0, pts}, {3, Eigen::Matrix2Xd(2, 0)}},
+                                {{0, Eigen::Vector2d(-0.5, 0.0)}, {3, Eigen::Vector2d(-0.9, 0.2)}},
+                                {{Eigen::Vector2d(-1.37, -0.76), Eigen::Vector2d(0.0, 0.76)}}, "landing points",
+                                "x [m]", "y [m]"));
   return ok;
 }
 
-const std::vector<std::string> kPictures = {"coverage", "postures", "heat", "curve", "traincurve"};
+const std::vector<std::string> kPictures = {"coverage", "postures", "heat", "curve", "traincurve", "scatter"};
 
 }  // namespace
 
@@ -182,6 +189,12 @@ BOOST_AUTO_TEST_CASE(data_files_hold_the_numbers) {
   BOOST_TEST(curve.find("using 1:2") != std::string::npos);  // iteration vs mean_reward (header spaces trimmed)
   BOOST_TEST(curve.find("using 1:3") != std::string::npos);  // iteration vs success_rate
   BOOST_TEST(curve.find("set datafile separator ','") != std::string::npos);
+  // Scatter: the points, then the marks, then the box (centre first), one index each.
+  std::ifstream sd(tmp.path + "/scatter.dat");
+  const std::string sdat((std::istreambuf_iterator<char>(sd)), std::istreambuf_iterator<char>());
+  BOOST_TEST(sdat.find("-0.5 0.1 0\n-0.6 -0.2 0\n-0.4 0.3 0\n") != std::string::npos);
+  BOOST_TEST(sdat.find("-0.5 0 0\n-0.9 0.2 3\n") != std::string::npos);
+  BOOST_TEST(sdat.find("-0.685 0 -1.37 0 -0.76 0.76\n") != std::string::npos);
 }
 
 BOOST_AUTO_TEST_CASE(bad_input_names_the_field) {
@@ -220,4 +233,13 @@ BOOST_AUTO_TEST_CASE(bad_input_names_the_field) {
                         (MessageHas{"'env_samples'", "test_success"}));
   BOOST_CHECK_EXCEPTION(cli::PlotTrainingCurve(p, tmp.path + "/missing.csv", "iteration"), std::invalid_argument,
                         (MessageHas{"csv_path", "missing.csv"}));
+  BOOST_CHECK_EXCEPTION(cli::PlotScatter(p, {{0, Eigen::Matrix2Xd(2, 0)}}, {}, {}, "t", "x", "y"),
+                        std::invalid_argument, (MessageHas{"groups/marks", "at least one point"}));
+  BOOST_CHECK_EXCEPTION(cli::PlotScatter(p, {{-1, Eigen::Matrix2Xd::Zero(2, 1)}}, {}, {}, "t", "x", "y"),
+                        std::invalid_argument, (MessageHas{"groups[0] colour = -1"}));
+  BOOST_CHECK_EXCEPTION(cli::PlotScatter(p, {}, {{0, Eigen::Vector2d(std::nan(""), 0.0)}}, {}, "t", "x", "y"),
+                        std::invalid_argument, (MessageHas{"marks[0] point"}));
+  BOOST_CHECK_EXCEPTION(cli::PlotScatter(p, {}, {{0, Eigen::Vector2d::Zero()}},
+                                         {{Eigen::Vector2d(1.0, 0.0), Eigen::Vector2d(0.0, 1.0)}}, "t", "x", "y"),
+                        std::invalid_argument, (MessageHas{"boxes[0]", "lo <= hi"}));
 }
