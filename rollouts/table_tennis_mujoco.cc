@@ -223,15 +223,15 @@ Eigen::Vector3d TableTennis::BladeNormal(const Eigen::Ref<const Eigen::VectorXd>
   MOEPS_REQUIRE(q.size() == kJoints, "q.size()", q.size(), "must be 7 (the arm's joints)");
   RequireFinite("q", q);
   const mjModel* m = model_->raw();
-  mjData* d = mj_makeData(m);
+  // A scratch mjData of its own (released also when MuJoCo's error handler throws).
+  const std::unique_ptr<mjData, void (*)(mjData*)> data(mj_makeData(m), mj_deleteData);
+  mjData* d = data.get();
   MOEPS_REQUIRE(d != nullptr, "mj_makeData", "null", "MuJoCo could not allocate its data");
   mj_resetDataKeyframe(m, d, 0);
   for (int j = 0; j < kJoints; ++j) d->qpos[j] = q[j];
   mj_kinematics(m, d);
   // Column 0 of the body's rotation matrix (row-major 3 x 3): its x axis in the world frame.
-  const Eigen::Vector3d n(d->xmat[9 * racket_], d->xmat[9 * racket_ + 3], d->xmat[9 * racket_ + 6]);
-  mj_deleteData(d);
-  return n;
+  return Eigen::Vector3d(d->xmat[9 * racket_], d->xmat[9 * racket_ + 3], d->xmat[9 * racket_ + 6]);
 }
 
 Eigen::VectorXd TableTennis::StateQpos(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Vector3d& ball) const {
