@@ -28,6 +28,7 @@ BOOST_AUTO_TEST_CASE(without_the_renderer_it_says_so) {
 #include <zlib.h>
 
 #include "moeps/rollouts/beerpong.h"
+#include "moeps/rollouts/table_tennis.h"
 
 namespace {
 
@@ -208,6 +209,32 @@ BOOST_AUTO_TEST_CASE(a_headless_frame_of_the_beerpong_scene) {
   for (std::size_t i = 0; i < a.rgb.size(); ++i) changed += a.rgb[i] != moved.rgb[i];
   BOOST_TEST(changed > a.rgb.size() / 100);
   BOOST_CHECK_EXCEPTION(view.Render(start, {}, "nope"), std::invalid_argument, MessageHas({"camera", "nope"}));
+}
+
+// The table-tennis scene (no mocap body) with a marker on the table: the marker changes the picture where it
+// is drawn, the ball goes where StateQpos puts it; an invalid marker is refused naming its field.
+BOOST_AUTO_TEST_CASE(a_marker_in_the_table_tennis_scene) {
+  const moeps::TableTennis task;
+  moeps::render::Offscreen view(task.model());
+  const Eigen::VectorXd start = task.StateQpos(moeps::TableTennis::StartPosture(), Eigen::Vector3d(-0.7, 0.0, 1.76));
+  const Image plain = view.Render(start, {}, "side");
+  moeps::render::Marker disk;
+  disk.position = Eigen::Vector3d(-0.5, 0.0, 0.771);
+  disk.radius = 0.2;
+  const Image marked = view.Render(start, {}, "side", {disk});
+  std::size_t changed = 0;
+  for (std::size_t i = 0; i < plain.rgb.size(); ++i) changed += plain.rgb[i] != marked.rgb[i];
+  BOOST_TEST(changed > plain.rgb.size() / 500);
+  BOOST_TEST(changed < plain.rgb.size() / 4);  // a disk on the table, not the whole picture
+  const Image again = view.Render(start, {}, "side");
+  BOOST_TEST((again.rgb == plain.rgb));  // markers do not stay in the scene
+  const Image moved =
+      view.Render(task.StateQpos(moeps::TableTennis::StartPosture(), Eigen::Vector3d(-0.2, 0.0, 1.2)), {}, "side");
+  BOOST_TEST((moved.rgb != plain.rgb));
+  moeps::render::Marker bad = disk;
+  bad.radius = -1.0;
+  BOOST_CHECK_EXCEPTION(view.Render(start, {}, "side", {disk, bad}), std::invalid_argument,
+                        MessageHas({"markers[1].radius", "-1"}));
 }
 
 #endif  // MOEPS_HAVE_RENDER
