@@ -175,6 +175,9 @@ moeps_add_component(core SOURCES ${MOEPS_CORE_SOURCES} PUBLIC Eigen3::Eigen PRIV
 # (models/kernels.h). -fno-trapping-math (no FP exception is ever enabled) lets GCC turn the exp's range
 # clamps into vector selects; it changes no result.
 set_source_files_properties(models/kernels.cc PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-fno-trapping-math")
+# The network's forward pass gives each sample the same doubles alone or in a batch only without fused
+# multiply-adds (models/mlp.h), whatever instruction set the build targets.
+set_source_files_properties(models/mlp.cc PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 target_include_directories(moeps_core PUBLIC
   $<BUILD_INTERFACE:${MOEPS_BUILD_INCLUDE}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)

@@ -1,0 +1,368 @@
+#include "moeps/models/mlp.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+#include <Eigen/QR>
+
+#include "moeps/common/check.h"
+#include "moeps/common/numbers.h"
+#include "moeps/models/kernels.h"
+#include "moeps/models/text_io.h"
+
+namespace moeps {
+
+namespace {
+
+// Below this |x| tanh comes from its Taylor series; above it from 1 - 2 / (exp(2|x|) + 1). The cut is just
+// above atanh(1/2) = 0.5493..., so on the exp side the result is >= 1/2 and the subtraction 1 - q (q <= 1/2)
+// loses nothing: the error stays that of q (about 2 ulp of q, at most 1 ulp of the result) plus one rounding.
+constexpr double kTanhSeriesCut = 0.55;
+
+// tanh(x) = x + sum_{k>=1} c_k x^(2k+1) with c_k = 2^(2k+2) (2^(2k+2) - 1) B_(2k+2) / (2k+2)! (Bernoulli
+// numbers B); the coefficients below are those exact rationals rounded to double. For |x| < 0.55 the terms
+// after x^37 add less than 2^-56 relative to x (the ratio of successive terms tends to (2x / pi)^2 < 0.123).
+// The x^3 term and beyond sum to less than 0.1 x there, so their rounding errors are damped tenfold and the
+// result is within about 1 ulp.
+constexpr double kTanhSeries[18] = {-0.33333333333333331,    0.13333333333333333,     -0.053968253968253971,
+                                    0.021869488536155203,    -0.0088632355299021973,  0.0035921280365724811,
+                                    -0.0014558343870513183,  0.00059002744094558595,  -0.00023912911424355248,
+                                    9.6915379569294509e-05,  -3.9278323883316833e-05, 1.5918905069328964e-05,
+                                    -6.4516892156554306e-06, 2.6147711512907546e-06,  -1.0597268320104654e-06,
+                                    4.2949110782738057e-07,  -1.7406618963571648e-07, 7.0546369464009681e-08};
+
+// tanh from |x| = a and e = exp(2a), sign from x. Branch-free so that the loop vectorises.
+inline double TanhCombine(double x, double a, double e) {
+  const double s = a * a;
+  double p = kTanhSeries[17];
+  for (int k = 16; k >= 0; --k) p = p * s + kTanhSeries[k];
+  const double series = a + a * s * p;
+  // e = +inf (a > 354) gives 2 / inf = 0 and exactly 1; NaN propagates through e.
+  const double big = 1.0 - 2.0 / (e + 1.0);
+  return std::copysign(a < kTanhSeriesCut ? series : big, x);
+}
+
+// Block length of the tanh (its exp scratch lives on the stack).
+constexpr long kBlock = 64;
+
+// z (n x cols, column-major, leading dimension n) = a w + 1 b^T for a (n x depth, column-major, leading dimension
+// n), the weight w with entry (k, j) at w[k * wk + j * wj] and b (cols entries; null: 0). Every z(r, j) is
+//   s = b_j;  s += a(r, 0) w(0, j);  s += a(r, 1) w(1, j);  ...  (k in order, one rounding per operation)
+// whatever n is and wherever the row sits, so a row gives the same doubles alone or in a batch. Tiles of 8 rows x
+// 4 columns keep their sums in registers (the bulk of the work); the rows and columns beyond whole tiles take
+// the plain loop, which performs the same operations.
+void Affine(long n, long depth, long cols, const double* a, const double* w, long wk, long wj, const double* b,
+            double* z) {
+  constexpr long kRows = 8, kCols = 4;
+  const long full_rows = n - n % kRows, full_cols = cols - cols % kCols;
+  for (long r0 = 0; r0 < full_rows; r0 += kRows)
+    for (long j0 = 0; j0 < full_cols; j0 += kCols) {
+      double acc[kCols][kRows];
+      for (long j = 0; j < kCols; ++j) {
+        const double bj = b ? b[j0 + j] : 0.0;
+        for (long r = 0; r < kRows; ++r) acc[j][r] = bj;
+      }
+      for (long k = 0; k < depth; ++k) {
+        const double* ak = a + k * n + r0;
+        for (long j = 0; j < kCols; ++j) {
+          const double wkj = w[k * wk + (j0 + j) * wj];
+          for (long r = 0; r < kRows; ++r) acc[j][r] += ak[r] * wkj;
+        }
+      }
+      for (long j = 0; j < kCols; ++j)
+        for (long r = 0; r < kRows; ++r) z[(j0 + j) * n + r0 + r] = acc[j][r];
+    }
+  for (long j = 0; j < cols; ++j) {
+    for (long r = j < full_cols ? full_rows : 0; r < n; ++r) {
+      double s = b ? b[j] : 0.0;
+      for (long k = 0; k < depth; ++k) s += a[k * n + r] * w[k * wk + j * wj];
+      z[j * n + r] = s;
+    }
+  }
+}
+
+void RequireFinite(const Eigen::Ref<const Eigen::VectorXd>& v, const char* field) {
+  for (Eigen::Index i = 0; i < v.size(); ++i)
+    MOEPS_REQUIRE(std::isfinite(v[i]), std::string(field) + "[" + std::to_string(i) + "]", v[i], "must be finite");
+}
+
+void AppendLine(std::string& out, const char* key, const Eigen::Ref<const Eigen::VectorXd>& v) {
+  out += key;
+  for (Eigen::Index i = 0; i < v.size(); ++i) {
+    out += ' ';
+    AppendDouble(out, v[i]);
+  }
+  out += '\n';
+}
+
+constexpr const char* kMagic = "moeps-mlp";
+constexpr int kVersion = 1;
+constexpr long kMaxLayerSize = 100000;
+
+}  // namespace
+
+void Tanh(long n, const double* x, double* out) {
+  double e[kBlock];
+  for (long i0 = 0; i0 < n; i0 += kBlock) {
+    const long nb = std::min(kBlock, n - i0);
+    for (long i = 0; i < nb; ++i) e[i] = 2.0 * std::abs(x[i0 + i]);
+    kernels::Exp(nb, e, e);
+    for (long i = 0; i < nb; ++i) {
+      const double xi = x[i0 + i];
+      out[i0 + i] = TanhCombine(xi, std::abs(xi), e[i]);
+    }
+  }
+}
+
+double Tanh(double x) {
+  double y = 0;
+  Tanh(1, &x, &y);
+  return y;
+}
+
+Mlp::Mlp(std::vector<int> sizes) : sizes_(std::move(sizes)) {
+  MOEPS_REQUIRE(sizes_.size() >= 2, "sizes.size()", sizes_.size(), "an Mlp needs at least an input and an output size");
+  for (std::size_t i = 0; i < sizes_.size(); ++i)
+    MOEPS_REQUIRE(sizes_[i] >= 1 && sizes_[i] <= kMaxLayerSize, "sizes[" + std::to_string(i) + "]", sizes_[i],
+                  "must be in [1, " + std::to_string(kMaxLayerSize) + "]");
+  Eigen::Index total = 0;
+  for (std::size_t l = 0; l + 1 < sizes_.size(); ++l) {
+    offsets_.push_back(total);
+    total += static_cast<Eigen::Index>(sizes_[l]) * sizes_[l + 1] + sizes_[l + 1];
+  }
+  params_ = Eigen::VectorXd::Zero(total);
+  acts_.resize(sizes_.size());
+  deltas_.resize(sizes_.size() - 1);
+}
+
+void Mlp::CheckLayer(int l) const {
+  MOEPS_REQUIRE(l >= 0 && l < num_layers(), "layer", l, "must be in [0, " + std::to_string(num_layers()) + ")");
+}
+
+Eigen::Index Mlp::WeightOffset(int l) const { return offsets_[static_cast<std::size_t>(l)]; }
+
+void Mlp::SetParameters(const Eigen::Ref<const Eigen::VectorXd>& p) {
+  MOEPS_REQUIRE(p.size() == params_.size(), "parameters.size()", p.size(),
+                "must be " + std::to_string(params_.size()) + " (num_parameters())");
+  RequireFinite(p, "parameters");
+  params_ = p;
+}
+
+Eigen::Map<const Eigen::MatrixXd> Mlp::weight(int l) const {
+  CheckLayer(l);
+  return {params_.data() + WeightOffset(l), sizes_[l], sizes_[l + 1]};
+}
+
+Eigen::Map<const Eigen::VectorXd> Mlp::bias(int l) const {
+  CheckLayer(l);
+  return {params_.data() + WeightOffset(l) + static_cast<Eigen::Index>(sizes_[l]) * sizes_[l + 1], sizes_[l + 1]};
+}
+
+Eigen::Map<Eigen::MatrixXd> Mlp::mutable_weight(int l) {
+  CheckLayer(l);
+  return {params_.data() + WeightOffset(l), sizes_[l], sizes_[l + 1]};
+}
+
+Eigen::Map<Eigen::VectorXd> Mlp::mutable_bias(int l) {
+  CheckLayer(l);
+  return {params_.data() + WeightOffset(l) + static_cast<Eigen::Index>(sizes_[l]) * sizes_[l + 1], sizes_[l + 1]};
+}
+
+void Mlp::InitOrthogonal(Rng& rng, double hidden_gain, double output_gain) {
+  MOEPS_REQUIRE(std::isfinite(hidden_gain), "hidden_gain", hidden_gain, "must be finite");
+  MOEPS_REQUIRE(std::isfinite(output_gain), "output_gain", output_gain, "must be finite");
+  for (int l = 0; l < num_layers(); ++l) {
+    const int r = sizes_[l], c = sizes_[l + 1];
+    const int big = std::max(r, c), small = std::min(r, c);
+    const Eigen::MatrixXd g = rng.StandardNormal(big, small);
+    const Eigen::HouseholderQR<Eigen::MatrixXd> qr(g);
+    Eigen::MatrixXd q = qr.householderQ() * Eigen::MatrixXd::Identity(big, small);
+    // QR is unique only up to the signs of R's diagonal; fixing them (R_ii > 0) makes Q Haar-distributed.
+    for (int j = 0; j < small; ++j)
+      if (qr.matrixQR()(j, j) < 0) q.col(j) = -q.col(j);
+    const double gain = l + 1 == num_layers() ? output_gain : hidden_gain;
+    if (r >= c) mutable_weight(l) = gain * q;
+    else mutable_weight(l) = gain * q.transpose();
+    mutable_bias(l).setZero();
+  }
+}
+
+const Eigen::MatrixXd& Mlp::Forward(const Eigen::Ref<const Eigen::MatrixXd>& x) {
+  MOEPS_REQUIRE(num_layers() > 0, "Mlp", "empty", "Forward needs a network with sizes");
+  MOEPS_REQUIRE(x.cols() == input_dim(), "x.cols()", x.cols(), "must be the input size " + std::to_string(input_dim()));
+  MOEPS_REQUIRE(x.rows() >= 1, "x.rows()", x.rows(), "must be >= 1");
+  const Eigen::Index n = x.rows();
+  acts_[0] = x;  // resize() keeps the storage when the size is unchanged
+  for (int l = 0; l < num_layers(); ++l) {
+    Eigen::MatrixXd& z = acts_[static_cast<std::size_t>(l) + 1];
+    z.resize(n, sizes_[l + 1]);
+    const Eigen::MatrixXd& a = acts_[static_cast<std::size_t>(l)];
+    const double* w = params_.data() + WeightOffset(l);
+    Affine(n, sizes_[l], sizes_[l + 1], a.data(), w, 1, sizes_[l],
+           w + static_cast<Eigen::Index>(sizes_[l]) * sizes_[l + 1], z.data());
+    if (l + 1 < num_layers()) Tanh(z.size(), z.data(), z.data());
+  }
+  batch_ = n;
+  return acts_.back();
+}
+
+void Mlp::Backward(const Eigen::Ref<const Eigen::MatrixXd>& dl_dy, Eigen::VectorXd* grad, Eigen::MatrixXd* dl_dx) {
+  MOEPS_REQUIRE(batch_ > 0, "Mlp", "no forward pass", "Backward needs a Forward first");
+  MOEPS_REQUIRE(dl_dy.rows() == batch_ && dl_dy.cols() == output_dim(), "dl_dy",
+                std::to_string(dl_dy.rows()) + " x " + std::to_string(dl_dy.cols()),
+                "must be " + std::to_string(batch_) + " x " + std::to_string(output_dim()) + " (the last Forward)");
+  MOEPS_CHECK(grad != nullptr, "Backward needs a gradient output");
+  const Eigen::Index n = batch_;
+  grad->resize(params_.size());
+  const int last = num_layers() - 1;
+  deltas_[static_cast<std::size_t>(last)] = dl_dy;
+  for (int l = last; l >= 0; --l) {
+    const Eigen::MatrixXd& delta = deltas_[static_cast<std::size_t>(l)];
+    const Eigen::MatrixXd& a = acts_[static_cast<std::size_t>(l)];
+    const int in = sizes_[l], out = sizes_[l + 1];
+    // dL/dW_l = A_l^T delta, dL/db_l = column sums of delta (sums over the samples).
+    Eigen::Map<Eigen::MatrixXd> gw(grad->data() + WeightOffset(l), in, out);
+    Eigen::Map<Eigen::VectorXd> gb(grad->data() + WeightOffset(l) + static_cast<Eigen::Index>(in) * out, out);
+    for (int j = 0; j < out; ++j) {
+      for (int i = 0; i < in; ++i) gw(i, j) = a.col(i).dot(delta.col(j));
+      gb[j] = delta.col(j).sum();
+    }
+    if (l == 0 && dl_dx == nullptr) break;
+    // dL/dA_l = delta W_l^T; for a hidden layer's output (l > 0) times tanh' = 1 - A_l^2.
+    Eigen::MatrixXd& prev = l > 0 ? deltas_[static_cast<std::size_t>(l) - 1] : *dl_dx;
+    prev.resize(n, in);
+    // prev(r, i) = sum_j delta(r, j) W_l(i, j): the weight read transposed, entry (j, i) at i + j * in.
+    Affine(n, out, in, delta.data(), params_.data() + WeightOffset(l), in, 1, nullptr, prev.data());
+    if (l > 0) prev.array() *= 1.0 - a.array().square();
+  }
+}
+
+Adam::Adam(Eigen::Index n, const AdamOptions& options) : options_(options) {
+  MOEPS_REQUIRE(n >= 0, "n", n, "must be >= 0");
+  const AdamOptions& o = options;
+  MOEPS_REQUIRE(std::isfinite(o.learning_rate) && o.learning_rate > 0, "learning_rate", o.learning_rate,
+                "must be finite and > 0");
+  MOEPS_REQUIRE(o.beta1 >= 0 && o.beta1 < 1, "beta1", o.beta1, "must be in [0, 1)");
+  MOEPS_REQUIRE(o.beta2 >= 0 && o.beta2 < 1, "beta2", o.beta2, "must be in [0, 1)");
+  MOEPS_REQUIRE(std::isfinite(o.eps) && o.eps > 0, "eps", o.eps, "must be finite and > 0");
+  m_ = Eigen::VectorXd::Zero(n);
+  v_ = Eigen::VectorXd::Zero(n);
+}
+
+void Adam::Step(Eigen::Ref<Eigen::VectorXd> params, const Eigen::Ref<const Eigen::VectorXd>& grad) {
+  MOEPS_REQUIRE(params.size() == size(), "params.size()", params.size(), "must be " + std::to_string(size()));
+  MOEPS_REQUIRE(grad.size() == size(), "grad.size()", grad.size(), "must be " + std::to_string(size()));
+  ++step_;
+  const AdamOptions& o = options_;
+  const double t = static_cast<double>(step_);
+  const double c1 = 1.0 - std::pow(o.beta1, t);
+  const double c2 = 1.0 - std::pow(o.beta2, t);
+  for (Eigen::Index i = 0; i < size(); ++i) {
+    const double g = grad[i];
+    m_[i] = o.beta1 * m_[i] + (1.0 - o.beta1) * g;
+    v_[i] = o.beta2 * v_[i] + (1.0 - o.beta2) * (g * g);
+    params[i] -= o.learning_rate * (m_[i] / c1) / (std::sqrt(v_[i] / c2) + o.eps);
+  }
+}
+
+void Adam::SetState(const Eigen::Ref<const Eigen::VectorXd>& m, const Eigen::Ref<const Eigen::VectorXd>& v, long step) {
+  MOEPS_REQUIRE(m.size() == size(), "first_moment.size()", m.size(), "must be " + std::to_string(size()));
+  MOEPS_REQUIRE(v.size() == size(), "second_moment.size()", v.size(), "must be " + std::to_string(size()));
+  MOEPS_REQUIRE(step >= 0, "step", step, "must be >= 0");
+  RequireFinite(m, "first_moment");
+  RequireFinite(v, "second_moment");
+  for (Eigen::Index i = 0; i < v.size(); ++i)
+    MOEPS_REQUIRE(v[i] >= 0, "second_moment[" + std::to_string(i) + "]", v[i], "must be >= 0");
+  m_ = m;
+  v_ = v;
+  step_ = step;
+}
+
+double ClipGradientNorm(Eigen::Ref<Eigen::VectorXd> grad, double max_norm) {
+  MOEPS_REQUIRE(std::isfinite(max_norm) && max_norm > 0, "max_norm", max_norm, "must be finite and > 0");
+  const double norm = grad.norm();
+  if (std::isfinite(norm) && norm > max_norm) grad *= max_norm / norm;
+  return norm;
+}
+
+std::string SerializeMlp(const Mlp& net, const Adam& adam) {
+  MOEPS_REQUIRE(adam.size() == net.num_parameters(), "adam.size()", adam.size(),
+                "must be the network's num_parameters() " + std::to_string(net.num_parameters()));
+  MOEPS_REQUIRE(net.num_layers() > 0, "net", "empty", "an Mlp without sizes cannot be saved");
+  std::string out;
+  out.reserve(static_cast<std::size_t>(net.num_parameters()) * 3 * 24 + 256);
+  out += kMagic;
+  out += ' ';
+  out += std::to_string(kVersion);
+  out += "\nsizes";
+  for (int s : net.sizes()) out += ' ' + std::to_string(s);
+  out += '\n';
+  AppendLine(out, "parameters", net.parameters());
+  const AdamOptions& o = adam.options();
+  const auto one = [&out](const char* key, double x) {
+    out += key;
+    out += ' ';
+    AppendDouble(out, x);
+    out += '\n';
+  };
+  one("adam_learning_rate", o.learning_rate);
+  one("adam_beta1", o.beta1);
+  one("adam_beta2", o.beta2);
+  one("adam_eps", o.eps);
+  out += "adam_step " + std::to_string(adam.step()) + '\n';
+  AppendLine(out, "adam_first_moment", adam.first_moment());
+  AppendLine(out, "adam_second_moment", adam.second_moment());
+  out += "end\n";
+  return out;
+}
+
+MlpState ParseMlp(const std::string& text, const std::string& source) {
+  TextReader r(text, source);
+  {
+    const std::vector<std::string> head = r.Next("'" + std::string(kMagic) + " " + std::to_string(kVersion) + "'");
+    if (head.size() != 2 || head[0] != kMagic)
+      r.Fail("not a moeps mlp block (first line must be '" + std::string(kMagic) + " <version>')");
+    const long version = r.Integer("version", head[1], 0, 1000000);
+    if (version != kVersion)
+      r.Fail("format version " + std::to_string(version) + " is not supported (this build reads version " +
+             std::to_string(kVersion) + ")");
+  }
+  const std::vector<std::string> size_tokens = r.Expect("sizes", -1);
+  if (size_tokens.size() < 2)
+    r.Fail("'sizes' needs at least 2 values (input and output), found " + std::to_string(size_tokens.size()));
+  std::vector<int> sizes;
+  for (std::size_t i = 0; i < size_tokens.size(); ++i)
+    sizes.push_back(static_cast<int>(r.Integer("sizes[" + std::to_string(i) + "]", size_tokens[i], 1, kMaxLayerSize)));
+  MlpState s;
+  s.net = Mlp(sizes);
+  const Eigen::Index p = s.net.num_parameters();
+  const Eigen::VectorXd params = r.ExpectMatrix("parameters", 1, p).transpose();
+  s.net.SetParameters(params);
+  // Each option is checked on its own line (the others still hold their valid defaults), so an error names it.
+  AdamOptions o;
+  const auto option = [&r, &o](const char* key, double* field) {
+    *field = r.Number(key, r.Expect(key, 1)[0], NonFinite::kReject);
+    r.Checked(key, [&o] { return Adam(0, o); });
+  };
+  option("adam_learning_rate", &o.learning_rate);
+  option("adam_beta1", &o.beta1);
+  option("adam_beta2", &o.beta2);
+  option("adam_eps", &o.eps);
+  s.adam = Adam(p, o);
+  const long step = r.ExpectInteger("adam_step", 0, std::numeric_limits<long>::max());
+  const Eigen::VectorXd m = r.ExpectMatrix("adam_first_moment", 1, p).transpose();
+  const Eigen::VectorXd v = r.ExpectMatrix("adam_second_moment", 1, p).transpose();
+  r.Checked("adam state", [&] {
+    s.adam.SetState(m, v, step);
+    return 0;
+  });
+  if (r.Expect("end", 0).size() != 0) r.Fail("expected 'end'");
+  return s;
+}
+
+}  // namespace moeps
