@@ -130,6 +130,7 @@ BOOST_AUTO_TEST_CASE(skill_eval_report_json_is_valid_with_non_finite_fields) {
   r.mixture_entropy = -kInf;  // an empty model's entropy
   r.mean_distance = kNan;
   r.components = 51;
+  r.episodes = 2240;
   const std::string text = r.Json();
   BOOST_TEST(text.find('\n') == std::string::npos);
   const Json back = moeps::ParseJson(text, "eval");
@@ -137,7 +138,8 @@ BOOST_AUTO_TEST_CASE(skill_eval_report_json_is_valid_with_non_finite_fields) {
   BOOST_TEST(back["mixture_entropy"].is_null());
   BOOST_TEST(back["mean_distance"].is_null());
   BOOST_TEST(back["components"].get<int>() == 51);
-  BOOST_TEST(back.size() == 11u);
+  BOOST_TEST(back["episodes"].get<long>() == 2240);
+  BOOST_TEST(back.size() == 12u);
 }
 
 BOOST_AUTO_TEST_SUITE_END()
