@@ -17,7 +17,8 @@
 //            core, or a host with neighbours, it is below 1), and engine_vs_machine = thread_efficiency /
 //            machine_efficiency says how much of that ceiling the engine reaches.
 // Reported: episodes/s and MuJoCo steps/s of ours (1 thread), bare steps/s, overhead = (ours seconds per step) /
-// (bare seconds per step) - 1, thread_efficiency = t(engine1) / (N t(engineN)), and whether the N-thread outcome
+// (bare seconds per step) - 1 within each repeat (the two back to back, taking turns at going first), the median
+// over the repeats, thread_efficiency = t(engine1) / (N t(engineN)), and whether the N-thread outcome
 // equals the 1-thread outcome bit for bit (the exit code is 1 if it does not, or if a row was not simulated).
 // Also: the CPU time of the engine runs (1 thread / N threads: 1 if threading adds no work), the cores the N-thread
 // run actually got (CPU seconds per wall second) and the load average, because on a shared machine the
@@ -180,11 +181,15 @@ int RunRollouts(const std::vector<std::string>& args) {
     spacer[spacer_bytes - 1] = 1;
     worker = task->MakeWorker();
     RolloutEngine engine1(*task, 1), engineN(*task, threads);
+    // The worker and the bare loop take turns at going first: whichever runs first after the fresh worker and
+    // engines meets colder caches and pages (measured: +3 to +10 % for the first of the pair).
+    double cs = 0.0, bare = 0.0;
+    const bool bare_first = rep % 2 != 0;
+    if (bare_first) bare = bare_loop(0, episodes, &cs);
     auto a = Clock::now();
     worker->Evaluate(contexts, theta, &ours_out);
     auto b = Clock::now();
-    double cs = 0.0;
-    const double bare = bare_loop(0, episodes, &cs);
+    if (!bare_first) bare = bare_loop(0, episodes, &cs);
     checksum += cs;
     const double cpu0 = CpuSeconds();
     auto c = Clock::now();
@@ -217,7 +222,17 @@ int RunRollouts(const std::vector<std::string>& args) {
   const double episodes_per_second = episodes / ours;
   const double steps_per_second = ours_steps / ours;
   const double bare_steps_per_second = bare_steps / bare;
-  const double overhead = (ours / ours_steps) / (bare / bare_steps) - 1.0;
+  // The overhead from each repeat's own pair (the worker and the bare loop back to back), the median over the
+  // repeats: this machine's speed drifts by up to 2x between repeats, which a ratio of the two medians would
+  // turn into a spurious overhead of either sign. The ratio of the medians is reported beside it.
+  std::vector<double> paired;
+  for (std::size_t i = 0; i < t_ours.size(); ++i)
+    paired.push_back((t_ours[i] / static_cast<double>(ours_steps)) / (t_bare[i] / static_cast<double>(bare_steps)));
+  const double overhead = Median(paired) - 1.0;
+  const double overhead_of_medians = (ours / ours_steps) / (bare / bare_steps) - 1.0;
+  std::vector<double> sorted = paired;
+  std::sort(sorted.begin(), sorted.end());
+  const double paired_q1 = sorted[sorted.size() / 4] - 1.0, paired_q3 = sorted[(3 * sorted.size()) / 4] - 1.0;
   const double efficiency = e1 / (threads * eN);
   const double bareN = Median(t_bareN);
   const double machine_efficiency = bare / (threads * bareN);
@@ -236,8 +251,11 @@ int RunRollouts(const std::vector<std::string>& args) {
   std::printf("  %-34s %12.5f %14.1f %12.0f\n", "RolloutEngine, 1 thread", e1, episodes / e1, bare_steps / e1);
   std::printf("  RolloutEngine, %-2d threads%9s %12.5f %14.1f %12.0f\n", threads, "", eN, episodes / eN,
               bare_steps / eN);
-  std::printf("  overhead (ours/bare - 1)          %+8.2f %%   (target <= 5 %%: %s)\n", 100 * overhead,
-              overhead <= 0.05 ? "met" : "NOT met");
+  std::printf(
+      "  overhead (ours/bare - 1)          %+8.2f %%   (target <= 5 %%: %s; median of the %zu repeats' own pairs, "
+      "middle half %+.2f .. %+.2f %%; ratio of the medians %+.2f %%)\n",
+      100 * overhead, overhead <= 0.05 ? "met" : "NOT met", paired.size(), 100 * paired_q1, 100 * paired_q3,
+      100 * overhead_of_medians);
   std::printf("  thread efficiency 1 -> %d          %8.1f %%   (target >= 90 %%: %s)\n", threads, 100 * efficiency,
               efficiency >= 0.9 ? "met" : "NOT met");
   std::printf(
@@ -271,6 +289,9 @@ int RunRollouts(const std::vector<std::string>& args) {
     js["steps_per_second"] = steps_per_second;
     js["bare_steps_per_second"] = bare_steps_per_second;
     js["overhead"] = overhead;
+    js["overhead_q1"] = paired_q1;
+    js["overhead_q3"] = paired_q3;
+    js["overhead_ratio_of_medians"] = overhead_of_medians;
     js["episodes_per_second_threads"] = episodes / eN;
     js["thread_efficiency"] = efficiency;
     js["overhead_target_met"] = overhead <= 0.05;
