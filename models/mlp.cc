@@ -15,6 +15,14 @@
 #include "moeps/models/kernels.h"
 #include "moeps/models/text_io.h"
 
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define MOEPS_MLP_X86 1
+#define MOEPS_MLP_INLINE inline __attribute__((always_inline))
+#else
+#define MOEPS_MLP_X86 0
+#define MOEPS_MLP_INLINE inline
+#endif
+
 namespace moeps {
 
 namespace {
@@ -36,16 +44,64 @@ constexpr double kTanhSeries[18] = {-0.33333333333333331,    0.13333333333333333
                                     -6.4516892156554306e-06, 2.6147711512907546e-06,  -1.0597268320104654e-06,
                                     4.2949110782738057e-07,  -1.7406618963571648e-07, 7.0546369464009681e-08};
 
-// tanh from |x| = a and e = exp(2a), sign from x. Branch-free so that the loop vectorises.
-inline double TanhCombine(double x, double a, double e) {
-  const double s = a * a;
-  double p = kTanhSeries[17];
-  for (int k = 16; k >= 0; --k) p = p * s + kTanhSeries[k];
-  const double series = a + a * s * p;
-  // e = +inf (a > 354) gives 2 / inf = 0 and exactly 1; NaN propagates through e.
-  const double big = 1.0 - 2.0 / (e + 1.0);
-  return std::copysign(a < kTanhSeriesCut ? series : big, x);
+// Four doubles as one vector (GCC/Clang vector extensions): one AVX register in the AVX2 copies below, two
+// SSE2 registers in the baseline copies. Arithmetic on them is lane by lane, the same IEEE operation per lane
+// as on a double (never fused: mlp.cc is compiled with -ffp-contract=off).
+using Vec4 = double __attribute__((vector_size(32)));
+using Bits4 = std::int64_t __attribute__((vector_size(32)));  // the same lanes' bit patterns
+// The same vector read from or written to any double address (no alignment beyond a double's, may alias
+// doubles): GCC's documented form of unaligned vector loads and stores.
+using Vec4Unaligned = double __attribute__((vector_size(32), aligned(8), may_alias));
+
+// out[i] = tanh(x[i]) from e[i] = exp(2 |x[i]|), for i in [0, nb), four at a time (the last group padded).
+// Per lane: a = |x| (the sign bit cleared), the series a + (a s) p(s) with s = a^2 (Horner, a multiply then an
+// add per coefficient), 1 - 2 / (e + 1), the series where a < kTanhSeriesCut, and the sign of x put back
+// (copysign as bit operations). The result of each lane depends only on that lane's x and e, so a value gets
+// the same double in any position of any batch. e = +inf (a > 354) gives 2 / inf = 0 and exactly 1; NaN
+// propagates through e (a < cut is false for NaN).
+MOEPS_MLP_INLINE void TanhCombine(long nb, const double* x, const double* e, double* out) {
+  constexpr std::int64_t kSign = std::numeric_limits<std::int64_t>::min();  // only the sign bit
+  const Bits4 sign = {kSign, kSign, kSign, kSign};
+  for (long i0 = 0; i0 < nb; i0 += 4) {
+    const long m = std::min(4L, nb - i0);
+    Vec4 xv, ev;
+    if (m == 4) {
+      xv = *reinterpret_cast<const Vec4Unaligned*>(x + i0);
+      ev = *reinterpret_cast<const Vec4Unaligned*>(e + i0);
+    } else {
+      double xb[4] = {0, 0, 0, 0}, eb[4] = {1, 1, 1, 1};
+      for (long r = 0; r < m; ++r) {
+        xb[r] = x[i0 + r];
+        eb[r] = e[i0 + r];
+      }
+      xv = *reinterpret_cast<const Vec4Unaligned*>(xb);
+      ev = *reinterpret_cast<const Vec4Unaligned*>(eb);
+    }
+    const Bits4 xbits = reinterpret_cast<Bits4>(xv);
+    const Vec4 a = reinterpret_cast<Vec4>(xbits & ~sign);
+    const Vec4 s = a * a;
+    Vec4 p = {kTanhSeries[17], kTanhSeries[17], kTanhSeries[17], kTanhSeries[17]};
+    for (int k = 16; k >= 0; --k) p = p * s + kTanhSeries[k];
+    const Vec4 series = a + a * s * p;
+    const Vec4 big = 1.0 - 2.0 / (ev + 1.0);
+    const Vec4 cut = {kTanhSeriesCut, kTanhSeriesCut, kTanhSeriesCut, kTanhSeriesCut};
+    const Vec4 mag = a < cut ? series : big;
+    const Vec4 y = reinterpret_cast<Vec4>((reinterpret_cast<Bits4>(mag) & ~sign) | (xbits & sign));
+    if (m == 4) {
+      *reinterpret_cast<Vec4Unaligned*>(out + i0) = y;
+    } else {
+      for (long r = 0; r < m; ++r) out[i0 + r] = y[r];
+    }
+  }
 }
+
+void TanhCombineBaseline(long nb, const double* x, const double* e, double* out) { TanhCombine(nb, x, e, out); }
+
+#if MOEPS_MLP_X86
+__attribute__((target("avx2"))) void TanhCombineAvx2(long nb, const double* x, const double* e, double* out) {
+  TanhCombine(nb, x, e, out);
+}
+#endif
 
 // Block length of the tanh (its exp scratch lives on the stack).
 constexpr long kBlock = 64;
@@ -53,37 +109,95 @@ constexpr long kBlock = 64;
 // z (n x cols, column-major, leading dimension n) = a w + 1 b^T for a (n x depth, column-major, leading dimension
 // n), the weight w with entry (k, j) at w[k * wk + j * wj] and b (cols entries; null: 0). Every z(r, j) is
 //   s = b_j;  s += a(r, 0) w(0, j);  s += a(r, 1) w(1, j);  ...  (k in order, one rounding per operation)
-// whatever n is and wherever the row sits, so a row gives the same doubles alone or in a batch. Tiles of 8 rows x
-// 4 columns keep their sums in registers (the bulk of the work); the rows and columns beyond whole tiles take
-// the plain loop, which performs the same operations.
-void Affine(long n, long depth, long cols, const double* a, const double* w, long wk, long wj, const double* b,
-            double* z) {
-  constexpr long kRows = 8, kCols = 4;
-  const long full_rows = n - n % kRows, full_cols = cols - cols % kCols;
-  for (long r0 = 0; r0 < full_rows; r0 += kRows)
-    for (long j0 = 0; j0 < full_cols; j0 += kCols) {
-      double acc[kCols][kRows];
-      for (long j = 0; j < kCols; ++j) {
-        const double bj = b ? b[j0 + j] : 0.0;
-        for (long r = 0; r < kRows; ++r) acc[j][r] = bj;
-      }
-      for (long k = 0; k < depth; ++k) {
-        const double* ak = a + k * n + r0;
-        for (long j = 0; j < kCols; ++j) {
-          const double wkj = w[k * wk + (j0 + j) * wj];
-          for (long r = 0; r < kRows; ++r) acc[j][r] += ak[r] * wkj;
-        }
-      }
-      for (long j = 0; j < kCols; ++j)
-        for (long r = 0; r < kRows; ++r) z[(j0 + j) * n + r0 + r] = acc[j][r];
+// whatever n is and wherever the row sits, so a row gives the same doubles alone or in a batch.
+//
+// All of it goes through register tiles of kTileRows rows x kCols columns: the tile's sums stay in vector
+// registers for the whole k loop (each lane is one z(r, j), updated by a multiply and then an add, never fused:
+// mlp.cc is compiled with -ffp-contract=off), so a lane performs exactly the operations above. The columns
+// beyond whole tiles take one-column tiles; the last rows (fewer than kTileRows) take partial tiles, whose
+// missing lanes are loaded as 0 and never stored (lanes do not interact). Vectors are GCC/Clang vector
+// extensions of four doubles: one AVX register in the AVX2 copy, two SSE2 registers in the baseline copy.
+constexpr long kTileRows = 8;  // two Vec4 per column
+constexpr long kTileVecs = kTileRows / 4;
+
+// Rows [r0, r0 + rows) x columns [j0, j0 + kCols) of z; rows = kTileRows unless kPartial.
+template <long kCols, bool kPartial>
+MOEPS_MLP_INLINE void AffineTile(long n, long depth, long r0, long rows, long j0, const double* a, const double* w,
+                                 long wk, long wj, const double* b, double* z) {
+  Vec4 acc[kCols][kTileVecs];
+  for (long j = 0; j < kCols; ++j) {
+    const double bj = b ? b[j0 + j] : 0.0;
+    for (long v = 0; v < kTileVecs; ++v) acc[j][v] = Vec4{bj, bj, bj, bj};
+  }
+  const double* wt = w + j0 * wj;
+  for (long k = 0; k < depth; ++k) {
+    Vec4 ak[kTileVecs];
+    if (kPartial) {
+      double part[kTileRows] = {};
+      for (long r = 0; r < rows; ++r) part[r] = a[k * n + r0 + r];
+      for (long v = 0; v < kTileVecs; ++v) ak[v] = *reinterpret_cast<const Vec4Unaligned*>(part + 4 * v);
+    } else {
+      for (long v = 0; v < kTileVecs; ++v) ak[v] = *reinterpret_cast<const Vec4Unaligned*>(a + k * n + r0 + 4 * v);
     }
-  for (long j = 0; j < cols; ++j) {
-    for (long r = j < full_cols ? full_rows : 0; r < n; ++r) {
-      double s = b ? b[j] : 0.0;
-      for (long k = 0; k < depth; ++k) s += a[k * n + r] * w[k * wk + j * wj];
-      z[j * n + r] = s;
+    for (long j = 0; j < kCols; ++j) {
+      const double wkj = wt[k * wk + j * wj];
+      const Vec4 wv = {wkj, wkj, wkj, wkj};
+      for (long v = 0; v < kTileVecs; ++v) acc[j][v] += ak[v] * wv;
     }
   }
+  for (long j = 0; j < kCols; ++j) {
+    double* zj = z + (j0 + j) * n + r0;
+    if (kPartial) {
+      for (long r = 0; r < rows; ++r) zj[r] = acc[j][r / 4][r % 4];
+    } else {
+      for (long v = 0; v < kTileVecs; ++v) *reinterpret_cast<Vec4Unaligned*>(zj + 4 * v) = acc[j][v];
+    }
+  }
+}
+
+template <long kCols, bool kPartial>
+MOEPS_MLP_INLINE void AffineRows(long n, long depth, long cols, long r0, long rows, const double* a, const double* w,
+                                 long wk, long wj, const double* b, double* z) {
+  const long full_cols = cols - cols % kCols;
+  for (long j0 = 0; j0 < full_cols; j0 += kCols)
+    AffineTile<kCols, kPartial>(n, depth, r0, rows, j0, a, w, wk, wj, b, z);
+  for (long j0 = full_cols; j0 < cols; ++j0) AffineTile<1, kPartial>(n, depth, r0, rows, j0, a, w, wk, wj, b, z);
+}
+
+// kCols: the width of the main tiles (their sums take kCols * kTileVecs vector registers).
+template <long kCols>
+MOEPS_MLP_INLINE void AffineBody(long n, long depth, long cols, const double* a, const double* w, long wk, long wj,
+                                 const double* b, double* z) {
+  const long full_rows = n - n % kTileRows;
+  for (long r0 = 0; r0 < full_rows; r0 += kTileRows)
+    AffineRows<kCols, false>(n, depth, cols, r0, kTileRows, a, w, wk, wj, b, z);
+  if (full_rows < n) AffineRows<kCols, true>(n, depth, cols, full_rows, n - full_rows, a, w, wk, wj, b, z);
+}
+
+// Baseline (SSE2: 16 registers, so tiles of 8 x 2: 8 registers of sums) and AVX2 (16 wider registers: 8 x 4)
+// copies of the same operations; the AVX2 one only multiplies and adds, it does not fuse them (no FMA), so both
+// give the same doubles and the copy follows the kernels' instruction-set choice (models/kernels.h).
+void AffineBaseline(long n, long depth, long cols, const double* a, const double* w, long wk, long wj, const double* b,
+                    double* z) {
+  AffineBody<2>(n, depth, cols, a, w, wk, wj, b, z);
+}
+
+#if MOEPS_MLP_X86
+__attribute__((target("avx2"))) void AffineAvx2(long n, long depth, long cols, const double* a, const double* w,
+                                                long wk, long wj, const double* b, double* z) {
+  AffineBody<4>(n, depth, cols, a, w, wk, wj, b, z);
+}
+#endif
+
+void Affine(long n, long depth, long cols, const double* a, const double* w, long wk, long wj, const double* b,
+            double* z) {
+#if MOEPS_MLP_X86
+  if (kernels::ActiveIsa() == kernels::Isa::kAvx2) {
+    AffineAvx2(n, depth, cols, a, w, wk, wj, b, z);
+    return;
+  }
+#endif
+  AffineBaseline(n, depth, cols, a, w, wk, wj, b, z);
 }
 
 void RequireFinite(const Eigen::Ref<const Eigen::VectorXd>& v, const char* field) {
@@ -107,15 +221,21 @@ constexpr long kMaxLayerSize = 100000;
 }  // namespace
 
 void Tanh(long n, const double* x, double* out) {
+#if MOEPS_MLP_X86
+  const bool avx2 = kernels::ActiveIsa() == kernels::Isa::kAvx2;
+#endif
   double e[kBlock];
   for (long i0 = 0; i0 < n; i0 += kBlock) {
     const long nb = std::min(kBlock, n - i0);
     for (long i = 0; i < nb; ++i) e[i] = 2.0 * std::abs(x[i0 + i]);
     kernels::Exp(nb, e, e);
-    for (long i = 0; i < nb; ++i) {
-      const double xi = x[i0 + i];
-      out[i0 + i] = TanhCombine(xi, std::abs(xi), e[i]);
+#if MOEPS_MLP_X86
+    if (avx2) {
+      TanhCombineAvx2(nb, x + i0, e, out + i0);
+      continue;
     }
+#endif
+    TanhCombineBaseline(nb, x + i0, e, out + i0);
   }
 }
 
@@ -225,13 +345,16 @@ void Mlp::Backward(const Eigen::Ref<const Eigen::MatrixXd>& dl_dy, Eigen::Vector
     const Eigen::MatrixXd& delta = deltas_[static_cast<std::size_t>(l)];
     const Eigen::MatrixXd& a = acts_[static_cast<std::size_t>(l)];
     const int in = sizes_[l], out = sizes_[l + 1];
-    // dL/dW_l = A_l^T delta, dL/db_l = column sums of delta (sums over the samples).
+    // dL/dW_l = A_l^T delta, dL/db_l = column sums of delta (sums over the samples). The weight gradient is the
+    // same tiled product as the forward pass with the roles swapped: its rows are the in inputs, its depth the
+    // n samples, so it reads A_l transposed (copied once into a buffer, in x n) and delta as the weight (entry
+    // (r, j) at r + j * n). Each entry is summed over the samples in order.
     Eigen::Map<Eigen::MatrixXd> gw(grad->data() + WeightOffset(l), in, out);
     Eigen::Map<Eigen::VectorXd> gb(grad->data() + WeightOffset(l) + static_cast<Eigen::Index>(in) * out, out);
-    for (int j = 0; j < out; ++j) {
-      for (int i = 0; i < in; ++i) gw(i, j) = a.col(i).dot(delta.col(j));
-      gb[j] = delta.col(j).sum();
-    }
+    transposed_.resize(in, n);
+    transposed_.noalias() = a.transpose();
+    Affine(in, n, out, transposed_.data(), delta.data(), 1, n, nullptr, gw.data());
+    for (int j = 0; j < out; ++j) gb[j] = delta.col(j).sum();
     if (l == 0 && dl_dx == nullptr) break;
     // dL/dA_l = delta W_l^T; for a hidden layer's output (l > 0) times tanh' = 1 - A_l^2.
     Eigen::MatrixXd& prev = l > 0 ? deltas_[static_cast<std::size_t>(l) - 1] : *dl_dx;

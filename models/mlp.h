@@ -14,7 +14,10 @@
 //
 // Determinism: Forward computes each output row with one fixed sequence of IEEE operations that depends only
 // on that row and the parameters (products summed in input order, no fused multiply-add, the tanh below), so a
-// row gives the same doubles alone or inside any batch. A seed fixes the initialisation (InitOrthogonal).
+// row gives the same doubles alone or inside any batch. The products and the tanh run in register tiles of
+// vectors, in a baseline and an AVX2 copy chosen like models/kernels.h's (kernels::ActiveIsa); both perform
+// the same operations per element, so they give the same doubles too. Backward's weight gradients are summed
+// over the samples in order (also the same in both copies). A seed fixes the initialisation (InitOrthogonal).
 //
 // Buffers: Forward and Backward keep their work matrices in the Mlp and reuse them; once the batch size is
 // stable they allocate nothing. So an Mlp is not shared between threads while it computes (copy it instead).
@@ -100,7 +103,8 @@ class Mlp {
   // for the last); deltas_[l] = dL/d(pre-activation of layer l) during Backward.
   std::vector<Eigen::MatrixXd> acts_;
   std::vector<Eigen::MatrixXd> deltas_;
-  Eigen::Index batch_ = 0;  // rows of the last Forward, 0 before the first
+  Eigen::MatrixXd transposed_;  // Backward: A_l^T for the weight gradient's product
+  Eigen::Index batch_ = 0;      // rows of the last Forward, 0 before the first
 };
 
 struct AdamOptions {

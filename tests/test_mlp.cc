@@ -13,6 +13,7 @@
 
 #include <Eigen/Core>
 
+#include "moeps/models/kernels.h"
 #include "moeps/models/mlp.h"
 #include "moeps/models/random.h"
 #include "test_util.h"
@@ -204,6 +205,119 @@ BOOST_AUTO_TEST_CASE(forward_on_a_batch_equals_forward_row_by_row_bit_for_bit) {
   BOOST_CHECK_LT(RelativeError(small.Forward(x1)(0, 0), expect), 1e-14);
 }
 
+namespace {
+
+// The instruction-set copies of the kernels this CPU can run (models/kernels.h); the Mlp's products follow
+// the same choice.
+std::vector<moeps::kernels::Isa> Copies() {
+  std::vector<moeps::kernels::Isa> out = {moeps::kernels::Isa::kBaseline};
+  if (moeps::kernels::IsaAvailable(moeps::kernels::Isa::kAvx2)) out.push_back(moeps::kernels::Isa::kAvx2);
+  return out;
+}
+
+// Plain Eigen forward and backward of the network (for L = sum w .* Y): the reference of the products.
+struct Reference {
+  Eigen::MatrixXd y, dx;
+  Eigen::VectorXd grad;
+};
+Reference PlainEigen(const Mlp& net, const Eigen::MatrixXd& x, const Eigen::MatrixXd& w) {
+  const int layers = net.num_layers();
+  std::vector<Eigen::MatrixXd> acts = {x};
+  for (int l = 0; l < layers; ++l) {
+    Eigen::MatrixXd z = acts.back() * net.weight(l);
+    z.rowwise() += net.bias(l).transpose();
+    if (l + 1 < layers) z = z.array().tanh().matrix();
+    acts.push_back(z);
+  }
+  Reference r;
+  r.y = acts.back();
+  r.grad.resize(net.num_parameters());
+  Eigen::MatrixXd delta = w;
+  Eigen::Index offset = net.num_parameters();
+  for (int l = layers - 1; l >= 0; --l) {
+    const Eigen::Index in = net.sizes()[l], out = net.sizes()[l + 1];
+    offset -= in * out + out;
+    r.grad.segment(offset, in * out) = (acts[l].transpose() * delta).reshaped();
+    r.grad.segment(offset + in * out, out) = delta.colwise().sum().transpose();
+    delta = delta * net.weight(l).transpose();
+    if (l > 0) delta.array() *= 1.0 - acts[l].array().square();
+  }
+  r.dx = delta;
+  return r;
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(forward_rows_are_the_same_in_every_batch_size_and_copy) {
+  // The products work in tiles of 8 rows x 2 or 4 columns, with one-column tiles for the remaining columns and
+  // partial tiles for the remaining rows: batch sizes below, at and across a tile, and output widths that are
+  // not multiples of the tile (30, 1, 7, 2), give every row the doubles it has alone, in either copy.
+  const std::vector<std::vector<int>> nets = {{5, 64, 64, 30}, {5, 16, 16, 1}, {3, 9, 7, 2}, {1, 5}};
+  const moeps::kernels::Isa automatic = moeps::kernels::ActiveIsa();
+  std::uint64_t seed = 100;
+  for (const std::vector<int>& sizes : nets) {
+    Mlp net = RandomNet(sizes, seed++);
+    Rng rng(seed++);
+    const Eigen::MatrixXd x = 2.0 * rng.StandardNormal(101, sizes.front());
+    std::vector<Eigen::MatrixXd> alone;
+    for (Eigen::Index r = 0; r < x.rows(); ++r) alone.push_back(net.Forward(x.row(r)));
+    // The result is the network's (Eigen's products and tanh agree to rounding).
+    const Reference ref = PlainEigen(net, x, Eigen::MatrixXd::Zero(x.rows(), sizes.back()));
+    BOOST_CHECK_LT(RelativeError(net.Forward(x), ref.y), 1e-13);
+    for (const moeps::kernels::Isa isa : Copies()) {
+      moeps::kernels::ForceIsa(isa);
+      for (const int batch : {1, 3, 7, 8, 9, 50, 101}) {
+        BOOST_TEST_CONTEXT("sizes[1] = " << sizes[1] << ", output " << sizes.back() << ", copy "
+                                         << moeps::kernels::IsaName(isa) << ", batch " << batch) {
+          const Eigen::MatrixXd y = net.Forward(x.topRows(batch));
+          for (Eigen::Index r = 0; r < batch; ++r)
+            for (Eigen::Index c = 0; c < y.cols(); ++c)
+              BOOST_REQUIRE_EQUAL(Bits(y(r, c)), Bits(alone[static_cast<std::size_t>(r)](0, c)));
+        }
+      }
+    }
+    moeps::kernels::ForceIsa(automatic);
+  }
+}
+
+BOOST_AUTO_TEST_CASE(backward_matches_plain_eigen_products_and_the_copies_agree) {
+  // At the Di-SkilL sizes (tiles, remainder columns and rows in every product): the parameter gradient and
+  // dL/dX equal plain Eigen products to rounding (1e-12 relative; a wrong index or a dropped tile is O(1)), and
+  // the baseline and AVX2 copies give the same doubles.
+  const std::vector<Shape> shapes = {
+      {{5, 64, 64, 30}, 50}, {{5, 128, 128, 23}, 53}, {{5, 8, 8, 1}, 50}, {{5, 16, 16, 1}, 5000}, {{2, 3}, 1}};
+  const moeps::kernels::Isa automatic = moeps::kernels::ActiveIsa();
+  std::uint64_t seed = 200;
+  for (const Shape& s : shapes) {
+    BOOST_TEST_CONTEXT("sizes[1] = " << s.sizes[1] << ", output " << s.sizes.back() << ", batch " << s.batch) {
+      Mlp net = RandomNet(s.sizes, seed++);
+      Rng rng(seed++);
+      const Eigen::MatrixXd x = rng.StandardNormal(s.batch, s.sizes.front());
+      const Eigen::MatrixXd w = rng.StandardNormal(s.batch, s.sizes.back());
+      const Reference ref = PlainEigen(net, x, w);
+      std::vector<Eigen::VectorXd> grads;
+      std::vector<Eigen::MatrixXd> dxs;
+      for (const moeps::kernels::Isa isa : Copies()) {
+        moeps::kernels::ForceIsa(isa);
+        Eigen::VectorXd grad;
+        Eigen::MatrixXd dx;
+        net.Forward(x);
+        net.Backward(w, &grad, &dx);
+        BOOST_CHECK_LT(RelativeError(grad, ref.grad), 1e-12);
+        BOOST_CHECK_LT(RelativeError(dx, ref.dx), 1e-12);
+        grads.push_back(grad);
+        dxs.push_back(dx);
+      }
+      moeps::kernels::ForceIsa(automatic);
+      for (std::size_t i = 1; i < grads.size(); ++i) {
+        for (Eigen::Index k = 0; k < grads[0].size(); ++k) BOOST_REQUIRE_EQUAL(Bits(grads[i][k]), Bits(grads[0][k]));
+        for (Eigen::Index k = 0; k < dxs[0].size(); ++k)
+          BOOST_REQUIRE_EQUAL(Bits(dxs[i].data()[k]), Bits(dxs[0].data()[k]));
+      }
+    }
+  }
+}
+
 BOOST_AUTO_TEST_CASE(orthogonal_init_has_orthonormal_rows_or_columns_times_gain) {
   const double g = std::sqrt(2.0);
   Mlp net({3, 64, 128, 5});
@@ -294,7 +408,7 @@ BOOST_AUTO_TEST_CASE(adam_steps_match_the_formulas) {
 BOOST_AUTO_TEST_CASE(adam_fits_a_small_regression) {
   // 2-16-16-1 on y = sin(2 x0) cos(x1) over [-1.5, 1.5]^2 (256 samples, full batch, mean squared error). The
   // initial loss is the target's variance (about 0.22, the output gain is 0.01); 3,000 Adam steps at learning
-  // rate 0.01 bring it below 2e-3 (this build reaches 2.6e-5 from 0.26; the bound leaves room for other compilers'
+  // rate 0.01 bring it below 2e-3 (this build reaches 9.2e-6 from 0.26; the bound leaves room for other compilers'
   // rounding, not for a broken gradient, which stays near the variance).
   Rng rng(21);
   const int n = 256;
