@@ -261,7 +261,8 @@ if(BUILD_TESTING)
            -P ${PROJECT_SOURCE_DIR}/tests/install_consumer.cmake)
   set_tests_properties(install_consumer PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
   add_test(NAME cli_smoke COMMAND ${CMAKE_COMMAND} -DMOEPS=$<TARGET_FILE:moeps_cli>
-           -DWORK=${PROJECT_BINARY_DIR}/cli_smoke -P ${PROJECT_SOURCE_DIR}/tests/cli_smoke.cmake)
+           -DWORK=${PROJECT_BINARY_DIR}/cli_smoke -DBENCH=${MOEPS_BUILD_BENCH}
+           -P ${PROJECT_SOURCE_DIR}/tests/cli_smoke.cmake)
   if(MOEPS_BUILD_BENCH)
     add_test(NAME json_writers COMMAND ${CMAKE_COMMAND} -DMOEPS=$<TARGET_FILE:moeps_cli>
              -DWORK=${PROJECT_BINARY_DIR}/json_writers -DMUJOCO=${MOEPS_WITH_MUJOCO}

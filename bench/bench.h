@@ -22,5 +22,9 @@ int RunRollouts(const std::vector<std::string>& args);
 // moeps bench kernels [--json FILE] [--repeats N]: the kernels of models/kernels.h per copy (baseline, AVX2)
 // against the Eigen code doing the same work, and the copies' results compared bit for bit.
 int RunKernels(const std::vector<std::string>& args);
+// moeps bench nets [--json FILE] [--repeats N]: one training step (forward, backward of a mean-squared loss,
+// gradient clipping, Adam) of models/mlp.h's Mlp at the Di-SkilL network sizes, its floating-point work and
+// GFLOP/s, against the same step written with plain Eigen products and Eigen's tanh, timed alternately.
+int RunNets(const std::vector<std::string>& args);
 
 }  // namespace moeps::bench

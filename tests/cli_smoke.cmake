@@ -19,7 +19,7 @@ if(NOT rc EQUAL 0 OR NOT out MATCHES "Usage: moeps train")
 endif()
 # -h and --help for every command and subcommand: its own options, exit 0, on stdout.
 foreach(cmd "train" "eval" "optimize" "demo" "validate" "backends" "bench" "bench duals" "bench step"
-        "bench reacher-optimum" "bench rollouts")
+        "bench nets" "bench reacher-optimum" "bench rollouts")
   separate_arguments(words UNIX_COMMAND "${cmd}")
   foreach(flag -h --help)
     execute_process(COMMAND ${MOEPS} ${words} ${flag} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
@@ -28,6 +28,15 @@ foreach(cmd "train" "eval" "optimize" "demo" "validate" "backends" "bench" "benc
     endif()
   endforeach()
 endforeach()
+# bench nets runs (one repeat), checks its gradients against plain Eigen (exit 0) and names the four sizes
+# (when the benchmarks are built in: BENCH is MOEPS_BUILD_BENCH; unset means built).
+if(NOT DEFINED BENCH OR BENCH)
+  execute_process(COMMAND ${MOEPS} bench nets --repeats 1 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0 OR NOT out MATCHES "expert 5-64-64-30 N=50" OR NOT out MATCHES "expert 5-128-128-23 N=50"
+     OR NOT out MATCHES "critic 5-8-8-1 N=50" OR NOT out MATCHES "energy 5-16-16-1 N=5000")
+    message(FATAL_ERROR "moeps bench nets --repeats 1: expected exit 0 and the four sizes, got rc=${rc}: ${out}${err}")
+  endif()
+endif()
 execute_process(COMMAND ${MOEPS} eval --help RESULT_VARIABLE rc OUTPUT_VARIABLE out)
 if(NOT out MATCHES "--grid" OR NOT out MATCHES "--draws")
   message(FATAL_ERROR "moeps eval --help does not list its options: ${out}")
