@@ -94,8 +94,9 @@ class PlainNet {
     return {params_.data() + offsets_[static_cast<std::size_t>(l)], sizes_[l], sizes_[l + 1]};
   }
   Eigen::Map<const Eigen::VectorXd> B(int l) const {
-    return {params_.data() + offsets_[static_cast<std::size_t>(l)] + static_cast<Eigen::Index>(sizes_[l]) * sizes_[l + 1],
-            sizes_[l + 1]};
+    return {
+        params_.data() + offsets_[static_cast<std::size_t>(l)] + static_cast<Eigen::Index>(sizes_[l]) * sizes_[l + 1],
+        sizes_[l + 1]};
   }
 
   std::vector<int> sizes_;
@@ -228,8 +229,9 @@ int RunNets(const std::vector<std::string>& args) {
                     {"gradient_relative_difference", diff},
                     {"repeats", a.repeats}});
   }
-  std::printf("flops = 2 x multiply-adds of the forward and backward products (see bench/nets.cc); tanh[k] = "
-              "thousands of tanh evaluations per step\n");
+  std::printf(
+      "flops = 2 x multiply-adds of the forward and backward products (see bench/nets.cc); tanh[k] = "
+      "thousands of tanh evaluations per step\n");
   if (!a.json.empty()) {
     WriteJsonAtomically(a.json, rows);
     std::printf("wrote %s (%zu records)\n", a.json.c_str(), rows.size());

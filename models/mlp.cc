@@ -44,62 +44,80 @@ constexpr double kTanhSeries[18] = {-0.33333333333333331,    0.13333333333333333
                                     -6.4516892156554306e-06, 2.6147711512907546e-06,  -1.0597268320104654e-06,
                                     4.2949110782738057e-07,  -1.7406618963571648e-07, 7.0546369464009681e-08};
 
-// Four doubles as one vector (GCC/Clang vector extensions): one AVX register in the AVX2 copies below, two
-// SSE2 registers in the baseline copies. Arithmetic on them is lane by lane, the same IEEE operation per lane
-// as on a double (never fused: mlp.cc is compiled with -ffp-contract=off).
-using Vec4 = double __attribute__((vector_size(32)));
-using Bits4 = std::int64_t __attribute__((vector_size(32)));  // the same lanes' bit patterns
-// The same vector read from or written to any double address (no alignment beyond a double's, may alias
-// doubles): GCC's documented form of unaligned vector loads and stores.
-using Vec4Unaligned = double __attribute__((vector_size(32), aligned(8), may_alias));
+// Vectors of doubles (GCC/Clang vector extensions): two lanes (one SSE2 register) in the baseline copies below,
+// four (one AVX register) in the AVX2 copies. Arithmetic on them is lane by lane, the same IEEE operation per
+// lane as on a double (never fused: mlp.cc is compiled with -ffp-contract=off), so both copies give the same
+// doubles. U is the same vector read from or written to any double address (no alignment beyond a double's,
+// may alias doubles: GCC's documented form of unaligned vector loads and stores); B holds the lanes' bits.
+struct Lanes2 {
+  static constexpr long kN = 2;
+  using V = double __attribute__((vector_size(16)));
+  using U = double __attribute__((vector_size(16), aligned(8), may_alias));
+  using B = std::int64_t __attribute__((vector_size(16)));
+};
+struct Lanes4 {
+  static constexpr long kN = 4;
+  using V = double __attribute__((vector_size(32)));
+  using U = double __attribute__((vector_size(32), aligned(8), may_alias));
+  using B = std::int64_t __attribute__((vector_size(32)));
+};
 
-// out[i] = tanh(x[i]) from e[i] = exp(2 |x[i]|), for i in [0, nb), four at a time (the last group padded).
+// out[i] = tanh(x[i]) from e[i] = exp(2 |x[i]|), for i in [0, nb), L::kN at a time (the last group padded).
 // Per lane: a = |x| (the sign bit cleared), the series a + (a s) p(s) with s = a^2 (Horner, a multiply then an
 // add per coefficient), 1 - 2 / (e + 1), the series where a < kTanhSeriesCut, and the sign of x put back
 // (copysign as bit operations). The result of each lane depends only on that lane's x and e, so a value gets
 // the same double in any position of any batch. e = +inf (a > 354) gives 2 / inf = 0 and exactly 1; NaN
 // propagates through e (a < cut is false for NaN).
+template <typename L>
 MOEPS_MLP_INLINE void TanhCombine(long nb, const double* x, const double* e, double* out) {
-  constexpr std::int64_t kSign = std::numeric_limits<std::int64_t>::min();  // only the sign bit
-  const Bits4 sign = {kSign, kSign, kSign, kSign};
-  for (long i0 = 0; i0 < nb; i0 += 4) {
-    const long m = std::min(4L, nb - i0);
-    Vec4 xv, ev;
-    if (m == 4) {
-      xv = *reinterpret_cast<const Vec4Unaligned*>(x + i0);
-      ev = *reinterpret_cast<const Vec4Unaligned*>(e + i0);
+  using V = typename L::V;
+  using U = typename L::U;
+  using B = typename L::B;
+  constexpr long kN = L::kN;
+  B sign;
+  V cut, c17;
+  for (long q = 0; q < kN; ++q) {
+    sign[q] = std::numeric_limits<std::int64_t>::min();  // only the sign bit
+    cut[q] = kTanhSeriesCut;
+    c17[q] = kTanhSeries[17];
+  }
+  for (long i0 = 0; i0 < nb; i0 += kN) {
+    const long m = std::min(kN, nb - i0);
+    V xv, ev;
+    if (m == kN) {
+      xv = *reinterpret_cast<const U*>(x + i0);
+      ev = *reinterpret_cast<const U*>(e + i0);
     } else {
-      double xb[4] = {0, 0, 0, 0}, eb[4] = {1, 1, 1, 1};
+      double xb[kN] = {}, eb[kN] = {};
       for (long r = 0; r < m; ++r) {
         xb[r] = x[i0 + r];
         eb[r] = e[i0 + r];
       }
-      xv = *reinterpret_cast<const Vec4Unaligned*>(xb);
-      ev = *reinterpret_cast<const Vec4Unaligned*>(eb);
+      xv = *reinterpret_cast<const U*>(xb);
+      ev = *reinterpret_cast<const U*>(eb);
     }
-    const Bits4 xbits = reinterpret_cast<Bits4>(xv);
-    const Vec4 a = reinterpret_cast<Vec4>(xbits & ~sign);
-    const Vec4 s = a * a;
-    Vec4 p = {kTanhSeries[17], kTanhSeries[17], kTanhSeries[17], kTanhSeries[17]};
+    const B xbits = reinterpret_cast<B>(xv);
+    const V a = reinterpret_cast<V>(xbits & ~sign);
+    const V s = a * a;
+    V p = c17;
     for (int k = 16; k >= 0; --k) p = p * s + kTanhSeries[k];
-    const Vec4 series = a + a * s * p;
-    const Vec4 big = 1.0 - 2.0 / (ev + 1.0);
-    const Vec4 cut = {kTanhSeriesCut, kTanhSeriesCut, kTanhSeriesCut, kTanhSeriesCut};
-    const Vec4 mag = a < cut ? series : big;
-    const Vec4 y = reinterpret_cast<Vec4>((reinterpret_cast<Bits4>(mag) & ~sign) | (xbits & sign));
-    if (m == 4) {
-      *reinterpret_cast<Vec4Unaligned*>(out + i0) = y;
+    const V series = a + a * s * p;
+    const V big = 1.0 - 2.0 / (ev + 1.0);
+    const V mag = a < cut ? series : big;
+    const V y = reinterpret_cast<V>((reinterpret_cast<B>(mag) & ~sign) | (xbits & sign));
+    if (m == kN) {
+      *reinterpret_cast<U*>(out + i0) = y;
     } else {
       for (long r = 0; r < m; ++r) out[i0 + r] = y[r];
     }
   }
 }
 
-void TanhCombineBaseline(long nb, const double* x, const double* e, double* out) { TanhCombine(nb, x, e, out); }
+void TanhCombineBaseline(long nb, const double* x, const double* e, double* out) { TanhCombine<Lanes2>(nb, x, e, out); }
 
 #if MOEPS_MLP_X86
 __attribute__((target("avx2"))) void TanhCombineAvx2(long nb, const double* x, const double* e, double* out) {
-  TanhCombine(nb, x, e, out);
+  TanhCombine<Lanes4>(nb, x, e, out);
 }
 #endif
 
@@ -112,80 +130,82 @@ constexpr long kBlock = 64;
 // whatever n is and wherever the row sits, so a row gives the same doubles alone or in a batch.
 //
 // All of it goes through register tiles of kTileRows rows x kCols columns: the tile's sums stay in vector
-// registers for the whole k loop (each lane is one z(r, j), updated by a multiply and then an add, never fused:
-// mlp.cc is compiled with -ffp-contract=off), so a lane performs exactly the operations above. The columns
-// beyond whole tiles take one-column tiles; the last rows (fewer than kTileRows) take partial tiles, whose
-// missing lanes are loaded as 0 and never stored (lanes do not interact). Vectors are GCC/Clang vector
-// extensions of four doubles: one AVX register in the AVX2 copy, two SSE2 registers in the baseline copy.
-constexpr long kTileRows = 8;  // two Vec4 per column
-constexpr long kTileVecs = kTileRows / 4;
+// registers for the whole k loop (each lane is one z(r, j), updated by a multiply and then an add), so a lane
+// performs exactly the operations above. The columns beyond whole tiles take one-column tiles; the last rows
+// (fewer than kTileRows) take partial tiles, whose missing lanes are loaded as 0 and never stored (lanes do
+// not interact).
+constexpr long kTileRows = 8;
 
 // Rows [r0, r0 + rows) x columns [j0, j0 + kCols) of z; rows = kTileRows unless kPartial.
-template <long kCols, bool kPartial>
+template <typename L, long kCols, bool kPartial>
 MOEPS_MLP_INLINE void AffineTile(long n, long depth, long r0, long rows, long j0, const double* a, const double* w,
                                  long wk, long wj, const double* b, double* z) {
-  Vec4 acc[kCols][kTileVecs];
+  using V = typename L::V;
+  using U = typename L::U;
+  constexpr long kN = L::kN, kVecs = kTileRows / kN;
+  V acc[kCols][kVecs];
   for (long j = 0; j < kCols; ++j) {
     const double bj = b ? b[j0 + j] : 0.0;
-    for (long v = 0; v < kTileVecs; ++v) acc[j][v] = Vec4{bj, bj, bj, bj};
+    for (long v = 0; v < kVecs; ++v)
+      for (long q = 0; q < kN; ++q) acc[j][v][q] = bj;
   }
   const double* wt = w + j0 * wj;
   for (long k = 0; k < depth; ++k) {
-    Vec4 ak[kTileVecs];
+    V ak[kVecs];
     if (kPartial) {
       double part[kTileRows] = {};
       for (long r = 0; r < rows; ++r) part[r] = a[k * n + r0 + r];
-      for (long v = 0; v < kTileVecs; ++v) ak[v] = *reinterpret_cast<const Vec4Unaligned*>(part + 4 * v);
+      for (long v = 0; v < kVecs; ++v) ak[v] = *reinterpret_cast<const U*>(part + kN * v);
     } else {
-      for (long v = 0; v < kTileVecs; ++v) ak[v] = *reinterpret_cast<const Vec4Unaligned*>(a + k * n + r0 + 4 * v);
+      for (long v = 0; v < kVecs; ++v) ak[v] = *reinterpret_cast<const U*>(a + k * n + r0 + kN * v);
     }
     for (long j = 0; j < kCols; ++j) {
       const double wkj = wt[k * wk + j * wj];
-      const Vec4 wv = {wkj, wkj, wkj, wkj};
-      for (long v = 0; v < kTileVecs; ++v) acc[j][v] += ak[v] * wv;
+      for (long v = 0; v < kVecs; ++v) acc[j][v] += ak[v] * wkj;
     }
   }
   for (long j = 0; j < kCols; ++j) {
     double* zj = z + (j0 + j) * n + r0;
     if (kPartial) {
-      for (long r = 0; r < rows; ++r) zj[r] = acc[j][r / 4][r % 4];
+      for (long r = 0; r < rows; ++r) zj[r] = acc[j][r / kN][r % kN];
     } else {
-      for (long v = 0; v < kTileVecs; ++v) *reinterpret_cast<Vec4Unaligned*>(zj + 4 * v) = acc[j][v];
+      for (long v = 0; v < kVecs; ++v) *reinterpret_cast<U*>(zj + kN * v) = acc[j][v];
     }
   }
 }
 
-template <long kCols, bool kPartial>
+template <typename L, long kCols, bool kPartial>
 MOEPS_MLP_INLINE void AffineRows(long n, long depth, long cols, long r0, long rows, const double* a, const double* w,
                                  long wk, long wj, const double* b, double* z) {
   const long full_cols = cols - cols % kCols;
   for (long j0 = 0; j0 < full_cols; j0 += kCols)
-    AffineTile<kCols, kPartial>(n, depth, r0, rows, j0, a, w, wk, wj, b, z);
-  for (long j0 = full_cols; j0 < cols; ++j0) AffineTile<1, kPartial>(n, depth, r0, rows, j0, a, w, wk, wj, b, z);
+    AffineTile<L, kCols, kPartial>(n, depth, r0, rows, j0, a, w, wk, wj, b, z);
+  for (long j0 = full_cols; j0 < cols; ++j0) AffineTile<L, 1, kPartial>(n, depth, r0, rows, j0, a, w, wk, wj, b, z);
 }
 
-// kCols: the width of the main tiles (their sums take kCols * kTileVecs vector registers).
-template <long kCols>
+// kCols: the width of the main tiles (their sums take kCols * kTileRows / L::kN vector registers).
+template <typename L, long kCols>
 MOEPS_MLP_INLINE void AffineBody(long n, long depth, long cols, const double* a, const double* w, long wk, long wj,
                                  const double* b, double* z) {
   const long full_rows = n - n % kTileRows;
   for (long r0 = 0; r0 < full_rows; r0 += kTileRows)
-    AffineRows<kCols, false>(n, depth, cols, r0, kTileRows, a, w, wk, wj, b, z);
-  if (full_rows < n) AffineRows<kCols, true>(n, depth, cols, full_rows, n - full_rows, a, w, wk, wj, b, z);
+    AffineRows<L, kCols, false>(n, depth, cols, r0, kTileRows, a, w, wk, wj, b, z);
+  if (full_rows < n) AffineRows<L, kCols, true>(n, depth, cols, full_rows, n - full_rows, a, w, wk, wj, b, z);
 }
 
-// Baseline (SSE2: 16 registers, so tiles of 8 x 2: 8 registers of sums) and AVX2 (16 wider registers: 8 x 4)
-// copies of the same operations; the AVX2 one only multiplies and adds, it does not fuse them (no FMA), so both
-// give the same doubles and the copy follows the kernels' instruction-set choice (models/kernels.h).
+// Baseline (SSE2, 16 registers of 2 doubles: tiles of 8 x 2, 8 registers of sums) and AVX2 (16 registers of 4:
+// 8 x 4, again 8 registers of sums) copies of the same operations; the AVX2 one only multiplies and adds, it
+// does not fuse them (no FMA), so both give the same doubles. The copy follows the kernels' instruction-set
+// choice (models/kernels.h).
 void AffineBaseline(long n, long depth, long cols, const double* a, const double* w, long wk, long wj, const double* b,
                     double* z) {
-  AffineBody<2>(n, depth, cols, a, w, wk, wj, b, z);
+  AffineBody<Lanes2, 2>(n, depth, cols, a, w, wk, wj, b, z);
 }
 
 #if MOEPS_MLP_X86
 __attribute__((target("avx2"))) void AffineAvx2(long n, long depth, long cols, const double* a, const double* w,
                                                 long wk, long wj, const double* b, double* z) {
-  AffineBody<4>(n, depth, cols, a, w, wk, wj, b, z);
+  AffineBody<Lanes4, 4>(n, depth, cols, a, w, wk, wj, b, z);
 }
 #endif
 
