@@ -74,13 +74,9 @@ MOEPS_MLP_INLINE void TanhCombine(long nb, const double* x, const double* e, dou
   using U = typename L::U;
   using B = typename L::B;
   constexpr long kN = L::kN;
-  B sign;
-  V cut, c17;
-  for (long q = 0; q < kN; ++q) {
-    sign[q] = std::numeric_limits<std::int64_t>::min();  // only the sign bit
-    cut[q] = kTanhSeriesCut;
-    c17[q] = kTanhSeries[17];
-  }
+  // Constants in every lane (a scalar with a vector broadcasts; c - 0 is c exactly).
+  const B sign = B{} + std::numeric_limits<std::int64_t>::min();  // only the sign bit
+  const V cut = kTanhSeriesCut - V{}, c17 = kTanhSeries[17] - V{};
   for (long i0 = 0; i0 < nb; i0 += kN) {
     const long m = std::min(kN, nb - i0);
     V xv, ev;
@@ -113,7 +109,19 @@ MOEPS_MLP_INLINE void TanhCombine(long nb, const double* x, const double* e, dou
   }
 }
 
-void TanhCombineBaseline(long nb, const double* x, const double* e, double* out) { TanhCombine<Lanes2>(nb, x, e, out); }
+// The baseline copies use the build's own instruction set: four lanes when that already has AVX2
+// (MOEPS_NATIVE_ARCH=ON on such a machine, where kernels::ActiveIsa picks the baseline copy), else two.
+#if defined(__AVX2__)
+using BaselineLanes = Lanes4;
+constexpr long kBaselineTileCols = 4;
+#else
+using BaselineLanes = Lanes2;
+constexpr long kBaselineTileCols = 2;
+#endif
+
+void TanhCombineBaseline(long nb, const double* x, const double* e, double* out) {
+  TanhCombine<BaselineLanes>(nb, x, e, out);
+}
 
 #if MOEPS_MLP_X86
 __attribute__((target("avx2"))) void TanhCombineAvx2(long nb, const double* x, const double* e, double* out) {
@@ -145,9 +153,9 @@ MOEPS_MLP_INLINE void AffineTile(long n, long depth, long r0, long rows, long j0
   constexpr long kN = L::kN, kVecs = kTileRows / kN;
   V acc[kCols][kVecs];
   for (long j = 0; j < kCols; ++j) {
-    const double bj = b ? b[j0 + j] : 0.0;
-    for (long v = 0; v < kVecs; ++v)
-      for (long q = 0; q < kN; ++q) acc[j][v][q] = bj;
+    // b_j in every lane: bj - 0 is bj exactly, -0 included (a + 0 would turn -0 into +0).
+    const V bj = (b ? b[j0 + j] : 0.0) - V{};
+    for (long v = 0; v < kVecs; ++v) acc[j][v] = bj;
   }
   const double* wt = w + j0 * wj;
   for (long k = 0; k < depth; ++k) {
@@ -196,10 +204,11 @@ MOEPS_MLP_INLINE void AffineBody(long n, long depth, long cols, const double* a,
 // Baseline (SSE2, 16 registers of 2 doubles: tiles of 8 x 2, 8 registers of sums) and AVX2 (16 registers of 4:
 // 8 x 4, again 8 registers of sums) copies of the same operations; the AVX2 one only multiplies and adds, it
 // does not fuse them (no FMA), so both give the same doubles. The copy follows the kernels' instruction-set
-// choice (models/kernels.h).
+// choice (models/kernels.h); a build whose own instruction set has AVX2 compiles the baseline copy with four
+// lanes as well (see BaselineLanes).
 void AffineBaseline(long n, long depth, long cols, const double* a, const double* w, long wk, long wj, const double* b,
                     double* z) {
-  AffineBody<Lanes2, 2>(n, depth, cols, a, w, wk, wj, b, z);
+  AffineBody<BaselineLanes, kBaselineTileCols>(n, depth, cols, a, w, wk, wj, b, z);
 }
 
 #if MOEPS_MLP_X86
