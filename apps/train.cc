@@ -812,6 +812,19 @@ int CmdEval(const EvalOptions& a) {
 
 namespace {
 
+// replay.json's first fields, the same for every task: what was replayed.
+nlohmann::ordered_json ReplayHeader(const ReplayOptions& a, const std::vector<double>& values, int o,
+                                    const Eigen::VectorXd& theta) {
+  nlohmann::ordered_json js;
+  js["task"] = a.task;
+  js["model"] = a.model;
+  js["context"] = values;
+  js["component"] = o;
+  js["component_drawn"] = a.component < 0;
+  js["theta"] = std::vector<double>(theta.data(), theta.data() + theta.size());
+  return js;
+}
+
 using Series = std::vector<std::tuple<int, std::vector<double>, std::vector<double>>>;
 
 // `moeps replay` for a table-tennis task: one row through TableTennis::Replay (the task's checks, then the
@@ -832,13 +845,7 @@ int ReplayTableTennis(const ReplayOptions& a, const TableTennis& tt, const std::
   }
   WriteFileAtomically(a.out + "/trajectory.csv", csv.str());
   const bool simulated = rp.simulated();
-  nlohmann::ordered_json js;
-  js["task"] = a.task;
-  js["model"] = a.model;
-  js["context"] = values;
-  js["component"] = o;
-  js["component_drawn"] = a.component < 0;
-  js["theta"] = std::vector<double>(theta.data(), theta.data() + theta.size());
+  nlohmann::ordered_json js = ReplayHeader(a, values, o, theta);
   js["simulated"] = simulated;
   js["rejected_by"] = simulated ? nlohmann::ordered_json() : nlohmann::ordered_json(TableTennisCheckName(rp.check));
   js["steps"] = ep.steps;
@@ -977,13 +984,7 @@ int CmdReplay(const ReplayOptions& a) {
     csv << ',' << FormatDouble(tr.torque_sq[k]) << '\n';
   }
   WriteFileAtomically(a.out + "/trajectory.csv", csv.str());
-  nlohmann::ordered_json js;
-  js["task"] = a.task;
-  js["model"] = a.model;
-  js["context"] = values;
-  js["component"] = o;
-  js["component_drawn"] = a.component < 0;
-  js["theta"] = std::vector<double>(theta.data(), theta.data() + theta.size());
+  nlohmann::ordered_json js = ReplayHeader(a, values, o, theta);
   js["simulated"] = !tr.time.empty();
   js["steps"] = tr.time.size();
   js["reward"] = tr.reward;
