@@ -228,7 +228,8 @@ expect(resume_other_task 3 "written for task planar-reacher-reference, not plana
        --resume --task planar-reacher)
 
 # eval reads a run's checkpoint as its model: a finished run's checkpoint gives the numbers of its model.txt; a
-# damaged checkpoint or one of another task is refused like a resume would refuse it.
+# damaged checkpoint or one of another task is refused like a resume would refuse it. (Long paths are shortened
+# in messages, so the patterns do not rely on a file name.)
 foreach(src model checkpoint)
   execute_process(COMMAND ${MOEPS} eval --model ${WORK}/run/${src}.txt --grid 4 --draws 3 --json ${WORK}/e_${src}.json
                   RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
@@ -243,7 +244,7 @@ if(NOT from_model STREQUAL from_checkpoint OR from_model STREQUAL "")
   message(STATUS "FAILED eval_checkpoint_equals_model: '${from_model}' vs '${from_checkpoint}'")
   set(failed "${failed} eval_checkpoint_equals_model")
 endif()
-expect(eval_checkpoint_damaged 3 "checkpoint.txt.*(line|checksum|iteration)" eval
+expect(eval_checkpoint_damaged 3 "checksum mismatch: the file was altered or damaged" eval
        --model ${WORK}/k_iteration/checkpoint.txt)
 expect(eval_checkpoint_other_task 3 "written for task planar-reacher-reference, not planar-reacher" eval
        --model ${WORK}/ref/checkpoint.txt)
@@ -251,7 +252,7 @@ expect(eval_checkpoint_other_task 3 "written for task planar-reacher-reference, 
 execute_process(COMMAND ${MOEPS} train --out ${WORK}/one --set preset=planar-reacher-small --set components=1
                 --set iterations_per_component=5 --set prior_iterations=2 --no-pictures --quiet
                 RESULT_VARIABLE rc OUTPUT_QUIET ERROR_QUIET)
-expect(exclude_last_single 3 "--exclude-last: the model '.*model.txt' has 1 component" eval
+expect(exclude_last_single 3 "--exclude-last: the model '.*' has 1 component; nothing would be left" eval
        --model ${WORK}/one/model.txt --exclude-last)
 
 # ---------------------------------------------------------------- outputs that cannot be written (exit 1)
