@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -47,20 +48,29 @@ constexpr double kTanhSeries[18] = {-0.33333333333333331,    0.13333333333333333
 // Vectors of doubles (GCC/Clang vector extensions): two lanes (one SSE2 register) in the baseline copies below,
 // four (one AVX register) in the AVX2 copies. Arithmetic on them is lane by lane, the same IEEE operation per
 // lane as on a double (never fused: mlp.cc is compiled with -ffp-contract=off), so both copies give the same
-// doubles. U is the same vector read from or written to any double address (no alignment beyond a double's,
-// may alias doubles: GCC's documented form of unaligned vector loads and stores); B holds the lanes' bits.
+// doubles. B holds the lanes' bits.
 struct Lanes2 {
   static constexpr long kN = 2;
   using V = double __attribute__((vector_size(16)));
-  using U = double __attribute__((vector_size(16), aligned(8), may_alias));
   using B = std::int64_t __attribute__((vector_size(16)));
 };
 struct Lanes4 {
   static constexpr long kN = 4;
   using V = double __attribute__((vector_size(32)));
-  using U = double __attribute__((vector_size(32), aligned(8), may_alias));
   using B = std::int64_t __attribute__((vector_size(32)));
 };
+
+// A vector read from / written to any double address (no alignment beyond a double's): through memcpy, which
+// the compilers turn into one unaligned vector load or store. (A vector typedef with a lowered alignment is
+// GCC's form, but Clang's sanitizer still checks such accesses against the vector's natural alignment.)
+template <typename V>
+MOEPS_MLP_INLINE void Load(V* v, const double* p) {
+  std::memcpy(v, p, sizeof *v);
+}
+template <typename V>
+MOEPS_MLP_INLINE void Store(double* p, const V& v) {
+  std::memcpy(p, &v, sizeof v);
+}
 
 // out[i] = tanh(x[i]) from e[i] = exp(2 |x[i]|), for i in [0, nb), L::kN at a time (the last group padded).
 // Per lane: a = |x| (the sign bit cleared), the series a + (a s) p(s) with s = a^2 (Horner, a multiply then an
@@ -71,7 +81,6 @@ struct Lanes4 {
 template <typename L>
 MOEPS_MLP_INLINE void TanhCombine(long nb, const double* x, const double* e, double* out) {
   using V = typename L::V;
-  using U = typename L::U;
   using B = typename L::B;
   constexpr long kN = L::kN;
   // Constants in every lane (a scalar with a vector broadcasts; c - 0 is c exactly).
@@ -81,16 +90,16 @@ MOEPS_MLP_INLINE void TanhCombine(long nb, const double* x, const double* e, dou
     const long m = std::min(kN, nb - i0);
     V xv, ev;
     if (m == kN) {
-      xv = *reinterpret_cast<const U*>(x + i0);
-      ev = *reinterpret_cast<const U*>(e + i0);
+      Load(&xv, x + i0);
+      Load(&ev, e + i0);
     } else {
       double xb[kN] = {}, eb[kN] = {};
       for (long r = 0; r < m; ++r) {
         xb[r] = x[i0 + r];
         eb[r] = e[i0 + r];
       }
-      xv = *reinterpret_cast<const U*>(xb);
-      ev = *reinterpret_cast<const U*>(eb);
+      Load(&xv, xb);
+      Load(&ev, eb);
     }
     const B xbits = reinterpret_cast<B>(xv);
     const V a = reinterpret_cast<V>(xbits & ~sign);
@@ -102,7 +111,7 @@ MOEPS_MLP_INLINE void TanhCombine(long nb, const double* x, const double* e, dou
     const V mag = a < cut ? series : big;
     const V y = reinterpret_cast<V>((reinterpret_cast<B>(mag) & ~sign) | (xbits & sign));
     if (m == kN) {
-      *reinterpret_cast<U*>(out + i0) = y;
+      Store(out + i0, y);
     } else {
       for (long r = 0; r < m; ++r) out[i0 + r] = y[r];
     }
@@ -149,7 +158,6 @@ template <typename L, long kCols, bool kPartial>
 MOEPS_MLP_INLINE void AffineTile(long n, long depth, long r0, long rows, long j0, const double* a, const double* w,
                                  long wk, long wj, const double* b, double* z) {
   using V = typename L::V;
-  using U = typename L::U;
   constexpr long kN = L::kN, kVecs = kTileRows / kN;
   V acc[kCols][kVecs];
   for (long j = 0; j < kCols; ++j) {
@@ -163,9 +171,9 @@ MOEPS_MLP_INLINE void AffineTile(long n, long depth, long r0, long rows, long j0
     if (kPartial) {
       double part[kTileRows] = {};
       for (long r = 0; r < rows; ++r) part[r] = a[k * n + r0 + r];
-      for (long v = 0; v < kVecs; ++v) ak[v] = *reinterpret_cast<const U*>(part + kN * v);
+      for (long v = 0; v < kVecs; ++v) Load(&ak[v], part + kN * v);
     } else {
-      for (long v = 0; v < kVecs; ++v) ak[v] = *reinterpret_cast<const U*>(a + k * n + r0 + kN * v);
+      for (long v = 0; v < kVecs; ++v) Load(&ak[v], a + k * n + r0 + kN * v);
     }
     for (long j = 0; j < kCols; ++j) {
       const double wkj = wt[k * wk + j * wj];
@@ -177,7 +185,7 @@ MOEPS_MLP_INLINE void AffineTile(long n, long depth, long r0, long rows, long j0
     if (kPartial) {
       for (long r = 0; r < rows; ++r) zj[r] = acc[j][r / kN][r % kN];
     } else {
-      for (long v = 0; v < kVecs; ++v) *reinterpret_cast<U*>(zj + kN * v) = acc[j][v];
+      for (long v = 0; v < kVecs; ++v) Store(zj + kN * v, acc[j][v]);
     }
   }
 }
