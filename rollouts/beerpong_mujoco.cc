@@ -123,13 +123,15 @@ class BeerpongWorker final : public TaskWorker {
       if (k <= n) CarryBall(m, d);
       // The contacts and poses of the state this step started from (the reference reads them after its step).
       floor_now = false;
-      bool table_contact = false;
+      bool table_contact = false, on_table = false, on_wall = false;
       for (int ci = 0; ci < d->ncon; ++ci) {
         const int g1 = d->contact[ci].geom1, g2 = d->contact[ci].geom2;
         if (g1 == t.ball_geom_ || g2 == t.ball_geom_) {
           const int other = g1 == t.ball_geom_ ? g2 : g1;
           if (other == t.cup_floor_geom_) floor_now = true;
           if (t.is_cup_geom_[other] || other == t.table_contact_geom_ || other == t.wall_geom_) e.touched = true;
+          on_table = on_table || other == t.table_contact_geom_ || other == t.table_geom_;
+          on_wall = on_wall || other == t.wall_geom_;
         }
         if ((g1 == t.table_contact_geom_ && t.is_robot_geom_[g2]) ||
             (g2 == t.table_contact_geom_ && t.is_robot_geom_[g1]))
@@ -137,14 +139,6 @@ class BeerpongWorker final : public TaskWorker {
       }
       if (trace && k > n && !e.in_cup && !floor_now) {
         // The path in flight: a contact that was not there at the previous step is a new bounce.
-        bool on_table = false, on_wall = false;
-        for (int ci = 0; ci < d->ncon; ++ci) {
-          const int g1 = d->contact[ci].geom1, g2 = d->contact[ci].geom2;
-          if (g1 != t.ball_geom_ && g2 != t.ball_geom_) continue;
-          const int other = g1 == t.ball_geom_ ? g2 : g1;
-          on_table = on_table || other == t.table_contact_geom_ || other == t.table_geom_;
-          on_wall = on_wall || other == t.wall_geom_;
-        }
         if (on_table && !was_on_table) trace->bounces += 'T';
         if (on_wall && !was_on_wall) trace->bounces += 'W';
         was_on_table = on_table;
