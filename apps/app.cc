@@ -18,6 +18,7 @@
 
 #include "cli.h"
 #include "commands.h"
+#include "curves.h"
 #include "train.h"
 #include "moeps/models/kernels.h"
 #include "moeps/objectives/svsl/config.h"
@@ -63,12 +64,13 @@ class CommandLine {
   std::vector<std::string> BenchArgs(CLI::App* which) const;
 
   CLI::App app_{"moeps " MOEPS_VERSION " - mixture-of-experts policy search", "moeps"};
-  CLI::App *train_, *eval_, *replay_, *optimize_, *demo_, *validate_, *bench_, *backends_;
+  CLI::App *train_, *eval_, *replay_, *curves_, *optimize_, *demo_, *validate_, *bench_, *backends_;
   CLI::App *bench_duals_, *bench_step_, *bench_optimum_, *bench_rollouts_, *bench_kernels_, *bench_nets_;
   TrainOptions train_opt_;
   std::vector<std::string> train_sets_;
   EvalOptions eval_opt_;
   ReplayOptions replay_opt_;
+  CurvesOptions curves_opt_;
   OptimizeOptions optimize_opt_;
   DemoOptions demo_opt_;
   ValidateOptions validate_opt_;
@@ -210,6 +212,26 @@ CommandLine::CommandLine() {
   replay_->add_option("--out", rp.out, "output directory (created)")->required();
   AddSeed(replay_, &rp.seed);
   replay_->footer(kFooter);
+
+  // ---- curves
+  curves_ = app_.add_subcommand("curves",
+                                "learning curves of several runs (seeds) on one axis: the mean of a metrics.csv "
+                                "column against environment samples, +- 2 standard errors (curves.csv, .json, "
+                                ".png in --out DIR)");
+  CurvesOptions& cu = curves_opt_;
+  curves_->add_option("--run", cu.runs, "a run directory (moeps train's --out); repeat for each run")->required();
+  curves_->add_option("--column", cu.column, "the metrics.csv column on the y axis (test_reward, test_success, ...)")
+      ->capture_default_str();
+  curves_
+      ->add_option("--x-max", cu.x_max,
+                   "end of the x axis in environment samples, e.g. a paper figure's (0: the largest run's)")
+      ->check(CLI::Range(0.0, 1e15))
+      ->capture_default_str();
+  curves_->add_option("--points", cu.points, "points of the mean curve, in [2, 100000]")
+      ->check(CLI::Range(2, 100000))
+      ->capture_default_str();
+  curves_->add_option("--out", cu.out, "output directory (created)")->required();
+  curves_->footer(kFooter);
 
   // ---- optimize
   optimize_ = app_.add_subcommand("optimize", "minimise a test function with the stand-alone MORE optimizer");
@@ -406,6 +428,10 @@ void CommandLine::Validate() {
     if (r.model.empty()) ThrowUsage("--model", "''", "needs a file name");
     RequireOutputName("--out", r.out, "a directory");
     RequireKnownTask(r.task);
+  } else if (app_.got_subcommand(curves_)) {
+    RequireOutputName("--out", curves_opt_.out, "a directory");
+    for (const std::string& r : curves_opt_.runs)
+      if (r.empty()) ThrowUsage("--run", "''", "needs a directory name");
   } else if (app_.got_subcommand(optimize_)) {
     OptimizeOptions& o = optimize_opt_;
     o.has_target = optimize_->count("--target") > 0;
@@ -449,6 +475,7 @@ int CommandLine::Execute() {
   if (app_.got_subcommand(train_)) return CmdTrain(train_opt_);
   if (app_.got_subcommand(eval_)) return CmdEval(eval_opt_);
   if (app_.got_subcommand(replay_)) return CmdReplay(replay_opt_);
+  if (app_.got_subcommand(curves_)) return WithExitCode(kExitBadInput, [&] { return CmdCurves(curves_opt_); });
   if (app_.got_subcommand(optimize_)) return CmdOptimize(optimize_opt_);
   if (app_.got_subcommand(demo_)) return CmdDemo(demo_opt_);
   if (app_.got_subcommand(validate_)) return CmdValidate(validate_opt_);

@@ -450,6 +450,49 @@ bool PlotSeries(const std::string& out_prefix,
   return Render(out_prefix, g.str(), 900, 560);
 }
 
+bool PlotCurveBand(const std::string& out_prefix, const std::vector<double>& x, const std::vector<double>& mean,
+                   const std::vector<double>& two_se,
+                   const std::vector<std::pair<std::vector<double>, std::vector<double>>>& runs, double x_max,
+                   const std::string& title, const std::string& xlabel, const std::string& ylabel) {
+  MOEPS_REQUIRE(std::isfinite(x_max) && x_max > 0.0, "x_max", x_max, "must be finite and > 0");
+  MOEPS_REQUIRE(!runs.empty(), "runs", "(empty)", "must hold at least one run");
+  MOEPS_REQUIRE(mean.size() == x.size() && two_se.size() == x.size(), "band", mean.size(),
+                "mean and two_se must have one value per x (" + std::to_string(x.size()) + ")");
+  std::ostringstream dat;
+  dat << "# band: x mean two_se (NaN: no value)\n";
+  for (std::size_t k = 0; k < x.size(); ++k) {
+    MOEPS_REQUIRE(std::isfinite(x[k]), "band x[" + std::to_string(k) + "]", x[k], "must be finite");
+    // gnuplot takes NaN as missing data: the band and the line have a gap there.
+    dat << Num(x[k]) << " " << (std::isfinite(mean[k]) ? Num(mean[k]) : "NaN") << " "
+        << (std::isfinite(two_se[k]) ? Num(two_se[k]) : "NaN") << "\n";
+  }
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const auto& [rx, ry] = runs[i];
+    const std::string field = "runs[" + std::to_string(i) + "]";
+    MOEPS_REQUIRE(rx.size() == ry.size() && !rx.empty(), field, rx.size(),
+                  "must have as many y as x (" + std::to_string(ry.size()) + "), at least one");
+    dat << "\n\n# run " << i << ": x y\n";
+    for (std::size_t k = 0; k < rx.size(); ++k) {
+      MOEPS_REQUIRE(std::isfinite(rx[k]) && std::isfinite(ry[k]), field + " point " + std::to_string(k), "non-finite",
+                    "must be finite");
+      dat << Num(rx[k]) << " " << Num(ry[k]) << "\n";
+    }
+  }
+  MakeParentDirectory(out_prefix);
+  const std::string dat_path = out_prefix + ".dat";
+  WriteFileAtomically(dat_path, dat.str());
+  std::ostringstream g;
+  g << "reset\nset encoding utf8\nset termoption noenhanced\n";
+  g << "set title " << Q(title) << "\nset xlabel " << Q(xlabel) << "\nset ylabel " << Q(ylabel) << "\n";
+  g << "set grid back lt 1 lc rgb '#dddddd' lw 1 dt 1\nset key bottom right box opaque\n";
+  g << "set xrange [0:" << Num(x_max) << "]\nset format x '%.1s%c'\n";
+  g << "plot " << Q(dat_path) << " index 0 using 1:($2-$3):($2+$3) with filledcurves fc rgb '#1f77b4' "
+    << "fs transparent solid 0.25 noborder title 'mean +- 2 SE', \\\n     for [i=1:" << runs.size() << "] "
+    << Q(dat_path) << " index i using 1:2 with lines lc rgb '#aaaaaa' lw 1 title (i == 1 ? 'runs' : ''), \\\n"
+    << "     " << Q(dat_path) << " index 0 using 1:2 with lines lc rgb '#1f77b4' lw 2.5 title 'mean'\n";
+  return Render(out_prefix, g.str(), 900, 560);
+}
+
 bool PlotScatter(const std::string& out_prefix, const std::vector<std::pair<int, Eigen::Matrix2Xd>>& groups,
                  const std::vector<std::pair<int, Eigen::Vector2d>>& marks,
                  const std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>>& boxes, const std::string& title,

@@ -73,6 +73,15 @@ bool PlotScatter(const std::string& out_prefix, const std::vector<std::pair<int,
                  const std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>>& boxes, const std::string& title,
                  const std::string& xlabel, const std::string& ylabel);
 
+// Learning curves of several runs on one axis (e.g. seeds): band = (x, mean, two_se), drawn as the mean line in a
+// shaded band mean +- two_se (NaN entries leave gaps: no run, or one run, at that x), and runs[i] = (x, y) each a
+// thin grey line. x axis [0, x_max] (x_max > 0); every x and y finite except the band's NaN gaps; at least one run.
+// Data: index 0 the band (x mean two_se), then one index per run (x y).
+bool PlotCurveBand(const std::string& out_prefix, const std::vector<double>& x, const std::vector<double>& mean,
+                   const std::vector<double>& two_se,
+                   const std::vector<std::pair<std::vector<double>, std::vector<double>>>& runs, double x_max,
+                   const std::string& title, const std::string& xlabel, const std::string& ylabel);
+
 // Learning curves from a CSV file with a header line of comma-separated column names: each of y_columns
 // against x_column (e.g. iteration vs mean_reward). gnuplot reads the CSV itself (columns by index), so the
 // only file written besides the pictures is the script <out_prefix>.gp — the CSV is the data. Throws

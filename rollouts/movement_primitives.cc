@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "moeps/common/check.h"
+#include "moeps/models/linalg.h"
 
 namespace moeps {
 
@@ -267,13 +268,22 @@ void ProMP::Trajectory(const Eigen::Ref<const Eigen::VectorXd>& params, const Ei
                        const Eigen::VectorXd& qd0, double dt, int steps, Eigen::MatrixXd* q,
                        Eigen::MatrixXd* qd) const {
   RequireTrajectoryInput(*this, params, q0, qd0, dt, steps, q, qd);
-  const int J = options_.num_joints, K = options_.basis_per_joint, G = num_gaussians();
-  const double T = Duration(params), delay = Delay(params);
-  // W (K x J): column j holds joint j's weights, scaled.
-  const Eigen::Map<const Eigen::MatrixXd, 0, Eigen::OuterStride<>> Wmap(params.data(), K, J, Eigen::OuterStride<>(K));
-  const Eigen::MatrixXd W = options_.weight_scale * Wmap;
-  // Psi (steps x K) and dPsi/dt (steps x K).
-  Eigen::MatrixXd psi(steps, K), dpsi(steps, K);
+  Eigen::MatrixXd psi, dpsi;
+  TimeBasis(Duration(params), Delay(params), dt, steps, &psi, &dpsi);
+  TrajectoryFromBasis(params, psi, dpsi, q0, q, qd);
+}
+
+void ProMP::TimeBasis(double duration, double delay, double dt, int steps, Eigen::MatrixXd* psi,
+                      Eigen::MatrixXd* dpsi) const {
+  MOEPS_REQUIRE(std::isfinite(duration) && duration > 0.0, "duration", duration, "must be finite and > 0");
+  MOEPS_REQUIRE(std::isfinite(delay) && delay >= 0.0, "delay", delay, "must be finite and >= 0");
+  MOEPS_REQUIRE(std::isfinite(dt) && dt > 0.0, "dt", dt, "must be finite and > 0");
+  MOEPS_REQUIRE(steps >= 0, "steps", steps, "must be >= 0");
+  MOEPS_REQUIRE(psi != nullptr && dpsi != nullptr, "psi, dpsi", "null", "outputs must not be null");
+  const int K = options_.basis_per_joint, G = num_gaussians();
+  const double T = duration;
+  psi->resize(steps, K);
+  dpsi->resize(steps, K);
   double phi[64], dphi[64];
   std::vector<double> phi_heap, dphi_heap;
   double* p = phi;
@@ -294,16 +304,32 @@ void ProMP::Trajectory(const Eigen::Ref<const Eigen::VectorXd>& params, const Ei
     const double vscale = inside ? inv_T : 0.0;
     if (options_.zero_start) {
       for (int i = 0; i < K; ++i) {
-        psi(k, i) = p[i + 1] - psi_start_ratio_(i) * p[0];
-        dpsi(k, i) = vscale * (dp[i + 1] - psi_start_ratio_(i) * dp[0]);
+        (*psi)(k, i) = p[i + 1] - psi_start_ratio_(i) * p[0];
+        (*dpsi)(k, i) = vscale * (dp[i + 1] - psi_start_ratio_(i) * dp[0]);
       }
     } else {
       for (int i = 0; i < K; ++i) {
-        psi(k, i) = p[i];
-        dpsi(k, i) = vscale * dp[i];
+        (*psi)(k, i) = p[i];
+        (*dpsi)(k, i) = vscale * dp[i];
       }
     }
   }
+}
+
+void ProMP::TrajectoryFromBasis(const Eigen::Ref<const Eigen::VectorXd>& params, const Eigen::MatrixXd& psi,
+                                const Eigen::MatrixXd& dpsi, const Eigen::VectorXd& q0, Eigen::MatrixXd* q,
+                                Eigen::MatrixXd* qd) const {
+  const int J = options_.num_joints, K = options_.basis_per_joint;
+  MOEPS_REQUIRE(params.size() == num_parameters_, "params.size()", params.size(),
+                "must equal num_parameters() = " + std::to_string(num_parameters_));
+  MOEPS_REQUIRE(psi.cols() == K && dpsi.cols() == K && dpsi.rows() == psi.rows(), "psi",
+                ShapeString(psi.rows(), psi.cols()),
+                "psi and dpsi must both be steps x basis_per_joint (" + std::to_string(K) + "), as TimeBasis writes");
+  MOEPS_REQUIRE(q0.size() == J, "q0.size()", q0.size(), "must equal num_joints() = " + std::to_string(J));
+  MOEPS_REQUIRE(q != nullptr && qd != nullptr, "q, qd", "null", "outputs must not be null");
+  // W (K x J): column j holds joint j's weights, scaled.
+  const Eigen::Map<const Eigen::MatrixXd, 0, Eigen::OuterStride<>> Wmap(params.data(), K, J, Eigen::OuterStride<>(K));
+  const Eigen::MatrixXd W = options_.weight_scale * Wmap;
   q->noalias() = psi * W;
   qd->noalias() = dpsi * W;
   if (options_.zero_start) q->rowwise() += q0.transpose();

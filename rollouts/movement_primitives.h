@@ -113,6 +113,18 @@ class ProMP : public MovementPrimitive {
   int duration_index() const { return duration_index_; }
   int delay_index() const { return delay_index_; }
 
+  // Trajectory in two halves. TimeBasis: the weight basis on the time grid t_k = k dt (k < steps) for one duration
+  // and delay, psi (steps x basis_per_joint) and its time derivative dpsi (zero before the delay and after the
+  // end). TrajectoryFromBasis: q = psi W (+ q0 for zero_start), qd = dpsi W. Trajectory(params, ...) equals
+  // TrajectoryFromBasis(params, TimeBasis(Duration(params), Delay(params), ...)) bit for bit; a caller whose duration
+  // and delay are not learned computes the basis once and saves its exps on every episode. Bad arguments throw
+  // std::invalid_argument naming the argument.
+  void TimeBasis(double duration, double delay, double dt, int steps, Eigen::MatrixXd* psi,
+                 Eigen::MatrixXd* dpsi) const;
+  void TrajectoryFromBasis(const Eigen::Ref<const Eigen::VectorXd>& params, const Eigen::MatrixXd& psi,
+                           const Eigen::MatrixXd& dpsi, const Eigen::VectorXd& q0, Eigen::MatrixXd* q,
+                           Eigen::MatrixXd* qd) const;
+
   // The normalised Gaussians at phase s (any real s): phi (sum one) and dphi/ds, num_gaussians() each.
   void NormalisedBasis(double phase, Eigen::VectorXd* phi, Eigen::VectorXd* dphi) const;
   // The basis_per_joint functions multiplying the weights (psi for zero_start, else phi) and d/ds.

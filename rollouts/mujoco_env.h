@@ -177,8 +177,11 @@ class MujocoEnv {
   SimStatus Fail(SimStatus s);
   // `steps` mj_step calls, each followed by Check().
   SimStatus Substeps(int steps, int warnings_before);
-  // Runs f; a MuJoCo error (thrown by our handler) ends the episode with kError instead of propagating.
-  SimStatus Guarded(const std::function<SimStatus()>& f);
+  // Runs f; a MuJoCo error (thrown by our handler) ends the episode with kError instead of propagating. A template
+  // (defined in the one file that calls it), not a std::function: StepPd's closure is too large for the function's
+  // small buffer and cost a heap allocation on every control step.
+  template <class F>
+  SimStatus Guarded(F&& f);
 
   std::shared_ptr<const MujocoModel> model_;
   MujocoEnvOptions options_;

@@ -262,6 +262,19 @@ SimStatus MujocoEnv::Check(int warnings_before) {
   return SimStatus::kOk;
 }
 
+template <class F>
+SimStatus MujocoEnv::Guarded(F&& f) {
+  try {
+    return f();
+  } catch (const std::exception& e) {
+    last_error_ = e.what();
+    return Fail(SimStatus::kError);
+  } catch (...) {  // e.g. the XML compiler's own error type if another thread is loading a model right now
+    last_error_ = "unknown exception from MuJoCo";
+    return Fail(SimStatus::kError);
+  }
+}
+
 SimStatus MujocoEnv::Step(const Eigen::Ref<const Eigen::VectorXd>& ctrl, int substeps) {
   const mjModel* m = model_->raw();
   MOEPS_REQUIRE(ctrl.size() == m->nu, "ctrl.size()", ctrl.size(), "must equal nu = " + std::to_string(m->nu));
@@ -280,18 +293,6 @@ SimStatus MujocoEnv::Substeps(int steps, int warnings_before) {
     if (st != SimStatus::kOk) return st;
   }
   return SimStatus::kOk;
-}
-
-SimStatus MujocoEnv::Guarded(const std::function<SimStatus()>& f) {
-  try {
-    return f();
-  } catch (const std::exception& e) {
-    last_error_ = e.what();
-    return Fail(SimStatus::kError);
-  } catch (...) {  // e.g. the XML compiler's own error type if another thread is loading a model right now
-    last_error_ = "unknown exception from MuJoCo";
-    return Fail(SimStatus::kError);
-  }
 }
 
 SimStatus MujocoEnv::StepPd(const PdController& pd, const std::vector<MujocoModel::JointMotor>& motors,

@@ -101,7 +101,8 @@ double Reacher5::DistanceToRegion(double x, double y) const {
 
 void Reacher5::DesiredTrajectory(const Eigen::Ref<const Eigen::VectorXd>& theta, Eigen::MatrixXd* q,
                                  Eigen::MatrixXd* qd) const {
-  promp_->Trajectory(theta, q0_, qd0_, control_dt(), options_.steps + 1, q, qd);
+  // = promp_->Trajectory(theta, q0_, qd0_, control_dt(), options_.steps + 1, q, qd), without recomputing the basis
+  promp_->TrajectoryFromBasis(theta, psi_, dpsi_, q0_, q, qd);
 }
 
 bool Reacher5::TrajectoryValid(const Eigen::Ref<const Eigen::MatrixXd>& q, double* violation) const {

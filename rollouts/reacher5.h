@@ -152,6 +152,7 @@ class Reacher5 : public Task {
   Eigen::VectorXi joint_limited_;
   std::shared_ptr<const MujocoModel> model_;
   std::unique_ptr<ProMP> promp_;
+  Eigen::MatrixXd psi_, dpsi_;  // promp_'s TimeBasis on the control grid (steps + 1 rows)
   std::unique_ptr<PdController> pd_;
   std::vector<MujocoModel::JointMotor> motors_;
   int tip_site_ = -1, goal_mocap_ = -1;

@@ -173,6 +173,8 @@ Reacher5::Reacher5(Reacher5Options options) : options_(std::move(options)), lowe
   po.zero_start = true;
   po.duration = control_dt() * options_.steps;
   promp_ = std::make_unique<ProMP>(po);
+  // Duration and delay are fixed, so the basis on the control grid is the same for every episode.
+  promp_->TimeBasis(po.duration, po.delay, control_dt(), options_.steps + 1, &psi_, &dpsi_);
 
   PdOptions pd;
   pd.kp = Eigen::VectorXd::Constant(kJoints, options_.kp);

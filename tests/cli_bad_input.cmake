@@ -255,6 +255,15 @@ execute_process(COMMAND ${MOEPS} train --out ${WORK}/one --set preset=planar-rea
 expect(exclude_last_single 3 "--exclude-last: the model '.*' has 1 component; nothing would be left" eval
        --model ${WORK}/one/model.txt --exclude-last)
 
+# moeps curves: a run without the column, a torn metrics.csv, no --run.
+file(MAKE_DIRECTORY ${WORK}/noeval ${WORK}/torn)
+file(WRITE ${WORK}/noeval/metrics.csv "iteration,env_samples,test_reward\n1,10,\n2,20,\n")
+expect(curves_no_test_column 3 "noeval/metrics.csv column test_reward = \\(no values\\).*--eval-every" curves
+       --run ${WORK}/noeval --out ${WORK}/curves_noeval)
+file(WRITE ${WORK}/torn/metrics.csv "iteration,env_samples,test_reward\n1,10,-2\n2,2x0,-1\n")
+expect(curves_bad_number 3 "torn/metrics.csv:3 env_samples = '2x0'" curves --run ${WORK}/torn --out ${WORK}/curves_torn)
+expect(curves_no_run 2 "--run is required" curves --out ${WORK}/curves_none)
+
 # ---------------------------------------------------------------- outputs that cannot be written (exit 1)
 file(WRITE ${WORK}/afile "not a directory\n")
 expect(out_under_file 1 "afile/sub.*Not a directory" train --out ${WORK}/afile/sub ${small})

@@ -1,7 +1,9 @@
 // Tests of the picture writers of the moeps executable (apps/plots.h): data and script files always, pictures
 // when gnuplot is installed, and a missing gnuplot degrades to data files without throwing.
 //
-// The tests link the library, not apps/, so the two apps sources they need are compiled into this test.
+// Also `moeps curves` (apps/curves.h): reading runs' metrics.csv and the mean curve over runs.
+//
+// The tests link the library, not apps/, so the apps sources they need are compiled into this test.
 #define BOOST_TEST_MODULE plots
 #include <boost/test/unit_test.hpp>
 
@@ -15,6 +17,7 @@
 #include <vector>
 
 #include "../apps/cli.cc"
+#include "../apps/curves.cc"
 #include "../apps/plots.cc"
 #include "moeps/rollouts/planar_reacher.h"
 #include "test_util.h"
@@ -243,3 +246,113 @@ BOOST_AUTO_TEST_CASE(bad_input_names_the_field) {
                                          {{Eigen::Vector2d(1.0, 0.0), Eigen::Vector2d(0.0, 1.0)}}, "t", "x", "y"),
                         std::invalid_argument, (MessageHas{"boxes[0]", "lo <= hi"}));
 }
+
+BOOST_AUTO_TEST_SUITE(curves)
+
+namespace {
+
+void WriteText(const std::string& path, const std::string& text) {
+  std::ofstream out(path);
+  out << text;
+  BOOST_REQUIRE(static_cast<bool>(out));
+}
+
+cli::CurveRun Run(std::vector<double> x, std::vector<double> y) {
+  cli::CurveRun r;
+  r.samples = std::move(x);
+  r.values = std::move(y);
+  return r;
+}
+
+}  // namespace
+
+// Two runs with known values: the mean and 2 SE where both span x, the one run's value (no SE) where only it
+// does, nothing where none does; linear interpolation between rows.
+BOOST_AUTO_TEST_CASE(mean_and_two_standard_errors_over_the_runs_that_span_x) {
+  const std::vector<cli::CurveRun> runs = {Run({0, 100, 200}, {0, 1, 2}), Run({0, 100}, {2, 3}),
+                                           Run({300, 400}, {7, 7})};
+  const cli::CurveBand b = cli::AggregateCurves(runs, 250.0, 6);  // x = 0, 50, ..., 250
+  BOOST_TEST_REQUIRE(b.x.size() == 6u);
+  BOOST_TEST(b.x[1] == 50.0);
+  BOOST_TEST(b.runs[0] == 2);
+  BOOST_TEST(b.mean[0] == 1.0);
+  BOOST_TEST(b.two_se[0] == 2.0, boost::test_tools::tolerance(1e-14));  // sd sqrt(2), n 2
+  BOOST_TEST(b.mean[1] == 1.5);                                         // 0.5 and 2.5
+  BOOST_TEST(b.runs[2] == 2);
+  BOOST_TEST(b.mean[2] == 2.0);  // 1 and 3, x = 100 is the second run's last row
+  BOOST_TEST(b.runs[3] == 1);
+  BOOST_TEST(b.mean[3] == 1.5);
+  BOOST_TEST(std::isnan(b.two_se[3]));
+  BOOST_TEST(b.runs[5] == 0);
+  BOOST_TEST(std::isnan(b.mean[5]));
+  BOOST_CHECK_EXCEPTION(cli::AggregateCurves(runs, 0.0, 6), std::invalid_argument, MessageHas({"x_max = 0"}));
+  BOOST_CHECK_EXCEPTION(cli::AggregateCurves(runs, 10.0, 1), std::invalid_argument, MessageHas({"points = 1"}));
+  BOOST_CHECK_EXCEPTION(cli::AggregateCurves({}, 10.0, 5), std::invalid_argument, MessageHas({"runs"}));
+}
+
+// A run directory: rows without the column are skipped, the last row gives the iteration and samples, the
+// config its budget; every malformed file names the file, the line and the column.
+BOOST_AUTO_TEST_CASE(reads_a_run_and_names_what_is_wrong) {
+  TempDir tmp;
+  const std::string header = "iteration,phase,env_samples,test_reward\n";
+  WriteText(tmp.path + "/metrics.csv", header + "1,add,10,\n2,add,20,-3.5\n3,add,30,\n4,add,40,-1.25\n5,add,55,\n");
+  cli::CurveRun r = cli::ReadCurveRun(tmp.path, "test_reward");
+  BOOST_TEST(r.samples == (std::vector<double>{20, 40}));
+  BOOST_TEST(r.values == (std::vector<double>{-3.5, -1.25}));
+  BOOST_TEST(r.last_iteration == 5);
+  BOOST_TEST(r.last_samples == 55.0);
+  BOOST_TEST(r.total_iterations == -1);
+  moeps::SvslConfig config = moeps::SvslConfig::Preset("planar-reacher");
+  WriteText(tmp.path + "/config.txt", config.Serialize() + moeps::SvslRunSettings().Serialize());
+  r = cli::ReadCurveRun(tmp.path, "test_reward");
+  BOOST_TEST(r.total_iterations == config.total_iterations());
+
+  const std::string m = tmp.path + "/metrics.csv";
+  WriteText(m, header + "1,add,10,-1\n2,add,9,-1\n");
+  BOOST_CHECK_EXCEPTION(cli::ReadCurveRun(tmp.path, "test_reward"), std::invalid_argument,
+                        MessageHas({m + ":3 env_samples = 9", "must not decrease"}));
+  WriteText(m, header + "1,add,10,-1x\n");
+  BOOST_CHECK_EXCEPTION(cli::ReadCurveRun(tmp.path, "test_reward"), std::invalid_argument,
+                        MessageHas({m + ":2 test_reward"}));
+  WriteText(m, header + "1,add,10,nan\n");
+  BOOST_CHECK_EXCEPTION(cli::ReadCurveRun(tmp.path, "test_reward"), std::invalid_argument,
+                        MessageHas({m + ":2 test_reward", "finite"}));
+  WriteText(m, header + "1,add,10\n");
+  BOOST_CHECK_EXCEPTION(cli::ReadCurveRun(tmp.path, "test_reward"), std::invalid_argument,
+                        MessageHas({m + ":2", "one cell per header column (4)"}));
+  WriteText(m, header + "1,add,10,\n");
+  BOOST_CHECK_EXCEPTION(cli::ReadCurveRun(tmp.path, "test_reward"), std::invalid_argument,
+                        MessageHas({"column test_reward", "--eval-every"}));
+  BOOST_CHECK_EXCEPTION(cli::ReadCurveRun(tmp.path, "test_success"), std::invalid_argument,
+                        MessageHas({"'test_success'", "columns: iteration, phase, env_samples, test_reward"}));
+  WriteText(m, header + "1,add,10,-1\n");
+  WriteText(tmp.path + "/config.txt", "components = -3\n");
+  BOOST_CHECK_EXCEPTION(cli::ReadCurveRun(tmp.path, "test_reward"), std::invalid_argument, MessageHas({"components"}));
+}
+
+// The command end to end: curves.csv holds the band, curves.json each run's last value and budget share.
+BOOST_AUTO_TEST_CASE(writes_the_band_and_the_runs) {
+  TempDir tmp;
+  for (int i = 0; i < 2; ++i) {
+    const std::string dir = tmp.path + "/run" + std::to_string(i);
+    BOOST_REQUIRE(::mkdir(dir.c_str(), 0755) == 0);
+    WriteText(dir + "/metrics.csv", "iteration,env_samples,test_reward\n1,0," + std::to_string(i) + "\n2,100," +
+                                        std::to_string(2 + i) + "\n");
+  }
+  cli::CurvesOptions o;
+  o.runs = {tmp.path + "/run0", tmp.path + "/run1"};
+  o.out = tmp.path + "/out";
+  o.points = 3;
+  BOOST_TEST(cli::CmdCurves(o) == 0);
+  std::ifstream in(o.out + "/curves.csv");
+  std::stringstream text;
+  text << in.rdbuf();
+  BOOST_TEST(text.str() == "env_samples,mean,two_se,runs\n0,0.5,1,2\n50,1.5,1,2\n100,2.5,1,2\n");
+  std::ifstream js(o.out + "/curves.json");
+  const nlohmann::json j = nlohmann::json::parse(js);
+  BOOST_TEST(j["runs"].size() == 2u);
+  BOOST_TEST(j["runs"][1]["last_value"].get<double>() == 3.0);
+  BOOST_TEST(j["x_max"].get<double>() == 100.0);
+}
+
+BOOST_AUTO_TEST_SUITE_END()

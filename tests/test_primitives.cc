@@ -265,6 +265,78 @@ BOOST_AUTO_TEST_CASE(limits_and_input_errors) {
   BOOST_CHECK_EXCEPTION(ProMP{o}, std::invalid_argument, MessageHas({"max_duration = 1"}));
 }
 
+// The two halves of Trajectory. TimeBasis's rows are WeightBasis at the clamped phase (dpsi scaled by 1 / T inside
+// [delay, delay + T], zero outside), the same doubles; TrajectoryFromBasis on that basis is Trajectory bit for bit
+// (learned and fixed timing, zero_start on and off), which is what a task caching the basis relies on.
+BOOST_AUTO_TEST_CASE(time_basis_and_trajectory_from_basis_make_the_trajectory) {
+  for (bool zero_start : {false, true})
+    for (bool learned : {false, true}) {
+      ProMPOptions o;
+      o.num_joints = 3;
+      o.basis_per_joint = 6;
+      o.zero_start = zero_start;
+      o.duration = 1.3;
+      o.delay = 0.1;
+      o.learn_duration = learned;
+      o.learn_delay = learned;
+      o.weight_scale = 0.7;
+      const ProMP mp(o);
+      std::mt19937 rng(3);
+      std::normal_distribution<double> n01;
+      Eigen::VectorXd params(mp.num_parameters());
+      for (Eigen::Index i = 0; i < params.size(); ++i) params(i) = n01(rng);
+      if (learned) {
+        params(mp.duration_index()) = 0.9;
+        params(mp.delay_index()) = 0.25;
+      }
+      const double T = mp.Duration(params), delay = mp.Delay(params), dt = 0.02;
+      const int steps = 90;  // runs past delay + T
+      Eigen::MatrixXd psi, dpsi;
+      mp.TimeBasis(T, delay, dt, steps, &psi, &dpsi);
+      BOOST_TEST_REQUIRE(psi.rows() == steps);
+      BOOST_TEST_REQUIRE(psi.cols() == o.basis_per_joint);
+      int mismatches = 0, inside = 0;
+      for (int k = 0; k < steps; ++k) {
+        const double u = k * dt - delay;
+        const bool in = u >= 0.0 && u <= T;
+        inside += in ? 1 : 0;
+        Eigen::VectorXd w, dw;
+        mp.WeightBasis(std::min(std::max(u * (1.0 / T), 0.0), 1.0), &w, &dw);
+        for (int i = 0; i < o.basis_per_joint; ++i) {
+          if (psi(k, i) != w(i)) ++mismatches;
+          if (dpsi(k, i) != (in ? (1.0 / T) * dw(i) : 0.0)) ++mismatches;
+        }
+      }
+      BOOST_TEST(mismatches == 0);
+      BOOST_TEST(inside > 10);
+      BOOST_TEST(inside < steps - 10);
+      const Eigen::VectorXd q0 = Eigen::VectorXd::LinSpaced(3, -0.5, 0.4), qd0 = Eigen::VectorXd::Zero(3);
+      Eigen::MatrixXd q1, qd1, q2, qd2;
+      mp.Trajectory(params, q0, qd0, dt, steps, &q1, &qd1);
+      mp.TrajectoryFromBasis(params, psi, dpsi, q0, &q2, &qd2);
+      BOOST_TEST((q1.array() == q2.array()).all());
+      BOOST_TEST((qd1.array() == qd2.array()).all());
+      BOOST_TEST(q1.row(1).norm() > 0.0);
+    }
+  ProMPOptions o;
+  o.num_joints = 2;
+  o.basis_per_joint = 4;
+  const ProMP mp(o);
+  Eigen::MatrixXd psi, dpsi, q, qd;
+  BOOST_CHECK_EXCEPTION(mp.TimeBasis(0.0, 0.0, 0.01, 10, &psi, &dpsi), std::invalid_argument,
+                        MessageHas({"duration = 0"}));
+  BOOST_CHECK_EXCEPTION(mp.TimeBasis(1.0, -0.5, 0.01, 10, &psi, &dpsi), std::invalid_argument,
+                        MessageHas({"delay = -0.5"}));
+  BOOST_CHECK_EXCEPTION(mp.TimeBasis(1.0, 0.0, 0.01, -1, &psi, &dpsi), std::invalid_argument,
+                        MessageHas({"steps = -1"}));
+  mp.TimeBasis(1.0, 0.0, 0.01, 10, &psi, &dpsi);
+  const Eigen::VectorXd z = Eigen::VectorXd::Zero(2);
+  BOOST_CHECK_EXCEPTION(mp.TrajectoryFromBasis(Eigen::VectorXd::Zero(8), psi.leftCols(3), dpsi, z, &q, &qd),
+                        std::invalid_argument, MessageHas({"psi", "basis_per_joint (4)"}));
+  BOOST_CHECK_EXCEPTION(mp.TrajectoryFromBasis(Eigen::VectorXd::Zero(5), psi, dpsi, z, &q, &qd), std::invalid_argument,
+                        MessageHas({"params.size() = 5"}));
+}
+
 BOOST_AUTO_TEST_SUITE_END()
 
 BOOST_AUTO_TEST_SUITE(prodmp)
