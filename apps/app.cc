@@ -65,7 +65,8 @@ class CommandLine {
 
   CLI::App app_{"moeps " MOEPS_VERSION " - mixture-of-experts policy search", "moeps"};
   CLI::App *train_, *eval_, *replay_, *curves_, *optimize_, *demo_, *validate_, *bench_, *backends_;
-  CLI::App *bench_duals_, *bench_step_, *bench_optimum_, *bench_rollouts_, *bench_kernels_, *bench_nets_;
+  CLI::App *bench_duals_, *bench_step_, *bench_optimum_, *bench_rollouts_, *bench_kernels_, *bench_nets_,
+      *bench_projection_;
   TrainOptions train_opt_;
   std::vector<std::string> train_sets_;
   EvalOptions eval_opt_;
@@ -272,7 +273,8 @@ CommandLine::CommandLine() {
   validate_->footer(kFooter);
 
   // ---- bench
-  bench_ = app_.add_subcommand("bench", "benchmarks: duals, step, kernels, nets, reacher-optimum, rollouts");
+  bench_ =
+      app_.add_subcommand("bench", "benchmarks: duals, step, kernels, nets, projection, reacher-optimum, rollouts");
   bench_->require_subcommand(1);
   BenchOptions& b = bench_opt_;
   bench_duals_ = bench_->add_subcommand("duals", "dual solvers: backend x problem");
@@ -283,7 +285,10 @@ CommandLine::CommandLine() {
   bench_nets_ = bench_->add_subcommand("nets",
                                        "training steps of the small tanh networks (models/mlp.h) at the Di-SkilL "
                                        "sizes vs plain Eigen products");
-  for (CLI::App* sub : {bench_duals_, bench_step_, bench_kernels_, bench_nets_}) {
+  bench_projection_ = bench_->add_subcommand("projection",
+                                             "the KL trust-region projection (forward + backward) at the Di-SkilL "
+                                             "sizes, per dual solver");
+  for (CLI::App* sub : {bench_duals_, bench_step_, bench_kernels_, bench_nets_, bench_projection_}) {
     sub->add_option("--json", b.json, "write the results as JSON to FILE");
     sub->add_option("--repeats", b.repeats, "repeats (the median is reported), in [1, 1000000]")
         ->check(CLI::Range(1, 1000000));
@@ -313,8 +318,8 @@ CommandLine::CommandLine() {
       ->check(CLI::Range(1, 1000000));
   bench_rollouts_->add_option("--repeats", b.repeats, "repeats, in [1, 1000] (default 15)")->check(CLI::Range(1, 1000));
   bench_rollouts_->add_option("--json", b.json, "write the results as JSON to FILE");
-  for (CLI::App* sub :
-       {bench_, bench_duals_, bench_step_, bench_kernels_, bench_nets_, bench_optimum_, bench_rollouts_})
+  for (CLI::App* sub : {bench_, bench_duals_, bench_step_, bench_kernels_, bench_nets_, bench_projection_,
+                        bench_optimum_, bench_rollouts_})
     sub->footer(kFooter);
 
   // ---- backends
@@ -450,7 +455,8 @@ void CommandLine::Validate() {
 #if !MOEPS_BUILD_BENCH
     throw ExitError(kExitUsage, "bench: not built into this moeps (MOEPS_BUILD_BENCH is off in this build)");
 #endif
-    for (CLI::App* sub : {bench_duals_, bench_step_, bench_kernels_, bench_nets_, bench_optimum_, bench_rollouts_})
+    for (CLI::App* sub :
+         {bench_duals_, bench_step_, bench_kernels_, bench_nets_, bench_projection_, bench_optimum_, bench_rollouts_})
       if (bench_->got_subcommand(sub) && sub->count("--json")) RequireOutputName("--json", bench_opt_.json, "a file");
     if (bench_->got_subcommand(bench_optimum_) && bench_optimum_->count("--model") && bench_opt_.model.empty())
       ThrowUsage("--model", "''", "needs a file name");
@@ -485,6 +491,7 @@ int CommandLine::Execute() {
   if (bench_->got_subcommand(bench_step_)) return bench::RunStep(BenchArgs(bench_step_));
   if (bench_->got_subcommand(bench_kernels_)) return bench::RunKernels(BenchArgs(bench_kernels_));
   if (bench_->got_subcommand(bench_nets_)) return bench::RunNets(BenchArgs(bench_nets_));
+  if (bench_->got_subcommand(bench_projection_)) return bench::RunProjection(BenchArgs(bench_projection_));
   if (bench_->got_subcommand(bench_optimum_)) {
     if (!bench_opt_.model.empty()) RequireInputFile("--model", bench_opt_.model);
     return WithExitCode(kExitBadInput, [&] { return bench::RunReacherOptimum(BenchArgs(bench_optimum_)); });

@@ -26,5 +26,8 @@ int RunKernels(const std::vector<std::string>& args);
 // gradient clipping, Adam) of models/mlp.h's Mlp at the Di-SkilL network sizes, its floating-point work and
 // GFLOP/s, against the same step written with plain Eigen products and Eigen's tanh, timed alternately.
 int RunNets(const std::vector<std::string>& args);
+// moeps bench projection [--json FILE] [--repeats N]: the KL trust-region projection (objectives/kl_projection.h),
+// forward and backward, at the Di-SkilL sizes for each dual solver (exact, NLopt, NLopt started as the reference).
+int RunProjection(const std::vector<std::string>& args);
 
 }  // namespace moeps::bench

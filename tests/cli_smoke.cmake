@@ -19,7 +19,7 @@ if(NOT rc EQUAL 0 OR NOT out MATCHES "Usage: moeps train")
 endif()
 # -h and --help for every command and subcommand: its own options, exit 0, on stdout.
 foreach(cmd "train" "eval" "optimize" "demo" "validate" "backends" "bench" "bench duals" "bench step"
-        "bench nets" "bench reacher-optimum" "bench rollouts")
+        "bench nets" "bench projection" "bench reacher-optimum" "bench rollouts")
   separate_arguments(words UNIX_COMMAND "${cmd}")
   foreach(flag -h --help)
     execute_process(COMMAND ${MOEPS} ${words} ${flag} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
@@ -35,6 +35,15 @@ if(NOT DEFINED BENCH OR BENCH)
   if(NOT rc EQUAL 0 OR NOT out MATCHES "expert 5-64-64-30 N=50" OR NOT out MATCHES "expert 5-128-128-23 N=50"
      OR NOT out MATCHES "critic 5-8-8-1 N=50" OR NOT out MATCHES "energy 5-16-16-1 N=5000")
     message(FATAL_ERROR "moeps bench nets --repeats 1: expected exit 0 and the four sizes, got rc=${rc}: ${out}${err}")
+  endif()
+endif()
+# bench projection runs (one repeat): every solver lands on the bound (exit 0) at the four sizes.
+if(NOT DEFINED BENCH OR BENCH)
+  execute_process(COMMAND ${MOEPS} bench projection --repeats 1 RESULT_VARIABLE rc OUTPUT_VARIABLE out
+                  ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0 OR NOT out MATCHES "full d=23 eps=0.005" OR NOT out MATCHES "diag d=30 eps=0.001"
+     OR NOT out MATCHES "full d=50 eps=0.005" OR out MATCHES "OFF THE BOUND")
+    message(FATAL_ERROR "moeps bench projection --repeats 1: expected exit 0 and the sizes, got rc=${rc}: ${out}${err}")
   endif()
 endif()
 execute_process(COMMAND ${MOEPS} eval --help RESULT_VARIABLE rc OUTPUT_VARIABLE out)

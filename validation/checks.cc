@@ -10,10 +10,15 @@
 #include <exception>
 #include <limits>
 #include <memory>
+#include <random>
 #include <string>
 #include <vector>
 
+#include <Eigen/QR>
+
+#include "moeps/models/linalg.h"
 #include "moeps/objectives/gaussian_dual.h"
+#include "moeps/objectives/kl_projection.h"
 #include "moeps/objectives/more_step.h"
 #include "moeps/objectives/reps_step.h"
 #include "moeps/objectives/surrogate.h"
@@ -436,6 +441,186 @@ void Surrogates(std::vector<CheckResult>* out) {
 #endif
 }
 
+// ------------------------------------------------------------------------------------ KL projection
+
+// A symmetric positive definite matrix with eigenvalues log-uniform in [lo, hi] in a random basis.
+Eigen::MatrixXd RandomSpd(int d, double lo, double hi, std::mt19937_64& g) {
+  std::normal_distribution<double> n;
+  Eigen::MatrixXd a(d, d);
+  for (int j = 0; j < d; ++j)
+    for (int i = 0; i < d; ++i) a(i, j) = n(g);
+  const Eigen::MatrixXd q = Eigen::HouseholderQR<Eigen::MatrixXd>(a).householderQ();
+  std::uniform_real_distribution<double> u(std::log(lo), std::log(hi));
+  Eigen::VectorXd ev(d);
+  for (int i = 0; i < d; ++i) ev(i) = std::exp(u(g));
+  const Eigen::MatrixXd s = q * ev.asDiagonal() * q.transpose();
+  return 0.5 * (s + s.transpose());
+}
+
+struct ProjectionCase {
+  std::string label;
+  Eigen::MatrixXd sigma, old;
+  double epsilon;
+  bool diagonal;
+  bool primal;  // also solved by Ipopt (small and well-conditioned: the interior point needs both)
+};
+
+std::vector<ProjectionCase> ProjectionCases() {
+  std::vector<ProjectionCase> out;
+  std::mt19937_64 g(41);
+  auto add = [&](const std::string& label, int d, double lo, double hi, double eps, bool diagonal) {
+    ProjectionCase c{label,    RandomSpd(d, lo / 10, hi * 10, g),    RandomSpd(d, lo, hi, g), eps,
+                     diagonal, !diagonal && d <= 10 && hi / lo < 1e3};
+    if (diagonal) {
+      c.sigma = Eigen::MatrixXd(c.sigma.diagonal().asDiagonal());
+      c.old = Eigen::MatrixXd(c.old.diagonal().asDiagonal());
+    }
+    out.push_back(std::move(c));
+  };
+  add("full(d=3,eps=0.05)", 3, 0.3, 3.0, 0.05, false);
+  add("full(d=10,eps=5e-4)", 10, 0.3, 3.0, 5e-4, false);
+  add("full(d=30,eps=5e-4)", 30, 0.3, 3.0, 5e-4, false);
+  add("full(d=8,cond=1e8,eps=1e-4)", 8, 1e-5, 1e3, 1e-4, false);
+  add("diag(d=10,eps=1e-3)", 10, 0.3, 3.0, 1e-3, true);
+  return out;
+}
+
+CovarianceProjection RunProjection(KlProjection* p, const ProjectionCase& c, const Eigen::MatrixXd& sigma) {
+  return c.diagonal ? p->ProjectVariances(sigma.diagonal(), c.old.diagonal()) : p->ProjectCovariance(sigma, c.old);
+}
+
+KlProjection MakeProjection(double eps_cov, SolverBackend backend) {
+  KlProjectionOptions o;
+  o.epsilon_cov = eps_cov;
+  o.epsilon_mean = 0.01;
+  o.solver.backend = backend;
+  return KlProjection(o);
+}
+
+void Projections(std::vector<CheckResult>* out) {
+  Check at_bound("projection: |KL_Sigma(Sigma~ || Sigma_old) / eps - 1| when active", 1e-9);
+  Check backends("projection: backends agree on eta (relative)", 1e-8);
+  Check backward("projection: backward pass vs finite differences, eta re-solved (relative)", 1e-6);
+  Check more("projection: equals the MORE step with A = Sigma^-1, tau_H = 1 (covariance, relative)", 1e-8);
+  Check primal_cov("projection: dual vs Ipopt primal, covariance (relative)", 1e-6);
+  Check primal_eta("projection: eta vs the Ipopt primal's KL multiplier (relative)", 1e-5);
+  Check fallbacks("projection: fallbacks to the old covariance", 0.0);
+  long fallback_count = 0;
+  std::mt19937_64 g(42);
+  for (const ProjectionCase& c : ProjectionCases()) {
+    const int d = static_cast<int>(c.old.rows());
+    KlProjection p = MakeProjection(c.epsilon, SolverBackend::kExactNewton);
+    const CovarianceProjection r = RunProjection(&p, c, c.sigma);
+    if (!r.active) ThrowInvalid("projection case " + c.label, "inactive", "the case must violate its bound");
+    at_bound.Add(c.label, std::abs(KlCovariance(r.covariance, c.old) / c.epsilon - 1.0),
+                 "eta " + Num(r.eta) + ", " + std::to_string(r.summary.evaluations) + " evaluations");
+    for (SolverBackend b : AvailableBackends()) {
+      if (b == SolverBackend::kExactNewton) continue;
+      KlProjection q = MakeProjection(c.epsilon, b);
+      const CovarianceProjection rb = RunProjection(&q, c, c.sigma);
+      backends.Add(c.label + " " + ToString(b), rb.fallback ? kInf : RelDiff(rb.eta, r.eta),
+                   std::to_string(rb.summary.evaluations) + " evaluations");
+      fallback_count += q.stats().fallbacks;
+    }
+    // Central differences of <W, Sigma~(Sigma)> along symmetric directions (the diagonal ones for diag).
+    std::normal_distribution<double> n;
+    Eigen::MatrixXd w(d, d);
+    for (int j = 0; j < d; ++j)
+      for (int i = 0; i < d; ++i) w(i, j) = n(g);
+    w = 0.5 * (w + w.transpose());
+    const Eigen::MatrixXd grad = p.CovarianceBackward(r, w);
+    double worst = 0.0;
+    const double scale = std::max(grad.cwiseAbs().maxCoeff(), 1e-300);
+    // Steps that keep Sigma +- h E positive definite; the ill-conditioned case has none that differences resolve.
+    const double lambda_min = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(c.sigma).eigenvalues().minCoeff();
+    const int probes = lambda_min > 1e-3 ? std::min(d, 6) : 0;
+    for (int k = 0; k < probes; ++k) {
+      const int i = k, j = c.diagonal ? k : (k + 1) % d;
+      Eigen::MatrixXd e = Eigen::MatrixXd::Zero(d, d);
+      e(i, j) = e(j, i) = 1.0;
+      const double h = 1e-5 * std::sqrt(c.sigma(i, i) * c.sigma(j, j));
+      const CovarianceProjection rp = RunProjection(&p, c, c.sigma + h * e);
+      const CovarianceProjection rm = RunProjection(&p, c, c.sigma - h * e);
+      const double fd =
+          ((w.array() * rp.covariance.array()).sum() - (w.array() * rm.covariance.array()).sum()) / (2 * h);
+      worst = std::max(worst, std::abs(fd - (grad.array() * e.array()).sum()) / scale);
+    }
+    if (probes > 0) backward.Add(c.label, worst, std::to_string(probes) + " directions");
+    // The same problem as a MORE step: maximise E_q[-1/2 theta^T Sigma^-1 theta + theta^T Sigma^-1 mu_old] + H(q)
+    // s.t. KL(q || q_old) <= eps; its mean stays at mu_old and its covariance is the projection.
+    if (!c.diagonal) {
+      const Eigen::VectorXd mu = Eigen::VectorXd::Zero(d);
+      const Gaussian old = Gaussian::FromCholesky(mu, CholeskyOrThrow("old", c.old));
+      QuadraticModel s;
+      s.A = c.sigma.inverse();
+      s.A = 0.5 * (s.A + s.A.transpose());
+      s.a = Eigen::VectorXd::Zero(d);
+      StepOptions so;
+      so.epsilon = c.epsilon;
+      so.entropy_bonus = 1.0;
+      const auto step = MoreStep(so).Update(old, s);
+      more.Add(c.label, step.summary.accepted ? RelDiff(step.distribution.covariance(), r.covariance) : kInf);
+      if (PrimalAvailable() && c.primal) {
+        PrimalOptions po;
+        const MorePrimalResult pr = SolveMorePrimal(old, s, so, po);
+        primal_cov.Add(c.label, pr.succeeded ? RelDiff(pr.distribution.covariance(), r.covariance) : kInf,
+                       pr.status_name + ", " + std::to_string(pr.iterations) + " iterations");
+        primal_eta.Add(c.label, pr.succeeded ? RelDiff(pr.kl_multiplier, r.eta) : kInf);
+      }
+    }
+    fallback_count += p.stats().fallbacks;
+  }
+  fallbacks.Add("all solves above", static_cast<double>(fallback_count));
+  out->push_back(at_bound.Result());
+  if (AvailableBackends().size() >= 2) out->push_back(backends.Result());  // else nothing to agree with
+  out->push_back(backward.Result());
+  out->push_back(more.Result());
+  if (PrimalAvailable()) {
+    out->push_back(primal_cov.Result());
+    out->push_back(primal_eta.Result());
+  }
+  out->push_back(fallbacks.Result());
+
+  // Means: KL_mu = eps on the projected rows, and the backward pass against central differences.
+  Check mean_bound("projection: |KL_mu(mu~ || mu_old) / eps_mu - 1| on projected rows", 1e-12);
+  Check mean_backward("projection: mean backward vs finite differences (relative)", 1e-6);
+  const int d = 6, rows = 20;
+  const Eigen::MatrixXd l = CholeskyOrThrow("old", RandomSpd(d, 0.3, 3.0, g));
+  Eigen::MatrixXd old_means(rows, d), means(rows, d), w(rows, d);
+  std::normal_distribution<double> n;
+  for (int j = 0; j < d; ++j)
+    for (int i = 0; i < rows; ++i) {
+      old_means(i, j) = n(g);
+      means(i, j) = old_means(i, j) + 0.3 * n(g);
+      w(i, j) = n(g);
+    }
+  KlProjection p = MakeProjection(1e-3, SolverBackend::kExactNewton);
+  const MeanProjection mp = p.ProjectMeans(means, old_means, l);
+  double worst = 0.0;
+  for (int i = 0; i < rows; ++i) {
+    if (!(mp.kl(i) > 0.01)) continue;
+    const Eigen::VectorXd wv = l.triangularView<Eigen::Lower>().solve((mp.means.row(i) - old_means.row(i)).transpose());
+    worst = std::max(worst, std::abs(0.5 * wv.squaredNorm() / 0.01 - 1.0));
+  }
+  mean_bound.Add("d=6, " + std::to_string(mp.active) + " of " + std::to_string(rows) + " rows", worst);
+  const Eigen::MatrixXd gm = p.MeanBackward(mp, l, w);
+  worst = 0.0;
+  for (int i = 0; i < rows; i += 3)
+    for (int j = 0; j < d; ++j) {
+      const double h = 1e-6;
+      Eigen::MatrixXd a = means, b = means;
+      a(i, j) += h;
+      b(i, j) -= h;
+      const double fd = ((w.array() * p.ProjectMeans(a, old_means, l).means.array()).sum() -
+                         (w.array() * p.ProjectMeans(b, old_means, l).means.array()).sum()) /
+                        (2 * h);
+      worst = std::max(worst, std::abs(fd - gm(i, j)) / std::max(1.0, gm.cwiseAbs().maxCoeff()));
+    }
+  mean_backward.Add("d=6", worst);
+  out->push_back(mean_bound.Result());
+  out->push_back(mean_backward.Result());
+}
+
 }  // namespace
 
 void AppendGroupTime(const std::string& group, double seconds, CheckResult* last) {
@@ -460,6 +645,7 @@ std::vector<CheckResult> RunCoreChecks() {
   Guarded("backends", &out, [&] { Backends(more, cmore, reps, &out); });
   Guarded("dual.derivatives", &out, [&] { DualDerivatives(more, cmore, reps, &out); });
   Guarded("surrogate", &out, [&] { Surrogates(&out); });
+  Guarded("projection", &out, [&] { Projections(&out); });
   return out;
 }
 
