@@ -52,6 +52,27 @@ std::vector<std::string> TextReader::Next(const std::string& expecting) {
   Fail("unexpected end of file (truncated?): expected " + expecting);
 }
 
+std::string TextReader::ReadBlock(const std::string& expecting, int* first_line) {
+  std::string line, block;
+  bool started = false;
+  while (std::getline(in_, line)) {
+    ++line_no_;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (!started) {
+      const auto first = line.find_first_not_of(" \t");
+      if (first == std::string::npos || line[first] == '#') continue;
+      started = true;
+      if (first_line) *first_line = line_no_;
+    }
+    block += line;
+    block += '\n';
+    const auto a = line.find_first_not_of(" \t"), b = line.find_last_not_of(" \t");
+    if (a != std::string::npos && line.substr(a, b - a + 1) == "end") return block;
+  }
+  ++line_no_;
+  Fail("unexpected end of file (truncated?): expected " + expecting + (started ? " ending in 'end'" : ""));
+}
+
 std::vector<std::string> TextReader::Expect(const std::string& key, long long count) {
   std::vector<std::string> t = Next("'" + key + "'");
   if (t[0] != key) Fail("expected '" + key + "', found " + QuoteValue(t[0]));

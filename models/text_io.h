@@ -49,6 +49,11 @@ class TextReader {
   // exactly 0 and the diagonal > 0, else an error naming the line and the entry.
   Eigen::MatrixXd ExpectCholesky(const std::string& key, Eigen::Index n);
 
+  // A nested block for its own parser (e.g. an Mlp written by SerializeMlp): the lines from the next
+  // non-empty, non-comment one through the first line that is exactly "end" (inclusive), verbatim. *first_line
+  // receives the block's first line number (for error messages); a missing "end" fails as truncated.
+  std::string ReadBlock(const std::string& expecting, int* first_line);
+
   // Runs f, turning its std::invalid_argument into one that names this line.
   template <typename F>
   auto Checked(const std::string& what, F&& f) -> decltype(f()) {
