@@ -140,9 +140,10 @@ endif()
 # The libraries, one per component (target moeps_<c>, exported and aliased as moeps::<c>, file libmoeps_<c>):
 #   core        common/ solvers/ models/ objectives/*.cc   PUBLIC Eigen only; NLopt, Ipopt, Ceres private
 #   svsl        objectives/svsl/                           core
+#   diskill     objectives/diskill/ (Di-SkilL's updates)   core
 #   rollouts    rollouts/                                  core; MuJoCo, MPI private
 #   validation  validation/ (known answers, primal solves) core, svsl, rollouts; Ipopt private
-# and moeps::moeps, an INTERFACE target linking all four (what `moeps::moeps` always meant).
+# and moeps::moeps, an INTERFACE target linking all five (what `moeps::moeps` always meant).
 function(moeps_add_component c)
   cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
   moeps_filter_backends(srcs ${ARG_SOURCES})
@@ -186,6 +187,9 @@ target_compile_definitions(moeps_core PUBLIC ${MOEPS_ABI_DEFINITIONS})
 file(GLOB MOEPS_SVSL_SOURCES CONFIGURE_DEPENDS objectives/svsl/*.cc)
 moeps_add_component(svsl SOURCES ${MOEPS_SVSL_SOURCES} PUBLIC moeps_core PRIVATE Threads::Threads)
 
+file(GLOB MOEPS_DISKILL_SOURCES CONFIGURE_DEPENDS objectives/diskill/*.cc)
+moeps_add_component(diskill SOURCES ${MOEPS_DISKILL_SOURCES} PUBLIC moeps_core)
+
 file(GLOB MOEPS_ROLLOUTS_SOURCES CONFIGURE_DEPENDS rollouts/*.cc)
 set(rollouts_private Threads::Threads)
 if(MOEPS_WITH_MUJOCO)
@@ -207,7 +211,7 @@ moeps_add_component(validation SOURCES ${MOEPS_VALIDATION_SOURCES} PUBLIC moeps_
 
 add_library(moeps INTERFACE)
 add_library(moeps::moeps ALIAS moeps)
-target_link_libraries(moeps INTERFACE moeps_core moeps_svsl moeps_rollouts moeps_validation)
+target_link_libraries(moeps INTERFACE moeps_core moeps_svsl moeps_diskill moeps_rollouts moeps_validation)
 
 # render/: the headless renderer and image files, used by the moeps executable and the tests; not installed.
 file(GLOB MOEPS_RENDER_SOURCES CONFIGURE_DEPENDS render/*.cc)

@@ -1,0 +1,230 @@
+// Di-SkilL's expert update (objectives/diskill/expert_update.h): the loss's gradients against central finite
+// differences with the projections re-solved (inside and outside the trust region, full and diagonal
+// covariances), an update that raises the surrogate and ends inside the trust region, the covariance written
+// back, a non-finite step refused, bad input named.
+#define BOOST_TEST_MODULE diskill
+#include <boost/test/unit_test.hpp>
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/LU>
+
+#include "moeps/models/deep_mixture.h"
+#include "moeps/models/random.h"
+#include "moeps/objectives/diskill/expert_update.h"
+#include "moeps/objectives/kl_projection.h"
+#include "test_util.h"
+
+using moeps::DeepExpert;
+using moeps::ExpertBatch;
+using moeps::ExpertCovariance;
+using moeps::ExpertUpdateOptions;
+using moeps::ExpertUpdater;
+using moeps::Rng;
+using moeps_test::MessageHas;
+
+namespace {
+
+DeepExpert MakeExpert(ExpertCovariance c, unsigned seed) {
+  DeepExpert e(2, 3, {6}, c, 1.0, 1e-5);
+  Rng rng(seed);
+  e.mean_network().InitOrthogonal(rng, std::sqrt(2.0), 0.5);
+  e.SetCholeskyParameters(0.2 * rng.StandardNormal(static_cast<int>(e.cholesky_parameters().size()), 1));
+  return e;
+}
+
+// A batch from the expert itself, with advantages from a reward that prefers theta near (1, -1, 0.5).
+ExpertBatch MakeBatch(DeepExpert* e, int n, unsigned seed) {
+  Rng rng(seed);
+  ExpertBatch b;
+  b.contexts = rng.StandardNormal(n, 2);
+  b.theta = e->Sample(b.contexts, rng);
+  const Eigen::RowVector3d target(1.0, -1.0, 0.5);
+  b.advantages = -(b.theta.rowwise() - target).rowwise().squaredNorm();
+  moeps::FillOldPolicy(e, &b);
+  return b;
+}
+
+// Moves the expert's parameters away from the old policy (by `step`), so that the projections are active.
+void Perturb(DeepExpert* e, double step, unsigned seed) {
+  Rng rng(seed);
+  Eigen::VectorXd p = e->mean_network().parameters();
+  p += step * rng.StandardNormal(static_cast<int>(p.size()), 1);
+  e->mean_network().SetParameters(p);
+  Eigen::VectorXd z = e->cholesky_parameters();
+  z += step * rng.StandardNormal(static_cast<int>(z.size()), 1);
+  e->SetCholeskyParameters(z);
+}
+
+// kappa = 0: the trust-region term's stop-gradients make a finite difference of the loss differ from its
+// gradient by design; that term is checked on its own below.
+double GradientError(ExpertCovariance c, double step, double eps_mean, double eps_cov, bool* mean_active,
+                     bool* cov_active) {
+  DeepExpert e = MakeExpert(c, 1);
+  const ExpertBatch b = MakeBatch(&e, 12, 2);
+  Perturb(&e, step, 3);
+  ExpertUpdateOptions o;
+  o.epsilon_mean = eps_mean;
+  o.epsilon_cov = eps_cov;
+  o.entropy_coefficient = 0.3;
+  o.trust_region_coefficient = 0.0;
+  const ExpertUpdater u(o);
+  const Eigen::VectorXd adv = ExpertUpdater::Standardise(b.advantages);
+  moeps::KlProjectionOptions po;
+  po.epsilon_mean = eps_mean;
+  po.epsilon_cov = eps_cov;
+  moeps::KlProjection proj(po);
+  Eigen::VectorXd gm, gz;
+  u.Loss(&e, b, adv, &gm, &gz, &proj);
+  *mean_active = proj.stats().mean_active > 0;
+  *cov_active = proj.stats().covariance_active > 0;
+  double worst = 0.0;
+  const double scale = std::max({gm.cwiseAbs().maxCoeff(), gz.cwiseAbs().maxCoeff(), 1e-8});
+  const double h = 1e-6;
+  const Eigen::VectorXd p0 = e.mean_network().parameters(), z0 = e.cholesky_parameters();
+  for (Eigen::Index k = 0; k < p0.size(); k += 3) {
+    Eigen::VectorXd p = p0;
+    p(k) += h;
+    e.mean_network().SetParameters(p);
+    const double lp = u.Loss(&e, b, adv, nullptr, nullptr, &proj);
+    p(k) -= 2 * h;
+    e.mean_network().SetParameters(p);
+    const double lm = u.Loss(&e, b, adv, nullptr, nullptr, &proj);
+    worst = std::max(worst, std::abs((lp - lm) / (2 * h) - gm(k)) / scale);
+  }
+  e.mean_network().SetParameters(p0);
+  for (Eigen::Index k = 0; k < z0.size(); ++k) {
+    Eigen::VectorXd z = z0;
+    z(k) += h;
+    e.SetCholeskyParameters(z);
+    const double lp = u.Loss(&e, b, adv, nullptr, nullptr, &proj);
+    z(k) -= 2 * h;
+    e.SetCholeskyParameters(z);
+    const double lm = u.Loss(&e, b, adv, nullptr, nullptr, &proj);
+    worst = std::max(worst, std::abs((lp - lm) / (2 * h) - gz(k)) / scale);
+  }
+  return worst;
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(loss_gradients_match_finite_differences_through_the_projections) {
+  for (ExpertCovariance c : {ExpertCovariance::kFull, ExpertCovariance::kDiagonal}) {
+    bool mean_active = false, cov_active = false;
+    // Outside both bounds: the gradient goes through both backward passes.
+    const double outside = GradientError(c, 0.3, 1e-3, 1e-3, &mean_active, &cov_active);
+    BOOST_TEST_CONTEXT(moeps::ToString(c) << " outside") {
+      BOOST_TEST(mean_active);
+      BOOST_TEST(cov_active);
+      BOOST_TEST(outside < 1e-6);
+      BOOST_TEST_MESSAGE(moeps::ToString(c) << ": gradient vs differences, both projections active: " << outside);
+    }
+    // Inside both bounds: the projections are the identity.
+    const double inside = GradientError(c, 1e-4, 10.0, 10.0, &mean_active, &cov_active);
+    BOOST_TEST_CONTEXT(moeps::ToString(c) << " inside") {
+      BOOST_TEST(!mean_active);
+      BOOST_TEST(!cov_active);
+      BOOST_TEST(inside < 1e-6);
+    }
+  }
+}
+
+// The trust-region term kappa mean_i 1/2 (mu_i - sg mu~_i)^T sg P (mu_i - sg mu~_i) adds (kappa / n) P (mu_i - mu~_i)
+// to dl/dmu_i and nothing to the Cholesky parameters.
+BOOST_AUTO_TEST_CASE(the_trust_region_term_has_the_stop_gradient_gradient) {
+  DeepExpert e = MakeExpert(ExpertCovariance::kFull, 1);
+  const ExpertBatch b = MakeBatch(&e, 12, 2);
+  Perturb(&e, 0.3, 3);
+  const Eigen::VectorXd adv = ExpertUpdater::Standardise(b.advantages);
+  moeps::KlProjectionOptions po;
+  po.epsilon_mean = 1e-3;
+  po.epsilon_cov = 1e-3;
+  ExpertUpdateOptions o;
+  o.epsilon_mean = o.epsilon_cov = 1e-3;
+  o.trust_region_coefficient = 0.0;
+  Eigen::VectorXd g0, z0, g5, z5, gt;
+  moeps::KlProjection proj(po);
+  ExpertUpdater(o).Loss(&e, b, adv, &g0, &z0, &proj);
+  o.trust_region_coefficient = 5.0;
+  ExpertUpdater(o).Loss(&e, b, adv, &g5, &z5, &proj);
+  // The expected term, through the mean network's own backward pass.
+  const Eigen::MatrixXd mu = e.Means(b.contexts);
+  const moeps::MeanProjection mp = proj.ProjectMeans(mu, b.old_means, b.old_cholesky);
+  const Eigen::MatrixXd l = e.Cholesky();
+  const moeps::CovarianceProjection cp =
+      proj.ProjectCovariance(l * l.transpose(), b.old_cholesky * b.old_cholesky.transpose());
+  BOOST_REQUIRE(mp.active > 0);
+  const Eigen::MatrixXd dmu = (5.0 / 12.0) * ((mu - mp.means) * cp.covariance.inverse());
+  e.mean_network().Forward(b.contexts);
+  e.mean_network().Backward(dmu, &gt);
+  BOOST_TEST((g5 - g0 - gt).cwiseAbs().maxCoeff() <= 1e-10 * std::max(1.0, gt.cwiseAbs().maxCoeff()));
+  BOOST_TEST((z5 - z0).cwiseAbs().maxCoeff() <= 1e-14);
+  BOOST_TEST(gt.cwiseAbs().maxCoeff() > 1e-6);
+}
+
+BOOST_AUTO_TEST_CASE(an_update_raises_the_surrogate_and_stays_in_the_trust_region) {
+  for (ExpertCovariance c : {ExpertCovariance::kFull, ExpertCovariance::kDiagonal}) {
+    DeepExpert e = MakeExpert(c, 4);
+    const ExpertBatch b = MakeBatch(&e, 50, 5);
+    ExpertUpdateOptions o;
+    o.epsilon_mean = 0.05;
+    o.epsilon_cov = 0.005;
+    o.epochs = 100;
+    const ExpertUpdater u(o);
+    moeps::AdamOptions ao;
+    ao.learning_rate = 3e-4;
+    moeps::Adam am(e.mean_network().num_parameters(), ao), az(e.cholesky_parameters().size(), ao);
+    const auto s = u.Update(&e, &am, &az, b);
+    BOOST_TEST_CONTEXT(moeps::ToString(c) << ": " << s.message) {
+      BOOST_TEST(s.epochs == 100);
+      BOOST_TEST(!s.rejected_step);
+      BOOST_TEST(s.loss_last < s.loss_first);
+      BOOST_TEST(s.projection.fallbacks == 0);
+      BOOST_TEST(s.projection.covariance_calls == 101);
+      // The written-back covariance is the projection of the final network: on or inside the bound.
+      BOOST_TEST(s.cov_kl_written <= 0.005 * (1 + 1e-6));
+      BOOST_TEST(am.step() == 100);
+      // The new policy puts more weight on the better samples than the old one did.
+      const Eigen::VectorXd lp = e.LogDensity(b.contexts, b.theta) - b.old_log_density;
+      const Eigen::VectorXd adv = ExpertUpdater::Standardise(b.advantages);
+      BOOST_TEST((lp.array().exp() * adv.array()).mean() > 0.0);
+    }
+  }
+}
+
+BOOST_AUTO_TEST_CASE(a_non_finite_step_is_refused_and_the_expert_kept) {
+  DeepExpert e = MakeExpert(ExpertCovariance::kFull, 6);
+  ExpertBatch b = MakeBatch(&e, 10, 7);
+  b.old_log_density(3) = -1e6;  // exp(log N - old) overflows: the loss is inf
+  const Eigen::VectorXd before = e.mean_network().parameters();
+  const ExpertUpdater u{ExpertUpdateOptions()};
+  moeps::Adam am(e.mean_network().num_parameters(), moeps::AdamOptions()),
+      az(e.cholesky_parameters().size(), moeps::AdamOptions());
+  const auto s = u.Update(&e, &am, &az, b);
+  BOOST_TEST(s.rejected_step);
+  BOOST_TEST(s.epochs == 0);
+  BOOST_TEST(s.message.find("non-finite") != std::string::npos);
+  BOOST_TEST((e.mean_network().parameters().array() == before.array()).all());
+  BOOST_TEST(e.Cholesky().allFinite());
+}
+
+BOOST_AUTO_TEST_CASE(bad_input_is_named) {
+  ExpertUpdateOptions o;
+  o.epsilon_cov = 0.0;
+  BOOST_CHECK_EXCEPTION(ExpertUpdater{o}, std::invalid_argument, MessageHas({"epsilon_cov", "0"}));
+  o = ExpertUpdateOptions();
+  o.epochs = -1;
+  BOOST_CHECK_EXCEPTION(ExpertUpdater{o}, std::invalid_argument, MessageHas({"epochs", "-1"}));
+  DeepExpert e = MakeExpert(ExpertCovariance::kFull, 8);
+  ExpertBatch b = MakeBatch(&e, 10, 9);
+  const ExpertUpdater u{ExpertUpdateOptions()};
+  moeps::Adam am(e.mean_network().num_parameters(), moeps::AdamOptions()), az(2, moeps::AdamOptions());
+  BOOST_CHECK_EXCEPTION(u.Update(&e, &am, &az, b), std::invalid_argument, MessageHas({"cholesky_adam.size()", "2"}));
+  moeps::Adam az6(e.cholesky_parameters().size(), moeps::AdamOptions());
+  b.advantages.resize(4);
+  BOOST_CHECK_EXCEPTION(u.Update(&e, &am, &az6, b), std::invalid_argument, MessageHas({"batch.advantages"}));
+}
