@@ -14,7 +14,9 @@
 #include <Eigen/LU>
 
 #include "moeps/models/deep_mixture.h"
+#include "moeps/models/linalg.h"
 #include "moeps/models/random.h"
+#include "moeps/objectives/diskill/context_update.h"
 #include "moeps/objectives/diskill/expert_update.h"
 #include "moeps/objectives/kl_projection.h"
 #include "test_util.h"
@@ -227,4 +229,102 @@ BOOST_AUTO_TEST_CASE(bad_input_is_named) {
   moeps::Adam az6(e.cholesky_parameters().size(), moeps::AdamOptions());
   b.advantages.resize(4);
   BOOST_CHECK_EXCEPTION(u.Update(&e, &am, &az6, b), std::invalid_argument, MessageHas({"batch.advantages"}));
+}
+
+// ---------------------------------------------------------------- context distributions and critics
+
+namespace {
+
+moeps::Mlp MakeEnergy(unsigned seed) {
+  moeps::Mlp e({2, 7, 5, 1});
+  Rng rng(seed);
+  e.InitOrthogonal(rng, std::sqrt(2.0), 1.0);
+  return e;
+}
+
+// A context batch whose old log-softmax is the network's own plus `shift` noise (ratios near exp(shift)).
+moeps::ContextBatch MakeContextBatch(moeps::Mlp* e, double shift, unsigned seed) {
+  Rng rng(seed);
+  moeps::ContextBatch b;
+  b.contexts = rng.StandardNormal(20, 2);
+  const Eigen::VectorXd phi = e->Forward(b.contexts).col(0);
+  b.old_log_softmax = phi.array() - moeps::LogSumExp(phi);
+  b.old_log_softmax += shift * rng.StandardNormal(20, 1);
+  b.advantages = rng.StandardNormal(20, 1);
+  b.big_contexts = rng.StandardNormal(300, 2);
+  b.big_log_gating = -std::log(3.0) + 0.5 * rng.StandardNormal(300, 1).array();
+  return b;
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(context_loss_gradient_matches_finite_differences) {
+  for (double shift : {0.01, 0.4}) {  // ratios inside the clip range, and many outside it
+    moeps::Mlp e = MakeEnergy(21);
+    const moeps::ContextBatch b = MakeContextBatch(&e, shift, 22);
+    moeps::ContextUpdateOptions o;
+    o.beta = 0.7;
+    o.alpha = 0.1;
+    const moeps::ContextUpdater u(o);
+    Eigen::VectorXd g;
+    double clipped = 0;
+    u.Loss(&e, b, &g, &clipped);
+    const Eigen::VectorXd p0 = e.parameters();
+    double worst = 0;
+    for (Eigen::Index k = 0; k < p0.size(); ++k) {
+      Eigen::VectorXd p = p0;
+      p(k) += 1e-6;
+      e.SetParameters(p);
+      const double lp = u.Loss(&e, b, nullptr);
+      p(k) -= 2e-6;
+      e.SetParameters(p);
+      const double lm = u.Loss(&e, b, nullptr);
+      worst = std::max(worst, std::abs((lp - lm) / 2e-6 - g(k)) / std::max(1.0, g.cwiseAbs().maxCoeff()));
+    }
+    e.SetParameters(p0);
+    BOOST_TEST_CONTEXT("shift " << shift << ", clipped " << clipped) {
+      BOOST_TEST(worst < 1e-7);
+      if (shift > 0.1) BOOST_TEST(clipped > 0.2);
+      if (shift < 0.1) BOOST_TEST(clipped == 0.0);
+    }
+  }
+}
+
+BOOST_AUTO_TEST_CASE(a_context_update_lowers_its_loss_with_clipped_gradients) {
+  moeps::Mlp e = MakeEnergy(23);
+  const moeps::ContextBatch b = MakeContextBatch(&e, 0.0, 24);
+  moeps::ContextUpdateOptions o;
+  o.epochs = 100;
+  const moeps::ContextUpdater u(o);
+  moeps::AdamOptions ao;
+  ao.learning_rate = 1e-3;
+  moeps::Adam adam(e.num_parameters(), ao);
+  const auto s = u.Update(&e, &adam, b);
+  BOOST_TEST(s.epochs == 100);
+  BOOST_TEST(!s.rejected_step);
+  BOOST_TEST(u.Loss(&e, b, nullptr) < s.loss_first);
+  BOOST_TEST(s.entropy_before > 0.0);
+  BOOST_TEST(s.entropy_after <= std::log(300.0) + 1e-12);
+  moeps::ContextUpdateOptions bad;
+  bad.clip = 1.5;
+  BOOST_CHECK_EXCEPTION(moeps::ContextUpdater{bad}, std::invalid_argument, MessageHas({"clip", "1.5"}));
+  moeps::ContextBatch wrong = b;
+  wrong.big_log_gating.resize(3);
+  BOOST_CHECK_EXCEPTION(u.Update(&e, &adam, wrong), std::invalid_argument, MessageHas({"batch.big_log_gating"}));
+}
+
+BOOST_AUTO_TEST_CASE(a_critic_fits_the_returns) {
+  moeps::Mlp v({2, 16, 16, 1});
+  Rng rng(25);
+  v.InitOrthogonal(rng, std::sqrt(2.0), 1.0);
+  const Eigen::MatrixXd c = rng.StandardNormal(50, 2);
+  const Eigen::VectorXd ret = (c.col(0).array().sin() + 0.5 * c.col(1).array()).matrix();
+  moeps::AdamOptions ao;
+  ao.learning_rate = 3e-3;
+  moeps::Adam adam(v.num_parameters(), ao);
+  const auto s = moeps::UpdateCritic(&v, &adam, c, ret, 1000);
+  BOOST_TEST(s.epochs == 1000);
+  BOOST_TEST(s.loss_last < 0.05 * s.loss_first);
+  BOOST_CHECK_EXCEPTION(moeps::UpdateCritic(&v, &adam, c, ret.head(3), 1), std::invalid_argument,
+                        MessageHas({"returns"}));
 }
