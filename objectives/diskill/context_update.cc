@@ -36,7 +36,7 @@ bool ContextUpdateOptions::IsValid(std::string* why) const {
   return true;
 }
 
-ContextUpdater::ContextUpdater(ContextUpdateOptions options) : options_(std::move(options)) {
+ContextUpdater::ContextUpdater(ContextUpdateOptions options) : options_(options) {
   std::string why;
   if (!options_.IsValid(&why)) throw std::invalid_argument("ContextUpdateOptions: " + why);
 }
