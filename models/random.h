@@ -34,4 +34,9 @@ class Rng {
   double spare_ = 0.0;
 };
 
+// The seed of an independent random stream for (seed, iteration, component, purpose): splitmix64's finaliser
+// over the four in turn. Trainers draw every number from such streams, so results do not depend on the order
+// or the threads in which the streams are used, and a resumed run draws the same numbers.
+std::uint64_t StreamSeed(std::uint64_t seed, std::uint64_t iteration, std::uint64_t component, std::uint64_t purpose);
+
 }  // namespace moeps

@@ -18,6 +18,7 @@
 #include "moeps/models/random.h"
 #include "moeps/objectives/diskill/context_update.h"
 #include "moeps/objectives/diskill/expert_update.h"
+#include "moeps/objectives/diskill/trainer.h"
 #include "moeps/objectives/kl_projection.h"
 #include "test_util.h"
 
@@ -327,4 +328,112 @@ BOOST_AUTO_TEST_CASE(a_critic_fits_the_returns) {
   BOOST_TEST(s.loss_last < 0.05 * s.loss_first);
   BOOST_CHECK_EXCEPTION(moeps::UpdateCritic(&v, &adam, c, ret.head(3), 1), std::invalid_argument,
                         MessageHas({"returns"}));
+}
+
+// ---------------------------------------------------------------- the trainer
+
+namespace {
+
+// A bimodal toy task: c uniform in [-1, 1]^2, theta in R^2, the reward the negative squared distance to the
+// nearer of c + (1, 0) and c - (1, 0); success within 0.3.
+moeps::DiskillConfig ToyConfig(std::uint64_t seed) {
+  moeps::DiskillConfig c;
+  c.components = 2;
+  c.samples_per_expert = 24;
+  c.env_contexts = 300;
+  c.iterations = 150;
+  c.expert_epochs = c.critic_epochs = c.context_epochs = 30;
+  c.expert_learning_rate = 1e-3;
+  c.critic_learning_rate = 1e-3;
+  c.expert_hidden = {16};
+  c.critic_hidden = {16};
+  c.context_hidden = {8};
+  c.alpha = 1e-3;
+  c.beta = 0.5;
+  c.epsilon_cov = 0.005;
+  c.eval_every = 0;
+  c.seed = seed;
+  return c;
+}
+
+moeps::DiskillTrainer ToyTrainer(std::uint64_t seed) {
+  auto sampler = [](int n, Rng& rng) {
+    Eigen::MatrixXd c(n, 2);
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < 2; ++j) c(i, j) = 2.0 * rng.Uniform() - 1.0;
+    return c;
+  };
+  auto evaluator = [](const Eigen::MatrixXd& c, const Eigen::MatrixXd& th, moeps::EpisodeResults* out) {
+    out->reward.resize(c.rows());
+    out->success.resize(c.rows());
+    for (Eigen::Index i = 0; i < c.rows(); ++i) {
+      const Eigen::RowVector2d a = c.row(i) + Eigen::RowVector2d(1, 0), b = c.row(i) - Eigen::RowVector2d(1, 0);
+      const double dist = std::min((th.row(i) - a).squaredNorm(), (th.row(i) - b).squaredNorm());
+      out->reward(i) = -dist;
+      out->success(i) = dist < 0.09 ? 1 : 0;
+    }
+  };
+  return moeps::DiskillTrainer(ToyConfig(seed), 2, 2, sampler, evaluator);
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(a_short_diskill_run_improves_the_toy_task_and_a_seed_fixes_it) {
+  moeps::DiskillTrainer t = ToyTrainer(1);
+  double before = 0, after = 0, s_before = 0, s_after = 0;
+  t.Evaluate(200, &before, &s_before);
+  double first = 0, last = 0;
+  long fallbacks = 0, rejected = 0;
+  while (!t.Done()) {
+    const auto s = t.Step();
+    if (s.iteration <= 5) first += s.mean_reward / 5;
+    if (s.iteration > 145) last += s.mean_reward / 5;
+    fallbacks += s.projection_fallbacks;
+    rejected += s.rejected_steps;
+  }
+  t.Evaluate(200, &after, &s_after);
+  BOOST_TEST_MESSAGE("toy: training reward " << first << " -> " << last << ", test reward " << before << " -> " << after
+                                             << ", success " << s_before << " -> " << s_after);
+  // How far apart the two experts' means end (2 in x if they sit at the two optima of every context; reported,
+  // not asserted: at this toy budget the context distributions may also split the contexts between them).
+  {
+    moeps::DeepMixture model = t.model();
+    Rng r(3);
+    Eigen::MatrixXd grid(50, 2);
+    for (int i = 0; i < 50; ++i) grid.row(i) << 2 * r.Uniform() - 1, 2 * r.Uniform() - 1;
+    const double gap = (model.expert(0).Means(grid) - model.expert(1).Means(grid)).col(0).cwiseAbs().mean();
+    BOOST_TEST_MESSAGE("toy: mean |mu_0 - mu_1| in x = " << gap);
+  }
+  BOOST_TEST(last > first + 0.3);
+  BOOST_TEST(after > before + 0.3);
+  BOOST_TEST(fallbacks == 0);
+  BOOST_TEST(rejected == 0);
+  BOOST_TEST(t.env_samples() == 150 * 2 * 24);
+  // The same seed gives the same model; another seed another one.
+  moeps::DiskillTrainer a = ToyTrainer(7), b = ToyTrainer(7), c = ToyTrainer(8);
+  for (int i = 0; i < 3; ++i) {
+    a.Step();
+    b.Step();
+    c.Step();
+  }
+  BOOST_TEST((a.model() == b.model()));
+  BOOST_TEST(!(a.model() == c.model()));
+}
+
+BOOST_AUTO_TEST_CASE(diskill_config_errors_are_named) {
+  moeps::DiskillConfig c = ToyConfig(0);
+  c.samples_per_expert = 1;
+  std::string why;
+  BOOST_TEST(!c.IsValid(&why));
+  BOOST_TEST(why.find("samples_per_expert") != std::string::npos);
+  c = ToyConfig(0);
+  c.context_hidden = {8, 0};
+  BOOST_TEST(!c.IsValid(&why));
+  BOOST_TEST(why.find("context_hidden[1]") != std::string::npos);
+  auto sampler = [](int n, Rng&) { return Eigen::MatrixXd::Zero(n, 3); };  // wrong width
+  auto evaluator = [](const Eigen::MatrixXd& c2, const Eigen::MatrixXd&, moeps::EpisodeResults* out) {
+    out->reward = Eigen::VectorXd::Zero(c2.rows());
+  };
+  moeps::DiskillTrainer t(ToyConfig(0), 2, 2, sampler, evaluator);
+  BOOST_CHECK_EXCEPTION(t.Step(), std::invalid_argument, MessageHas({"sampled contexts"}));
 }

@@ -5,6 +5,8 @@
 
 #include <cstdint>
 
+#include "moeps/models/random.h"  // StreamSeed
+
 namespace moeps {
 
 // What a stream is drawn for (the fourth input of StreamSeed).
@@ -17,8 +19,5 @@ enum StreamPurpose : std::uint64_t {
   kPriorSamples = 6,
   kPriorComponentSamples = 7
 };
-
-// The seed of the random stream for (seed, iteration, component, purpose): splitmix64 over the four.
-std::uint64_t StreamSeed(std::uint64_t seed, std::uint64_t iteration, std::uint64_t component, std::uint64_t purpose);
 
 }  // namespace moeps

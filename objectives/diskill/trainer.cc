@@ -1,0 +1,264 @@
+#include "moeps/objectives/diskill/trainer.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <string>
+#include <utility>
+
+#include "moeps/common/check.h"
+#include "moeps/models/linalg.h"
+
+namespace moeps {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// What a stream is drawn for (StreamSeed's fourth input).
+enum DiskillStream : std::uint64_t { kInitStream = 1, kEnvBatch = 2, kExpertSamples = 3, kTest = 4 };
+
+std::vector<int> Sizes(int in, const std::vector<int>& hidden, int out) {
+  std::vector<int> s{in};
+  s.insert(s.end(), hidden.begin(), hidden.end());
+  s.push_back(out);
+  return s;
+}
+
+Eigen::MatrixXd Rows(const Eigen::MatrixXd& m, int first, int count) { return m.middleRows(first, count); }
+
+}  // namespace
+
+bool DiskillConfig::IsValid(std::string* why) const {
+  std::string local;
+  std::string& w = why ? *why : local;
+  auto fail = [&](const std::string& field, double v, const std::string& rule) {
+    w = FieldMessage(field, v, rule);
+    return false;
+  };
+  if (components < 1 || components > 10000) return fail("components", components, "must be in [1, 10000]");
+  if (samples_per_expert < 2 || samples_per_expert > 1000000)
+    return fail("samples_per_expert", samples_per_expert, "must be in [2, 1000000]");
+  if (env_contexts < 1 || env_contexts > 10000000) return fail("env_contexts", env_contexts, "must be in [1, 1e7]");
+  if (iterations < 0) return fail("iterations", static_cast<double>(iterations), "must be >= 0");
+  for (const auto& [name, v] :
+       {std::pair<const char*, double>{"alpha", alpha}, {"beta", beta}, {"alpha_tilde", alpha_tilde}})
+    if (!std::isfinite(v)) return fail(name, v, "must be finite");
+  for (const auto& [name, v] : {std::pair<const char*, double>{"epsilon_mean", epsilon_mean},
+                                {"epsilon_cov", epsilon_cov},
+                                {"expert_learning_rate", expert_learning_rate},
+                                {"critic_learning_rate", critic_learning_rate},
+                                {"context_learning_rate", context_learning_rate},
+                                {"adam_eps", adam_eps},
+                                {"context_max_gradient_norm", context_max_gradient_norm}})
+    if (!(std::isfinite(v) && v > 0)) return fail(name, v, "must be finite and > 0");
+  if (!(std::isfinite(trust_region_coefficient) && trust_region_coefficient >= 0))
+    return fail("trust_region_coefficient", trust_region_coefficient, "must be finite and >= 0");
+  for (const auto& [name, v] : {std::pair<const char*, int>{"expert_epochs", expert_epochs},
+                                {"critic_epochs", critic_epochs},
+                                {"context_epochs", context_epochs}})
+    if (v < 0 || v > 1000000) return fail(name, v, "must be in [0, 1000000]");
+  for (const auto& [name, widths] : {std::pair<const char*, const std::vector<int>*>{"expert_hidden", &expert_hidden},
+                                     {"critic_hidden", &critic_hidden},
+                                     {"context_hidden", &context_hidden}})
+    for (std::size_t i = 0; i < widths->size(); ++i)
+      if ((*widths)[i] < 1 || (*widths)[i] > 100000)
+        return fail(std::string(name) + "[" + std::to_string(i) + "]", (*widths)[i], "must be in [1, 100000]");
+  if (!(std::isfinite(context_clip) && context_clip > 0 && context_clip < 1))
+    return fail("context_clip", context_clip, "must be in (0, 1)");
+  if (norm_buffer_iterations < 1 || norm_buffer_iterations > 1000000)
+    return fail("norm_buffer_iterations", norm_buffer_iterations, "must be in [1, 1000000]");
+  if (test_contexts < 1 || test_contexts > 10000000) return fail("test_contexts", test_contexts, "must be in [1, 1e7]");
+  if (eval_every < 0) return fail("eval_every", eval_every, "must be >= 0");
+  std::string inner;
+  if (!solver.IsValid(&inner)) {
+    w = "solver: " + inner;
+    return false;
+  }
+  return true;
+}
+
+DiskillTrainer::DiskillTrainer(DiskillConfig config, int context_dim, int parameter_dim, ContextSampler sampler,
+                               EpisodeEvaluator evaluator)
+    : config_(std::move(config)), sampler_(std::move(sampler)), evaluator_(std::move(evaluator)) {
+  std::string why;
+  if (!config_.IsValid(&why)) throw std::invalid_argument("DiskillConfig: " + why);
+  MOEPS_REQUIRE(sampler_ != nullptr, "sampler", "null", "a context sampler is needed");
+  MOEPS_REQUIRE(evaluator_ != nullptr, "evaluator", "null", "an episode evaluator is needed");
+  DeepMixtureOptions mo;
+  mo.components = config_.components;
+  mo.context_dim = context_dim;
+  mo.parameter_dim = parameter_dim;
+  mo.expert_hidden = config_.expert_hidden;
+  mo.context_hidden = config_.context_hidden;
+  mo.covariance = config_.covariance;
+  model_ = DeepMixture(mo);
+  Rng rng(StreamSeed(config_.seed, 0, 0, kInitStream));
+  model_.Initialize(rng);
+  auto adam = [&](Eigen::Index n, double lr) {
+    AdamOptions o;
+    o.learning_rate = lr;
+    o.eps = config_.adam_eps;
+    return Adam(n, o);
+  };
+  for (int o = 0; o < config_.components; ++o) {
+    ExpertState s;
+    s.critic = Mlp(Sizes(context_dim, config_.critic_hidden, 1));
+    s.critic.InitOrthogonal(rng, std::sqrt(2.0), 1.0);
+    s.mean_adam = adam(model_.expert(o).mean_network().num_parameters(), config_.expert_learning_rate);
+    s.cholesky_adam = adam(model_.expert(o).cholesky_parameters().size(), config_.expert_learning_rate);
+    s.context_adam = adam(model_.energy_network(o).num_parameters(), config_.context_learning_rate);
+    s.critic_adam = adam(s.critic.num_parameters(), config_.critic_learning_rate);
+    state_.push_back(std::move(s));
+  }
+}
+
+DiskillIterationSummary DiskillTrainer::Step() {
+  const int k = config_.components, n = config_.samples_per_expert, m = model_.context_dim(),
+            d = model_.parameter_dim();
+  DiskillIterationSummary sum;
+  auto t0 = Clock::now();
+  // 1. The iteration's environment contexts.
+  Rng rb(StreamSeed(config_.seed, static_cast<std::uint64_t>(iteration_), 0, kEnvBatch));
+  const Eigen::MatrixXd big = sampler_(config_.env_contexts, rb);
+  RequireRows("sampled contexts", big, config_.env_contexts, m);
+  RequireFinite("sampled contexts", big);
+  // 2. Per expert: contexts from its softmax over B (with replacement), parameters from the network.
+  Eigen::MatrixXd c(static_cast<Eigen::Index>(k) * n, m), th(static_cast<Eigen::Index>(k) * n, d);
+  for (int o = 0; o < k; ++o) {
+    Rng rs(StreamSeed(config_.seed, static_cast<std::uint64_t>(iteration_), static_cast<std::uint64_t>(o),
+                      kExpertSamples));
+    const Eigen::VectorXd phi = model_.energy_network(o).Forward(big).col(0);
+    const Eigen::ArrayXd p = (phi.array() - LogSumExp(phi)).exp();
+    std::vector<double> cdf(p.size());
+    double acc = 0.0;
+    for (Eigen::Index j = 0; j < p.size(); ++j) cdf[j] = (acc += p(j));
+    Eigen::MatrixXd co(n, m);
+    for (int i = 0; i < n; ++i) {
+      const double u = rs.Uniform() * acc;
+      const auto it = std::upper_bound(cdf.begin(), cdf.end(), u);
+      const Eigen::Index j = std::min<Eigen::Index>(it - cdf.begin(), p.size() - 1);
+      co.row(i) = big.row(j);
+    }
+    c.middleRows(static_cast<Eigen::Index>(o) * n, n) = co;
+    th.middleRows(static_cast<Eigen::Index>(o) * n, n) = model_.expert(o).Sample(co, rs);
+  }
+  sum.seconds_sampling = Since(t0);
+  // 3. The episodes.
+  t0 = Clock::now();
+  EpisodeResults res;
+  evaluator_(c, th, &res);
+  RequireRows("evaluator reward", res.reward, c.rows(), 1);
+  RequireFinite("evaluator reward", res.reward);
+  if (res.success.size() > 0) RequireRows("evaluator success", res.success.cast<double>(), c.rows(), 1);
+  if (res.simulated.size() > 0) RequireRows("evaluator simulated", res.simulated.cast<double>(), c.rows(), 1);
+  sum.env_samples = res.simulated.size() > 0 ? static_cast<long>(res.simulated.sum()) : static_cast<long>(c.rows());
+  env_samples_ += sum.env_samples;
+  sum.mean_reward = res.reward.mean();
+  sum.success = res.success.size() > 0 ? res.success.cast<double>().mean() : 0.0;
+  sum.seconds_episodes = Since(t0);
+  // 4.-5. Buffers and expert advantages, with the model as it is now.
+  t0 = Clock::now();
+  const Eigen::VectorXd z =
+      config_.normaliser == ContextNormaliser::kGiven ? model_.LogNormalisers(big) : Eigen::VectorXd();
+  std::vector<ExpertBatch> eb(k);
+  std::vector<Eigen::VectorXd> old_ctx(k), a_mean(k);
+  for (int o = 0; o < k; ++o) {
+    ExpertBatch& b = eb[o];
+    b.contexts = Rows(c, o * n, n);
+    b.theta = Rows(th, o * n, n);
+    FillOldPolicy(&model_.expert(o), &b);
+    const Eigen::VectorXd phi = model_.energy_network(o).Forward(b.contexts).col(0);
+    old_ctx[o] = phi.array() - LogSumExp(phi);
+    const Eigen::VectorXd r = res.reward.segment(static_cast<Eigen::Index>(o) * n, n);
+    const Eigen::VectorXd v = state_[o].critic.Forward(b.contexts).col(0);
+    std::deque<double>& hist = state_[o].returns;
+    for (Eigen::Index i = 0; i < r.size(); ++i) hist.push_back(r(i));
+    while (hist.size() > static_cast<std::size_t>(config_.norm_buffer_iterations) * n) hist.pop_front();
+    double mean = 0.0;
+    for (double x : hist) mean += x;
+    mean /= static_cast<double>(hist.size());
+    a_mean[o] = r.array() - mean;
+    const Eigen::VectorXd log_resp = model_.LogResponsibilities(b.contexts, b.theta, config_.normaliser, z).col(o);
+    b.advantages = (r - v) + config_.alpha * log_resp;
+  }
+  // 6. Experts, then critics.
+  ExpertUpdateOptions eo;
+  eo.epsilon_mean = config_.epsilon_mean;
+  eo.epsilon_cov = config_.epsilon_cov;
+  eo.entropy_coefficient = config_.alpha;
+  eo.trust_region_coefficient = config_.trust_region_coefficient;
+  eo.epochs = config_.expert_epochs;
+  eo.solver = config_.solver;
+  const ExpertUpdater updater(eo);
+  for (int o = 0; o < k; ++o) {
+    sum.experts.push_back(updater.Update(&model_.expert(o), &state_[o].mean_adam, &state_[o].cholesky_adam, eb[o]));
+    sum.projection_fallbacks += sum.experts.back().projection.fallbacks;
+    sum.rejected_steps += sum.experts.back().rejected_step ? 1 : 0;
+  }
+  sum.seconds_experts = Since(t0);
+  t0 = Clock::now();
+  for (int o = 0; o < k; ++o) {
+    const Eigen::VectorXd r = res.reward.segment(static_cast<Eigen::Index>(o) * n, n);
+    sum.critics.push_back(
+        UpdateCritic(&state_[o].critic, &state_[o].critic_adam, eb[o].contexts, r, config_.critic_epochs));
+    sum.rejected_steps += sum.critics.back().rejected_step ? 1 : 0;
+  }
+  sum.seconds_critics = Since(t0);
+  // 7.-8. Context advantages with the updated experts; the context updates in index order.
+  t0 = Clock::now();
+  const Eigen::VectorXd z2 =
+      config_.normaliser == ContextNormaliser::kGiven ? model_.LogNormalisers(big) : Eigen::VectorXd();
+  std::vector<Eigen::VectorXd> a_ctx(k);
+  for (int o = 0; o < k; ++o) {
+    const Eigen::VectorXd log_resp =
+        model_.LogResponsibilities(eb[o].contexts, eb[o].theta, config_.normaliser, z2).col(o);
+    a_ctx[o] =
+        a_mean[o] + config_.alpha * log_resp + Eigen::VectorXd::Constant(n, config_.alpha * model_.expert(o).Entropy());
+  }
+  ContextUpdateOptions co;
+  co.alpha = config_.alpha;
+  co.beta = config_.beta;
+  co.alpha_tilde = config_.alpha_tilde;
+  co.clip = config_.context_clip;
+  co.max_gradient_norm = config_.context_max_gradient_norm;
+  co.epochs = config_.context_epochs;
+  const ContextUpdater cu(co);
+  for (int o = 0; o < k; ++o) {
+    ContextBatch cb;
+    cb.contexts = eb[o].contexts;
+    cb.old_log_softmax = old_ctx[o];
+    cb.advantages = a_ctx[o];
+    cb.big_contexts = big;
+    cb.big_log_gating = model_.LogGating(big).col(o);  // every energy normalised over B, as it is now
+    sum.contexts.push_back(cu.Update(&model_.energy_network(o), &state_[o].context_adam, cb));
+    sum.rejected_steps += sum.contexts.back().rejected_step ? 1 : 0;
+  }
+  sum.seconds_contexts = Since(t0);
+  ++iteration_;
+  sum.iteration = iteration_;
+  if (config_.eval_every > 0 && iteration_ % config_.eval_every == 0) {
+    t0 = Clock::now();
+    Evaluate(config_.test_contexts, &sum.test_reward, &sum.test_success);
+    sum.seconds_evaluation = Since(t0);
+  }
+  return sum;
+}
+
+void DiskillTrainer::Evaluate(int contexts, double* reward, double* success) {
+  MOEPS_REQUIRE(contexts >= 1, "contexts", contexts, "must be >= 1");
+  Rng rt(StreamSeed(config_.seed, static_cast<std::uint64_t>(iteration_), 0, kTest));
+  const Eigen::MatrixXd ct = sampler_(contexts, rt);
+  RequireRows("sampled contexts", ct, contexts, model_.context_dim());
+  Eigen::VectorXd z;
+  if (config_.normaliser == ContextNormaliser::kGiven) z = model_.LogNormalisers(sampler_(config_.env_contexts, rt));
+  const Eigen::MatrixXd theta = model_.Act(ct, rt, /*use_mean=*/true, nullptr, config_.normaliser, z);
+  EpisodeResults res;
+  evaluator_(ct, theta, &res);
+  RequireRows("evaluator reward", res.reward, ct.rows(), 1);
+  if (reward) *reward = res.reward.mean();
+  if (success) *success = res.success.size() > 0 ? res.success.cast<double>().mean() : 0.0;
+}
+
+}  // namespace moeps

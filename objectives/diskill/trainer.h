@@ -1,0 +1,126 @@
+// Di-SkilL's training iteration (docs/formulas.md Sec. 11) in the reference implementation's order:
+//
+//   1. a fresh batch B of env_contexts contexts from the task's sampler p(c), the same for every expert;
+//   2. per expert o: n = samples_per_expert indices drawn with replacement from softmax_j phi_o(c_j) over B, and
+//      theta ~ pi(theta | c, o) from the network (not projected);
+//   3. all K n episodes through the evaluator (one batched call);
+//   4. per expert, the old policy of its samples (means, factor, log densities), the log-softmax of its
+//      energies over its n contexts, the critic's values, A = R - V(c) and A_mean = R - mean of the expert's last
+//      norm_buffer_iterations x n task returns (the new ones included);
+//   5. the expert advantages A + alpha log pi~(o | c, theta), with every energy normalised over the expert's own
+//      n contexts (the reference's choice; ContextNormaliser::kGiven normalises over B instead);
+//   6. every expert's update (objectives/diskill/expert_update.h), then every critic's;
+//   7. the context advantages A_mean + alpha log pi~(o | c, theta) + alpha H[pi(theta | c, o)] with the updated
+//      experts;
+//   8. the context updates in index order (objectives/diskill/context_update.h), each with the gating over B of
+//      the model as it is at the start of that expert's update;
+//   9. every eval_every iterations, the evaluation protocol (Evaluate).
+//
+// Determinism: every draw comes from a stream derived from (seed, iteration, expert, purpose) (StreamSeed), so a
+// seed fixes the run. The networks run on one thread.
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "moeps/models/deep_mixture.h"
+#include "moeps/models/mlp.h"
+#include "moeps/models/random.h"
+#include "moeps/objectives/diskill/context_update.h"
+#include "moeps/objectives/diskill/expert_update.h"
+
+namespace moeps {
+
+struct DiskillConfig {
+  int components = 10;
+  int samples_per_expert = 50;  // n: buffer = batch, fully on-policy
+  int env_contexts = 5000;      // |B|
+  long iterations = 4500;
+  double alpha = 1e-4;  // expert entropy / responsibility coefficient
+  double beta = 16.0;   // context entropy coefficient
+  double alpha_tilde = 0.0;
+  double epsilon_mean = 0.05;
+  double epsilon_cov = 0.001;
+  double trust_region_coefficient = 100.0;
+  int expert_epochs = 100, critic_epochs = 100, context_epochs = 100;
+  double expert_learning_rate = 3e-4, critic_learning_rate = 3e-4, context_learning_rate = 1e-4;
+  double adam_eps = 1e-8;
+  std::vector<int> expert_hidden = {32, 32};
+  std::vector<int> critic_hidden = {32, 32};
+  std::vector<int> context_hidden = {16, 16};
+  ExpertCovariance covariance = ExpertCovariance::kFull;
+  double context_clip = 0.2;
+  double context_max_gradient_norm = 0.5;
+  // The mean-baseline advantage A_mean uses the expert's last norm_buffer_iterations x n returns. The
+  // reference's value was not recovered; 1 = this iteration's returns.
+  int norm_buffer_iterations = 1;
+  ContextNormaliser normaliser = ContextNormaliser::kBatch;
+  int test_contexts = 75;
+  int eval_every = 5;  // 0 = never
+  std::uint64_t seed = 0;
+  SolverOptions solver;  // the covariance projection's dual solver
+  bool IsValid(std::string* why) const;
+};
+
+struct EpisodeResults {
+  Eigen::VectorXd reward;
+  Eigen::VectorXi success;    // empty = no success measure
+  Eigen::VectorXi simulated;  // 1 if the row counts as an environment sample; empty = every row
+};
+// contexts N x m, theta N x d.
+using EpisodeEvaluator =
+    std::function<void(const Eigen::MatrixXd& contexts, const Eigen::MatrixXd& theta, EpisodeResults* out)>;
+// n contexts from the task's context distribution (n x m), drawn from rng.
+using ContextSampler = std::function<Eigen::MatrixXd(int n, Rng& rng)>;
+
+struct DiskillIterationSummary {
+  long iteration = 0;                       // completed iterations after this one
+  long env_samples = 0;                     // this iteration's counted episodes
+  double mean_reward = 0.0, success = 0.0;  // over this iteration's K n episodes
+  std::vector<ExpertUpdateSummary> experts;
+  std::vector<CriticUpdateSummary> critics;
+  std::vector<ContextUpdateSummary> contexts;
+  long projection_fallbacks = 0, rejected_steps = 0;
+  double test_reward = std::numeric_limits<double>::quiet_NaN();  // the evaluation, when it ran
+  double test_success = std::numeric_limits<double>::quiet_NaN();
+  double seconds_sampling = 0.0, seconds_episodes = 0.0, seconds_experts = 0.0, seconds_critics = 0.0,
+         seconds_contexts = 0.0, seconds_evaluation = 0.0;
+};
+
+class DiskillTrainer {
+ public:
+  // std::invalid_argument naming the field for an invalid config or dimensions.
+  DiskillTrainer(DiskillConfig config, int context_dim, int parameter_dim, ContextSampler sampler,
+                 EpisodeEvaluator evaluator);
+  const DiskillConfig& config() const { return config_; }
+  const DeepMixture& model() const { return model_; }
+  long iteration() const { return iteration_; }
+  long env_samples() const { return env_samples_; }
+  bool Done() const { return iteration_ >= config_.iterations; }
+
+  DiskillIterationSummary Step();
+  // The evaluation protocol: `contexts` test contexts from the sampler (a stream of (seed, iteration)), the
+  // gating normalised over them (or the given normaliser of a fresh B), o ~ pi(o | c), theta = mu_o(c).
+  void Evaluate(int contexts, double* reward, double* success);
+
+ private:
+  struct ExpertState {
+    Adam mean_adam, cholesky_adam, context_adam, critic_adam;
+    Mlp critic;
+    std::deque<double> returns;  // the last norm_buffer_iterations x n task returns
+  };
+  DiskillConfig config_;
+  ContextSampler sampler_;
+  EpisodeEvaluator evaluator_;
+  DeepMixture model_;
+  std::vector<ExpertState> state_;
+  long iteration_ = 0, env_samples_ = 0;
+};
+
+}  // namespace moeps
