@@ -6,6 +6,8 @@
 #include <boost/test/unit_test.hpp>
 
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -13,6 +15,7 @@
 #include <Eigen/Core>
 #include <Eigen/LU>
 
+#include "moeps/common/files.h"
 #include "moeps/models/deep_mixture.h"
 #include "moeps/models/linalg.h"
 #include "moeps/models/random.h"
@@ -436,4 +439,50 @@ BOOST_AUTO_TEST_CASE(diskill_config_errors_are_named) {
   };
   moeps::DiskillTrainer t(ToyConfig(0), 2, 2, sampler, evaluator);
   BOOST_CHECK_EXCEPTION(t.Step(), std::invalid_argument, MessageHas({"sampled contexts"}));
+}
+
+BOOST_AUTO_TEST_CASE(a_resumed_diskill_run_equals_an_uninterrupted_one) {
+  char tmpl[] = "/tmp/moeps_test_diskill_XXXXXX";
+  const char* made = ::mkdtemp(tmpl);
+  BOOST_REQUIRE(made != nullptr);
+  const std::string dir = made;
+  const std::string path = dir + "/checkpoint.txt";
+  moeps::DiskillTrainer whole = ToyTrainer(5);
+  for (int i = 0; i < 6; ++i) whole.Step();
+  moeps::DiskillTrainer first = ToyTrainer(5);
+  for (int i = 0; i < 3; ++i) first.Step();
+  first.SaveCheckpoint(path);
+  auto sampler = [](int n, Rng& rng) {
+    Eigen::MatrixXd c(n, 2);
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < 2; ++j) c(i, j) = 2.0 * rng.Uniform() - 1.0;
+    return c;
+  };
+  auto evaluator = [](const Eigen::MatrixXd& c, const Eigen::MatrixXd& th, moeps::EpisodeResults* out) {
+    out->reward.resize(c.rows());
+    for (Eigen::Index i = 0; i < c.rows(); ++i) {
+      const Eigen::RowVector2d a = c.row(i) + Eigen::RowVector2d(1, 0), b = c.row(i) - Eigen::RowVector2d(1, 0);
+      out->reward(i) = -std::min((th.row(i) - a).squaredNorm(), (th.row(i) - b).squaredNorm());
+    }
+  };
+  moeps::DiskillTrainer resumed = moeps::DiskillTrainer::LoadCheckpoint(path, ToyConfig(5), 2, 2, sampler, evaluator);
+  BOOST_TEST(resumed.iteration() == 3);
+  BOOST_TEST(resumed.SerializeCheckpoint() == first.SerializeCheckpoint());
+  for (int i = 0; i < 3; ++i) resumed.Step();
+  BOOST_TEST((resumed.model() == whole.model()));
+  BOOST_TEST(resumed.SerializeCheckpoint() == whole.SerializeCheckpoint());
+  // Another config is refused by key; a damaged file before anything is parsed.
+  moeps::DiskillConfig other = ToyConfig(5);
+  other.beta = 0.75;
+  BOOST_CHECK_EXCEPTION(moeps::DiskillTrainer::LoadCheckpoint(path, other, 2, 2, sampler, evaluator),
+                        std::invalid_argument, MessageHas({"config beta = 0.5", "0.75"}));
+  BOOST_CHECK_EXCEPTION(moeps::DiskillTrainer::LoadCheckpoint(path, ToyConfig(5), 3, 2, sampler, evaluator),
+                        std::invalid_argument, MessageHas({"dimensions"}));
+  std::string text = moeps::ReadTextFile(path);
+  const std::size_t at = text.find("iteration 3");
+  text[at + 10] = '4';
+  moeps::WriteTextAtomically(path, text);
+  BOOST_CHECK_EXCEPTION(moeps::DiskillTrainer::LoadCheckpoint(path, ToyConfig(5), 2, 2, sampler, evaluator),
+                        std::invalid_argument, MessageHas({"checksum mismatch"}));
+  std::filesystem::remove_all(dir);
 }

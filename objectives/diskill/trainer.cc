@@ -3,11 +3,17 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
+#include <sstream>
 #include <string>
 #include <utility>
 
 #include "moeps/common/check.h"
+#include "moeps/common/checksum.h"
+#include "moeps/common/files.h"
+#include "moeps/common/numbers.h"
 #include "moeps/models/linalg.h"
+#include "moeps/models/text_io.h"
 
 namespace moeps {
 
@@ -27,6 +33,28 @@ std::vector<int> Sizes(int in, const std::vector<int>& hidden, int out) {
 }
 
 Eigen::MatrixXd Rows(const Eigen::MatrixXd& m, int first, int count) { return m.middleRows(first, count); }
+
+constexpr const char* kCheckpointMagic = "moeps-diskill-checkpoint";
+constexpr int kCheckpointVersion = 1;
+
+std::string Widths(const std::vector<int>& w) {
+  std::string s;
+  for (std::size_t i = 0; i < w.size(); ++i) s += (i ? "," : "") + std::to_string(w[i]);
+  return s.empty() ? "none" : s;
+}
+
+// The config's lines as key -> value.
+std::map<std::string, std::string> ConfigMap(const std::string& text) {
+  std::map<std::string, std::string> out;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) {
+    const auto eq = line.find(" = ");
+    if (eq != std::string::npos) out[line.substr(0, eq)] = line.substr(eq + 3);
+  }
+  return out;
+}
+
+Eigen::VectorXd Row(const Eigen::MatrixXd& m) { return m.row(0).transpose(); }
 
 }  // namespace
 
@@ -77,6 +105,42 @@ bool DiskillConfig::IsValid(std::string* why) const {
     return false;
   }
   return true;
+}
+
+std::string DiskillConfig::Serialize() const {
+  std::ostringstream os;
+  auto line = [&](const char* key, const std::string& value) { os << key << " = " << value << '\n'; };
+  auto num = [&](const char* key, double v) { line(key, FormatDouble(v)); };
+  line("components", std::to_string(components));
+  line("samples_per_expert", std::to_string(samples_per_expert));
+  line("env_contexts", std::to_string(env_contexts));
+  line("iterations", std::to_string(iterations));
+  num("alpha", alpha);
+  num("beta", beta);
+  num("alpha_tilde", alpha_tilde);
+  num("epsilon_mean", epsilon_mean);
+  num("epsilon_cov", epsilon_cov);
+  num("trust_region_coefficient", trust_region_coefficient);
+  line("expert_epochs", std::to_string(expert_epochs));
+  line("critic_epochs", std::to_string(critic_epochs));
+  line("context_epochs", std::to_string(context_epochs));
+  num("expert_learning_rate", expert_learning_rate);
+  num("critic_learning_rate", critic_learning_rate);
+  num("context_learning_rate", context_learning_rate);
+  num("adam_eps", adam_eps);
+  line("expert_hidden", Widths(expert_hidden));
+  line("critic_hidden", Widths(critic_hidden));
+  line("context_hidden", Widths(context_hidden));
+  line("covariance", ToString(covariance));
+  num("context_clip", context_clip);
+  num("context_max_gradient_norm", context_max_gradient_norm);
+  line("norm_buffer_iterations", std::to_string(norm_buffer_iterations));
+  line("normaliser", normaliser == ContextNormaliser::kBatch ? "batch" : "given");
+  line("test_contexts", std::to_string(test_contexts));
+  line("eval_every", std::to_string(eval_every));
+  line("seed", std::to_string(seed));
+  line("solver", ToString(solver.backend));
+  return os.str();
 }
 
 DiskillTrainer::DiskillTrainer(DiskillConfig config, int context_dim, int parameter_dim, ContextSampler sampler,
@@ -244,6 +308,115 @@ DiskillIterationSummary DiskillTrainer::Step() {
     sum.seconds_evaluation = Since(t0);
   }
   return sum;
+}
+
+std::string DiskillTrainer::SerializeCheckpoint() const {
+  std::ostringstream os;
+  os << kCheckpointMagic << ' ' << kCheckpointVersion << '\n';
+  std::istringstream cfg(config_.Serialize());
+  for (std::string line; std::getline(cfg, line);) {
+    const auto eq = line.find(" = ");
+    os << "config " << line.substr(0, eq) << ' ' << line.substr(eq + 3) << '\n';
+  }
+  os << "context_dim " << model_.context_dim() << '\n'
+     << "parameter_dim " << model_.parameter_dim() << '\n'
+     << "iteration " << iteration_ << '\n'
+     << "env_samples " << env_samples_ << '\n';
+  for (int o = 0; o < config_.components; ++o) {
+    const DeepExpert& e = model_.expert(o);
+    const ExpertState& s = state_[o];
+    os << "expert " << o << '\n' << SerializeMlp(e.mean_network(), s.mean_adam);
+    AppendNumbers(os, "cholesky_parameters", e.cholesky_parameters().transpose());
+    os << "cholesky_adam_step " << s.cholesky_adam.step() << '\n';
+    AppendNumbers(os, "cholesky_adam_first_moment", s.cholesky_adam.first_moment().transpose());
+    AppendNumbers(os, "cholesky_adam_second_moment", s.cholesky_adam.second_moment().transpose());
+    os << "context " << o << '\n' << SerializeMlp(model_.energy_network(o), s.context_adam);
+    os << "critic " << o << '\n' << SerializeMlp(s.critic, s.critic_adam);
+    Eigen::MatrixXd ret(1, static_cast<Eigen::Index>(s.returns.size()));
+    for (std::size_t i = 0; i < s.returns.size(); ++i) ret(0, static_cast<Eigen::Index>(i)) = s.returns[i];
+    AppendNumbers(os, "returns", ret);
+  }
+  os << "end\n";
+  std::string text = os.str();
+  text += CheckpointChecksumLine(text);
+  return text;
+}
+
+void DiskillTrainer::SaveCheckpoint(const std::string& path) const { WriteTextAtomically(path, SerializeCheckpoint()); }
+
+DiskillTrainer DiskillTrainer::LoadCheckpoint(const std::string& path, DiskillConfig config, int context_dim,
+                                              int parameter_dim, ContextSampler sampler, EpisodeEvaluator evaluator) {
+  const std::string body = VerifiedChecksummedBody(
+      path, ReadTextFile(path), std::string(kCheckpointMagic) + " " + std::to_string(kCheckpointVersion),
+      "moeps Di-SkilL checkpoint of version " + std::to_string(kCheckpointVersion));
+  DiskillTrainer t(config, context_dim, parameter_dim, std::move(sampler), std::move(evaluator));
+  TextReader r(body, path);
+  r.Next("the magic line");  // checked above
+  const std::map<std::string, std::string> want = ConfigMap(t.config_.Serialize());
+  for (std::size_t i = 0; i < want.size(); ++i) {
+    std::vector<std::string> tok = r.Next("'config <key> <value>'");
+    if (tok.size() < 2 || tok[0] != "config")
+      r.Fail("expected 'config <key> <value>' (" + std::to_string(want.size()) + " of them)");
+    std::string value;
+    for (std::size_t j = 2; j < tok.size(); ++j) value += (j > 2 ? " " : "") + tok[j];
+    const auto it = want.find(tok[1]);
+    if (it == want.end()) r.Fail("config key '" + tok[1] + "' is not a Di-SkilL config key");
+    if (it->second != value)
+      r.Fail("config " + tok[1] + " = " + value + " in the checkpoint, but the run's config has " + it->second +
+             " (resume with the checkpoint's config)");
+  }
+  const long m = r.ExpectInteger("context_dim", 1, 10000), d = r.ExpectInteger("parameter_dim", 1, 10000);
+  if (m != context_dim || d != parameter_dim)
+    r.Fail("dimensions " + std::to_string(m) + " x " + std::to_string(d) + " in the checkpoint, the task has " +
+           std::to_string(context_dim) + " x " + std::to_string(parameter_dim));
+  t.iteration_ = r.ExpectInteger("iteration", 0, std::numeric_limits<long>::max());
+  t.env_samples_ = r.ExpectInteger("env_samples", 0, std::numeric_limits<long>::max());
+  auto block = [&](const std::string& key, int o, const std::string& what, const Mlp& like, Mlp* net, Adam* adam) {
+    const long idx = r.ExpectInteger(key, 0, t.config_.components - 1);
+    if (idx != o) r.Fail("expected '" + key + " " + std::to_string(o) + "', found " + key + " " + std::to_string(idx));
+    int first = 0;
+    const std::string b = r.ReadBlock(what + " (an mlp block)", &first);
+    MlpState st = ParseMlp(b, path + ": line " + std::to_string(first) + " (" + what + ")");
+    if (st.net.sizes() != like.sizes()) r.Fail(what + ": its layer sizes differ from the config's");
+    *net = std::move(st.net);
+    *adam = std::move(st.adam);
+  };
+  for (int o = 0; o < t.config_.components; ++o) {
+    DeepExpert& e = t.model_.expert(o);
+    ExpertState& s = t.state_[o];
+    const std::string os = std::to_string(o);
+    Mlp mean = e.mean_network();
+    block("expert", o, "expert " + os + " mean network", e.mean_network(), &mean, &s.mean_adam);
+    e.mean_network().SetParameters(mean.parameters());
+    r.set_context("expert " + os + ": ");
+    const Eigen::Index nz = e.cholesky_parameters().size();
+    e.SetCholeskyParameters(Row(r.ExpectMatrix("cholesky_parameters", 1, nz)));
+    const long step = r.ExpectInteger("cholesky_adam_step", 0, std::numeric_limits<long>::max());
+    const Eigen::VectorXd m1 = Row(r.ExpectMatrix("cholesky_adam_first_moment", 1, nz));
+    const Eigen::VectorXd m2 = Row(r.ExpectMatrix("cholesky_adam_second_moment", 1, nz));
+    r.Checked("cholesky_adam", [&] {
+      s.cholesky_adam.SetState(m1, m2, step);
+      return 0;
+    });
+    r.set_context("");
+    Mlp energy = t.model_.energy_network(o);
+    block("context", o, "context " + os + " energy network", t.model_.energy_network(o), &energy, &s.context_adam);
+    t.model_.energy_network(o).SetParameters(energy.parameters());
+    Mlp critic = s.critic;
+    block("critic", o, "critic " + os, s.critic, &critic, &s.critic_adam);
+    s.critic = std::move(critic);
+    r.set_context("expert " + os + ": ");
+    const std::vector<std::string> ret = r.Expect("returns", -1);
+    if (ret.size() > static_cast<std::size_t>(t.config_.norm_buffer_iterations) * t.config_.samples_per_expert)
+      r.Fail("'returns' holds " + std::to_string(ret.size()) +
+             " values, more than norm_buffer_iterations x samples_per_expert");
+    s.returns.clear();
+    for (const std::string& v : ret) s.returns.push_back(r.Number("returns", v, NonFinite::kReject));
+    r.set_context("");
+  }
+  if (r.Expect("end", 0).size() != 0) r.Fail("expected 'end'");
+  // The Adam options come from the config (the blocks hold the same values; a checkpoint of this config).
+  return t;
 }
 
 void DiskillTrainer::Evaluate(int contexts, double* reward, double* success) {

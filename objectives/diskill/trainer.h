@@ -64,8 +64,11 @@ struct DiskillConfig {
   int test_contexts = 75;
   int eval_every = 5;  // 0 = never
   std::uint64_t seed = 0;
-  SolverOptions solver;  // the covariance projection's dual solver
+  SolverOptions solver;  // the covariance projection's dual solver (its backend is part of Serialize())
   bool IsValid(std::string* why) const;
+  // "key = value" lines, one per field above (numbers with 17 significant digits, widths as "32,32"), in the
+  // order of the fields; a checkpoint stores them and a resume with a different config is refused by key.
+  std::string Serialize() const;
 };
 
 struct EpisodeResults {
@@ -105,6 +108,26 @@ class DiskillTrainer {
   bool Done() const { return iteration_ >= config_.iterations; }
 
   DiskillIterationSummary Step();
+
+  // Checkpoints: everything a run needs to continue bit-identically (iteration, counters, every network's
+  // parameters and Adam state, the Cholesky parameters and their Adam state, the return histories; numbers in
+  // 17 significant digits), the config's lines and the dimensions, ending in a checksum line
+  // (common/checksum.h). Layout:
+  //   moeps-diskill-checkpoint 1
+  //   config <key> <value>        (one per DiskillConfig::Serialize() line)
+  //   context_dim, parameter_dim, iteration, env_samples
+  //   per expert o: expert o + an mlp block (mean network, its Adam), cholesky_parameters,
+  //     cholesky_adam_step / _first_moment / _second_moment, context o + an mlp block (energy network, its Adam),
+  //     critic o + an mlp block (critic, its Adam), returns <values>
+  //   end
+  //   checksum fnv1a64 <16 hex digits>
+  std::string SerializeCheckpoint() const;
+  void SaveCheckpoint(const std::string& path) const;  // atomic (write, then rename)
+  // A trainer continuing from the checkpoint at path. config, the dimensions, sampler and evaluator must be the
+  // run's: a config whose lines differ from the checkpoint's is refused naming the first differing key, as are
+  // other dimensions; a damaged file is refused before anything is parsed (std::invalid_argument).
+  static DiskillTrainer LoadCheckpoint(const std::string& path, DiskillConfig config, int context_dim,
+                                       int parameter_dim, ContextSampler sampler, EpisodeEvaluator evaluator);
   // The evaluation protocol: `contexts` test contexts from the sampler (a stream of (seed, iteration)), the
   // gating normalised over them (or the given normaliser of a fresh B), o ~ pi(o | c), theta = mu_o(c).
   void Evaluate(int contexts, double* reward, double* success);

@@ -23,14 +23,11 @@
 #include <cstdint>
 #include <string>
 
+#include "moeps/common/checksum.h"  // Fnv1a64, CheckpointChecksumLine
+
 namespace moeps {
 
 constexpr const char* kSvslCheckpointMagic = "moeps-svsl-checkpoint";
 constexpr int kSvslCheckpointVersion = 3;  // 2: task, run settings and checksum lines; 3: in_region per buffer row
-
-// 64-bit FNV-1a over the bytes of `bytes`.
-std::uint64_t Fnv1a64(const std::string& bytes);
-// "checksum fnv1a64 <hash of body>\n": the line that ends a checkpoint whose preceding text is `body`.
-std::string CheckpointChecksumLine(const std::string& body);
 
 }  // namespace moeps
