@@ -3,9 +3,11 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <functional>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -40,6 +42,14 @@ inline BenchArgs ParseBenchArgs(const std::vector<std::string>& args, const std:
     }
   }
   return out;
+}
+
+// How many calls of f make one timed sample last about min_seconds (f is run once to measure it).
+inline int CallsFor(const std::function<void()>& f, double min_seconds) {
+  const auto t0 = std::chrono::steady_clock::now();
+  f();
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return s >= min_seconds ? 1 : static_cast<int>(min_seconds / std::max(s, 1e-8)) + 1;
 }
 
 inline double Median(std::vector<double> v) {

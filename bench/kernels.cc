@@ -37,19 +37,11 @@ struct Case {
   bool copies_equal = true;
 };
 
-// Calls per timing so that one timing takes about 0.5 ms (at least one call).
-int CallsFor(const std::function<void()>& f) {
-  const auto t0 = Clock::now();
-  f();
-  const double s = std::chrono::duration<double>(Clock::now() - t0).count();
-  return s >= 5e-4 ? 1 : static_cast<int>(5e-4 / std::max(s, 1e-8)) + 1;
-}
-
 void Time(Case* c, int repeats) {
   std::vector<int> calls;
   for (Variant& v : c->variants) {
-    v.run();  // warm-up
-    calls.push_back(CallsFor(v.run));
+    v.run();                                       // warm-up
+    calls.push_back(util::CallsFor(v.run, 5e-4));  // one timing ~0.5 ms
   }
   for (int r = 0; r < repeats; ++r)
     for (std::size_t i = 0; i < c->variants.size(); ++i) {

@@ -143,14 +143,6 @@ Work StepWork(const NetSize& s) {
   return w;
 }
 
-// Calls per timing so that one timing takes about 1 ms (at least one call).
-int CallsFor(const std::function<void()>& f) {
-  const auto t0 = Clock::now();
-  f();
-  const double s = std::chrono::duration<double>(Clock::now() - t0).count();
-  return s >= 1e-3 ? 1 : static_cast<int>(1e-3 / std::max(s, 1e-8)) + 1;
-}
-
 }  // namespace
 
 int RunNets(const std::vector<std::string>& args) {
@@ -200,7 +192,7 @@ int RunNets(const std::vector<std::string>& args) {
     const std::function<void()> eigen = [&] { plain.Step(x, target); };
     ours();  // warm-up (and buffer sizes)
     eigen();
-    const int calls_ours = CallsFor(ours), calls_eigen = CallsFor(eigen);
+    const int calls_ours = util::CallsFor(ours, 1e-3), calls_eigen = util::CallsFor(eigen, 1e-3);
     std::vector<double> t_ours, t_eigen;
     for (int r = 0; r < a.repeats; ++r) {
       auto t0 = Clock::now();

@@ -46,13 +46,6 @@ struct Variant {
   double start_eta;  // 0: cold-start expansion
 };
 
-int CallsFor(const std::function<void()>& f) {
-  const auto t0 = Clock::now();
-  f();
-  const double s = std::chrono::duration<double>(Clock::now() - t0).count();
-  return s >= 2e-3 ? 1 : static_cast<int>(2e-3 / std::max(s, 1e-8)) + 1;
-}
-
 double TimeOnce(const std::function<void()>& f, int calls) {
   const auto t0 = Clock::now();
   for (int j = 0; j < calls; ++j) f();
@@ -120,11 +113,11 @@ int RunProjection(const std::vector<std::string>& args) {
       fwd.push_back([&, i] { run(i); });
       bwd.push_back([&, i] { projections[i].CovarianceBackward(first[i], w); });
     }
-    const int calls_setup = CallsFor(setup);
+    const int calls_setup = util::CallsFor(setup, 2e-3);
     std::vector<int> calls_f, calls_b;
     for (std::size_t i = 0; i < variants.size(); ++i) {
-      calls_f.push_back(CallsFor(fwd[i]));
-      calls_b.push_back(CallsFor(bwd[i]));
+      calls_f.push_back(util::CallsFor(fwd[i], 2e-3));
+      calls_b.push_back(util::CallsFor(bwd[i], 2e-3));
     }
     std::vector<double> t_setup;
     std::vector<std::vector<double>> t_f(variants.size()), t_b(variants.size());

@@ -359,14 +359,17 @@ moeps::DiskillConfig ToyConfig(std::uint64_t seed) {
   return c;
 }
 
-moeps::DiskillTrainer ToyTrainer(std::uint64_t seed) {
-  auto sampler = [](int n, Rng& rng) {
+moeps::ContextSampler ToySampler() {
+  return [](int n, Rng& rng) {
     Eigen::MatrixXd c(n, 2);
     for (int i = 0; i < n; ++i)
       for (int j = 0; j < 2; ++j) c(i, j) = 2.0 * rng.Uniform() - 1.0;
     return c;
   };
-  auto evaluator = [](const Eigen::MatrixXd& c, const Eigen::MatrixXd& th, moeps::EpisodeResults* out) {
+}
+
+moeps::EpisodeEvaluator ToyEvaluator() {
+  return [](const Eigen::MatrixXd& c, const Eigen::MatrixXd& th, moeps::EpisodeResults* out) {
     out->reward.resize(c.rows());
     out->success.resize(c.rows());
     for (Eigen::Index i = 0; i < c.rows(); ++i) {
@@ -376,7 +379,10 @@ moeps::DiskillTrainer ToyTrainer(std::uint64_t seed) {
       out->success(i) = dist < 0.09 ? 1 : 0;
     }
   };
-  return moeps::DiskillTrainer(ToyConfig(seed), 2, 2, sampler, evaluator);
+}
+
+moeps::DiskillTrainer ToyTrainer(std::uint64_t seed) {
+  return moeps::DiskillTrainer(ToyConfig(seed), 2, 2, ToySampler(), ToyEvaluator());
 }
 
 }  // namespace
@@ -452,19 +458,8 @@ BOOST_AUTO_TEST_CASE(a_resumed_diskill_run_equals_an_uninterrupted_one) {
   moeps::DiskillTrainer first = ToyTrainer(5);
   for (int i = 0; i < 3; ++i) first.Step();
   first.SaveCheckpoint(path);
-  auto sampler = [](int n, Rng& rng) {
-    Eigen::MatrixXd c(n, 2);
-    for (int i = 0; i < n; ++i)
-      for (int j = 0; j < 2; ++j) c(i, j) = 2.0 * rng.Uniform() - 1.0;
-    return c;
-  };
-  auto evaluator = [](const Eigen::MatrixXd& c, const Eigen::MatrixXd& th, moeps::EpisodeResults* out) {
-    out->reward.resize(c.rows());
-    for (Eigen::Index i = 0; i < c.rows(); ++i) {
-      const Eigen::RowVector2d a = c.row(i) + Eigen::RowVector2d(1, 0), b = c.row(i) - Eigen::RowVector2d(1, 0);
-      out->reward(i) = -std::min((th.row(i) - a).squaredNorm(), (th.row(i) - b).squaredNorm());
-    }
-  };
+  const moeps::ContextSampler sampler = ToySampler();
+  const moeps::EpisodeEvaluator evaluator = ToyEvaluator();
   moeps::DiskillTrainer resumed = moeps::DiskillTrainer::LoadCheckpoint(path, ToyConfig(5), 2, 2, sampler, evaluator);
   BOOST_TEST(resumed.iteration() == 3);
   BOOST_TEST(resumed.SerializeCheckpoint() == first.SerializeCheckpoint());
