@@ -57,7 +57,7 @@ expect(set_seed_and_seed 2 "--set seed = '1'.*--seed" train --out ${WORK}/t_set9
 expect(seed_negative 2 "--seed.*-1" train --out ${WORK}/t_seed --seed=-1)
 expect(seed_not_number 2 "--seed.*abc" eval --model ${model} --seed abc)
 expect(resume_with_set 2 "--resume" train --out ${WORK}/run --resume --set alpha=0.1)
-expect(out_exists 2 "--out = '.*run'.*already holds a run" train --out ${WORK}/run ${small})
+expect(out_exists 2 "--out = 'run'.*already holds a run" train --out run ${small})
 expect(task_unknown 2 "--task = 'nosuch'" eval --model ${model} --task nosuch)
 expect(function_unknown 2 "--function.*cubic" optimize --function cubic)
 expect(solver_unknown 2 "--solver.*bogus" optimize --solver bogus)
@@ -109,13 +109,15 @@ endif()
 
 # ---------------------------------------------------------------- missing files, directories (exit 3)
 file(MAKE_DIRECTORY ${WORK}/adir)
-expect(config_is_directory 3 "--config = '.*adir': .*adir: is a directory" train --out ${WORK}/t_cd
-       --config ${WORK}/adir)
-expect(model_is_directory 3 "--model = '.*adir': .*adir: is a directory" eval --model ${WORK}/adir)
-expect(validate_model_is_directory 3 "--model = '.*adir': .*adir: is a directory" validate --model ${WORK}/adir)
-expect(config_missing 3 "--config = '.*nosuch.cfg': No such file" train --out ${WORK}/t_cm --config ${WORK}/nosuch.cfg)
-expect(model_missing 3 "--model = '.*nosuch.txt': No such file" eval --model ${WORK}/nosuch.txt)
-expect(resume_without_checkpoint 3 "checkpoint.txt.*No such file" train --out ${WORK}/adir --resume)
+# Paths that the expected message must show are given relative to ${WORK} (the commands run there): a
+# message shortens a command-line word of more than 60 characters, so a long absolute scratch path would hide
+# the file name the check looks for.
+expect(config_is_directory 3 "--config = 'adir': adir: is a directory" train --out ${WORK}/t_cd --config adir)
+expect(model_is_directory 3 "--model = 'adir': adir: is a directory" eval --model adir)
+expect(validate_model_is_directory 3 "--model = 'adir': adir: is a directory" validate --model adir)
+expect(config_missing 3 "--config = 'nosuch.cfg': No such file" train --out ${WORK}/t_cm --config nosuch.cfg)
+expect(model_missing 3 "--model = 'nosuch.txt': No such file" eval --model nosuch.txt)
+expect(resume_without_checkpoint 3 "adir/checkpoint.txt.*No such file" train --out adir --resume)
 
 # ---------------------------------------------------------------- config files (exit 3)
 expect(config_unknown_key 3 "bogus_key" train --out ${WORK}/c1
@@ -259,17 +261,16 @@ expect(exclude_last_single 3 "--exclude-last: the model '.*' has 1 component; no
 file(MAKE_DIRECTORY ${WORK}/noeval ${WORK}/torn)
 file(WRITE ${WORK}/noeval/metrics.csv "iteration,env_samples,test_reward\n1,10,\n2,20,\n")
 expect(curves_no_test_column 3 "noeval/metrics.csv column test_reward = \\(no values\\).*--eval-every" curves
-       --run ${WORK}/noeval --out ${WORK}/curves_noeval)
+       --run noeval --out ${WORK}/curves_noeval)
 file(WRITE ${WORK}/torn/metrics.csv "iteration,env_samples,test_reward\n1,10,-2\n2,2x0,-1\n")
-expect(curves_bad_number 3 "torn/metrics.csv:3 env_samples = '2x0'" curves --run ${WORK}/torn --out ${WORK}/curves_torn)
+expect(curves_bad_number 3 "torn/metrics.csv:3 env_samples = '2x0'" curves --run torn --out ${WORK}/curves_torn)
 expect(curves_no_run 2 "--run is required" curves --out ${WORK}/curves_none)
 
 # ---------------------------------------------------------------- outputs that cannot be written (exit 1)
 file(WRITE ${WORK}/afile "not a directory\n")
-expect(out_under_file 1 "afile/sub.*Not a directory" train --out ${WORK}/afile/sub ${small})
-expect(json_under_file 1 "afile/x.json.*Not a directory" eval --model ${model} --grid 2 --draws 1
-       --json ${WORK}/afile/x.json)
-expect(json_is_directory 1 "adir.*(Is a directory|rename)" eval --model ${model} --grid 2 --draws 1 --json ${WORK}/adir)
+expect(out_under_file 1 "afile/sub.*Not a directory" train --out afile/sub ${small})
+expect(json_under_file 1 "afile/x.json.*Not a directory" eval --model ${model} --grid 2 --draws 1 --json afile/x.json)
+expect(json_is_directory 1 "adir.*(Is a directory|rename)" eval --model ${model} --grid 2 --draws 1 --json adir)
 # The environment's choice of kernel copy: an unknown value is a usage error before anything runs.
 math(EXPR cases "${cases} + 1")
 execute_process(COMMAND ${CMAKE_COMMAND} -E env MOEPS_KERNELS=sse9 ${MOEPS} train --out ${WORK}/kernels ${small}
