@@ -190,10 +190,12 @@ DiskillIterationSummary DiskillTrainer::Step() {
   RequireFinite("sampled contexts", big);
   // 2. Per expert: contexts from its softmax over B (with replacement), parameters from the network.
   Eigen::MatrixXd c(static_cast<Eigen::Index>(k) * n, m), th(static_cast<Eigen::Index>(k) * n, d);
+  // phi_o over B for every o: unchanged until the context updates of step 8, which refresh their own column.
+  Eigen::MatrixXd energies = model_.Energies(big);
   for (int o = 0; o < k; ++o) {
     Rng rs(StreamSeed(config_.seed, static_cast<std::uint64_t>(iteration_), static_cast<std::uint64_t>(o),
                       kExpertSamples));
-    const Eigen::VectorXd phi = model_.energy_network(o).Forward(big).col(0);
+    const Eigen::VectorXd phi = energies.col(o);
     const Eigen::ArrayXd p = (phi.array() - LogSumExp(phi)).exp();
     std::vector<double> cdf(p.size());
     double acc = 0.0;
@@ -295,8 +297,12 @@ DiskillIterationSummary DiskillTrainer::Step() {
     cb.old_log_softmax = old_ctx[o];
     cb.advantages = a_ctx[o];
     cb.big_contexts = big;
-    cb.big_log_gating = model_.LogGating(big).col(o);  // every energy normalised over B, as it is now
+    // Every energy normalised over B, as it is now (the lower-index ones already updated).
+    Eigen::MatrixXd log_context = energies;
+    for (int j = 0; j < k; ++j) log_context.col(j).array() -= LogSumExp(log_context.col(j));
+    cb.big_log_gating = model_.LogGatingFrom(log_context).col(o);
     sum.contexts.push_back(cu.Update(&model_.energy_network(o), &state_[o].context_adam, cb));
+    energies.col(o) = model_.energy_network(o).Forward(big).col(0);
     sum.rejected_steps += sum.contexts.back().rejected_step ? 1 : 0;
   }
   sum.seconds_contexts = Since(t0);
