@@ -5,6 +5,9 @@
 # -DMOEPS=<moeps executable> -DDATA=<tests/bad_input> -DWORK=<scratch directory>
 file(REMOVE_RECURSE ${WORK})
 file(MAKE_DIRECTORY ${WORK})
+# The data files relative to ${WORK}, where the commands run: messages shorten a command-line word of more
+# than 60 characters, so long absolute paths would hide the file names the checks look for.
+file(RELATIVE_PATH DATA ${WORK} ${DATA})
 set(failed "")
 set(cases 0)
 
