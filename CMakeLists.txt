@@ -239,6 +239,16 @@ target_link_libraries(moeps_cli PRIVATE ${moeps_mpi_first} moeps moeps_render Th
                       nlohmann_json::nlohmann_json)
 moeps_use_build_flags(moeps_cli)
 
+# The optional LibTorch comparison of the network step (bench/torch/): its own program, so that neither the
+# library nor the moeps executable ever links LibTorch. -DMOEPS_BENCH_TORCH=ON needs Debian's libtorch-dev.
+option(MOEPS_BENCH_TORCH "build moeps_bench_torch (the network step against LibTorch)" OFF)
+if(MOEPS_BENCH_TORCH)
+  find_package(Torch REQUIRED)
+  add_executable(moeps_bench_torch bench/torch/nets_torch.cc)
+  target_link_libraries(moeps_bench_torch PRIVATE moeps_core ${TORCH_LIBRARIES})
+  moeps_use_build_flags(moeps_bench_torch)
+endif()
+
 # ---------------------------------------------------------------- tests
 if(BUILD_TESTING)
   enable_testing()
@@ -279,6 +289,9 @@ if(BUILD_TESTING)
              -DWORK=${PROJECT_BINARY_DIR}/cli_resume -P ${PROJECT_SOURCE_DIR}/tests/cli_resume.cmake)
     set_tests_properties(cli_resume PROPERTIES TIMEOUT 300)
   endif()
+  add_test(NAME cli_diskill COMMAND ${CMAKE_COMMAND} -DMOEPS=$<TARGET_FILE:moeps_cli> -DTIMEOUT=${MOEPS_TIMEOUT}
+           -DWORK=${PROJECT_BINARY_DIR}/cli_diskill -P ${PROJECT_SOURCE_DIR}/tests/cli_diskill.cmake)
+  set_tests_properties(cli_diskill PROPERTIES TIMEOUT 600)
   # ---- command line (helper cli): the bad-input corpus (tests/bad_input/)
   add_test(NAME cli_bad_input COMMAND ${CMAKE_COMMAND} -DMOEPS=$<TARGET_FILE:moeps_cli>
            -DDATA=${PROJECT_SOURCE_DIR}/tests/bad_input -DWORK=${PROJECT_BINARY_DIR}/cli_bad_input

@@ -19,8 +19,10 @@
 #include "cli.h"
 #include "commands.h"
 #include "curves.h"
+#include "diskill.h"
 #include "train.h"
 #include "moeps/models/kernels.h"
+#include "moeps/objectives/diskill/trainer.h"
 #include "moeps/objectives/svsl/config.h"
 #include "moeps/rollouts/task.h"
 #include "moeps_config/config.h"
@@ -64,7 +66,7 @@ class CommandLine {
   std::vector<std::string> BenchArgs(CLI::App* which) const;
 
   CLI::App app_{"moeps " MOEPS_VERSION " - mixture-of-experts policy search", "moeps"};
-  CLI::App *train_, *eval_, *replay_, *curves_, *optimize_, *demo_, *validate_, *bench_, *backends_;
+  CLI::App *train_, *eval_, *replay_, *curves_, *report_, *optimize_, *demo_, *validate_, *bench_, *backends_;
   CLI::App *bench_duals_, *bench_step_, *bench_optimum_, *bench_rollouts_, *bench_kernels_, *bench_nets_,
       *bench_projection_;
   TrainOptions train_opt_;
@@ -72,6 +74,7 @@ class CommandLine {
   EvalOptions eval_opt_;
   ReplayOptions replay_opt_;
   CurvesOptions curves_opt_;
+  ReportOptions report_opt_;
   OptimizeOptions optimize_opt_;
   DemoOptions demo_opt_;
   ValidateOptions validate_opt_;
@@ -118,7 +121,7 @@ CommandLine::CommandLine() {
 
   // ---- train
   train_ = app_.add_subcommand("train",
-                               "train an SVSL skill library (paper Algorithm 1); progress, metrics.csv, "
+                               "train a skill library (SVSL, Di-SkilL or BBRL: --method); progress, metrics.csv, "
                                "model.txt, pictures in --out DIR");
   TrainOptions& t = train_opt_;
   train_->add_option("--out", t.out, "output directory (created; must not hold a run unless --resume)")->required();
@@ -126,6 +129,13 @@ CommandLine::CommandLine() {
       ->add_option("--task", t.task,
                    "the task (planar-reacher, planar-reacher-reference, planar-reacher-small, "
                    "reacher5-*, beerpong, beerpong-corrected); its name selects the preset")
+      ->capture_default_str();
+  train_
+      ->add_option("--method", t.method,
+                   "svsl (linear experts, Gaussian context distributions), diskill (neural experts with "
+                   "energy-based curricula) or bbrl (one neural expert, no curriculum: Di-SkilL's baseline); a "
+                   "resume takes the checkpoint's")
+      ->check(CLI::IsMember({"svsl", "diskill", "bbrl"}))
       ->capture_default_str();
   train_->add_option("--config", t.config, "config file: 'key = value' lines, '#' comments");
   train_
@@ -183,6 +193,12 @@ CommandLine::CommandLine() {
   eval_->add_option("--draws", e.draws, "component draws per context, in [1, 10000000]")
       ->check(CLI::Range(1, 10000000))
       ->capture_default_str();
+  eval_
+      ->add_option("--contexts", e.contexts,
+                   "Di-SkilL/BBRL models: test contexts drawn from the task's context distribution, in [1, "
+                   "10000000] (their protocol replaces --grid and --draws)")
+      ->check(CLI::Range(1, 10000000))
+      ->capture_default_str();
   eval_->add_flag("--exclude-last", e.exclude_last,
                   "leave out the newest component (the last one added, still in training when a run ends; SVSL's "
                   "test protocol)");
@@ -233,6 +249,26 @@ CommandLine::CommandLine() {
       ->capture_default_str();
   curves_->add_option("--out", cu.out, "output directory (created)")->required();
   curves_->footer(kFooter);
+
+  // ---- report
+  report_ = app_.add_subcommand("report",
+                                "aggregate runs (seeds) as the Di-SkilL paper does: per method the interquartile "
+                                "mean of a metrics.csv column with a 95 % stratified-bootstrap interval, as a table "
+                                "(the runs' last values) and as curves against environment samples (report.csv, "
+                                ".json, .png in --out DIR)");
+  ReportOptions& rpo = report_opt_;
+  report_->add_option("runs", rpo.runs, "run directories (moeps train's --out)")->required();
+  report_->add_option("--column", rpo.column, "the metrics.csv column (test_reward, test_success, ...)")
+      ->capture_default_str();
+  report_->add_option("--points", rpo.points, "points of each curve, in [2, 10000]")
+      ->check(CLI::Range(2, 10000))
+      ->capture_default_str();
+  report_->add_option("--reps", rpo.reps, "bootstrap replicates of the final table, in [100, 1000000]")
+      ->check(CLI::Range(100, 1000000))
+      ->capture_default_str();
+  AddSeed(report_, &rpo.seed);
+  report_->add_option("--out", rpo.out, "output directory (created)")->required();
+  report_->footer(kFooter);
 
   // ---- optimize
   optimize_ = app_.add_subcommand("optimize", "minimise a test function with the stand-alone MORE optimizer");
@@ -350,6 +386,8 @@ void CommandLine::ValidateTrain() {
   t.has_threads = train_->count("--threads") > 0;
   t.has_checkpoint_every = train_->count("--checkpoint-every") > 0;
   t.has_task = train_->count("--task") > 0;
+  t.has_method = train_->count("--method") > 0;
+  t.has_eval_every = train_->count("--eval-every") > 0;
   RequireKnownTask(t.task);
   if (train_->count("--config") > 0 && t.config.empty()) ThrowUsage("--config", "''", "needs a file name");
   const std::int64_t final_rollouts = std::int64_t{t.eval_grid} * t.eval_grid * t.eval_draws;
@@ -392,6 +430,21 @@ void CommandLine::ValidateTrain() {
            {"seed", "--seed"}, {"threads", "--threads"}, {"checkpoint_every", "--checkpoint-every"}})
     if (seen.count(key) && train_->count(option) > 0)
       ThrowUsage("--set " + key, "'" + seen[key] + "'", "given together with " + option + " (give one)");
+  if (t.method != "svsl") {
+    // Di-SkilL / BBRL: the --set values on their preset (no file is read).
+    WithExitCode(kExitUsage, [&] {
+      DiskillConfig c =
+          DiskillConfig::Preset(t.preset.empty() ? DiskillConfig::PresetFor(t.task, t.method == "bbrl") : t.preset);
+      for (const auto& kv : t.sets) {
+        if (kv.first == "task") ThrowUsage("--set task", "'" + kv.second + "'", "give the task with --task");
+        c.Set(kv.first, kv.second);
+      }
+      return 0;
+    });
+    for (const auto& kv : t.sets)
+      if (kv.first == "solver") RequireSolverBuilt("--set solver", kv.second);
+    return;
+  }
   // The --set values on the preset (no file is read): unknown keys and malformed values are usage errors.
   WithExitCode(kExitUsage, [&] {
     SvslConfig c = SvslConfig::Preset(t.preset.empty() ? t.task : t.preset);
@@ -428,6 +481,12 @@ void CommandLine::Validate() {
                                       ": --grid^2 * --draws = " + std::to_string(rollouts) +
                                       " rollouts, must be <= " + std::to_string(kMaxEvalRollouts));
     RequireKnownTask(e.task);
+    e.has_contexts = eval_->count("--contexts") > 0;
+    e.has_grid_or_draws = eval_->count("--grid") > 0 || eval_->count("--draws") > 0;
+  } else if (app_.got_subcommand(report_)) {
+    RequireOutputName("--out", report_opt_.out, "a directory");
+    for (const std::string& r : report_opt_.runs)
+      if (r.empty()) ThrowUsage("run", "''", "needs a directory name");
   } else if (app_.got_subcommand(replay_)) {
     ReplayOptions& r = replay_opt_;
     if (r.model.empty()) ThrowUsage("--model", "''", "needs a file name");
@@ -482,6 +541,7 @@ int CommandLine::Execute() {
   if (app_.got_subcommand(eval_)) return CmdEval(eval_opt_);
   if (app_.got_subcommand(replay_)) return CmdReplay(replay_opt_);
   if (app_.got_subcommand(curves_)) return WithExitCode(kExitBadInput, [&] { return CmdCurves(curves_opt_); });
+  if (app_.got_subcommand(report_)) return WithExitCode(kExitBadInput, [&] { return CmdReport(report_opt_); });
   if (app_.got_subcommand(optimize_)) return CmdOptimize(optimize_opt_);
   if (app_.got_subcommand(demo_)) return CmdDemo(demo_opt_);
   if (app_.got_subcommand(validate_)) return CmdValidate(validate_opt_);

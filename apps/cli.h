@@ -62,6 +62,8 @@ void RequireTaskBuilt(const std::string& field, const std::string& name);
 // ---------------------------------------------------------------- the parsed options of each command
 
 struct TrainOptions {
+  std::string method = "svsl";  // svsl | diskill | bbrl
+  bool has_method = false;
   std::string task = "planar-reacher";
   std::string out;
   std::string config;                                     // empty: none
@@ -72,6 +74,7 @@ struct TrainOptions {
   std::int64_t seed = 0;
   int threads = 1;
   int checkpoint_every = 0;
+  bool has_eval_every = false;
   int eval_every = 50;  // the whole model on the fixed test contexts every N iterations and at the last (0: off)
   int eval_grid = 30, eval_draws = 100;  // the final evaluation's grid per axis and draws per context
   bool resume = false, quiet = false, no_pictures = false;
@@ -80,6 +83,8 @@ struct TrainOptions {
 struct EvalOptions {
   std::string model, task = "planar-reacher", json, out;  // json, out: empty = none
   int grid = 30, draws = 100, threads = 1;
+  int contexts = 1000;  // Di-SkilL models: test contexts from the task's p(c)
+  bool has_grid_or_draws = false, has_contexts = false;
   bool exclude_last = false;  // leave out the newest component (SVSL's test protocol)
   std::int64_t seed = 0;
 };

@@ -493,6 +493,47 @@ bool PlotCurveBand(const std::string& out_prefix, const std::vector<double>& x, 
   return Render(out_prefix, g.str(), 900, 560);
 }
 
+bool PlotIntervalCurves(const std::string& out_prefix,
+                        const std::vector<std::tuple<std::string, std::vector<double>, std::vector<double>,
+                                                     std::vector<double>, std::vector<double>>>& series,
+                        double x_max, const std::string& title, const std::string& xlabel, const std::string& ylabel) {
+  MOEPS_REQUIRE(std::isfinite(x_max) && x_max > 0.0, "x_max", x_max, "must be finite and > 0");
+  MOEPS_REQUIRE(!series.empty(), "series", "(empty)", "must hold at least one curve");
+  std::ostringstream dat;
+  for (std::size_t i = 0; i < series.size(); ++i) {
+    const auto& [label, x, c, lo, hi] = series[i];
+    const std::string field = "series[" + std::to_string(i) + "]";
+    MOEPS_REQUIRE(c.size() == x.size() && lo.size() == x.size() && hi.size() == x.size(), field, x.size(),
+                  "centre, lo and hi must have one value per x");
+    if (i > 0) dat << "\n\n";
+    dat << "# " << label << ": x centre lo hi\n";
+    for (std::size_t k = 0; k < x.size(); ++k) {
+      MOEPS_REQUIRE(std::isfinite(x[k]) && std::isfinite(c[k]) && std::isfinite(lo[k]) && std::isfinite(hi[k]),
+                    field + " point " + std::to_string(k), "non-finite", "must be finite");
+      dat << Num(x[k]) << " " << Num(c[k]) << " " << Num(lo[k]) << " " << Num(hi[k]) << "\n";
+    }
+    if (x.empty()) dat << "NaN NaN NaN NaN\n";
+  }
+  MakeParentDirectory(out_prefix);
+  const std::string dat_path = out_prefix + ".dat";
+  WriteFileAtomically(dat_path, dat.str());
+  static const char* kColours[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b"};
+  std::ostringstream g;
+  g << "reset\nset encoding utf8\nset termoption noenhanced\n";
+  g << "set title " << Q(title) << "\nset xlabel " << Q(xlabel) << "\nset ylabel " << Q(ylabel) << "\n";
+  g << "set grid back lt 1 lc rgb '#dddddd' lw 1 dt 1\nset key bottom right box opaque\n";
+  g << "set xrange [0:" << Num(x_max) << "]\nset format x '%.1s%c'\nplot ";
+  for (std::size_t i = 0; i < series.size(); ++i) {
+    const std::string colour = kColours[i % 6];
+    if (i > 0) g << ", \\\n     ";
+    g << Q(dat_path) << " index " << i << " using 1:3:4 with filledcurves fc rgb '" << colour
+      << "' fs transparent solid 0.2 noborder notitle, \\\n     " << Q(dat_path) << " index " << i
+      << " using 1:2 with lines lc rgb '" << colour << "' lw 2.5 title " << Q(std::get<0>(series[i]));
+  }
+  g << "\n";
+  return Render(out_prefix, g.str(), 900, 560);
+}
+
 bool PlotScatter(const std::string& out_prefix, const std::vector<std::pair<int, Eigen::Matrix2Xd>>& groups,
                  const std::vector<std::pair<int, Eigen::Vector2d>>& marks,
                  const std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>>& boxes, const std::string& title,

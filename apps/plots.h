@@ -82,6 +82,14 @@ bool PlotCurveBand(const std::string& out_prefix, const std::vector<double>& x, 
                    const std::vector<std::pair<std::vector<double>, std::vector<double>>>& runs, double x_max,
                    const std::string& title, const std::string& xlabel, const std::string& ylabel);
 
+// Several curves with asymmetric bands (e.g. one per method: the interquartile mean over seeds in its bootstrap
+// interval): series[i] = (label, x, centre, lo, hi), all of one length per series, finite, lo <= centre <= hi
+// not required (drawn as given). Colour per series; x axis [0, x_max] (x_max > 0). Data: one index per series
+// (x centre lo hi).
+bool PlotIntervalCurves(const std::string& out_prefix,
+                        const std::vector<std::tuple<std::string, std::vector<double>, std::vector<double>,
+                                                     std::vector<double>, std::vector<double>>>& series,
+                        double x_max, const std::string& title, const std::string& xlabel, const std::string& ylabel);
 // Learning curves from a CSV file with a header line of comma-separated column names: each of y_columns
 // against x_column (e.g. iteration vs mean_reward). gnuplot reads the CSV itself (columns by index), so the
 // only file written besides the pictures is the script <out_prefix>.gp — the CSV is the data. Throws

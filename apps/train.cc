@@ -33,14 +33,22 @@
 #include "moeps/rollouts/test_set_eval.h"
 #include "moeps/common/check.h"
 #include "moeps/common/thread_pool.h"
+#include "diskill.h"
 #include "plots.h"
+#include "run_util.h"
 
 namespace moeps::cli {
 
-namespace {
-
 volatile std::sig_atomic_t g_interrupted = 0;
+namespace {
 void OnSignal(int) { g_interrupted = 1; }
+}  // namespace
+
+void InstallStopSignals() {
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  std::signal(SIGPIPE, SIG_IGN);  // a closed stdout must not kill a training run
+}
 
 bool FileExists(const std::string& p) { return std::ifstream(p).good(); }
 
@@ -50,21 +58,96 @@ double PeakMemoryMb() {
   return u.ru_maxrss / 1024.0;  // Linux: KiB
 }
 
-// The rollouts of a train run: this process's RolloutEngine (--threads threads, one task worker each) behind a
-// DistributedEvaluator (under mpirun, rank 0 splits every batch over the ranks; otherwise this process alone).
-struct TrainRollouts {
-  TrainRollouts(const Task& task, int threads)
-      : engine(std::make_unique<RolloutEngine>(task, threads)), distributed(engine.get()) {}
-  // Rank 0, before the first evaluation: the config's thread count (a config file or --set threads=N).
-  void SetThreads(int threads) {
-    if (threads == engine->threads()) return;
-    auto e = std::make_unique<RolloutEngine>(engine->task(), threads);
-    distributed.SetEngine(e.get());
-    engine = std::move(e);
+std::string TruncateLog(const std::string& path, long last, const char* header) {
+  const bool has_header = header != nullptr;
+  if (!FileExists(path)) {
+    WriteFileAtomically(path, has_header ? std::string(header) + "\n" : std::string());
+    return "";
   }
-  std::unique_ptr<RolloutEngine> engine;
-  DistributedEvaluator distributed;
-};
+  const std::string text = ReadTextFile(path);
+  std::string out, kept;
+  bool first = true;
+  for (std::size_t pos = 0; pos < text.size();) {
+    const std::size_t nl = text.find('\n', pos);
+    if (nl == std::string::npos) break;  // torn last line
+    const std::string line = text.substr(pos, nl - pos);
+    pos = nl + 1;
+    if (first && has_header) {
+      out += line + "\n";
+      first = false;
+      continue;
+    }
+    first = false;
+    char* end = nullptr;
+    errno = 0;
+    const long it = std::strtol(line.c_str(), &end, 10);
+    const bool whole = end != line.c_str() && errno == 0 && (*end == ',' || *end == ' ');
+    if (whole && it <= last) {
+      out += line + "\n";
+      kept = line;
+    }
+  }
+  WriteFileAtomically(path, out);
+  return kept;
+}
+
+double RowSeconds(const std::string& row) {
+  const std::size_t comma = row.rfind(',');
+  if (comma == std::string::npos) return 0.0;
+  char* end = nullptr;
+  const double s = std::strtod(row.c_str() + comma + 1, &end);
+  return std::isfinite(s) && s >= 0 ? s : 0.0;
+}
+
+std::string FormatSeconds(double s) {
+  char buf[64];
+  if (s < 120) std::snprintf(buf, sizeof buf, "%.0f s", s);
+  else if (s < 7200) std::snprintf(buf, sizeof buf, "%.1f min", s / 60);
+  else std::snprintf(buf, sizeof buf, "%.1f h", s / 3600);
+  return buf;
+}
+
+void AppendLine(std::FILE* f, const std::string& path, const std::string& line) {
+  if (std::fputs(line.c_str(), f) == EOF || std::fputc('\n', f) == EOF)
+    throw std::runtime_error(path + ": cannot be written: " + std::strerror(errno));
+}
+void FlushLog(std::FILE* f, const std::string& path) {
+  if (std::fflush(f) != 0 || std::ferror(f))
+    throw std::runtime_error(path + ": cannot be written: " + std::strerror(errno));
+}
+void CloseLog(std::FILE* f, const std::string& path) {
+  const bool bad = std::ferror(f) != 0;
+  if (std::fclose(f) != 0 || bad) throw std::runtime_error(path + ": cannot be written: " + std::strerror(errno));
+}
+
+bool CheckpointOrStop(long iteration, int every, std::FILE* csv, const std::string& csv_path, std::FILE* steps,
+                      const std::string& steps_path, const std::function<void()>& save) {
+  if ((every > 0 && iteration % every == 0) || g_interrupted) {
+    FlushLog(csv, csv_path);
+    FlushLog(steps, steps_path);
+    save();
+  }
+  if (!g_interrupted) return false;
+  CloseLog(csv, csv_path);
+  CloseLog(steps, steps_path);
+  std::fprintf(stderr, "\ninterrupted at iteration %ld; checkpoint written, continue with --resume\n", iteration);
+  return true;
+}
+
+void CloseRunLogs(bool tty, std::FILE* csv, const std::string& csv_path, std::FILE* steps,
+                  const std::string& steps_path) {
+  if (tty) std::fprintf(stderr, "\n");
+  CloseLog(csv, csv_path);
+  CloseLog(steps, steps_path);
+}
+
+void PrintProgress(bool tty, const char* line) {
+  if (tty) std::fprintf(stderr, "\r%s   ", line);
+  else std::fprintf(stderr, "%s\n", line);
+  std::fflush(stderr);
+}
+
+namespace {
 
 SampleEvaluator MakeEvaluator(const Task& task, TrainRollouts* rollouts) {
   return [&task, rollouts](const Eigen::MatrixXd& c, const Eigen::MatrixXd& th, SampleEvaluation* out) {
@@ -99,80 +182,10 @@ std::string CsvRow(const IterationMetrics& m, const TestSetResult* test) {
   return buf;
 }
 
-// Keeps the header and the complete lines whose first field (an iteration number, ended by ',' or ' ') is
-// <= last; rewrites atomically. A run killed while writing leaves a torn last line (no '\n', possibly cut inside
-// its iteration number, so that its prefix reads as an earlier iteration): it is dropped, as is any line whose
-// first field is not a whole number. A missing file is started again (with `header` unless that is null).
-// Returns the last line kept after the header ("" if none).
-std::string TruncateLog(const std::string& path, long last, const char* header) {
-  const bool has_header = header != nullptr;
-  if (!FileExists(path)) {
-    WriteFileAtomically(path, has_header ? std::string(header) + "\n" : std::string());
-    return "";
-  }
-  const std::string text = ReadTextFile(path);
-  std::string out, kept;
-  bool first = true;
-  for (std::size_t pos = 0; pos < text.size();) {
-    const std::size_t nl = text.find('\n', pos);
-    if (nl == std::string::npos) break;  // torn last line
-    const std::string line = text.substr(pos, nl - pos);
-    pos = nl + 1;
-    if (first && has_header) {
-      out += line + "\n";
-      first = false;
-      continue;
-    }
-    first = false;
-    char* end = nullptr;
-    errno = 0;
-    const long it = std::strtol(line.c_str(), &end, 10);
-    const bool whole = end != line.c_str() && errno == 0 && (*end == ',' || *end == ' ');
-    if (whole && it <= last) {
-      out += line + "\n";
-      kept = line;
-    }
-  }
-  WriteFileAtomically(path, out);
-  return kept;
-}
-
-// The cumulative training seconds of a metrics.csv row (its last column; 0 for no row or an unreadable one).
-double RowSeconds(const std::string& row) {
-  const std::size_t comma = row.rfind(',');
-  if (comma == std::string::npos) return 0.0;
-  char* end = nullptr;
-  const double s = std::strtod(row.c_str() + comma + 1, &end);
-  return std::isfinite(s) && s >= 0 ? s : 0.0;
-}
-
 // The solver and fitter of a config must be in this build (exit 2 like --solver on the command line).
 void RequireBackendsBuilt(const SvslConfig& c) {
   RequireSolverBuilt("solver", c.Get("solver"));
   RequireFitterBuilt("fitter", c.Get("fitter"));
-}
-
-std::string FormatSeconds(double s) {
-  char buf[64];
-  if (s < 120) std::snprintf(buf, sizeof buf, "%.0f s", s);
-  else if (s < 7200) std::snprintf(buf, sizeof buf, "%.1f min", s / 60);
-  else std::snprintf(buf, sizeof buf, "%.1f h", s / 3600);
-  return buf;
-}
-
-// metrics.csv and steps.log are appended line by line; a write that fails (a full disk) stops the run naming
-// the file, before a checkpoint could claim lines that never reached the disk.
-void AppendLine(std::FILE* f, const std::string& path, const std::string& line) {
-  if (std::fputs(line.c_str(), f) == EOF || std::fputc('\n', f) == EOF)
-    throw std::runtime_error(path + ": cannot be written: " + std::strerror(errno));
-}
-void FlushLog(std::FILE* f, const std::string& path) {
-  if (std::fflush(f) != 0 || std::ferror(f))
-    throw std::runtime_error(path + ": cannot be written: " + std::strerror(errno));
-}
-void CloseLog(std::FILE* f, const std::string& path) {
-  const bool bad = std::ferror(f) != 0;
-  if (std::fclose(f) != 0 || bad) throw std::runtime_error(path + ": cannot be written: " + std::strerror(errno));
 }
 
 // ------------------------------------------------------------------------------------------- table tennis
@@ -509,6 +522,9 @@ int CmdTrain(const TrainOptions& a) {
   // Under mpirun every rank runs this; rank 0 trains, the others serve its rollouts (a no-op without mpirun).
   // The command line was validated before (the same on every rank), --threads among it: no thread starts for
   // an absurd value.
+  // Di-SkilL and BBRL (diskill.cc): by --method, or by the checkpoint a resume without --method continues.
+  if (a.method != "svsl" || (a.resume && !a.has_method && IsDiskillCheckpointFile(a.out + "/checkpoint.txt")))
+    return CmdTrainDiskill(a);
   const mpi::Session mpi_session;
   // A resume without --task trains on the task its checkpoint names.
   const std::string task_name =
@@ -598,9 +614,7 @@ int CmdTrain(const TrainOptions& a) {
                              "' for appending: " + std::strerror(errno));
   trainer->set_step_log([steps, &steps_path](const std::string& line) { AppendLine(steps, steps_path, line); });
 
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
-  std::signal(SIGPIPE, SIG_IGN);  // a closed stdout must not kill a training run
+  InstallStopSignals();
   const bool tty = isatty(fileno(stderr)) && !a.quiet;
   const long total = trainer->total_iterations();
   const long start_it = trainer->iteration();
@@ -646,26 +660,13 @@ int CmdTrain(const TrainOptions& a) {
                     "[%6ld/%ld] %-8s components %3d  reward %9.3f  success %5.2f  rejected %ld  ETA %s", m.iteration,
                     total, m.phase.c_str(), m.components, m.mean_reward, m.success_rate, m.rejected_total,
                     FormatSeconds(eta).c_str());
-      if (tty) std::fprintf(stderr, "\r%s   ", line);
-      else std::fprintf(stderr, "%s\n", line);
-      std::fflush(stderr);
+      PrintProgress(tty, line);
     }
-    if ((every > 0 && trainer->iteration() % every == 0) || g_interrupted) {
-      FlushLog(csv, csv_path);
-      FlushLog(steps, steps_path);
-      trainer->SaveCheckpoint(ckpt);
-    }
-    if (g_interrupted) {
-      CloseLog(csv, csv_path);
-      CloseLog(steps, steps_path);
-      std::fprintf(stderr, "\ninterrupted at iteration %ld; checkpoint written, continue with --resume\n",
-                   trainer->iteration());
-      return 130;
-    }
+    if (CheckpointOrStop(trainer->iteration(), every, csv, csv_path, steps, steps_path,
+                         [&] { trainer->SaveCheckpoint(ckpt); }))
+      return kExitInterrupted;
   }
-  if (tty) std::fprintf(stderr, "\n");
-  CloseLog(csv, csv_path);
-  CloseLog(steps, steps_path);
+  CloseRunLogs(tty, csv, csv_path, steps, steps_path);
   trainer->SaveCheckpoint(ckpt);
   trainer->model().Save(dir + "/model.txt");
 
@@ -765,6 +766,14 @@ int CmdTrain(const TrainOptions& a) {
 
 int CmdEval(const EvalOptions& a) {
   RequireInputFile("--model", a.model);
+  if (IsDeepMixtureFile(a.model) || IsDiskillCheckpointFile(a.model)) {
+    if (a.has_grid_or_draws || a.exclude_last)
+      ThrowUsage(a.exclude_last ? "--exclude-last" : "--grid/--draws", "(given)",
+                 "a Di-SkilL/BBRL model is evaluated on --contexts contexts from the task's context distribution");
+    return CmdEvalDiskill(a);
+  }
+  if (a.has_contexts)
+    ThrowUsage("--contexts", std::to_string(a.contexts), "is for Di-SkilL/BBRL models; an SVSL model takes --grid");
   const std::unique_ptr<Task> task = WithExitCode(kExitUsage, [&] { return MakeTask(a.task); });
   Mixture model;
   std::string first_line;

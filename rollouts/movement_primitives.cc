@@ -346,16 +346,32 @@ bool ProDMPOptions::IsValid(std::string* why) const {
   if (quadrature_points < 1 || quadrature_points > 16)
     return Fail(why, "quadrature_points", quadrature_points, "must be in 1..16");
   if (relative_goal && !learn_goal) return Fail(why, "relative_goal", "true", "needs learn_goal");
+  if (!(std::isfinite(goal_scale) && goal_scale > 0.0))
+    return Fail(why, "goal_scale", goal_scale, "must be finite and > 0");
+  if (canonical_phase_basis && !(alpha_phase > 0.0))
+    return Fail(why, "alpha_phase", alpha_phase, "must be > 0 with canonical_phase_basis");
   return true;
 }
 
 ProDMP::ProDMP(ProDMPOptions options) : options_(options) {
   std::string why;
   if (!options_.IsValid(&why)) throw std::invalid_argument("ProDMPOptions: " + why);
+  const int K = options_.basis_per_joint;
   double spacing = 1.0;
-  EvenCentres(options_.basis_per_joint, &centres_, &spacing);
+  EvenCentres(K, &centres_, &spacing);
   sigma_ = options_.width * spacing;
-  int n = options_.num_joints * options_.basis_per_joint;
+  if (options_.canonical_phase_basis) {
+    const Eigen::VectorXd s_centres = centres_;
+    for (int i = 0; i < K; ++i) centres_(i) = std::exp(-options_.alpha_phase * s_centres(i));
+    sigmas_.resize(K);
+    if (K == 1) {
+      sigmas_(0) = options_.width;
+    } else {
+      for (int i = 0; i + 1 < K; ++i) sigmas_(i) = options_.width * std::abs(centres_(i + 1) - centres_(i));
+      sigmas_(K - 1) = sigmas_(K - 2);
+    }
+  }
+  int n = options_.num_joints * K;
   if (options_.learn_goal) {
     goal_index_ = n;
     n += options_.num_joints;
@@ -364,6 +380,101 @@ ProDMP::ProDMP(ProDMPOptions options) : options_(options) {
   if (options_.learn_delay) delay_index_ = n++;
   num_parameters_ = n;
   GaussLegendre01(options_.quadrature_points, &gl_nodes_, &gl_weights_);
+
+  weight_factors_ = Eigen::VectorXd::Constant(K, options_.weight_scale);
+  goal_factor_ = options_.goal_scale;
+  if (options_.auto_scale_basis) {
+    // The forced responses on s in [0, 5] (T = 1, 1000 samples per unit of s), each peak refined by the parabola
+    // through the largest sample and its neighbours (the grid alone would be ~1e-6 low), and the goal response's
+    // maximum, which is at s = 5 (it rises monotonically).
+    constexpr int kPerUnit = 1000, kUnits = 5;
+    Eigen::MatrixXd Phi, dPhi;
+    ForcedBasis(1.0, 0.0, 1.0 / kPerUnit, kUnits * kPerUnit + 1, &Phi, &dPhi);
+    for (int i = 0; i < K; ++i) {
+      Eigen::Index at = 0;
+      double peak = Phi.col(i).maxCoeff(&at);
+      if (at > 0 && at + 1 < Phi.rows()) {
+        const double a = Phi(at - 1, i), b = peak, c = Phi(at + 1, i);
+        const double curvature = a - 2.0 * b + c;
+        if (curvature < 0.0) peak = b - 0.125 * (c - a) * (c - a) / curvature;
+      }
+      if (!(peak > 0.0))
+        throw std::invalid_argument("ProDMPOptions: auto_scale_basis: basis " + std::to_string(i) +
+                                    " has no positive response");
+      weight_factors_(i) /= peak;
+    }
+    const double a = 0.5 * options_.alpha * kUnits;
+    goal_factor_ /= 1.0 - (1.0 + a) * std::exp(-a);
+  }
+}
+
+void ProDMP::Basis(double s, double* phi) const {
+  if (!options_.canonical_phase_basis) {
+    NormalisedGaussians(s, centres_, sigma_, phi, nullptr);
+    return;
+  }
+  const double x = std::exp(-options_.alpha_phase * s);
+  const int K = static_cast<int>(centres_.size());
+  double emax = -std::numeric_limits<double>::infinity();
+  for (int i = 0; i < K; ++i) {
+    const double d = (x - centres_(i)) / sigmas_(i);
+    phi[i] = -0.5 * d * d;
+    emax = std::max(emax, phi[i]);
+  }
+  double sum = 0.0;
+  for (int i = 0; i < K; ++i) {
+    phi[i] = std::exp(phi[i] - emax);
+    sum += phi[i];
+  }
+  for (int i = 0; i < K; ++i) phi[i] /= sum;
+}
+
+void ProDMP::ForcedBasis(double T, double delay, double dt, int steps, Eigen::MatrixXd* Phi_out,
+                         Eigen::MatrixXd* dPhi_out) const {
+  const int K = options_.basis_per_joint, Q = options_.quadrature_points;
+  const double alpha = options_.alpha, beta = 0.25 * alpha;
+  const double r = -alpha / (2.0 * T);
+  const double h_scale = alpha * beta / (T * T);
+  const double inv_T = 1.0 / T;
+  // By the exact exponential recursion between grid points and Gauss-Legendre quadrature of the local
+  // integrals. A step longer than a quarter Gaussian width (in time) is subdivided.
+  Eigen::MatrixXd& Phi = *Phi_out;
+  Eigen::MatrixXd& dPhi = *dPhi_out;
+  Phi.setZero(steps, K);
+  dPhi.setZero(steps, K);
+  Eigen::VectorXd I1 = Eigen::VectorXd::Zero(K), I2 = Eigen::VectorXd::Zero(K);
+  Eigen::VectorXd phi(K), l1(K), l2(K);
+  const double max_sub = 0.25 * sigma_ * T;
+  double u_prev = 0.0;
+  for (int k = 0; k < steps; ++k) {
+    const double u = k * dt - delay;
+    if (u < 0.0) continue;  // hold: filled in by the caller
+    const double span = u - u_prev;
+    const int subs = span > max_sub ? static_cast<int>(std::ceil(span / max_sub)) : 1;
+    const double h = span / subs;
+    for (int m = 0; m < subs && h > 0.0; ++m) {
+      const double a = u_prev + m * h;  // sub-interval [a, a + h]
+      l1.setZero();
+      l2.setZero();
+      for (int n = 0; n < Q; ++n) {
+        const double tau = h * gl_nodes_(n);  // v = a + tau
+        const double v = a + tau;
+        const double s = v * inv_T;
+        Basis(s, phi.data());
+        const double f = h_scale * std::exp(-options_.alpha_phase * s);
+        const double e = std::exp(r * (h - tau));
+        const double wq = h * gl_weights_(n) * f * e;
+        l1 += wq * phi;
+        l2 += (wq * (h - tau)) * phi;
+      }
+      const double eh = std::exp(r * h);
+      I2 = eh * (I2 + h * I1) + l2;
+      I1 = eh * I1 + l1;
+    }
+    u_prev = u;
+    Phi.row(k) = I2.transpose();
+    dPhi.row(k) = (I1 + r * I2).transpose();
+  }
 }
 
 double ProDMP::Duration(const Eigen::Ref<const Eigen::VectorXd>& params) const {
@@ -380,7 +491,7 @@ bool ProDMP::ParametersValid(const Eigen::Ref<const Eigen::VectorXd>& params, st
 
 double ProDMP::Goal(const Eigen::Ref<const Eigen::VectorXd>& params, const Eigen::VectorXd& q0, int joint) const {
   if (!options_.learn_goal) return q0(joint);
-  const double g = params(goal_index_ + joint);
+  const double g = goal_factor_ * params(goal_index_ + joint);
   return options_.relative_goal ? q0(joint) + g : g;
 }
 
@@ -388,58 +499,20 @@ void ProDMP::Trajectory(const Eigen::Ref<const Eigen::VectorXd>& params, const E
                         const Eigen::VectorXd& qd0, double dt, int steps, Eigen::MatrixXd* q,
                         Eigen::MatrixXd* qd) const {
   RequireTrajectoryInput(*this, params, q0, qd0, dt, steps, q, qd);
-  const int J = options_.num_joints, K = options_.basis_per_joint, Q = options_.quadrature_points;
+  const int J = options_.num_joints, K = options_.basis_per_joint;
   const double T = Duration(params), delay = Delay(params);
-  const double alpha = options_.alpha, beta = 0.25 * alpha;
-  const double r = -alpha / (2.0 * T);
-  const double h_scale = alpha * beta / (T * T);
-  const double inv_T = 1.0 / T;
+  const double r = -options_.alpha / (2.0 * T);
 
   const Eigen::Map<const Eigen::MatrixXd, 0, Eigen::OuterStride<>> Wmap(params.data(), K, J, Eigen::OuterStride<>(K));
-  const Eigen::MatrixXd W = options_.weight_scale * Wmap;
+  const Eigen::MatrixXd W = weight_factors_.asDiagonal() * Wmap;
   Eigen::VectorXd g(J), c1(J), c2(J);
   for (int j = 0; j < J; ++j) {
     g(j) = Goal(params, q0, j);
     c1(j) = q0(j) - g(j);
     c2(j) = qd0(j) - r * c1(j);
   }
-
-  // Phi (steps x K) and dPhi/du, by the exact exponential recursion between grid points and Gauss-Legendre
-  // quadrature of the local integrals. A step longer than a quarter Gaussian width (in time) is subdivided.
-  Eigen::MatrixXd Phi = Eigen::MatrixXd::Zero(steps, K), dPhi = Eigen::MatrixXd::Zero(steps, K);
-  Eigen::VectorXd I1 = Eigen::VectorXd::Zero(K), I2 = Eigen::VectorXd::Zero(K);
-  Eigen::VectorXd phi(K), l1(K), l2(K);
-  const double max_sub = 0.25 * sigma_ * T;
-  double u_prev = 0.0;
-  for (int k = 0; k < steps; ++k) {
-    const double u = k * dt - delay;
-    if (u < 0.0) continue;  // hold: filled in below
-    const double span = u - u_prev;
-    const int subs = span > max_sub ? static_cast<int>(std::ceil(span / max_sub)) : 1;
-    const double h = span / subs;
-    for (int m = 0; m < subs && h > 0.0; ++m) {
-      const double a = u_prev + m * h;  // sub-interval [a, a + h]
-      l1.setZero();
-      l2.setZero();
-      for (int n = 0; n < Q; ++n) {
-        const double tau = h * gl_nodes_(n);  // v = a + tau
-        const double v = a + tau;
-        const double s = v * inv_T;
-        NormalisedGaussians(s, centres_, sigma_, phi.data(), nullptr);
-        const double f = h_scale * std::exp(-options_.alpha_phase * s);
-        const double e = std::exp(r * (h - tau));
-        const double wq = h * gl_weights_(n) * f * e;
-        l1 += wq * phi;
-        l2 += (wq * (h - tau)) * phi;
-      }
-      const double eh = std::exp(r * h);
-      I2 = eh * (I2 + h * I1) + l2;
-      I1 = eh * I1 + l1;
-    }
-    u_prev = u;
-    Phi.row(k) = I2.transpose();
-    dPhi.row(k) = (I1 + r * I2).transpose();
-  }
+  Eigen::MatrixXd Phi, dPhi;
+  ForcedBasis(T, delay, dt, steps, &Phi, &dPhi);
   q->noalias() = Phi * W;
   qd->noalias() = dPhi * W;
   for (int k = 0; k < steps; ++k) {

@@ -154,7 +154,18 @@ struct ProDMPOptions {
   // !learn_goal: the goal is q0 (the DMP returns to its start once the forcing has decayed).
   bool learn_goal = true;
   bool relative_goal = false;
+  double goal_scale = 1.0;    // multiplies the learned goal parameters (positive)
   int quadrature_points = 8;  // Gauss-Legendre points per step of the basis integrals (1..16)
+  // canonical_phase_basis: the Gaussians live on the canonical phase x = exp(-alpha_phase s) instead of s (the
+  // ProDMP of Li et al. 2023 as fancy_gym / Di-SkilL run it): centres evenly in time on [delay, delay + T], i.e.
+  // at x_i = exp(-alpha_phase i / (K - 1)), each with its own standard deviation width * |x_{i+1} - x_i| (the last
+  // one the previous gap; one basis: centre s = 0.5, sd = width). Needs alpha_phase > 0.
+  bool canonical_phase_basis = false;
+  // auto_scale_basis: every weight's basis is divided by its largest value over s in [0, 5] (the forced response
+  // from rest to a unit weight), and the goal's by the largest value of its response 1 - (1 + alpha s / 2)
+  // exp(-alpha s / 2) there, so that every parameter moves the trajectory by about its own size; weight_scale and
+  // goal_scale multiply on top (Di-SkilL's auto_scale_basis). The factors do not depend on T.
+  bool auto_scale_basis = false;
 
   double duration = 1.0;  // T when not learned (> 0)
   bool learn_duration = false;
@@ -196,13 +207,23 @@ class ProDMP : public MovementPrimitive {
 
   // The goal g of joint j for these params and start q0.
   double Goal(const Eigen::Ref<const Eigen::VectorXd>& params, const Eigen::VectorXd& q0, int joint) const;
+  // The factors multiplying weight i of every joint (weight_scale, times the auto-scale factor) and every goal.
+  const Eigen::VectorXd& weight_factors() const { return weight_factors_; }
+  double goal_factor() const { return goal_factor_; }
 
  private:
+  // The normalised Gaussians at linear phase s (phi, basis_per_joint entries), on s or on exp(-alpha_phase s).
+  void Basis(double s, double* phi) const;
+  // Phi (steps x K) and dPhi/du on the grid u_k = k dt - delay (rows with u_k < 0 are left zero).
+  void ForcedBasis(double T, double delay, double dt, int steps, Eigen::MatrixXd* Phi, Eigen::MatrixXd* dPhi) const;
+
   ProDMPOptions options_;
   int num_parameters_ = 0;
   int goal_index_ = -1, duration_index_ = -1, delay_index_ = -1;
-  Eigen::VectorXd centres_;
-  double sigma_ = 0.0;
+  Eigen::VectorXd centres_, sigmas_;  // on s (one sigma) or on the canonical phase (one per centre)
+  double sigma_ = 0.0;                // the Gaussian width in s (linear) or width x the centre spacing in s
+  Eigen::VectorXd weight_factors_;
+  double goal_factor_ = 1.0;
   Eigen::VectorXd gl_nodes_, gl_weights_;  // on [0, 1]
 };
 

@@ -59,11 +59,39 @@ bool Reacher5Options::IsValid(std::string* why) const {
   if (!(max_velocity > 0)) return fail("max_velocity", max_velocity, "must be > 0");
   if (!(std::isfinite(success_distance) && success_distance > 0))
     return fail("success_distance", success_distance, "must be finite and > 0");
+  if (final_terms_before_last_action && reward != Reacher5Reward::kSparse) {
+    if (why)
+      *why = std::string("final_terms_before_last_action = true: needs the sparse reward, not ") +
+             Reacher5RewardName(reward);
+    return false;
+  }
+  if (primitive == Reacher5Primitive::kProDMP) {
+    if (!(std::isfinite(dmp_duration) && dmp_duration > 0))
+      return fail("dmp_duration", dmp_duration, "must be finite and > 0");
+    if (!(std::isfinite(dmp_alpha) && dmp_alpha > 0)) return fail("dmp_alpha", dmp_alpha, "must be finite and > 0");
+    if (!(std::isfinite(dmp_weight_scale) && dmp_weight_scale > 0))
+      return fail("dmp_weight_scale", dmp_weight_scale, "must be finite and > 0");
+    if (!(std::isfinite(dmp_goal_scale) && dmp_goal_scale > 0))
+      return fail("dmp_goal_scale", dmp_goal_scale, "must be finite and > 0");
+  }
   if (why) why->clear();
   return true;
 }
 
 Reacher5Options Reacher5SparseOptions() { return Reacher5Options(); }
+
+Reacher5Options Reacher5DiskillOptions() {
+  Reacher5Options o;
+  o.name = "reacher5-diskill";
+  o.primitive = Reacher5Primitive::kProDMP;
+  o.kp = 200.0;  // Kp = 1 and Kd = 0.1 on the normalised action, times the motors' gear 200
+  o.kd = 20.0;
+  o.gravity_compensation = false;
+  o.reject_invalid_trajectories = false;
+  o.only_last_joint_limited = true;
+  o.final_terms_before_last_action = true;
+  return o;
+}
 
 Reacher5Options Reacher5SvslOptions(Reacher5Reward reward) {
   MOEPS_REQUIRE(reward != Reacher5Reward::kSparse, "reward", Reacher5RewardName(reward),
@@ -80,7 +108,15 @@ Reacher5Options Reacher5SvslOptions(Reacher5Reward reward) {
 
 Reacher5::~Reacher5() = default;
 
-int Reacher5::parameter_dim() const { return kJoints * options_.basis_per_joint; }
+int Reacher5::parameter_dim() const {
+  return options_.primitive == Reacher5Primitive::kProDMP ? kJoints * (options_.basis_per_joint + 1)
+                                                          : kJoints * options_.basis_per_joint;
+}
+
+const MovementPrimitive& Reacher5::primitive() const {
+  if (dmp_) return *dmp_;
+  return *promp_;
+}
 
 bool Reacher5::InContextRegion(const Eigen::Ref<const Eigen::VectorXd>& c) const {
   MOEPS_REQUIRE(c.size() == 2, "context.size()", c.size(), "must be 2 (goal x, y)");
@@ -101,6 +137,21 @@ double Reacher5::DistanceToRegion(double x, double y) const {
 
 void Reacher5::DesiredTrajectory(const Eigen::Ref<const Eigen::VectorXd>& theta, Eigen::MatrixXd* q,
                                  Eigen::MatrixXd* qd) const {
+  if (dmp_) {
+    MOEPS_REQUIRE(theta.size() == parameter_dim(), "theta.size()", theta.size(),
+                  "must be " + std::to_string(parameter_dim()));
+    const int rows = options_.steps + 1;
+    q->resize(rows, kJoints);
+    qd->resize(rows, kJoints);
+    // The stacked vectors are step-major (k * 5 + j); q and qd are column-major.
+    const Eigen::VectorXd qv = q_offset_ + q_basis_ * theta, qdv = qd_offset_ + qd_basis_ * theta;
+    for (int k = 0; k < rows; ++k)
+      for (int j = 0; j < kJoints; ++j) {
+        (*q)(k, j) = qv(k * kJoints + j);
+        (*qd)(k, j) = qdv(k * kJoints + j);
+      }
+    return;
+  }
   // = promp_->Trajectory(theta, q0_, qd0_, control_dt(), options_.steps + 1, q, qd), without recomputing the basis
   promp_->TrajectoryFromBasis(theta, psi_, dpsi_, q0_, q, qd);
 }

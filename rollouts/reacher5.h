@@ -60,6 +60,11 @@
 namespace moeps {
 
 enum class Reacher5Reward { kSparse, kEq15, kEq16, kEq17 };
+// kProMP: the zero-start ProMP above (25 weights). kProDMP: Di-SkilL's primitive (ProDMP with 5 basis and a
+// relative goal per joint, weights and goals scaled by 0.3 after auto-scaling, alpha 10, Gaussians on the
+// canonical phase, fixed duration dmp_duration = 1.5 s while the episode runs its 4 s: theta = 25 weights
+// (joint-major) then 5 goals, d = 30; rollouts/movement_primitives.h ProDMP).
+enum class Reacher5Primitive { kProMP, kProDMP };
 enum class Reacher5Goals { kFullDisk, kRightHalfDisk };
 
 // "sparse", "eq15", "eq16", "eq17".
@@ -82,6 +87,19 @@ struct Reacher5Options {
   double unstable_punishment = 2000.0;
   double max_velocity = 1e3;  // |qvel| bound of the instability test (rad/s)
   double success_distance = 0.05;
+  Reacher5Primitive primitive = Reacher5Primitive::kProMP;
+  double dmp_duration = 1.5, dmp_alpha = 10.0, dmp_weight_scale = 0.3, dmp_goal_scale = 0.3;  // kProDMP only
+  bool gravity_compensation = true;  // the PD law adds MuJoCo's bias forces (off: a plain PD, as fancy_gym)
+  // false: every trajectory is simulated (no joint-limit rejection before the simulation; the simulator's
+  // joint limits still hold), as fancy_gym's reacher, which has no validity test.
+  bool reject_invalid_trajectories = true;
+  // true: only joint4 is limited ([-3, 3] rad), joints 0-3 turn freely (fancy_gym's 5-link model); the
+  // embedded model's joint1..joint3 ranges are removed before loading.
+  bool only_last_joint_limited = false;
+  // true: the last step's distance and velocity terms (sparse reward) read the state before the last action
+  // is simulated (after T - 1 actions), as fancy_gym computes a step's reward before simulating it; the
+  // reported distance is that one too.
+  bool final_terms_before_last_action = false;
   // MJCF text of the model; empty: the embedded rollouts/models/reacher5.xml. Another model must have the same
   // structure (5 hinge joints "joint0".."joint4" with one motor each, sites "tip", mocap body "goal"): tests
   // use this to inject instabilities (e.g. a huge timestep).
@@ -92,6 +110,11 @@ struct Reacher5Options {
 
 // The registered variants.
 Reacher5Options Reacher5SparseOptions();
+// "reacher5-diskill": Di-SkilL's form of the sparse reacher (Di-SkilL App. C.2 and its fancy_gym environment):
+// the sparse reward over the full disk, the ProDMP primitive (d = 30), a plain PD with Kp = 1, Kd = 0.1 on the
+// normalised action (200 N m/rad and 20 N m s/rad through the motors' gear 200), no gravity compensation, no
+// trajectory rejection, only joint4 limited, and the last step's terms read before its action.
+Reacher5Options Reacher5DiskillOptions();
 // reward: kEq15, kEq16 or kEq17 (the default, SVSL's sparsest and most telling comparison); sets the right
 // half-disk, the start to the left, the outside factor (1000 or 50000) and the name ("reacher5-svsl" for Eq. 17,
 // "reacher5-svsl-eq15/16" otherwise).
@@ -122,6 +145,7 @@ class Reacher5 : public Task {
 
   // The goal region (disk or right half-disk of radius reach) and the Euclidean distance to it (0 inside).
   bool InContextRegion(const Eigen::Ref<const Eigen::VectorXd>& c) const;
+  bool ContextInRegion(const Eigen::Ref<const Eigen::VectorXd>& c) const override { return InContextRegion(c); }
   double DistanceToRegion(double x, double y) const;
 
   // The desired trajectory of theta: (steps + 1) x 5 positions and velocities at t = k * 0.02 s, k = 0..steps.
@@ -132,7 +156,7 @@ class Reacher5 : public Task {
   const Eigen::VectorXd& start_qpos() const { return q0_; }
   double control_dt() const { return control_dt_; }  // timestep x frame_skip (0.02 s)
   const std::shared_ptr<const MujocoModel>& model() const { return model_; }
-  const ProMP& primitive() const { return *promp_; }
+  const MovementPrimitive& primitive() const;
   const PdController& controller() const { return *pd_; }
   int tip_site() const { return tip_site_; }
 
@@ -153,6 +177,11 @@ class Reacher5 : public Task {
   std::shared_ptr<const MujocoModel> model_;
   std::unique_ptr<ProMP> promp_;
   Eigen::MatrixXd psi_, dpsi_;  // promp_'s TimeBasis on the control grid (steps + 1 rows)
+  // kProDMP: with fixed timing and start the trajectory is affine in theta; q = q_offset + q_basis theta and
+  // likewise qd, as (steps + 1) * 5 vectors (row-major over steps), computed once from unit parameter vectors.
+  std::unique_ptr<ProDMP> dmp_;
+  Eigen::VectorXd q_offset_, qd_offset_;
+  Eigen::MatrixXd q_basis_, qd_basis_;
   std::unique_ptr<PdController> pd_;
   std::vector<MujocoModel::JointMotor> motors_;
   int tip_site_ = -1, goal_mocap_ = -1;

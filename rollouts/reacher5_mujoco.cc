@@ -62,7 +62,7 @@ class Reacher5Worker final : public TaskWorker {
 
     task_.DesiredTrajectory(theta, &q_des_, &qd_des_);
     double violation = 0.0;
-    if (!task_.TrajectoryValid(q_des_, &violation)) {
+    if (o.reject_invalid_trajectories && !task_.TrajectoryValid(q_des_, &violation)) {
       out->reward[r] = -(o.invalid_punishment + o.violation_slope * violation) - outside;
       out->distance[r] = start_dist;
       out->simulated[r] = 0;
@@ -83,7 +83,21 @@ class Reacher5Worker final : public TaskWorker {
     // clang-format on
     double reward = 0.0, dist = start_dist;
     const mjData* data = env_.raw_data();
+    const bool before = o.final_terms_before_last_action;
     for (int k = 0; k < T; ++k) {
+      if (before && k == T - 1) {
+        // fancy_gym's order: the last step's reward reads the state after T - 1 actions.
+        double v2 = 0.0;
+        for (int j = 0; j < kJoints; ++j) {
+          const double v = data->qvel[task_.motors_[j].dof_adr];
+          v2 += v * v;
+        }
+        reward -= w_vel_info * v2;
+        env_.UpdateKinematics();
+        const Eigen::Vector3d tip = env_.SitePosition(task_.tip_site_);
+        dist = std::hypot(tip.x() - gx, tip.y() - gy);
+        reward -= w_dist * dist;
+      }
       const SimStatus st = env_.StepPd(*task_.pd_, task_.motors_, q_des_.row(k + 1).transpose(),
                                        qd_des_.row(k + 1).transpose(), o.frame_skip, &ctrl_);
       if (st != SimStatus::kOk) {
@@ -93,6 +107,7 @@ class Reacher5Worker final : public TaskWorker {
         return;
       }
       reward -= ctrl_.squaredNorm();
+      if (before && k == T - 1) break;
       const bool info = k >= info_from;
       const double wv = info ? w_vel_info : w_vel_other;
       if (wv != 0.0) {
@@ -135,8 +150,19 @@ Reacher5::Reacher5(Reacher5Options options) : options_(std::move(options)), lowe
   else lower_ << 0.0, -R;
   upper_ << R, R;
 
-  model_ = options_.mjcf.empty() ? MujocoModel::FromString(mjcf::reacher5, "reacher5.xml")
-                                 : MujocoModel::FromString(options_.mjcf, "reacher5_custom.xml");
+  std::string text = options_.mjcf.empty() ? std::string(mjcf::reacher5) : options_.mjcf;
+  if (options_.only_last_joint_limited) {
+    for (int j = 1; j <= 3; ++j) {
+      const std::string limited = "<joint name=\"joint" + std::to_string(j) + "\" range=\"-3 3\"/>";
+      const std::size_t at = text.find(limited);
+      MOEPS_REQUIRE(at != std::string::npos, "only_last_joint_limited", "true",
+                    "needs the model's '" + limited + "' to remove its range");
+      text.replace(at, limited.size(), "<joint name=\"joint" + std::to_string(j) + "\" limited=\"false\"/>");
+    }
+  }
+  model_ = options_.mjcf.empty() && !options_.only_last_joint_limited
+               ? MujocoModel::FromString(mjcf::reacher5, "reacher5.xml")
+               : MujocoModel::FromString(text, "reacher5_custom.xml");
   const MujocoModel& m = *model_;
   control_dt_ = m.timestep() * options_.frame_skip;
   MOEPS_REQUIRE(m.nu() == kJoints, "model nu", m.nu(), "must be 5 (one motor per joint)");
@@ -167,14 +193,56 @@ Reacher5::Reacher5(Reacher5Options options) : options_(std::move(options)), lowe
   qd0_ = Eigen::VectorXd::Zero(kJoints);
   if (options_.start_left) q0_[0] = kPi;
 
-  ProMPOptions po;
-  po.num_joints = kJoints;
-  po.basis_per_joint = options_.basis_per_joint;
-  po.zero_start = true;
-  po.duration = control_dt() * options_.steps;
-  promp_ = std::make_unique<ProMP>(po);
-  // Duration and delay are fixed, so the basis on the control grid is the same for every episode.
-  promp_->TimeBasis(po.duration, po.delay, control_dt(), options_.steps + 1, &psi_, &dpsi_);
+  if (options_.primitive == Reacher5Primitive::kProMP) {
+    ProMPOptions po;
+    po.num_joints = kJoints;
+    po.basis_per_joint = options_.basis_per_joint;
+    po.zero_start = true;
+    po.duration = control_dt() * options_.steps;
+    promp_ = std::make_unique<ProMP>(po);
+    // Duration and delay are fixed, so the basis on the control grid is the same for every episode.
+    promp_->TimeBasis(po.duration, po.delay, control_dt(), options_.steps + 1, &psi_, &dpsi_);
+  } else {
+    ProDMPOptions po;
+    po.num_joints = kJoints;
+    po.basis_per_joint = options_.basis_per_joint;
+    po.alpha = options_.dmp_alpha;
+    po.alpha_phase = 3.0;
+    po.learn_goal = true;
+    po.relative_goal = true;
+    po.weight_scale = options_.dmp_weight_scale;
+    po.goal_scale = options_.dmp_goal_scale;
+    po.canonical_phase_basis = true;
+    po.auto_scale_basis = true;
+    po.duration = options_.dmp_duration;
+    dmp_ = std::make_unique<ProDMP>(po);
+    // Fixed timing and start: the trajectory is affine in theta, so it is the offset (theta = 0) plus the
+    // responses to unit parameters, computed once.
+    const int rows = options_.steps + 1, d = dmp_->num_parameters();
+    Eigen::MatrixXd q, qd;
+    auto stack = [rows](const Eigen::MatrixXd& m, Eigen::Ref<Eigen::VectorXd> v) {
+      for (int k = 0; k < rows; ++k)
+        for (int j = 0; j < kJoints; ++j) v(k * kJoints + j) = m(k, j);
+    };
+    Eigen::VectorXd theta = Eigen::VectorXd::Zero(d);
+    dmp_->Trajectory(theta, q0_, qd0_, control_dt(), rows, &q, &qd);
+    q_offset_.resize(rows * kJoints);
+    qd_offset_.resize(rows * kJoints);
+    stack(q, q_offset_);
+    stack(qd, qd_offset_);
+    q_basis_.resize(rows * kJoints, d);
+    qd_basis_.resize(rows * kJoints, d);
+    Eigen::VectorXd column(rows * kJoints);
+    for (int p = 0; p < d; ++p) {
+      theta.setZero();
+      theta(p) = 1.0;
+      dmp_->Trajectory(theta, q0_, qd0_, control_dt(), rows, &q, &qd);
+      stack(q, column);
+      q_basis_.col(p) = column - q_offset_;
+      stack(qd, column);
+      qd_basis_.col(p) = column - qd_offset_;
+    }
+  }
 
   PdOptions pd;
   pd.kp = Eigen::VectorXd::Constant(kJoints, options_.kp);
@@ -186,7 +254,7 @@ Reacher5::Reacher5(Reacher5Options options) : options_(std::move(options)), lowe
     pd.tau_lower[j] = std::min(a, b);
     pd.tau_upper[j] = std::max(a, b);
   }
-  pd.gravity_compensation = true;
+  pd.gravity_compensation = options_.gravity_compensation;
   pd_ = std::make_unique<PdController>(pd);
 }
 

@@ -28,6 +28,7 @@ const std::vector<std::pair<std::string, std::function<std::unique_ptr<Task>()>>
        }},
       // The MuJoCo 5-link reacher (rollouts/reacher5.h; std::runtime_error in a build without MuJoCo).
       {"reacher5-sparse", [] { return MakeReacher5(Reacher5SparseOptions()); }},
+      {"reacher5-diskill", [] { return MakeReacher5(Reacher5DiskillOptions()); }},
       {"reacher5-svsl", [] { return MakeReacher5(Reacher5SvslOptions(Reacher5Reward::kEq17)); }},
       {"reacher5-svsl-eq15", [] { return MakeReacher5(Reacher5SvslOptions(Reacher5Reward::kEq15)); }},
       {"reacher5-svsl-eq16", [] { return MakeReacher5(Reacher5SvslOptions(Reacher5Reward::kEq16)); }},
@@ -117,6 +118,26 @@ std::vector<std::string> TaskNames() {
   std::vector<std::string> names;
   for (const auto& entry : Registry()) names.push_back(entry.first);
   return names;
+}
+
+Eigen::MatrixXd SampleTaskContexts(const Task& task, int n, Rng& rng) {
+  MOEPS_REQUIRE(n >= 0, "n", n, "must be >= 0");
+  const Eigen::VectorXd& lo = task.context_lower();
+  const Eigen::VectorXd& hi = task.context_upper();
+  const Eigen::Index m = task.context_dim();
+  Eigen::MatrixXd c(n, m);
+  Eigen::VectorXd x(m);
+  for (int i = 0; i < n; ++i) {
+    int tries = 0;
+    do {
+      if (++tries > 1000000)
+        throw std::runtime_error("SampleTaskContexts: 10^6 uniform draws in the box of '" + task.name() +
+                                 "' all fell outside its context region");
+      for (Eigen::Index j = 0; j < m; ++j) x(j) = lo(j) + (hi(j) - lo(j)) * rng.Uniform();
+    } while (!task.ContextInRegion(x));
+    c.row(i) = x.transpose();
+  }
+  return c;
 }
 
 }  // namespace moeps

@@ -12,6 +12,8 @@
 
 #include <Eigen/Core>
 
+#include "moeps/models/random.h"
+
 namespace moeps {
 
 // Per-sample outcome of a batch. All vectors have one entry per row of the batch.
@@ -64,6 +66,9 @@ class Task {
                         const Eigen::Ref<const Eigen::MatrixXd>& theta, TaskOutcome* out) const = 0;
 
   bool InContextBox(const Eigen::Ref<const Eigen::VectorXd>& c) const;
+  // True if c lies in the task's valid context region, the support of its context distribution p(c). The
+  // default is the box; a task whose region is smaller (the 5-link reacher's disk) overrides it.
+  virtual bool ContextInRegion(const Eigen::Ref<const Eigen::VectorXd>& c) const { return InContextBox(c); }
   // The input rules of Evaluate() for a batch (m and d columns, as many theta rows as contexts, all finite):
   // std::invalid_argument naming the field, its shape or first non-finite entry, and the rule. Every task
   // evaluator (the tasks, their workers, the rollout engine, the MPI evaluator) checks its input with this.
@@ -79,6 +84,11 @@ class Task {
   // that draws noise; every task moeps ships is deterministic and says so.
   virtual bool deterministic() const { return false; }
 };
+
+// n contexts from the task's context distribution p(c): uniform in the box, rejected until ContextInRegion
+// (Di-SkilL's samplers; the reacher's goal uniform on its disk). Row by row from rng, so the first rows do not
+// depend on n. std::runtime_error if 10^6 draws in a row all fall outside the region.
+Eigen::MatrixXd SampleTaskContexts(const Task& task, int n, Rng& rng);
 
 // The tasks moeps knows by name ("planar-reacher", ...). Throws std::invalid_argument naming the unknown name
 // and listing the known ones.

@@ -80,6 +80,9 @@ extra = []
 for rel in open(os.path.join(work, "tracked")).read().split():
     if rel in units:
         continue
+    # bench/torch/ needs LibTorch's headers (-DMOEPS_BENCH_TORCH=ON): checked only by a build that compiles it.
+    if rel.startswith("bench/torch/"):
+        continue
     folder = os.path.dirname(rel)
     same = [u for u in built if os.path.dirname(u) == folder]
     # Flags of a unit in the same folder; else of the unit with the most flags (every include path).

@@ -6,7 +6,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 . scripts/ci_lib.sh
 export TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1
-tests=(test_rollout_engine test_svsl test_faults)
+tests=(test_rollout_engine test_svsl test_faults test_diskill)
 for f in tests/test_*thread*.cc; do [ -e "$f" ] && tests+=("$(basename "$f" .cc)"); done
 ci_configure build-tsan -DCMAKE_CXX_COMPILER=clang++-14 -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMOEPS_SANITIZE=thread \
   -DMOEPS_WITH_MPI=OFF -DMOEPS_BUILD_BENCH=OFF

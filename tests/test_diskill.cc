@@ -19,6 +19,7 @@
 #include "moeps/models/deep_mixture.h"
 #include "moeps/models/linalg.h"
 #include "moeps/models/random.h"
+#include "moeps/models/statistics.h"
 #include "moeps/objectives/diskill/context_update.h"
 #include "moeps/objectives/diskill/expert_update.h"
 #include "moeps/objectives/diskill/trainer.h"
@@ -427,6 +428,18 @@ BOOST_AUTO_TEST_CASE(a_short_diskill_run_improves_the_toy_task_and_a_seed_fixes_
   }
   BOOST_TEST((a.model() == b.model()));
   BOOST_TEST(!(a.model() == c.model()));
+  // The learning's thread count does not change a double.
+  moeps::DiskillConfig cc = ToyConfig(7);
+  cc.env_contexts = 2500;  // three chunks of B
+  moeps::DiskillTrainer one(cc, 2, 2, ToySampler(), ToyEvaluator()), two(cc, 2, 2, ToySampler(), ToyEvaluator());
+  two.set_threads(2);
+  BOOST_TEST(two.threads() == 2);
+  for (int i = 0; i < 3; ++i) {
+    one.Step();
+    two.Step();
+  }
+  BOOST_TEST(one.SerializeCheckpoint() == two.SerializeCheckpoint());
+  BOOST_CHECK_THROW(two.set_threads(0), std::invalid_argument);
 }
 
 BOOST_AUTO_TEST_CASE(diskill_config_errors_are_named) {
@@ -480,4 +493,117 @@ BOOST_AUTO_TEST_CASE(a_resumed_diskill_run_equals_an_uninterrupted_one) {
   BOOST_CHECK_EXCEPTION(moeps::DiskillTrainer::LoadCheckpoint(path, ToyConfig(5), 2, 2, sampler, evaluator),
                         std::invalid_argument, MessageHas({"checksum mismatch"}));
   std::filesystem::remove_all(dir);
+}
+
+BOOST_AUTO_TEST_CASE(bbrl_is_one_expert_without_curriculum_and_improves_the_toy_task) {
+  moeps::DiskillConfig c = ToyConfig(2);
+  c.curriculum = false;
+  std::string why;
+  BOOST_TEST(!c.IsValid(&why));  // two experts without a curriculum
+  BOOST_TEST(why.find("components") != std::string::npos);
+  c.components = 1;
+  c.samples_per_expert = 48;
+  c.alpha = 0.0;
+  c.iterations = 60;
+  BOOST_TEST(c.IsValid(&why));
+  // The sampler is asked for exactly the expert's contexts: no batch B is drawn.
+  long asked = 0;
+  const moeps::ContextSampler base = ToySampler();
+  const moeps::ContextSampler counting = [&asked, base](int n, Rng& rng) {
+    asked += n;
+    return base(n, rng);
+  };
+  moeps::DiskillTrainer t(c, 2, 2, counting, ToyEvaluator());
+  double first = 0, last = 0;
+  while (!t.Done()) {
+    const auto s = t.Step();
+    BOOST_TEST(s.contexts.empty());  // no context update
+    if (s.iteration <= 5) first += s.mean_reward / 5;
+    if (s.iteration > 55) last += s.mean_reward / 5;
+  }
+  BOOST_TEST(asked == 60 * 48);
+  BOOST_TEST_MESSAGE("toy BBRL: training reward " << first << " -> " << last);
+  BOOST_TEST(last > first + 0.3);
+}
+
+BOOST_AUTO_TEST_CASE(config_text_presets_and_the_checkpoints_config) {
+  // Serialize -> ApplyText is the identity, every key included.
+  moeps::DiskillConfig c = ToyConfig(9);
+  c.task = "toy";
+  c.expert_hidden = {7, 5};
+  c.covariance = moeps::ExpertCovariance::kDiagonal;
+  c.normaliser = moeps::ContextNormaliser::kGiven;
+  moeps::DiskillConfig back;
+  back.ApplyText(c.ConfigText(), "config.txt");
+  BOOST_TEST(back.Serialize() == c.Serialize());
+  // Errors name the source, the line, the key and the value.
+  moeps::DiskillConfig d;
+  BOOST_CHECK_EXCEPTION(d.ApplyText("alpha = 1\nalpha = 2\n", "f.txt"), std::invalid_argument,
+                        MessageHas({"f.txt: line 2", "set twice"}));
+  BOOST_CHECK_EXCEPTION(d.ApplyText("components = 4294967297\n", "f.txt"), std::invalid_argument,
+                        MessageHas({"f.txt: line 1", "components", "4294967297"}));
+  BOOST_CHECK_EXCEPTION(d.ApplyText("expert_hidden = 32,,32\n", "f.txt"), std::invalid_argument,
+                        MessageHas({"expert_hidden"}));
+  BOOST_CHECK_EXCEPTION(d.ApplyText("alpha = 1\npreset = bbrl\n", "f.txt"), std::invalid_argument,
+                        MessageHas({"preset must come before"}));
+  BOOST_CHECK_EXCEPTION(d.Set("alpah", "1"), std::invalid_argument, MessageHas({"alpah", "known:", "alpha"}));
+  BOOST_CHECK_EXCEPTION(d.Set("curriculum", "yes"), std::invalid_argument, MessageHas({"true or false"}));
+  // The presets: the paper's reacher settings.
+  const moeps::DiskillConfig r = moeps::DiskillConfig::Preset("reacher5-diskill");
+  BOOST_TEST(r.components == 10);
+  BOOST_TEST(r.beta == 16.0);
+  BOOST_TEST(r.epsilon_cov == 0.001);
+  BOOST_TEST(r.iterations == 4500);
+  const moeps::DiskillConfig b = moeps::DiskillConfig::Preset("reacher5-diskill-bbrl");
+  BOOST_TEST(!b.curriculum);
+  BOOST_TEST(b.components == 1);
+  BOOST_TEST(b.samples_per_expert == 240);
+  BOOST_TEST(b.epsilon_cov == 0.005);
+  BOOST_TEST(b.trust_region_coefficient == 25.0);
+  BOOST_TEST((b.expert_hidden == std::vector<int>{64, 64}));
+  BOOST_TEST(moeps::DiskillConfig::PresetFor("reacher5-diskill", true) == "reacher5-diskill-bbrl");
+  BOOST_TEST(moeps::DiskillConfig::PresetFor("planar-reacher", false) == "diskill");
+  BOOST_CHECK_EXCEPTION(moeps::DiskillConfig::Preset("nope"), std::invalid_argument, MessageHas({"nope", "bbrl"}));
+  // A checkpoint's config is read back (after its checksum).
+  char tmpl[] = "/tmp/moeps_test_diskill_XXXXXX";
+  const char* made = ::mkdtemp(tmpl);
+  BOOST_REQUIRE(made != nullptr);
+  const std::string path = std::string(made) + "/checkpoint.txt";
+  moeps::DiskillConfig tc = ToyConfig(4);
+  tc.task = "toy";
+  moeps::DiskillTrainer t(tc, 2, 2, ToySampler(), ToyEvaluator());
+  t.SaveCheckpoint(path);
+  BOOST_TEST(moeps::DiskillTrainer::IsCheckpointFile(path));
+  BOOST_TEST(moeps::DiskillTrainer::CheckpointConfig(path).Serialize() == tc.Serialize());
+  std::filesystem::remove_all(made);
+}
+
+BOOST_AUTO_TEST_CASE(interquartile_mean_and_its_stratified_bootstrap) {
+  BOOST_TEST(moeps::InterquartileMean({3.0}) == 3.0);
+  BOOST_TEST(moeps::InterquartileMean({1, 2, 3}) == 2.0);                    // n < 4: nothing cut
+  BOOST_TEST(moeps::InterquartileMean({100, 1, 2, -50}) == 1.5);             // one cut from each end
+  BOOST_TEST(moeps::InterquartileMean({0, 1, 2, 3, 4, 5, 6, 1000}) == 3.5);  // two from each end
+  // Identical runs: a zero-width interval at their value.
+  const moeps::IqmInterval z = moeps::StratifiedBootstrapIqm({{2, 2, 2, 2}}, 500, 1);
+  BOOST_TEST(z.iqm == 2.0);
+  BOOST_TEST(z.lo == 2.0);
+  BOOST_TEST(z.hi == 2.0);
+  // Normal scores: the interval holds the IQM, is deterministic for a seed, and shrinks with more runs.
+  Rng rng(3);
+  std::vector<double> few, many;
+  for (int i = 0; i < 8; ++i) few.push_back(rng.Normal());
+  for (int i = 0; i < 128; ++i) many.push_back(rng.Normal());
+  const moeps::IqmInterval a = moeps::StratifiedBootstrapIqm({few}, 4000, 7),
+                           a2 = moeps::StratifiedBootstrapIqm({few}, 4000, 7);
+  const moeps::IqmInterval m = moeps::StratifiedBootstrapIqm({many}, 4000, 7);
+  BOOST_TEST(a.lo <= a.iqm);
+  BOOST_TEST(a.iqm <= a.hi);
+  BOOST_TEST(a.lo == a2.lo);
+  BOOST_TEST(a.hi == a2.hi);
+  BOOST_TEST(m.hi - m.lo < 0.6 * (a.hi - a.lo));
+  BOOST_TEST(std::abs(m.iqm) < 0.3);
+  // Stratified: a task whose runs all agree adds no spread; the other task's runs are resampled among themselves.
+  const moeps::IqmInterval s = moeps::StratifiedBootstrapIqm({{5, 5, 5, 5}, few}, 4000, 7);
+  BOOST_TEST(s.hi - s.lo > 0.0);
+  BOOST_CHECK_THROW(moeps::StratifiedBootstrapIqm({{}}, 10, 1), std::invalid_argument);
 }

@@ -331,6 +331,50 @@ BOOST_AUTO_TEST_CASE(registry_and_shapes) {
   BOOST_TEST(dynamic_cast<const Reacher5&>(*svsl).start_qpos()[0] == kPi);
 }
 
+// Di-SkilL's form of the sparse reacher (Reacher5DiskillOptions).
+BOOST_AUTO_TEST_CASE(diskill_form) {
+  const auto task = moeps::MakeTask("reacher5-diskill");
+  const auto& r = dynamic_cast<const Reacher5&>(*task);
+  BOOST_TEST(task->parameter_dim() == 30);
+  BOOST_TEST(task->context_dim() == 2);
+  // Only joint4 is limited in this model.
+  const moeps::MujocoModel& m = *r.model();
+  for (int j = 0; j < 5; ++j) BOOST_TEST(m.JointLimited(m.JointId("joint" + std::to_string(j))) == (j == 4));
+  // The precomputed affine trajectory is the ProDMP's own.
+  moeps::Rng draw(3);
+  Eigen::VectorXd theta(30);
+  for (Eigen::Index i = 0; i < 30; ++i) theta(i) = draw.Normal();
+  Eigen::MatrixXd q, qd, q2, qd2;
+  r.DesiredTrajectory(theta, &q, &qd);
+  r.primitive().Trajectory(theta, r.start_qpos(), Eigen::VectorXd::Zero(5), r.control_dt(), 201, &q2, &qd2);
+  BOOST_TEST((q - q2).cwiseAbs().maxCoeff() < 1e-12);
+  BOOST_TEST((qd - qd2).cwiseAbs().maxCoeff() < 1e-11);
+  // No trajectory is rejected: a huge theta is simulated (the joint limit is the simulator's).
+  Eigen::MatrixXd c(2, 2), th(2, 30);
+  c << 0.2, 0.1, -0.3, -0.2;
+  th.row(0) = theta.transpose();
+  th.row(1) = Eigen::RowVectorXd::Constant(30, 40.0);
+  moeps::TaskOutcome out;
+  task->Evaluate(c, th, &out);
+  BOOST_TEST(out.simulated.sum() == 2);
+  BOOST_TEST(out.reward.allFinite());
+  // At rest (theta = 0) the arm stays straight along +x: the return is the last step's distance term alone.
+  th.setZero();
+  task->Evaluate(c, th, &out);
+  const double d0 = std::hypot(0.5 - 0.2, 0.1);  // tip at (0.5, 0) (five links of 0.1)
+  BOOST_TEST(out.reward(0) == -200.0 * d0, boost::test_tools::tolerance(1e-3));
+  // The task's p(c): uniform on the disk.
+  moeps::Rng rng(5);
+  const Eigen::MatrixXd cs = moeps::SampleTaskContexts(*task, 4000, rng);
+  int outside = 0, third_quadrant = 0;
+  for (Eigen::Index i = 0; i < cs.rows(); ++i) {
+    outside += cs.row(i).norm() > 0.5;
+    third_quadrant += cs(i, 0) < 0 && cs(i, 1) < 0;
+  }
+  BOOST_TEST(outside == 0);
+  BOOST_TEST(std::abs(third_quadrant / 4000.0 - 0.25) < 0.03);
+}
+
 BOOST_AUTO_TEST_CASE(goal_region) {
   const Reacher5 disk;
   const Reacher5 half(moeps::Reacher5SvslOptions());

@@ -490,4 +490,68 @@ BOOST_AUTO_TEST_CASE(delay_and_duration) {
                         MessageHas({"duration = -1"}));
 }
 
+// Di-SkilL's ProDMP: Gaussians on the canonical phase, every basis scaled to a peak of one.
+BOOST_AUTO_TEST_CASE(auto_scaled_canonical_phase_basis) {
+  ProDMPOptions o = DmpOptions();
+  o.alpha = 10.0;
+  o.relative_goal = true;
+  o.canonical_phase_basis = true;
+  o.auto_scale_basis = true;
+  o.weight_scale = 0.3;
+  o.goal_scale = 0.3;
+  const ProDMP dmp(o);
+  BOOST_TEST(dmp.goal_factor() == 0.3 / (1.0 - 26.0 * std::exp(-25.0)), boost::test_tools::tolerance(1e-15));
+  const Eigen::VectorXd q0 = Eigen::VectorXd::Zero(3), qd0 = Eigen::VectorXd::Zero(3);
+  const double dt = 0.001;
+  const int steps = static_cast<int>(5 * o.duration / dt) + 1;
+  Eigen::MatrixXd q, qd;
+  for (int i = 0; i < 5; ++i) {
+    // A unit weight from rest (the goal at the start): its response peaks at weight_scale.
+    Eigen::VectorXd p = Eigen::VectorXd::Zero(dmp.num_parameters());
+    p(dmp.weight_index(1, i)) = 1.0;
+    dmp.Trajectory(p, q0, qd0, dt, steps, &q, &qd);
+    // The test's own grid (ds = 1/1500) can only miss the peak from below, by ~1e-6 relative.
+    BOOST_TEST(q.col(1).maxCoeff() <= 0.3 * (1 + 1e-9));
+    BOOST_TEST(q.col(1).maxCoeff() == 0.3, boost::test_tools::tolerance(2e-6));
+    BOOST_TEST(q.col(0).cwiseAbs().maxCoeff() == 0.0);
+    // The Gaussians sit on the canonical phase: the earliest basis peaks first, the last latest.
+    Eigen::Index at = 0;
+    q.col(1).maxCoeff(&at);
+    if (i > 0) {
+      Eigen::VectorXd pp = Eigen::VectorXd::Zero(dmp.num_parameters());
+      pp(dmp.weight_index(1, i - 1)) = 1.0;
+      Eigen::MatrixXd q2, qd2;
+      dmp.Trajectory(pp, q0, qd0, dt, steps, &q2, &qd2);
+      Eigen::Index before = 0;
+      q2.col(1).maxCoeff(&before);
+      BOOST_TEST(before < at);
+    }
+  }
+  // A relative goal g: the joint converges to q0 + 0.3 g / (1 - 26 e^-25).
+  Eigen::VectorXd p = Eigen::VectorXd::Zero(dmp.num_parameters());
+  p(dmp.goal_index(2)) = 2.0;
+  const Eigen::VectorXd start = Eigen::Vector3d(0.1, -0.2, 0.5);
+  dmp.Trajectory(p, start, qd0, dt, steps, &q, &qd);
+  BOOST_TEST(q(steps - 1, 2) == 0.5 + 2.0 * dmp.goal_factor(), boost::test_tools::tolerance(1e-9));
+  BOOST_TEST(q(steps - 1, 0) == 0.1, boost::test_tools::tolerance(1e-9));
+  // Velocities are the time derivative of the positions.
+  p = RandomVector(dmp.num_parameters(), 7, 1.0);
+  dmp.Trajectory(p, start, qd0, dt, steps, &q, &qd);
+  for (int k = 100; k < 1500; k += 97) {
+    const double fd = (q(k + 1, 0) - q(k - 1, 0)) / (2 * dt);
+    BOOST_TEST(qd(k, 0) == fd, boost::test_tools::tolerance(1e-4));
+  }
+  // Without the options the basis and the factors are the previous ones.
+  const ProDMP plain(DmpOptions());
+  BOOST_TEST(plain.goal_factor() == 1.0);
+  BOOST_TEST(plain.weight_factors().isConstant(1.0));
+  ProDMPOptions bad = DmpOptions();
+  bad.canonical_phase_basis = true;
+  bad.alpha_phase = 0.0;
+  BOOST_CHECK_EXCEPTION(ProDMP{bad}, std::invalid_argument, (MessageHas{"alpha_phase"}));
+  bad = DmpOptions();
+  bad.goal_scale = -1.0;
+  BOOST_CHECK_EXCEPTION(ProDMP{bad}, std::invalid_argument, (MessageHas{"goal_scale"}));
+}
+
 BOOST_AUTO_TEST_SUITE_END()

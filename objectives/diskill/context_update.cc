@@ -1,6 +1,7 @@
 #include "moeps/objectives/diskill/context_update.h"
 
 #include <algorithm>
+#include <functional>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -33,6 +34,7 @@ bool ContextUpdateOptions::IsValid(std::string* why) const {
   if (!(std::isfinite(max_gradient_norm) && max_gradient_norm > 0))
     return fail("max_gradient_norm", max_gradient_norm, "must be finite and > 0");
   if (epochs < 0 || epochs > 1000000) return fail("epochs", epochs, "must be in [0, 1000000]");
+  if (chunk_rows < 1) return fail("chunk_rows", chunk_rows, "must be >= 1");
   return true;
 }
 
@@ -43,6 +45,12 @@ ContextUpdater::ContextUpdater(ContextUpdateOptions options) : options_(options)
 
 double ContextUpdater::Loss(Mlp* energy, const ContextBatch& b, Eigen::VectorXd* gradient, double* clipped_fraction,
                             double* entropy) const {
+  Scratch scratch;
+  return Loss(energy, b, gradient, clipped_fraction, entropy, &scratch, nullptr);
+}
+
+double ContextUpdater::Loss(Mlp* energy, const ContextBatch& b, Eigen::VectorXd* gradient, double* clipped_fraction,
+                            double* entropy, Scratch* scratch, ThreadPool* pool) const {
   MOEPS_REQUIRE(energy, "ContextUpdater::Loss", "null", "needs an energy network");
   const Eigen::Index n = b.contexts.rows();
   // Buffer part: the clipped ratio.
@@ -70,8 +78,26 @@ double ContextUpdater::Loss(Mlp* energy, const ContextBatch& b, Eigen::VectorXd*
   }
   Eigen::VectorXd grad_buffer;
   if (gradient) energy->Backward(d_phi_buffer, &grad_buffer);
-  // Big batch: entropy and gating term.
-  const Eigen::VectorXd phib = energy->Forward(b.big_contexts).col(0);
+  // Big batch: entropy and gating term, chunk by chunk (each chunk on its own copy of the network).
+  const Eigen::Index nb = b.big_contexts.rows(), chunk = options_.chunk_rows;
+  const Eigen::Index chunks = (nb + chunk - 1) / chunk;
+  if (static_cast<Eigen::Index>(scratch->nets.size()) != chunks || scratch->nets.empty() ||
+      scratch->nets.front().sizes() != energy->sizes()) {
+    scratch->nets.assign(static_cast<std::size_t>(chunks), *energy);
+    scratch->grads.assign(static_cast<std::size_t>(chunks), Eigen::VectorXd());
+  }
+  auto run = [&](const std::function<void(std::int64_t)>& f) {
+    if (pool && chunks > 1) pool->ParallelFor(chunks, [&](std::int64_t c, int) { f(c); });
+    else
+      for (std::int64_t c = 0; c < chunks; ++c) f(c);
+  };
+  Eigen::VectorXd phib(nb);
+  run([&](std::int64_t c) {
+    Mlp& net = scratch->nets[static_cast<std::size_t>(c)];
+    net.mutable_parameters() = energy->parameters();
+    const Eigen::Index r0 = c * chunk, rows = std::min(chunk, nb - r0);
+    phib.segment(r0, rows) = net.Forward(b.big_contexts.middleRows(r0, rows)).col(0);
+  });
   const Eigen::ArrayXd logp = phib.array() - LogSumExp(phib);
   const Eigen::ArrayXd p = logp.exp();
   const double h = -(p * logp).sum();
@@ -88,14 +114,18 @@ double ContextUpdater::Loss(Mlp* energy, const ContextBatch& b, Eigen::VectorXd*
     const Eigen::ArrayXd dh = -p * (logp + h);
     const Eigen::ArrayXd dg = p * (b.big_log_gating.array() - gate);
     const Eigen::VectorXd d_phi_big = (-options_.beta * dh - c * dg).matrix();
-    Eigen::VectorXd grad_big;
-    energy->Backward(d_phi_big, &grad_big);
-    *gradient = grad_buffer + grad_big;
+    run([&](std::int64_t k) {
+      const Eigen::Index r0 = k * chunk, rows = std::min(chunk, nb - r0);
+      scratch->nets[static_cast<std::size_t>(k)].Backward(d_phi_big.segment(r0, rows),
+                                                          &scratch->grads[static_cast<std::size_t>(k)]);
+    });
+    *gradient = grad_buffer;
+    for (const Eigen::VectorXd& g : scratch->grads) *gradient += g;  // in chunk order
   }
   return loss;
 }
 
-ContextUpdateSummary ContextUpdater::Update(Mlp* energy, Adam* adam, const ContextBatch& b) const {
+ContextUpdateSummary ContextUpdater::Update(Mlp* energy, Adam* adam, const ContextBatch& b, ThreadPool* pool) const {
   const auto t0 = Clock::now();
   MOEPS_REQUIRE(energy && adam, "ContextUpdater::Update", "null", "needs an energy network and its optimiser");
   const int m = energy->input_dim();
@@ -117,9 +147,10 @@ ContextUpdateSummary ContextUpdater::Update(Mlp* energy, Adam* adam, const Conte
                 "must equal the energy network's parameters, " + std::to_string(energy->num_parameters()));
   ContextUpdateSummary s;
   Eigen::VectorXd grad;
+  Scratch scratch;
   for (int epoch = 0; epoch < options_.epochs; ++epoch) {
     double clipped = 0.0, h = 0.0;
-    const double loss = Loss(energy, b, &grad, &clipped, &h);
+    const double loss = Loss(energy, b, &grad, &clipped, &h, &scratch, pool);
     if (!std::isfinite(loss) || !grad.allFinite()) {
       s.rejected_step = true;
       s.message = "epoch " + std::to_string(epoch) + ": non-finite loss or gradient; stopped";
@@ -136,7 +167,7 @@ ContextUpdateSummary ContextUpdater::Update(Mlp* energy, Adam* adam, const Conte
     ++s.epochs;
   }
   double h = 0.0;
-  Loss(energy, b, nullptr, nullptr, &h);
+  Loss(energy, b, nullptr, nullptr, &h, &scratch, pool);
   s.entropy_after = h;
   if (s.epochs == 0 && !s.rejected_step) s.entropy_before = h;
   if (s.message.empty())

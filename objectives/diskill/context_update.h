@@ -23,9 +23,11 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
+#include "moeps/common/thread_pool.h"
 #include "moeps/models/mlp.h"
 
 namespace moeps {
@@ -37,6 +39,10 @@ struct ContextUpdateOptions {
   double clip = 0.2;         // PPO ratio clip
   double max_gradient_norm = 0.5;
   int epochs = 100;
+  // The environment batch B goes through the network in chunks of chunk_rows rows (its terms dominate the
+  // update's cost); the chunks' weight gradients are added in chunk order, so the result is the same with or
+  // without a thread pool and for any number of threads.
+  int chunk_rows = 1024;
   bool IsValid(std::string* why) const;
 };
 
@@ -63,12 +69,20 @@ class ContextUpdater {
  public:
   explicit ContextUpdater(ContextUpdateOptions options);  // std::invalid_argument naming the field
   const ContextUpdateOptions& options() const { return options_; }
-  ContextUpdateSummary Update(Mlp* energy, Adam* adam, const ContextBatch& batch) const;
+  // pool (may be null): B's chunks run on its threads.
+  ContextUpdateSummary Update(Mlp* energy, Adam* adam, const ContextBatch& batch, ThreadPool* pool = nullptr) const;
   // The loss at the network's parameters and its gradient (if not null). Exposed for the gradient checks.
   double Loss(Mlp* energy, const ContextBatch& batch, Eigen::VectorXd* gradient, double* clipped_fraction = nullptr,
               double* entropy = nullptr) const;
 
  private:
+  // Per chunk of B a copy of the network (its own activations) and its gradient.
+  struct Scratch {
+    std::vector<Mlp> nets;
+    std::vector<Eigen::VectorXd> grads;
+  };
+  double Loss(Mlp* energy, const ContextBatch& batch, Eigen::VectorXd* gradient, double* clipped_fraction,
+              double* entropy, Scratch* scratch, ThreadPool* pool) const;
   ContextUpdateOptions options_;
 };
 

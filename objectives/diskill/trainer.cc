@@ -3,9 +3,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <fstream>
+#include <functional>
 #include <map>
 #include <sstream>
 #include <string>
+#include <type_traits>
 #include <utility>
 
 #include "moeps/common/check.h"
@@ -66,6 +69,8 @@ bool DiskillConfig::IsValid(std::string* why) const {
     return false;
   };
   if (components < 1 || components > 10000) return fail("components", components, "must be in [1, 10000]");
+  if (!curriculum && components != 1)
+    return fail("components", components, "must be 1 without a curriculum (curriculum = false is BBRL)");
   if (samples_per_expert < 2 || samples_per_expert > 1000000)
     return fail("samples_per_expert", samples_per_expert, "must be in [2, 1000000]");
   if (env_contexts < 1 || env_contexts > 10000000) return fail("env_contexts", env_contexts, "must be in [1, 1e7]");
@@ -111,6 +116,8 @@ std::string DiskillConfig::Serialize() const {
   std::ostringstream os;
   auto line = [&](const char* key, const std::string& value) { os << key << " = " << value << '\n'; };
   auto num = [&](const char* key, double v) { line(key, FormatDouble(v)); };
+  line("task", task.empty() ? "none" : task);
+  line("curriculum", curriculum ? "true" : "false");
   line("components", std::to_string(components));
   line("samples_per_expert", std::to_string(samples_per_expert));
   line("env_contexts", std::to_string(env_contexts));
@@ -141,6 +148,207 @@ std::string DiskillConfig::Serialize() const {
   line("seed", std::to_string(seed));
   line("solver", ToString(solver.backend));
   return os.str();
+}
+
+namespace {
+
+std::string TrimSpace(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\r");
+  if (b == std::string::npos) return "";
+  const auto e = s.find_last_not_of(" \t\r");
+  return s.substr(b, e - b + 1);
+}
+
+std::vector<int> ParseWidths(const std::string& key, const std::string& value) {
+  std::vector<int> out;
+  if (value == "none") return out;
+  std::istringstream in(value);
+  for (std::string cell; std::getline(in, cell, ',');)
+    out.push_back(ParseInteger<int>(key, TrimSpace(cell), 1, 100000));
+  if (out.empty() || value.back() == ',')
+    ThrowInvalid(key, QuoteValue(value), "must be comma-separated widths in [1, 100000] such as 32,32, or none");
+  return out;
+}
+
+bool ParseBool(const std::string& key, const std::string& value) {
+  if (value == "true") return true;
+  if (value == "false") return false;
+  ThrowInvalid(key, QuoteValue(value), "must be true or false");
+}
+
+const std::vector<std::string>& DiskillKeys() {
+  static const std::vector<std::string> keys = [] {
+    std::vector<std::string> k;
+    std::istringstream in(DiskillConfig().Serialize());
+    for (std::string line; std::getline(in, line);) k.push_back(line.substr(0, line.find(" = ")));
+    return k;
+  }();
+  return keys;
+}
+
+}  // namespace
+
+void DiskillConfig::Set(const std::string& key, const std::string& value) {
+  auto integer = [&](auto* field, long long lo, long long hi) {
+    using T = std::remove_reference_t<decltype(*field)>;
+    *field = ParseInteger<T>(key, value, static_cast<T>(lo), static_cast<T>(hi));
+  };
+  auto number = [&](double* field) { *field = ParseDouble(key, value); };
+  if (key == "preset") {
+    *this = Preset(value);
+  } else if (key == "task") {
+    task = value == "none" ? "" : value;
+  } else if (key == "curriculum") {
+    curriculum = ParseBool(key, value);
+  } else if (key == "components") {
+    integer(&components, 1, 10000);
+  } else if (key == "samples_per_expert") {
+    integer(&samples_per_expert, 2, 1000000);
+  } else if (key == "env_contexts") {
+    integer(&env_contexts, 1, 10000000);
+  } else if (key == "iterations") {
+    integer(&iterations, 0, 1000000000000LL);
+  } else if (key == "alpha") {
+    number(&alpha);
+  } else if (key == "beta") {
+    number(&beta);
+  } else if (key == "alpha_tilde") {
+    number(&alpha_tilde);
+  } else if (key == "epsilon_mean") {
+    number(&epsilon_mean);
+  } else if (key == "epsilon_cov") {
+    number(&epsilon_cov);
+  } else if (key == "trust_region_coefficient") {
+    number(&trust_region_coefficient);
+  } else if (key == "expert_epochs") {
+    integer(&expert_epochs, 0, 1000000);
+  } else if (key == "critic_epochs") {
+    integer(&critic_epochs, 0, 1000000);
+  } else if (key == "context_epochs") {
+    integer(&context_epochs, 0, 1000000);
+  } else if (key == "expert_learning_rate") {
+    number(&expert_learning_rate);
+  } else if (key == "critic_learning_rate") {
+    number(&critic_learning_rate);
+  } else if (key == "context_learning_rate") {
+    number(&context_learning_rate);
+  } else if (key == "adam_eps") {
+    number(&adam_eps);
+  } else if (key == "expert_hidden") {
+    expert_hidden = ParseWidths(key, value);
+  } else if (key == "critic_hidden") {
+    critic_hidden = ParseWidths(key, value);
+  } else if (key == "context_hidden") {
+    context_hidden = ParseWidths(key, value);
+  } else if (key == "covariance") {
+    covariance = ParseExpertCovariance(key, value);
+  } else if (key == "context_clip") {
+    number(&context_clip);
+  } else if (key == "context_max_gradient_norm") {
+    number(&context_max_gradient_norm);
+  } else if (key == "norm_buffer_iterations") {
+    integer(&norm_buffer_iterations, 1, 1000000);
+  } else if (key == "normaliser") {
+    if (value == "batch") normaliser = ContextNormaliser::kBatch;
+    else if (value == "given") normaliser = ContextNormaliser::kGiven;
+    else ThrowInvalid(key, QuoteValue(value), "must be batch or given");
+  } else if (key == "test_contexts") {
+    integer(&test_contexts, 1, 10000000);
+  } else if (key == "eval_every") {
+    integer(&eval_every, 0, 1000000000);
+  } else if (key == "seed") {
+    std::uint64_t s = 0;
+    integer(&s, 0, std::numeric_limits<long long>::max());
+    seed = s;
+  } else if (key == "solver") {
+    try {
+      solver.backend = ParseSolverBackend(value);
+    } catch (const std::invalid_argument&) {
+      ThrowInvalid(key, QuoteValue(value), "must be exact, nlopt or ipopt");
+    }
+  } else {
+    std::string known = "preset";
+    for (const std::string& k : DiskillKeys()) known += ", " + k;
+    ThrowInvalid("config key", QuoteValue(key), "is not a Di-SkilL key (known: " + known + ")");
+  }
+}
+
+void DiskillConfig::ApplyText(const std::string& text, const std::string& source) {
+  std::istringstream in(text);
+  std::map<std::string, int> seen;
+  int no = 0, first_other_line = 0;
+  for (std::string line; std::getline(in, line);) {
+    ++no;
+    const auto hash = line.find('#');
+    if (hash != std::string::npos) line.resize(hash);
+    line = TrimSpace(line);
+    if (line.empty()) continue;
+    const std::string where = source + ": line " + std::to_string(no) + ": ";
+    const auto eq = line.find('=');
+    if (eq == std::string::npos)
+      throw std::invalid_argument(where + "expected 'key = value', found " + QuoteValue(line));
+    const std::string key = TrimSpace(line.substr(0, eq)), value = TrimSpace(line.substr(eq + 1));
+    const auto [it, fresh] = seen.emplace(key, no);
+    if (!fresh)
+      throw std::invalid_argument(where +
+                                  FieldMessage(key, QuoteValue(value),
+                                               "config key " + QuoteValue(key) + " is set twice (lines " +
+                                                   std::to_string(it->second) + " and " + std::to_string(no) + ")"));
+    if (key == "preset" && first_other_line > 0)
+      throw std::invalid_argument(where + "preset must come before every other key (it resets them; line " +
+                                  std::to_string(first_other_line) + " sets one)");
+    if (key != "preset" && first_other_line == 0) first_other_line = no;
+    try {
+      Set(key, value);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(where + e.what());
+    }
+  }
+}
+
+DiskillConfig DiskillConfig::Preset(const std::string& name) {
+  DiskillConfig c;  // Di-SkilL's common settings (Adam 3e-4 / 1e-4, 100 epochs, eps_mu 0.05, n 50, |B| 5000)
+  if (name == "diskill") return c;
+  const bool reacher = name == "reacher5-diskill" || name == "reacher5-sparse";
+  if (reacher) {
+    // Di-SkilL Table 5 (5-link reacher): K 10, alpha 1e-4, beta 16, experts and critics [32, 32], full
+    // covariances, eps_Sigma 0.001, trust-region coefficient 100; 4500 iterations.
+    c.task = name;
+    return c;
+  }
+  if (name == "bbrl" || name == "reacher5-diskill-bbrl" || name == "reacher5-sparse-bbrl") {
+    // BBRL: one expert without curriculum, no entropy or responsibility term, trust-region coefficient 25.
+    c.curriculum = false;
+    c.components = 1;
+    c.alpha = 0.0;
+    c.beta = 0.0;
+    c.context_epochs = 0;
+    c.trust_region_coefficient = 25.0;
+    c.critic_hidden = {32, 32};
+    if (name != "bbrl") {
+      // Di-SkilL's BBRL column for the 5-link reacher: 240 samples per iteration, policy [64, 64], full
+      // covariance, eps_Sigma 0.005.
+      c.task = name.substr(0, name.size() - 5);
+      c.samples_per_expert = 240;
+      c.expert_hidden = {64, 64};
+      c.epsilon_cov = 0.005;
+    }
+    return c;
+  }
+  std::string known;
+  for (const std::string& n : PresetNames()) known += (known.empty() ? "" : ", ") + n;
+  throw std::invalid_argument("preset = '" + name + "': unknown (known Di-SkilL presets: " + known + ")");
+}
+
+std::vector<std::string> DiskillConfig::PresetNames() {
+  return {"diskill", "bbrl", "reacher5-diskill", "reacher5-diskill-bbrl", "reacher5-sparse", "reacher5-sparse-bbrl"};
+}
+
+std::string DiskillConfig::PresetFor(const std::string& task, bool bbrl) {
+  const std::string own = bbrl ? task + "-bbrl" : task;
+  for (const std::string& n : PresetNames())
+    if (n == own) return own;
+  return bbrl ? "bbrl" : "diskill";
 }
 
 DiskillTrainer::DiskillTrainer(DiskillConfig config, int context_dim, int parameter_dim, ContextSampler sampler,
@@ -184,17 +392,30 @@ DiskillIterationSummary DiskillTrainer::Step() {
   DiskillIterationSummary sum;
   auto t0 = Clock::now();
   // 1. The iteration's environment contexts.
-  Rng rb(StreamSeed(config_.seed, static_cast<std::uint64_t>(iteration_), 0, kEnvBatch));
-  const Eigen::MatrixXd big = sampler_(config_.env_contexts, rb);
-  RequireRows("sampled contexts", big, config_.env_contexts, m);
-  RequireFinite("sampled contexts", big);
+  // Without a curriculum (BBRL) there is no B: the expert's contexts come from the sampler itself.
+  const bool curriculum = config_.curriculum;
+  Eigen::MatrixXd big, energies;
+  if (curriculum) {
+    Rng rb(StreamSeed(config_.seed, static_cast<std::uint64_t>(iteration_), 0, kEnvBatch));
+    big = sampler_(config_.env_contexts, rb);
+    RequireRows("sampled contexts", big, config_.env_contexts, m);
+    RequireFinite("sampled contexts", big);
+    // phi_o over B for every o: unchanged until the context updates of step 8, which refresh their own column.
+    energies = model_.Energies(big);
+  }
   // 2. Per expert: contexts from its softmax over B (with replacement), parameters from the network.
   Eigen::MatrixXd c(static_cast<Eigen::Index>(k) * n, m), th(static_cast<Eigen::Index>(k) * n, d);
-  // phi_o over B for every o: unchanged until the context updates of step 8, which refresh their own column.
-  Eigen::MatrixXd energies = model_.Energies(big);
   for (int o = 0; o < k; ++o) {
     Rng rs(StreamSeed(config_.seed, static_cast<std::uint64_t>(iteration_), static_cast<std::uint64_t>(o),
                       kExpertSamples));
+    if (!curriculum) {
+      const Eigen::MatrixXd co = sampler_(n, rs);
+      RequireRows("sampled contexts", co, n, m);
+      RequireFinite("sampled contexts", co);
+      c.middleRows(static_cast<Eigen::Index>(o) * n, n) = co;
+      th.middleRows(static_cast<Eigen::Index>(o) * n, n) = model_.expert(o).Sample(co, rs);
+      continue;
+    }
     const Eigen::VectorXd phi = energies.col(o);
     const Eigen::ArrayXd p = (phi.array() - LogSumExp(phi)).exp();
     std::vector<double> cdf(p.size());
@@ -227,7 +448,7 @@ DiskillIterationSummary DiskillTrainer::Step() {
   // 4.-5. Buffers and expert advantages, with the model as it is now.
   t0 = Clock::now();
   const Eigen::VectorXd z =
-      config_.normaliser == ContextNormaliser::kGiven ? model_.LogNormalisers(big) : Eigen::VectorXd();
+      curriculum && config_.normaliser == ContextNormaliser::kGiven ? model_.LogNormalisers(big) : Eigen::VectorXd();
   std::vector<ExpertBatch> eb(k);
   std::vector<Eigen::VectorXd> old_ctx(k), a_mean(k);
   for (int o = 0; o < k; ++o) {
@@ -235,8 +456,10 @@ DiskillIterationSummary DiskillTrainer::Step() {
     b.contexts = Rows(c, o * n, n);
     b.theta = Rows(th, o * n, n);
     FillOldPolicy(&model_.expert(o), &b);
-    const Eigen::VectorXd phi = model_.energy_network(o).Forward(b.contexts).col(0);
-    old_ctx[o] = phi.array() - LogSumExp(phi);
+    if (curriculum) {
+      const Eigen::VectorXd phi = model_.energy_network(o).Forward(b.contexts).col(0);
+      old_ctx[o] = phi.array() - LogSumExp(phi);
+    }
     const Eigen::VectorXd r = res.reward.segment(static_cast<Eigen::Index>(o) * n, n);
     const Eigen::VectorXd v = state_[o].critic.Forward(b.contexts).col(0);
     std::deque<double>& hist = state_[o].returns;
@@ -246,8 +469,9 @@ DiskillIterationSummary DiskillTrainer::Step() {
     for (double x : hist) mean += x;
     mean /= static_cast<double>(hist.size());
     a_mean[o] = r.array() - mean;
-    const Eigen::VectorXd log_resp = model_.LogResponsibilities(b.contexts, b.theta, config_.normaliser, z).col(o);
-    b.advantages = (r - v) + config_.alpha * log_resp;
+    b.advantages = r - v;
+    if (curriculum)
+      b.advantages += config_.alpha * model_.LogResponsibilities(b.contexts, b.theta, config_.normaliser, z).col(o);
   }
   // 6. Experts, then critics.
   ExpertUpdateOptions eo;
@@ -258,22 +482,34 @@ DiskillIterationSummary DiskillTrainer::Step() {
   eo.epochs = config_.expert_epochs;
   eo.solver = config_.solver;
   const ExpertUpdater updater(eo);
-  for (int o = 0; o < k; ++o) {
-    sum.experts.push_back(updater.Update(&model_.expert(o), &state_[o].mean_adam, &state_[o].cholesky_adam, eb[o]));
-    sum.projection_fallbacks += sum.experts.back().projection.fallbacks;
-    sum.rejected_steps += sum.experts.back().rejected_step ? 1 : 0;
+  // Every expert (and then every critic) alone with its own batch, networks and optimisers: side by side.
+  auto each = [&](const std::function<void(int)>& f) {
+    if (pool_ && k > 1) pool_->ParallelFor(k, [&](std::int64_t o, int) { f(static_cast<int>(o)); });
+    else
+      for (int o = 0; o < k; ++o) f(o);
+  };
+  sum.experts.resize(static_cast<std::size_t>(k));
+  each([&](int o) {
+    sum.experts[static_cast<std::size_t>(o)] =
+        updater.Update(&model_.expert(o), &state_[o].mean_adam, &state_[o].cholesky_adam, eb[o]);
+  });
+  for (const ExpertUpdateSummary& e : sum.experts) {
+    sum.projection_fallbacks += e.projection.fallbacks;
+    sum.rejected_steps += e.rejected_step ? 1 : 0;
   }
   sum.seconds_experts = Since(t0);
   t0 = Clock::now();
-  for (int o = 0; o < k; ++o) {
+  sum.critics.resize(static_cast<std::size_t>(k));
+  each([&](int o) {
     const Eigen::VectorXd r = res.reward.segment(static_cast<Eigen::Index>(o) * n, n);
-    sum.critics.push_back(
-        UpdateCritic(&state_[o].critic, &state_[o].critic_adam, eb[o].contexts, r, config_.critic_epochs));
-    sum.rejected_steps += sum.critics.back().rejected_step ? 1 : 0;
-  }
+    sum.critics[static_cast<std::size_t>(o)] =
+        UpdateCritic(&state_[o].critic, &state_[o].critic_adam, eb[o].contexts, r, config_.critic_epochs);
+  });
+  for (const CriticUpdateSummary& c : sum.critics) sum.rejected_steps += c.rejected_step ? 1 : 0;
   sum.seconds_critics = Since(t0);
   // 7.-8. Context advantages with the updated experts; the context updates in index order.
   t0 = Clock::now();
+  if (!curriculum) return Finish(std::move(sum));
   const Eigen::VectorXd z2 =
       config_.normaliser == ContextNormaliser::kGiven ? model_.LogNormalisers(big) : Eigen::VectorXd();
   std::vector<Eigen::VectorXd> a_ctx(k);
@@ -301,15 +537,26 @@ DiskillIterationSummary DiskillTrainer::Step() {
     Eigen::MatrixXd log_context = energies;
     for (int j = 0; j < k; ++j) log_context.col(j).array() -= LogSumExp(log_context.col(j));
     cb.big_log_gating = model_.LogGatingFrom(log_context).col(o);
-    sum.contexts.push_back(cu.Update(&model_.energy_network(o), &state_[o].context_adam, cb));
+    sum.contexts.push_back(cu.Update(&model_.energy_network(o), &state_[o].context_adam, cb, pool_.get()));
     energies.col(o) = model_.energy_network(o).Forward(big).col(0);
     sum.rejected_steps += sum.contexts.back().rejected_step ? 1 : 0;
   }
   sum.seconds_contexts = Since(t0);
+  return Finish(std::move(sum));
+}
+
+void DiskillTrainer::set_threads(int threads) {
+  MOEPS_REQUIRE(threads >= 1 && threads <= ThreadPool::kMaxThreads, "threads", threads,
+                "must be in [1, " + std::to_string(ThreadPool::kMaxThreads) + "]");
+  if (threads == this->threads()) return;
+  pool_ = threads == 1 ? nullptr : std::make_shared<ThreadPool>(threads);
+}
+
+DiskillIterationSummary DiskillTrainer::Finish(DiskillIterationSummary sum) {
   ++iteration_;
   sum.iteration = iteration_;
   if (config_.eval_every > 0 && iteration_ % config_.eval_every == 0) {
-    t0 = Clock::now();
+    const auto t0 = Clock::now();
     Evaluate(config_.test_contexts, &sum.test_reward, &sum.test_success);
     sum.seconds_evaluation = Since(t0);
   }
@@ -349,6 +596,39 @@ std::string DiskillTrainer::SerializeCheckpoint() const {
 }
 
 void DiskillTrainer::SaveCheckpoint(const std::string& path) const { WriteTextAtomically(path, SerializeCheckpoint()); }
+
+DiskillConfig DiskillTrainer::CheckpointConfig(const std::string& path) {
+  const std::string body = VerifiedChecksummedBody(
+      path, ReadTextFile(path), std::string(kCheckpointMagic) + " " + std::to_string(kCheckpointVersion),
+      "moeps Di-SkilL checkpoint of version " + std::to_string(kCheckpointVersion));
+  DiskillConfig c;
+  std::istringstream in(body);
+  std::string line;
+  std::getline(in, line);  // the magic line
+  int no = 1;
+  while (std::getline(in, line)) {
+    ++no;
+    if (line.rfind("config ", 0) != 0) break;
+    const std::string rest = line.substr(7);
+    const auto sp = rest.find(' ');
+    try {
+      if (sp == std::string::npos) throw std::invalid_argument("expected 'config <key> <value>'");
+      c.Set(rest.substr(0, sp), rest.substr(sp + 1));
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(path + ": line " + std::to_string(no) + ": " + e.what());
+    }
+  }
+  std::string why;
+  if (!c.IsValid(&why)) throw std::invalid_argument(path + ": its config: " + why);
+  return c;
+}
+
+bool DiskillTrainer::IsCheckpointFile(const std::string& path) {
+  std::ifstream in(path);
+  std::string first;
+  if (!in || !std::getline(in, first)) return false;
+  return first.rfind(std::string(kCheckpointMagic) + " ", 0) == 0;
+}
 
 DiskillTrainer DiskillTrainer::LoadCheckpoint(const std::string& path, DiskillConfig config, int context_dim,
                                               int parameter_dim, ContextSampler sampler, EpisodeEvaluator evaluator) {

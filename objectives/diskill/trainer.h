@@ -17,18 +17,21 @@
 //   9. every eval_every iterations, the evaluation protocol (Evaluate).
 //
 // Determinism: every draw comes from a stream derived from (seed, iteration, expert, purpose) (StreamSeed), so a
-// seed fixes the run. The networks run on one thread.
+// seed fixes the run. The learning runs on set_threads() threads (the experts' and the critics' updates side by
+// side, the context updates' environment batch in fixed chunks); the result does not depend on their number.
 #pragma once
 
 #include <cstdint>
 #include <deque>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
 
+#include "moeps/common/thread_pool.h"
 #include "moeps/models/deep_mixture.h"
 #include "moeps/models/mlp.h"
 #include "moeps/models/random.h"
@@ -38,6 +41,12 @@
 namespace moeps {
 
 struct DiskillConfig {
+  // The task's name, recorded so that a checkpoint refuses a resume on another task (by this key); the trainer
+  // does not read it otherwise.
+  std::string task;
+  // false: BBRL (one expert, no curriculum): every sample's context comes straight from the task's sampler, B is
+  // not drawn, there is no context distribution to update and no responsibility term (needs components = 1).
+  bool curriculum = true;
   int components = 10;
   int samples_per_expert = 50;  // n: buffer = batch, fully on-policy
   int env_contexts = 5000;      // |B|
@@ -69,6 +78,24 @@ struct DiskillConfig {
   // "key = value" lines, one per field above (numbers with 17 significant digits, widths as "32,32"), in the
   // order of the fields; a checkpoint stores them and a resume with a different config is refused by key.
   std::string Serialize() const;
+  // The first line of a config file Serialize() writes through ConfigText(); ApplyText skips it as a comment.
+  static constexpr const char* kHeader = "# moeps Di-SkilL config (every key; apply with --config FILE)";
+  std::string ConfigText() const { return std::string(kHeader) + "\n" + Serialize(); }
+  // One key (the names Serialize() writes; widths as "32,32" or "none"; covariance full|diagonal; normaliser
+  // batch|given; curriculum true|false; solver exact|nlopt|ipopt). std::invalid_argument "key = 'value': rule"
+  // for a malformed value or an unknown key (listing the known ones). Validity across keys is IsValid's.
+  void Set(const std::string& key, const std::string& value);
+  // "key = value" lines, '#' comments, blank lines; a key set twice is an error naming both lines, as is
+  // "preset" after another key. source names the text in messages ("FILE: line N: ...").
+  void ApplyText(const std::string& text, const std::string& source);
+  // The presets: "diskill" and "bbrl" (the defaults of the paper's tables), and per task "<task>" for Di-SkilL
+  // and "<task>-bbrl" for the baseline where the papers give settings (reacher5-diskill, reacher5-sparse).
+  // Throws std::invalid_argument naming an unknown preset and listing the known ones.
+  static DiskillConfig Preset(const std::string& name);
+  static std::vector<std::string> PresetNames();
+  // The preset a `moeps train --method diskill|bbrl --task T` starts from: T's own if it has one, else the
+  // method's default.
+  static std::string PresetFor(const std::string& task, bool bbrl);
 };
 
 struct EpisodeResults {
@@ -106,6 +133,10 @@ class DiskillTrainer {
   long iteration() const { return iteration_; }
   long env_samples() const { return env_samples_; }
   bool Done() const { return iteration_ >= config_.iterations; }
+  // Threads of the learning steps, in [1, ThreadPool::kMaxThreads] (std::invalid_argument otherwise); 1 = none
+  // started. Not part of the config: results do not depend on it.
+  void set_threads(int threads);
+  int threads() const { return pool_ ? pool_->threads() : 1; }
 
   DiskillIterationSummary Step();
 
@@ -126,6 +157,11 @@ class DiskillTrainer {
   // A trainer continuing from the checkpoint at path. config, the dimensions, sampler and evaluator must be the
   // run's: a config whose lines differ from the checkpoint's is refused naming the first differing key, as are
   // other dimensions; a damaged file is refused before anything is parsed (std::invalid_argument).
+  // The config a checkpoint was written with (its 'config' lines, after the checksum is verified):
+  // std::invalid_argument naming the file for a damaged file or a malformed line.
+  static DiskillConfig CheckpointConfig(const std::string& path);
+  // True if the file at path starts with this checkpoint's magic line (cheap; nothing is verified).
+  static bool IsCheckpointFile(const std::string& path);
   static DiskillTrainer LoadCheckpoint(const std::string& path, DiskillConfig config, int context_dim,
                                        int parameter_dim, ContextSampler sampler, EpisodeEvaluator evaluator);
   // The evaluation protocol: `contexts` test contexts from the sampler (a stream of (seed, iteration)), the
@@ -138,6 +174,9 @@ class DiskillTrainer {
     Mlp critic;
     std::deque<double> returns;  // the last norm_buffer_iterations x n task returns
   };
+  // The end of Step(): the counter and the periodic evaluation.
+  DiskillIterationSummary Finish(DiskillIterationSummary sum);
+  std::shared_ptr<ThreadPool> pool_;  // null: one thread
   DiskillConfig config_;
   ContextSampler sampler_;
   EpisodeEvaluator evaluator_;

@@ -295,7 +295,7 @@ SvslConfig SvslConfig::Preset(const std::string& name) {
       c.alpha = 1e-6, c.beta = 15, c.beta_w = 15, c.iterations_per_component = 250;
     } else if (name == "reacher5-svsl-eq16") {
       c.alpha = 0.01, c.beta = 1, c.beta_w = 2.5, c.iterations_per_component = 250;
-    } else if (name == "reacher5-svsl" || name == "reacher5-sparse") {
+    } else if (name == "reacher5-svsl" || name == "reacher5-sparse" || name == "reacher5-diskill") {
       c.alpha = 1, c.beta = 25, c.beta_w = 25, c.iterations_per_component = 800;
     } else {
       c.preset = "";
@@ -375,9 +375,9 @@ SvslConfig SvslConfig::Preset(const std::string& name) {
 }
 
 std::vector<std::string> SvslConfig::PresetNames() {
-  return {"planar-reacher",     "planar-reacher-reference", "planar-reacher-small", "reacher5-sparse",
-          "reacher5-svsl",      "reacher5-svsl-eq15",       "reacher5-svsl-eq16",   "beerpong",
-          "beerpong-corrected", "table-tennis-4d"};
+  return {"planar-reacher", "planar-reacher-reference", "planar-reacher-small", "reacher5-sparse", "reacher5-diskill",
+          "reacher5-svsl",  "reacher5-svsl-eq15",       "reacher5-svsl-eq16",   "beerpong",        "beerpong-corrected",
+          "table-tennis-4d"};
 }
 
 void SvslConfig::Set(const std::string& key, const std::string& value) {
