@@ -4,7 +4,7 @@
 cmake_minimum_required(VERSION 3.16)
 project(moeps_examples LANGUAGES CXX)
 
-find_package(moeps 0.1 REQUIRED COMPONENTS core svsl)
+find_package(moeps 0.1 REQUIRED COMPONENTS core svsl diskill)
 
 add_executable(more_step more_step.cc)
 target_link_libraries(more_step PRIVATE moeps::core)
@@ -18,8 +18,10 @@ add_executable(kl_projection kl_projection.cc)
 target_link_libraries(kl_projection PRIVATE moeps::core)
 add_executable(svsl_custom_task svsl_custom_task.cc)
 target_link_libraries(svsl_custom_task PRIVATE moeps::svsl)
+add_executable(diskill_custom_task diskill_custom_task.cc)
+target_link_libraries(diskill_custom_task PRIVATE moeps::diskill)
 
 enable_testing()
-foreach(e more_step reps_step custom_dual ask_tell kl_projection svsl_custom_task)
+foreach(e more_step reps_step custom_dual ask_tell kl_projection svsl_custom_task diskill_custom_task)
   add_test(NAME ${e} COMMAND ${e})
 endforeach()
