@@ -128,7 +128,8 @@ CommandLine::CommandLine() {
   train_
       ->add_option("--task", t.task,
                    "the task (planar-reacher, planar-reacher-reference, planar-reacher-small, "
-                   "reacher5-*, beerpong, beerpong-corrected); its name selects the preset")
+                   "reacher5-*, beerpong, beerpong-corrected, table-tennis-4d; Di-SkilL: reacher5-diskill, "
+                   "table-tennis-4d-fg, table-tennis-5d); its name selects the preset")
       ->capture_default_str();
   train_
       ->add_option("--method", t.method,

@@ -7,6 +7,7 @@
 #include "moeps/rollouts/beerpong.h"
 #include "moeps/rollouts/mujoco_env.h"
 #include "moeps/rollouts/reacher5.h"
+#include "moeps/rollouts/table_tennis_fg.h"
 #include "moeps/rollouts/table_tennis.h"
 
 namespace moeps {
@@ -81,6 +82,15 @@ std::unique_ptr<TaskWorker> Reacher5::MakeWorker() const { NoMujoco("task " + op
 double Reacher5::BareLoop(const Eigen::Ref<const Eigen::MatrixXd>&, double*) const {
   NoMujoco("task " + options_.name);
 }
+
+TableTennisFg::TableTennisFg(TableTennisFgOptions options) : options_(std::move(options)) {
+  NoMujoco("task " + options_.name);
+}
+void TableTennisFg::Evaluate(const Eigen::Ref<const Eigen::MatrixXd>&, const Eigen::Ref<const Eigen::MatrixXd>&,
+                             TaskOutcome*) const {
+  NoMujoco("task " + options_.name);
+}
+std::unique_ptr<TaskWorker> TableTennisFg::MakeWorker() const { NoMujoco("task " + options_.name); }
 
 TableTennis::TableTennis(TableTennisOptions options) : options_(std::move(options)) {
   NoMujoco("task " + options_.name);

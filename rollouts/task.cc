@@ -7,6 +7,7 @@
 #include "moeps/rollouts/planar_reacher.h"
 #include "moeps/rollouts/reacher5.h"
 #include "moeps/rollouts/table_tennis.h"
+#include "moeps/rollouts/table_tennis_fg.h"
 #include "moeps/models/linalg.h"
 #include "moeps/common/check.h"
 #include "moeps/common/numbers.h"
@@ -45,6 +46,15 @@ const std::vector<std::pair<std::string, std::function<std::unique_ptr<Task>()>>
        }},
       // SVSL's 4-D table tennis with the WAM (rollouts/table_tennis.h; std::invalid_argument without MuJoCo).
       {"table-tennis-4d", [] { return MakeTableTennis(TableTennisOptions()); }},
+      // Di-SkilL's fancy_gym variant (rollouts/table_tennis_fg.h): motors, ball first, a ProDMP.
+      {"table-tennis-4d-fg", [] { return std::unique_ptr<Task>(std::make_unique<TableTennisFg>()); }},
+      {"table-tennis-5d",
+       [] {
+         TableTennisFgOptions o;
+         o.name = "table-tennis-5d";
+         o.five_d = true;
+         return std::unique_ptr<Task>(std::make_unique<TableTennisFg>(o));
+       }},
   };
   return tasks;
 }

@@ -13,6 +13,7 @@
 #include "moeps/rollouts/task.h"
 #include "moeps_config/config.h"
 
+#if MOEPS_HAVE_MUJOCO
 namespace {
 
 struct Run {
@@ -52,6 +53,7 @@ Run Train(moeps::DiskillConfig config) {
 }
 
 }  // namespace
+#endif
 
 BOOST_AUTO_TEST_CASE(short_diskill_and_bbrl_runs_improve_the_return) {
 #if !MOEPS_HAVE_MUJOCO

@@ -18,6 +18,7 @@
 #include "moeps/rollouts/mujoco_env.h"
 #include "moeps/rollouts/task.h"
 #include "moeps/rollouts/table_tennis.h"
+#include "moeps/rollouts/table_tennis_fg.h"
 #include "moeps_config/config.h"
 
 #if !MOEPS_HAVE_MUJOCO
@@ -25,6 +26,7 @@
 BOOST_AUTO_TEST_CASE(without_mujoco_the_task_throws) {
   BOOST_TEST(!moeps::MujocoAvailable());
   BOOST_CHECK_THROW(moeps::MakeTask("table-tennis-4d"), std::invalid_argument);
+  BOOST_CHECK_THROW(moeps::MakeTask("table-tennis-5d"), std::invalid_argument);
 }
 
 #else
@@ -723,6 +725,82 @@ BOOST_AUTO_TEST_CASE(short_training_improves_the_reward) {
   BOOST_TEST(sim_last > sim_first);
   BOOST_TEST(trainer.rejected_total() == 0);
   BOOST_TEST(trainer.env_samples() == simulated);
+}
+
+// ---------------------------------------------------------------------- Di-SkilL's variant (fancy_gym)
+
+BOOST_AUTO_TEST_CASE(fg_variant_shapes_region_and_checks) {
+  const auto t4 = moeps::MakeTask("table-tennis-4d-fg");
+  const auto t5 = moeps::MakeTask("table-tennis-5d");
+  BOOST_TEST(t4->context_dim() == 4);
+  BOOST_TEST(t5->context_dim() == 5);
+  BOOST_TEST(t4->parameter_dim() == 23);
+  BOOST_TEST(t5->parameter_dim() == 23);
+  BOOST_TEST(t5->context_lower()[2] == 1.5);
+  BOOST_TEST(t5->context_upper()[2] == 4.0);
+  // The serve rules (ball first): at v_x = 2.5 a serve from x_b = -0.2 lands beyond the table.
+  BOOST_TEST(t4->ContextInRegion(Eigen::Vector4d(-0.5, 0.0, -0.5, 0.0)));
+  BOOST_TEST(!t4->ContextInRegion(Eigen::Vector4d(-0.2, 0.0, -0.5, 0.0)));
+  BOOST_TEST(t4->ContextInRegion(Eigen::Vector4d(-0.21, 0.0, -0.5, 0.0)));
+  BOOST_TEST(!t4->ContextInRegion(Eigen::Vector4d(-0.5, 0.62, -0.5, 0.0)));  // |y_b| > 0.6, inside the box
+  Eigen::VectorXd c5(5);
+  c5 << -0.3, 0.0, 4.0, -0.5, 0.0;  // fast from near the net: too long
+  BOOST_TEST(!t5->ContextInRegion(c5));
+  c5 << -1.0, 0.0, 1.5, -0.5, 0.0;  // slow from far back: into the net
+  BOOST_TEST(!t5->ContextInRegion(c5));
+  c5 << -0.8, 0.0, 2.0, -0.5, 0.0;
+  BOOST_TEST(t5->ContextInRegion(c5));
+  moeps::Rng rng(3);
+  const Eigen::MatrixXd cs = moeps::SampleTaskContexts(*t5, 500, rng);
+  for (Eigen::Index i = 0; i < cs.rows(); ++i) BOOST_TEST(t5->ContextInRegion(cs.row(i).transpose()));
+  // Invalid timing: not simulated, punished by 3 x the excesses (the weights are 0: no joint term).
+  const auto& fg = dynamic_cast<const moeps::TableTennisFg&>(*t4);
+  Eigen::VectorXd theta = Eigen::VectorXd::Zero(23);
+  theta(0) = 0.4;
+  theta(1) = 0.7;
+  double punishment = 0;
+  Eigen::MatrixXd q, qd;
+  BOOST_TEST(!fg.PreCheck(theta, &punishment, &q, &qd));
+  BOOST_TEST(punishment == -(3 * 0.16 + 3 * 0.1), boost::test_tools::tolerance(1e-12));
+  BOOST_TEST(q.rows() == 350);
+  // Zero weights: the arm holds its start (the ProDMP's goal is the start posture).
+  theta(0) = 1.0;
+  theta(1) = 0.2;
+  BOOST_TEST(fg.PreCheck(theta, &punishment, &q, &qd));
+  for (Eigen::Index k = 0; k < q.rows(); ++k)
+    BOOST_TEST((q.row(k).transpose() - moeps::TableTennis::StartPosture()).cwiseAbs().maxCoeff() < 1e-12);
+  // A huge weight drives a joint past its bound: punished by the mean excess.
+  theta(2 + 3 * 3 + 1) = 50.0;  // joint 3's middle weight
+  BOOST_TEST(!fg.PreCheck(theta, &punishment, &q, &qd));
+  BOOST_TEST(punishment < 0.0);
+  BOOST_TEST(punishment > -50.0);
+}
+
+BOOST_AUTO_TEST_CASE(fg_variant_episodes) {
+  const auto task = moeps::MakeTask("table-tennis-4d-fg");
+  Eigen::MatrixXd c(3, 4), th = Eigen::MatrixXd::Zero(3, 23);
+  c << -0.5, 0.0, -0.5, 0.0, -0.6, 0.3, -0.4, -0.3, -0.5, 0.0, -0.5, 0.0;
+  th.col(0).setConstant(1.0);
+  th.col(1).setConstant(0.2);
+  th(2, 0) = 0.1;  // invalid duration
+  moeps::TaskOutcome out;
+  task->Evaluate(c, th, &out);
+  // An arm at rest misses the ball: 0.2 (1 - tanh d^2), no success, no landing distance.
+  for (int r = 0; r < 2; ++r) {
+    BOOST_TEST(out.simulated(r) == 1);
+    BOOST_TEST(out.unstable(r) == 0);
+    BOOST_TEST(out.reward(r) > 0.0);
+    BOOST_TEST(out.reward(r) <= 0.2);
+    BOOST_TEST(out.success(r) == 0);
+    BOOST_TEST(out.distance(r) == moeps::kTableTennisNoLanding);
+  }
+  BOOST_TEST(out.simulated(2) == 0);
+  BOOST_TEST(out.reward(2) == -3 * 0.46, boost::test_tools::tolerance(1e-12));
+  // Deterministic and independent of the batch.
+  moeps::TaskOutcome one;
+  task->Evaluate(c.topRows(1), th.topRows(1), &one);
+  BOOST_TEST(one.reward(0) == out.reward(0));
+  BOOST_TEST(out.reward(2 - 2) == out.reward(0));
 }
 
 #endif  // MOEPS_HAVE_MUJOCO

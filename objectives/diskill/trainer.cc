@@ -316,7 +316,20 @@ DiskillConfig DiskillConfig::Preset(const std::string& name) {
     c.task = name;
     return c;
   }
-  if (name == "bbrl" || name == "reacher5-diskill-bbrl" || name == "reacher5-sparse-bbrl") {
+  if (name == "table-tennis-4d-fg" || name == "table-tennis-5d") {
+    // Di-SkilL Table 3 (5-D: 10 experts, expert [128]) and Table 2 (the 4-D ablation: 5 experts, [64]); both
+    // alpha 1e-3, beta 0.5, critic [8, 8], full covariances, eps_Sigma 0.005, coefficient 100.
+    c.task = name;
+    c.components = name == "table-tennis-5d" ? 10 : 5;
+    c.expert_hidden = {name == "table-tennis-5d" ? 128 : 64};
+    c.critic_hidden = {8, 8};
+    c.alpha = 1e-3;
+    c.beta = 0.5;
+    c.epsilon_cov = 0.005;
+    return c;
+  }
+  if (name == "bbrl" || name == "reacher5-diskill-bbrl" || name == "reacher5-sparse-bbrl" ||
+      name == "table-tennis-4d-fg-bbrl" || name == "table-tennis-5d-bbrl") {
     // BBRL: one expert without curriculum, no entropy or responsibility term, trust-region coefficient 25.
     c.curriculum = false;
     c.components = 1;
@@ -325,13 +338,19 @@ DiskillConfig DiskillConfig::Preset(const std::string& name) {
     c.context_epochs = 0;
     c.trust_region_coefficient = 25.0;
     c.critic_hidden = {32, 32};
-    if (name != "bbrl") {
+    if (name != "bbrl") c.task = name.substr(0, name.size() - 5);
+    if (name.rfind("reacher5-", 0) == 0) {
       // Di-SkilL's BBRL column for the 5-link reacher: 240 samples per iteration, policy [64, 64], full
       // covariance, eps_Sigma 0.005.
-      c.task = name.substr(0, name.size() - 5);
       c.samples_per_expert = 240;
       c.expert_hidden = {64, 64};
       c.epsilon_cov = 0.005;
+    } else if (name != "bbrl") {
+      // Table tennis: 209 samples per iteration; 4-D policy [32], eps_Sigma 0.001; 5-D [32, 32], 0.0005.
+      const bool five = name == "table-tennis-5d-bbrl";
+      c.samples_per_expert = 209;
+      c.expert_hidden = five ? std::vector<int>{32, 32} : std::vector<int>{32};
+      c.epsilon_cov = five ? 0.0005 : 0.001;
     }
     return c;
   }
@@ -341,7 +360,16 @@ DiskillConfig DiskillConfig::Preset(const std::string& name) {
 }
 
 std::vector<std::string> DiskillConfig::PresetNames() {
-  return {"diskill", "bbrl", "reacher5-diskill", "reacher5-diskill-bbrl", "reacher5-sparse", "reacher5-sparse-bbrl"};
+  return {"diskill",
+          "bbrl",
+          "reacher5-diskill",
+          "reacher5-diskill-bbrl",
+          "reacher5-sparse",
+          "reacher5-sparse-bbrl",
+          "table-tennis-4d-fg",
+          "table-tennis-4d-fg-bbrl",
+          "table-tennis-5d",
+          "table-tennis-5d-bbrl"};
 }
 
 std::string DiskillConfig::PresetFor(const std::string& task, bool bbrl) {
