@@ -13,6 +13,7 @@
 
 #include "moeps/common/check.h"
 #include "moeps/common/checksum.h"
+#include "moeps/common/config_text.h"
 #include "moeps/common/files.h"
 #include "moeps/common/numbers.h"
 #include "moeps/models/linalg.h"
@@ -152,19 +153,12 @@ std::string DiskillConfig::Serialize() const {
 
 namespace {
 
-std::string TrimSpace(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\r");
-  if (b == std::string::npos) return "";
-  const auto e = s.find_last_not_of(" \t\r");
-  return s.substr(b, e - b + 1);
-}
-
 std::vector<int> ParseWidths(const std::string& key, const std::string& value) {
   std::vector<int> out;
   if (value == "none") return out;
   std::istringstream in(value);
   for (std::string cell; std::getline(in, cell, ',');)
-    out.push_back(ParseInteger<int>(key, TrimSpace(cell), 1, 100000));
+    out.push_back(ParseInteger<int>(key, TrimConfigSpace(cell), 1, 100000));
   if (out.empty() || value.back() == ',')
     ThrowInvalid(key, QuoteValue(value), "must be comma-separated widths in [1, 100000] such as 32,32, or none");
   return out;
@@ -274,36 +268,7 @@ void DiskillConfig::Set(const std::string& key, const std::string& value) {
 }
 
 void DiskillConfig::ApplyText(const std::string& text, const std::string& source) {
-  std::istringstream in(text);
-  std::map<std::string, int> seen;
-  int no = 0, first_other_line = 0;
-  for (std::string line; std::getline(in, line);) {
-    ++no;
-    const auto hash = line.find('#');
-    if (hash != std::string::npos) line.resize(hash);
-    line = TrimSpace(line);
-    if (line.empty()) continue;
-    const std::string where = source + ": line " + std::to_string(no) + ": ";
-    const auto eq = line.find('=');
-    if (eq == std::string::npos)
-      throw std::invalid_argument(where + "expected 'key = value', found " + QuoteValue(line));
-    const std::string key = TrimSpace(line.substr(0, eq)), value = TrimSpace(line.substr(eq + 1));
-    const auto [it, fresh] = seen.emplace(key, no);
-    if (!fresh)
-      throw std::invalid_argument(where +
-                                  FieldMessage(key, QuoteValue(value),
-                                               "config key " + QuoteValue(key) + " is set twice (lines " +
-                                                   std::to_string(it->second) + " and " + std::to_string(no) + ")"));
-    if (key == "preset" && first_other_line > 0)
-      throw std::invalid_argument(where + "preset must come before every other key (it resets them; line " +
-                                  std::to_string(first_other_line) + " sets one)");
-    if (key != "preset" && first_other_line == 0) first_other_line = no;
-    try {
-      Set(key, value);
-    } catch (const std::invalid_argument& e) {
-      throw std::invalid_argument(where + e.what());
-    }
-  }
+  ApplyConfigText(text, source, [this](const std::string& key, const std::string& value) { Set(key, value); });
 }
 
 DiskillConfig DiskillConfig::Preset(const std::string& name) {

@@ -12,6 +12,7 @@
 #include <stdexcept>
 
 #include "moeps/common/check.h"
+#include "moeps/common/config_text.h"
 #include "moeps/common/numbers.h"
 #include "moeps/common/thread_pool.h"
 
@@ -214,13 +215,6 @@ const Entry& Find(const std::string& key) {
   throw std::invalid_argument("config key " + QuoteValue(key) + " is unknown (known keys: " + known + ")");
 }
 
-std::string Trim(const std::string& s) {
-  const auto a = s.find_first_not_of(" \t\r");
-  if (a == std::string::npos) return "";
-  const auto b = s.find_last_not_of(" \t\r");
-  return s.substr(a, b - a + 1);
-}
-
 // Finite values too large to mean anything, rejected here with the key that holds them instead of failing
 // later inside a step with the name of an internal object ("rewards(0, 0) = inf"). Measured on
 // planar-reacher-small with 2 components (bench/RESULTS.md, section "One I/O layer"): alpha = 1e308 overflowed
@@ -397,41 +391,10 @@ std::vector<std::string> SvslConfig::Keys() {
 }
 
 void SvslConfig::ApplyText(const std::string& text, const std::string& source, SvslRunSettings* run) {
-  std::istringstream in(text);
-  std::string line;
-  int no = 0;
-  std::map<std::string, int> seen;  // key -> the line that set it
-  int first_other_line = 0;         // the first line that sets a key other than preset
-  while (std::getline(in, line)) {
-    ++no;
-    const auto hash = line.find('#');
-    if (hash != std::string::npos) line.resize(hash);
-    line = Trim(line);
-    if (line.empty()) continue;
-    const auto eq = line.find('=');
-    const std::string where = source + ": line " + std::to_string(no) + ": ";
-    if (eq == std::string::npos)
-      throw std::invalid_argument(where + "expected 'key = value', found " + QuoteValue(line));
-    const std::string key = Trim(line.substr(0, eq));
-    // A key set twice would silently keep the last value; preset after other keys would silently reset them.
-    const auto [it, fresh] = seen.emplace(key, no);
-    if (!fresh)
-      throw std::invalid_argument(where +
-                                  FieldMessage(key, QuoteValue(Trim(line.substr(eq + 1))),
-                                               "config key " + QuoteValue(key) + " is set twice (lines " +
-                                                   std::to_string(it->second) + " and " + std::to_string(no) + ")"));
-    if (key == "preset" && first_other_line > 0)
-      throw std::invalid_argument(where + "preset must come before every other key (it resets them; line " +
-                                  std::to_string(first_other_line) + " sets one)");
-    if (key != "preset" && first_other_line == 0) first_other_line = no;
-    try {
-      const std::string value = Trim(line.substr(eq + 1));
-      if (run && SvslRunSettings::IsKey(key)) run->Set(key, value);
-      else Set(key, value);
-    } catch (const std::invalid_argument& e) {
-      throw std::invalid_argument(where + e.what());
-    }
-  }
+  ApplyConfigText(text, source, [&](const std::string& key, const std::string& value) {
+    if (run && SvslRunSettings::IsKey(key)) run->Set(key, value);
+    else Set(key, value);
+  });
 }
 
 std::string SvslConfig::Serialize() const {
