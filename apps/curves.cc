@@ -82,15 +82,18 @@ CurveRun ReadCurveRun(const std::string& dir, const std::string& column) {
   MOEPS_REQUIRE(!run.samples.empty(), path + " column " + column, "(no values)",
                 "must hold a value in some row (for test_reward: train with --eval-every N > 0)");
   const std::string config_path = dir + "/config.txt";
-  if (IsFile(config_path) && ReadTextFile(config_path).rfind(DiskillConfig::kHeader, 0) == 0) {
-    DiskillConfig config;
-    config.ApplyText(ReadTextFile(config_path), config_path);
-    run.total_iterations = config.iterations;
-  } else if (IsFile(config_path)) {
-    SvslConfig config;
-    SvslRunSettings settings;  // the run's own keys (threads, seed, ...) in the same file
-    config.ApplyText(ReadTextFile(config_path), config_path, &settings);
-    run.total_iterations = config.total_iterations();
+  if (IsFile(config_path)) {
+    const std::string text = ReadTextFile(config_path);
+    if (text.rfind(DiskillConfig::kHeader, 0) == 0) {
+      DiskillConfig config;
+      config.ApplyText(text, config_path);
+      run.total_iterations = config.iterations;
+    } else {
+      SvslConfig config;
+      SvslRunSettings settings;  // the run's own keys (threads, seed, ...) in the same file
+      config.ApplyText(text, config_path, &settings);
+      run.total_iterations = config.total_iterations();
+    }
   }
   return run;
 }

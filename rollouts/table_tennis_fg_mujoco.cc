@@ -65,12 +65,22 @@ class TableTennisFgWorker final : public TaskWorker {
   }
 
  private:
-  bool Touches(const mjData* d, int a, int b) const {
+  // The ball's contacts of this step, in one pass over the whole contact list.
+  struct BallContacts {
+    bool racket = false, table = false, floor = false;
+  };
+  BallContacts Contacts(const mjData* d) const {
+    BallContacts bc;
+    const int ball = task_.ball_geom_;
     for (int i = 0; i < d->ncon; ++i) {
       const mjContact& c = d->contact[i];
-      if ((c.geom1 == a && c.geom2 == b) || (c.geom1 == b && c.geom2 == a)) return true;
+      const int other = c.geom1 == ball ? c.geom2 : (c.geom2 == ball ? c.geom1 : -1);
+      if (other < 0) continue;
+      bc.racket = bc.racket || other == task_.bat_ || other == task_.bat_back_;
+      bc.table = bc.table || other == task_.table_;
+      bc.floor = bc.floor || other == task_.floor_;
     }
-    return false;
+    return bc;
   }
 
   void Row(const Eigen::VectorXd& c, const Eigen::VectorXd& theta, TaskOutcome* out, Eigen::Index r) {
@@ -99,8 +109,7 @@ class TableTennisFgWorker final : public TaskWorker {
       Unstable(out, r);
       return;
     }
-    const int ball = task_.ball_geom_, bat = task_.bat_, bat_back = task_.bat_back_, table = task_.table_,
-              floor = task_.floor_;
+    const int ball = task_.ball_geom_, bat = task_.bat_;
     bool hit = false, landed = false, on_table = false;
     double d_rb = 1e300, goal_min = 1e300;
     Eigen::Vector2d landing = Eigen::Vector2d::Zero();
@@ -118,9 +127,10 @@ class TableTennisFgWorker final : public TaskWorker {
         const Eigen::Map<const Eigen::Vector3d> b(d->geom_xpos + 3 * ball), pb(d->geom_xpos + 3 * bat);
         d_rb = std::min(d_rb, (b - pb).norm());
         goal_min = std::min(goal_min, (b.head<2>() - goal).squaredNorm());
-        if (!hit && (Touches(d, ball, bat) || Touches(d, ball, bat_back))) hit = true;
-        const bool floor_contact = Touches(d, ball, floor);
-        const bool table_contact = hit && Touches(d, ball, table);
+        const BallContacts bc = Contacts(d);
+        if (bc.racket) hit = true;
+        const bool floor_contact = bc.floor;
+        const bool table_contact = hit && bc.table;
         if (floor_contact || table_contact) {
           landed = true;
           on_table = table_contact;
