@@ -22,6 +22,12 @@ namespace moeps::kernels {
 
 namespace {
 
+// Vectors of two (one SSE2 register) and four (one AVX register) doubles, and of their bits.
+typedef double V2 __attribute__((vector_size(16)));
+typedef double V4 __attribute__((vector_size(32)));
+typedef std::int64_t I2 __attribute__((vector_size(16)));
+typedef std::int64_t I4 __attribute__((vector_size(32)));
+
 // ---------------------------------------------------------------- exp
 // x = k ln 2 + r with |r| <= ln(2) / 2 (Cody-Waite: ln 2 in two parts, the high one with enough trailing zero
 // bits that k * kLn2Hi is exact for |k| < 2^20), e^r by its Taylor series to r^13 (truncation error
@@ -73,11 +79,59 @@ MOEPS_INLINE double ExpOne(double x) {
   return (p * Pow2(k1)) * Pow2(k2);
 }
 
+// ExpOne on kExpGroup vectors of kN lanes at once (GCC/Clang vector extensions; I holds a lane's bits): per lane
+// exactly ExpOne's operations in its order (never fused: this file is compiled with -ffp-contract=off), so the
+// same doubles. The vectors' chains are interleaved: each is a long sequence of dependent multiplies and adds,
+// and independent chains side by side keep the arithmetic units busy (one chain at a time waits on latency).
+// Reads all kExpGroup * kN inputs before it writes, so out may be x.
+constexpr int kExpGroup = 4;
+template <typename V, typename I, int kN>
+MOEPS_INLINE void ExpGroupOf(const double* x, double* out) {
+  constexpr int kG = kExpGroup;
+  const V lowest = kExpLowest - V{}, highest = kExpHighest - V{}, shift = kShift - V{};
+  V xc[kG], kd[kG], r[kG], p[kG];
+  for (int g = 0; g < kG; ++g) {
+    V v;
+    std::memcpy(&v, x + g * kN, sizeof v);
+    v = v < lowest ? lowest : v;  // NaN fails both tests and stays NaN
+    xc[g] = v > highest ? highest : v;
+    kd[g] = (xc[g] * kLog2e + shift) - shift;
+    r[g] = (xc[g] - kd[g] * kLn2Hi) - kd[g] * kLn2Lo;
+    p[g] = (1.0 / 6227020800.0) - V{};
+  }
+  constexpr double kCoefficients[13] = {1.0 / 479001600.0,
+                                        1.0 / 39916800.0,
+                                        1.0 / 3628800.0,
+                                        1.0 / 362880.0,
+                                        1.0 / 40320.0,
+                                        1.0 / 5040.0,
+                                        1.0 / 720.0,
+                                        1.0 / 120.0,
+                                        1.0 / 24.0,
+                                        1.0 / 6.0,
+                                        0.5,
+                                        1.0,
+                                        1.0};
+  for (double c : kCoefficients)
+    for (int g = 0; g < kG; ++g) p[g] = p[g] * r[g] + c;
+  for (int g = 0; g < kG; ++g) {
+    const V k1 = (kd[g] * 0.5 + shift) - shift;
+    const V k2 = kd[g] - k1;
+    const I b1 = (reinterpret_cast<I>(k1 + shift) + 1023) << 52;
+    const I b2 = (reinterpret_cast<I>(k2 + shift) + 1023) << 52;
+    const V y = (p[g] * reinterpret_cast<V>(b1)) * reinterpret_cast<V>(b2);
+    std::memcpy(out + g * kN, &y, sizeof y);
+  }
+}
+
 // Blocks of kExpBlock values; a block wholly below kExpLowest is written as zeros without the polynomial (ExpOne
 // gives exactly 0 there too). Such blocks are common: a far component's shifted joint density underflows for
-// every sample of a buffer.
+// every sample of a buffer. The rest goes through ExpGroupOf, the last values padded with zeros.
 constexpr int kExpBlock = 32;
+template <typename V, typename I, int kN>
 MOEPS_INLINE void ExpLoop(long n, const double* x, double* out) {
+  constexpr int kStep = kExpGroup * kN;
+  static_assert(kExpBlock % kStep == 0, "a block is whole groups");
   long i = 0;
   for (; i + kExpBlock <= n; i += kExpBlock) {
     int under = 0;
@@ -85,10 +139,16 @@ MOEPS_INLINE void ExpLoop(long n, const double* x, double* out) {
     if (under == kExpBlock) {
       for (int l = 0; l < kExpBlock; ++l) out[i + l] = 0.0;
     } else {
-      for (int l = 0; l < kExpBlock; ++l) out[i + l] = ExpOne(x[i + l]);
+      for (int l = 0; l < kExpBlock; l += kStep) ExpGroupOf<V, I, kN>(x + i + l, out + i + l);
     }
   }
-  for (; i < n; ++i) out[i] = ExpOne(x[i]);
+  for (; i + kStep <= n; i += kStep) ExpGroupOf<V, I, kN>(x + i, out + i);
+  if (i < n) {
+    double buf[kStep] = {};
+    for (long l = 0; l < n - i; ++l) buf[l] = x[i + l];
+    ExpGroupOf<V, I, kN>(buf, buf);
+    for (long l = 0; l < n - i; ++l) out[i + l] = buf[l];
+  }
 }
 
 // ---------------------------------------------------------------- whitened Gaussian log densities
@@ -182,9 +242,6 @@ MOEPS_INLINE void GramLoop(long n, int f, int fp, const double* xt, double* gram
     for (int i0 = j0 / kBi * kBi; i0 < f; i0 += kBi) GramBlock<V, W>(n, fp, xt, i0, j0, f, gram, ld_gram);
 }
 
-typedef double V2 __attribute__((vector_size(16)));
-typedef double V4 __attribute__((vector_size(32)));
-
 // ---------------------------------------------------------------- Cholesky
 // Column j: pivot sqrt(a_jj), the column below it scaled by its inverse, then every later column k receives
 // a_ik -= a_ij a_kj. The panel of kB columns is factorised this way; the columns after it get the panel's kB
@@ -224,7 +281,7 @@ MOEPS_INLINE bool CholeskyLoop(int n, double* a, long lda) {
 }
 
 // ---------------------------------------------------------------- the two copies and the dispatch
-void ExpBaseline(long n, const double* x, double* out) { ExpLoop(n, x, out); }
+void ExpBaseline(long n, const double* x, double* out) { ExpLoop<V2, I2, 2>(n, x, out); }
 void DensityBaseline(long n, int d, int m, const double* theta, long ld_theta, const double* contexts, long ld_contexts,
                      const double* inv_l, long ld_inv_l, const double* gain, long ld_gain, const double* offset,
                      double log_norm, double* out) {
@@ -239,7 +296,7 @@ MOEPS_TARGET_AVX2 bool CholeskyAvx2(int n, double* a, long lda) { return Cholesk
 MOEPS_TARGET_AVX2 void GramAvx2(long n, int f, int fp, const double* xt, double* gram, long ld_gram) {
   GramLoop<V4, 4>(n, f, fp, xt, gram, ld_gram);
 }
-MOEPS_TARGET_AVX2 void ExpAvx2(long n, const double* x, double* out) { ExpLoop(n, x, out); }
+MOEPS_TARGET_AVX2 void ExpAvx2(long n, const double* x, double* out) { ExpLoop<V4, I4, 4>(n, x, out); }
 MOEPS_TARGET_AVX2 void DensityAvx2(long n, int d, int m, const double* theta, long ld_theta, const double* contexts,
                                    long ld_contexts, const double* inv_l, long ld_inv_l, const double* gain,
                                    long ld_gain, const double* offset, double log_norm, double* out) {

@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include <Eigen/QR>
 
@@ -19,6 +20,7 @@
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #define MOEPS_MLP_X86 1
 #define MOEPS_MLP_INLINE inline __attribute__((always_inline))
+#include <immintrin.h>
 #else
 #define MOEPS_MLP_X86 0
 #define MOEPS_MLP_INLINE inline
@@ -72,20 +74,72 @@ MOEPS_MLP_INLINE void Store(double* p, const V& v) {
   std::memcpy(p, &v, sizeof v);
 }
 
-// out[i] = tanh(x[i]) from e[i] = exp(2 |x[i]|), for i in [0, nb), L::kN at a time (the last group padded).
-// Per lane: a = |x| (the sign bit cleared), the series a + (a s) p(s) with s = a^2 (Horner, a multiply then an
-// add per coefficient), 1 - 2 / (e + 1), the series where a < kTanhSeriesCut, and the sign of x put back
-// (copysign as bit operations). The result of each lane depends only on that lane's x and e, so a value gets
-// the same double in any position of any batch. e = +inf (a > 354) gives 2 / inf = 0 and exactly 1; NaN
-// propagates through e (a < cut is false for NaN).
+// The two halves of the tanh, each on a packed array of arguments that all take it (Tanh below sorts a block's
+// arguments into the two), L::kN at a time, the last group padded with zeros that are never stored. Per lane:
+// a = |x| (the sign bit cleared), then
+//   small (a < kTanhSeriesCut): the series a + (a s) p(s) with s = a^2 (Horner, a multiply then an add per
+//     coefficient);
+//   large (a >= kTanhSeriesCut, or NaN): 1 - 2 / (e + 1) from e = exp(2a) (kernels::Exp);
+// and the sign of x put back (copysign as bit operations). A lane's result depends only on its own x, so a
+// value gets the same double in any position of any batch. e = +inf (a > 354) gives 2 / inf = 0 and exactly 1;
+// NaN propagates through e.
+// The sign of x (its bits) put on mag: copysign as bit operations.
 template <typename L>
-MOEPS_MLP_INLINE void TanhCombine(long nb, const double* x, const double* e, double* out) {
+MOEPS_MLP_INLINE void PutSign(typename L::V* mag, const typename L::B& xbits) {
+  using V = typename L::V;
+  using B = typename L::B;
+  const B sign = B{} + std::numeric_limits<std::int64_t>::min();  // only the sign bit
+  *mag = reinterpret_cast<V>((reinterpret_cast<B>(*mag) & ~sign) | (xbits & sign));
+}
+
+// Groups of kTanhGroup vectors go through the series side by side: each lane's Horner chain is a sequence of
+// dependent multiplies and adds, and interleaving independent chains keeps the arithmetic units busy.
+constexpr long kTanhGroup = 4;
+
+template <typename L>
+MOEPS_MLP_INLINE void TanhSmall(long nb, const double* x, double* out) {
+  using V = typename L::V;
+  using B = typename L::B;
+  constexpr long kN = L::kN, kG = kTanhGroup, kStep = kN * kG;
+  const B sign = B{} + std::numeric_limits<std::int64_t>::min();
+  // Constants in every lane (a scalar with a vector broadcasts; c - 0 is c exactly).
+  const V c17 = kTanhSeries[17] - V{};
+  for (long i0 = 0; i0 < nb; i0 += kStep) {
+    const long m = std::min(kStep, nb - i0);
+    double buf[kStep];
+    const double* src = x + i0;
+    if (m < kStep) {
+      for (long r = 0; r < kStep; ++r) buf[r] = r < m ? src[r] : 0.0;
+      src = buf;
+    }
+    B xbits[kG];
+    V a[kG], s[kG], p[kG];
+    for (long g = 0; g < kG; ++g) {
+      V xv;
+      Load(&xv, src + g * kN);
+      xbits[g] = reinterpret_cast<B>(xv);
+      a[g] = reinterpret_cast<V>(xbits[g] & ~sign);
+      s[g] = a[g] * a[g];
+      p[g] = c17;
+    }
+    for (int k = 16; k >= 0; --k)
+      for (long g = 0; g < kG; ++g) p[g] = p[g] * s[g] + kTanhSeries[k];
+    double* dst = m < kStep ? buf : out + i0;
+    for (long g = 0; g < kG; ++g) {
+      V y = a[g] + a[g] * s[g] * p[g];
+      PutSign<L>(&y, xbits[g]);
+      Store(dst + g * kN, y);
+    }
+    if (m < kStep)
+      for (long r = 0; r < m; ++r) out[i0 + r] = buf[r];
+  }
+}
+
+template <typename L>
+MOEPS_MLP_INLINE void TanhLarge(long nb, const double* x, const double* e, double* out) {
   using V = typename L::V;
   using B = typename L::B;
   constexpr long kN = L::kN;
-  // Constants in every lane (a scalar with a vector broadcasts; c - 0 is c exactly).
-  const B sign = B{} + std::numeric_limits<std::int64_t>::min();  // only the sign bit
-  const V cut = kTanhSeriesCut - V{}, c17 = kTanhSeries[17] - V{};
   for (long i0 = 0; i0 < nb; i0 += kN) {
     const long m = std::min(kN, nb - i0);
     V xv, ev;
@@ -101,15 +155,8 @@ MOEPS_MLP_INLINE void TanhCombine(long nb, const double* x, const double* e, dou
       Load(&xv, xb);
       Load(&ev, eb);
     }
-    const B xbits = reinterpret_cast<B>(xv);
-    const V a = reinterpret_cast<V>(xbits & ~sign);
-    const V s = a * a;
-    V p = c17;
-    for (int k = 16; k >= 0; --k) p = p * s + kTanhSeries[k];
-    const V series = a + a * s * p;
-    const V big = 1.0 - 2.0 / (ev + 1.0);
-    const V mag = a < cut ? series : big;
-    const V y = reinterpret_cast<V>((reinterpret_cast<B>(mag) & ~sign) | (xbits & sign));
+    V y = 1.0 - 2.0 / (ev + 1.0);
+    PutSign<L>(&y, reinterpret_cast<B>(xv));
     if (m == kN) {
       Store(out + i0, y);
     } else {
@@ -128,18 +175,128 @@ using BaselineLanes = Lanes2;
 constexpr long kBaselineTileCols = 2;
 #endif
 
-void TanhCombineBaseline(long nb, const double* x, const double* e, double* out) {
-  TanhCombine<BaselineLanes>(nb, x, e, out);
+void TanhSmallBaseline(long nb, const double* x, double* out) { TanhSmall<BaselineLanes>(nb, x, out); }
+void TanhLargeBaseline(long nb, const double* x, const double* e, double* out) {
+  TanhLarge<BaselineLanes>(nb, x, e, out);
 }
 
 #if MOEPS_MLP_X86
-__attribute__((target("avx2"))) void TanhCombineAvx2(long nb, const double* x, const double* e, double* out) {
-  TanhCombine<Lanes4>(nb, x, e, out);
+__attribute__((target("avx2"))) void TanhSmallAvx2(long nb, const double* x, double* out) {
+  TanhSmall<Lanes4>(nb, x, out);
+}
+__attribute__((target("avx2"))) void TanhLargeAvx2(long nb, const double* x, const double* e, double* out) {
+  TanhLarge<Lanes4>(nb, x, e, out);
 }
 #endif
 
-// Block length of the tanh (its exp scratch lives on the stack).
-constexpr long kBlock = 64;
+// Block length of the tanh (its scratch lives on the stack).
+constexpr long kBlock = 256;
+
+// The scalar way to sort a block's arguments for Tanh below (the baseline copy): the arguments that take the
+// series go to xs, the others to xl, in order, without branches; is / il remember where each came from.
+MOEPS_MLP_INLINE void SortScalar(long nb, const double* x, double* xs, int* is, long* ns_out, double* xl, int* il,
+                                 long* nl_out) {
+  long ns = 0, nl = 0;
+  for (long i = 0; i < nb; ++i) {
+    const double v = x[i];
+    const long f = std::abs(v) < kTanhSeriesCut ? 1 : 0;  // 0 for NaN
+    xs[ns] = v;
+    is[ns] = static_cast<int>(i);
+    xl[nl] = v;
+    il[nl] = static_cast<int>(i);
+    ns += f;
+    nl += 1 - f;
+  }
+  *ns_out = ns;
+  *nl_out = nl;
+}
+
+#if MOEPS_MLP_X86
+// The AVX2 way, four arguments at a time: the lanes that take the series (a 4-bit mask m) are moved to the
+// front of a vector by a permutation from kSort and stored at the end of xs, the others likewise at the end of
+// xl; the masks are kept, and Unsort puts the results back with the inverse permutations and a blend. Only
+// data moves, so the values are those of the scalar way.
+struct SortTables {
+  std::int32_t compress[16][8];  // lanes with bit l of m set, to the front (32-bit halves of the doubles)
+  std::int32_t expand[16][8];    // the inverse: front lanes to the set lanes
+  std::int64_t blend[16][4];     // -1 in the lanes of m
+};
+constexpr SortTables MakeSortTables() {
+  SortTables t{};
+  for (int m = 0; m < 16; ++m) {
+    int k = 0;
+    for (int l = 0; l < 4; ++l) {
+      if (((m >> l) & 1) == 0) continue;
+      t.compress[m][2 * k] = 2 * l;
+      t.compress[m][2 * k + 1] = 2 * l + 1;
+      t.expand[m][2 * l] = 2 * k;
+      t.expand[m][2 * l + 1] = 2 * k + 1;
+      t.blend[m][l] = -1;
+      ++k;
+    }
+  }
+  return t;
+}
+constexpr SortTables kSort = MakeSortTables();
+
+// nb arguments, padded to whole vectors with zeros (which take the series; their results are never stored).
+// xs and xl need room for nb + 4 values, masks for (nb + 3) / 4.
+__attribute__((target("avx2,popcnt"))) void SortAvx2(long nb, const double* x, double* xs, long* ns_out, double* xl,
+                                                     long* nl_out, unsigned char* masks) {
+  const __m256d cut = _mm256_set1_pd(kTanhSeriesCut);
+  const __m256d abs_mask = _mm256_castsi256_pd(_mm256_set1_epi64x(std::numeric_limits<std::int64_t>::max()));
+  long ns = 0, nl = 0;
+  for (long i = 0; i < nb; i += 4) {
+    __m256d v;
+    if (i + 4 <= nb) {
+      v = _mm256_loadu_pd(x + i);
+    } else {
+      double pad[4] = {};
+      for (long r = 0; r < nb - i; ++r) pad[r] = x[i + r];
+      v = _mm256_loadu_pd(pad);
+    }
+    // |x| < cut, false for NaN (an ordered comparison).
+    const int m = _mm256_movemask_pd(_mm256_cmp_pd(_mm256_and_pd(v, abs_mask), cut, _CMP_LT_OQ));
+    masks[i / 4] = static_cast<unsigned char>(m);
+    const __m256i vi = _mm256_castpd_si256(v);
+    const __m256i cs = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(kSort.compress[m]));
+    const __m256i cl = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(kSort.compress[m ^ 15]));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(xs + ns), _mm256_permutevar8x32_epi32(vi, cs));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(xl + nl), _mm256_permutevar8x32_epi32(vi, cl));
+    const int c = __builtin_popcount(static_cast<unsigned>(m));
+    ns += c;
+    nl += 4 - c;
+  }
+  *ns_out = ns;
+  *nl_out = nl;
+}
+
+// out[i] for i in [0, nb) from the sorted results ys (series) and yl (the rest) and the masks of SortAvx2. Reads
+// up to 4 values past the end of ys and yl (set by the caller, never used).
+__attribute__((target("avx2,popcnt"))) void UnsortAvx2(long nb, const double* ys, const double* yl,
+                                                       const unsigned char* masks, double* out) {
+  long ks = 0, kl = 0;
+  for (long i = 0; i < nb; i += 4) {
+    const int m = masks[i / 4];
+    const __m256i es = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(kSort.expand[m]));
+    const __m256i el = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(kSort.expand[m ^ 15]));
+    const __m256i s = _mm256_permutevar8x32_epi32(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(ys + ks)), es);
+    const __m256i l = _mm256_permutevar8x32_epi32(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(yl + kl)), el);
+    const __m256d b = _mm256_castsi256_pd(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(kSort.blend[m])));
+    const __m256d y = _mm256_blendv_pd(_mm256_castsi256_pd(l), _mm256_castsi256_pd(s), b);
+    if (i + 4 <= nb) {
+      _mm256_storeu_pd(out + i, y);
+    } else {
+      double part[4];
+      _mm256_storeu_pd(part, y);
+      for (long r = 0; r < nb - i; ++r) out[i + r] = part[r];
+    }
+    const int c = __builtin_popcount(static_cast<unsigned>(m));
+    ks += c;
+    kl += 4 - c;
+  }
+}
+#endif
 
 // z (n x cols, column-major, leading dimension n) = a w + 1 b^T for a (n x depth, column-major, leading dimension
 // n), the weight w with entry (k, j) at w[k * wk + j * wj] and b (cols entries; null: 0). Every z(r, j) is
@@ -148,15 +305,15 @@ constexpr long kBlock = 64;
 //
 // All of it goes through register tiles of kTileRows rows x kCols columns: the tile's sums stay in vector
 // registers for the whole k loop (each lane is one z(r, j), updated by a multiply and then an add), so a lane
-// performs exactly the operations above. The columns beyond whole tiles take one-column tiles; the last rows
-// (fewer than kTileRows) take partial tiles, whose missing lanes are loaded as 0 and never stored (lanes do
-// not interact).
+// performs exactly the operations above. The columns beyond whole tiles take one-column tiles. The last rows
+// (fewer than kTileRows) are copied once into a zero-padded tile-high buffer (scratch) and computed there like
+// whole tiles; only their real rows are copied out (lanes do not interact, so the padding changes nothing).
 constexpr long kTileRows = 8;
 
-// Rows [r0, r0 + rows) x columns [j0, j0 + kCols) of z; rows = kTileRows unless kPartial.
-template <typename L, long kCols, bool kPartial>
-MOEPS_MLP_INLINE void AffineTile(long n, long depth, long r0, long rows, long j0, const double* a, const double* w,
-                                 long wk, long wj, const double* b, double* z) {
+// Rows [r0, r0 + kTileRows) x columns [j0, j0 + kCols) of z; a and z have leading dimension n.
+template <typename L, long kCols>
+MOEPS_MLP_INLINE void AffineTile(long n, long depth, long r0, long j0, const double* a, const double* w, long wk,
+                                 long wj, const double* b, double* z) {
   using V = typename L::V;
   constexpr long kN = L::kN, kVecs = kTileRows / kN;
   V acc[kCols][kVecs];
@@ -168,13 +325,7 @@ MOEPS_MLP_INLINE void AffineTile(long n, long depth, long r0, long rows, long j0
   const double* wt = w + j0 * wj;
   for (long k = 0; k < depth; ++k) {
     V ak[kVecs];
-    if (kPartial) {
-      double part[kTileRows] = {};
-      for (long r = 0; r < rows; ++r) part[r] = a[k * n + r0 + r];
-      for (long v = 0; v < kVecs; ++v) Load(&ak[v], part + kN * v);
-    } else {
-      for (long v = 0; v < kVecs; ++v) Load(&ak[v], a + k * n + r0 + kN * v);
-    }
+    for (long v = 0; v < kVecs; ++v) Load(&ak[v], a + k * n + r0 + kN * v);
     for (long j = 0; j < kCols; ++j) {
       const double wkj = wt[k * wk + j * wj];
       for (long v = 0; v < kVecs; ++v) acc[j][v] += ak[v] * wkj;
@@ -182,31 +333,31 @@ MOEPS_MLP_INLINE void AffineTile(long n, long depth, long r0, long rows, long j0
   }
   for (long j = 0; j < kCols; ++j) {
     double* zj = z + (j0 + j) * n + r0;
-    if (kPartial) {
-      for (long r = 0; r < rows; ++r) zj[r] = acc[j][r / kN][r % kN];
-    } else {
-      for (long v = 0; v < kVecs; ++v) Store(zj + kN * v, acc[j][v]);
-    }
+    for (long v = 0; v < kVecs; ++v) Store(zj + kN * v, acc[j][v]);
   }
 }
 
-template <typename L, long kCols, bool kPartial>
-MOEPS_MLP_INLINE void AffineRows(long n, long depth, long cols, long r0, long rows, const double* a, const double* w,
-                                 long wk, long wj, const double* b, double* z) {
+template <typename L, long kCols>
+MOEPS_MLP_INLINE void AffineRows(long n, long depth, long cols, long r0, const double* a, const double* w, long wk,
+                                 long wj, const double* b, double* z) {
   const long full_cols = cols - cols % kCols;
-  for (long j0 = 0; j0 < full_cols; j0 += kCols)
-    AffineTile<L, kCols, kPartial>(n, depth, r0, rows, j0, a, w, wk, wj, b, z);
-  for (long j0 = full_cols; j0 < cols; ++j0) AffineTile<L, 1, kPartial>(n, depth, r0, rows, j0, a, w, wk, wj, b, z);
+  for (long j0 = 0; j0 < full_cols; j0 += kCols) AffineTile<L, kCols>(n, depth, r0, j0, a, w, wk, wj, b, z);
+  for (long j0 = full_cols; j0 < cols; ++j0) AffineTile<L, 1>(n, depth, r0, j0, a, w, wk, wj, b, z);
 }
 
 // kCols: the width of the main tiles (their sums take kCols * kTileRows / L::kN vector registers).
 template <typename L, long kCols>
 MOEPS_MLP_INLINE void AffineBody(long n, long depth, long cols, const double* a, const double* w, long wk, long wj,
-                                 const double* b, double* z) {
+                                 const double* b, double* z, double* pad_a, double* pad_z) {
   const long full_rows = n - n % kTileRows;
-  for (long r0 = 0; r0 < full_rows; r0 += kTileRows)
-    AffineRows<L, kCols, false>(n, depth, cols, r0, kTileRows, a, w, wk, wj, b, z);
-  if (full_rows < n) AffineRows<L, kCols, true>(n, depth, cols, full_rows, n - full_rows, a, w, wk, wj, b, z);
+  for (long r0 = 0; r0 < full_rows; r0 += kTileRows) AffineRows<L, kCols>(n, depth, cols, r0, a, w, wk, wj, b, z);
+  if (full_rows == n) return;
+  const long rows = n - full_rows;
+  for (long k = 0; k < depth; ++k)
+    for (long r = 0; r < kTileRows; ++r) pad_a[k * kTileRows + r] = r < rows ? a[k * n + full_rows + r] : 0.0;
+  AffineRows<L, kCols>(kTileRows, depth, cols, 0, pad_a, w, wk, wj, b, pad_z);
+  for (long j = 0; j < cols; ++j)
+    for (long r = 0; r < rows; ++r) z[j * n + full_rows + r] = pad_z[j * kTileRows + r];
 }
 
 // Baseline (SSE2, 16 registers of 2 doubles: tiles of 8 x 2, 8 registers of sums) and AVX2 (16 registers of 4:
@@ -215,26 +366,36 @@ MOEPS_MLP_INLINE void AffineBody(long n, long depth, long cols, const double* a,
 // choice (models/kernels.h); a build whose own instruction set has AVX2 compiles the baseline copy with four
 // lanes as well (see BaselineLanes).
 void AffineBaseline(long n, long depth, long cols, const double* a, const double* w, long wk, long wj, const double* b,
-                    double* z) {
-  AffineBody<BaselineLanes, kBaselineTileCols>(n, depth, cols, a, w, wk, wj, b, z);
+                    double* z, double* pad_a, double* pad_z) {
+  AffineBody<BaselineLanes, kBaselineTileCols>(n, depth, cols, a, w, wk, wj, b, z, pad_a, pad_z);
 }
 
 #if MOEPS_MLP_X86
 __attribute__((target("avx2"))) void AffineAvx2(long n, long depth, long cols, const double* a, const double* w,
-                                                long wk, long wj, const double* b, double* z) {
-  AffineBody<Lanes4, 4>(n, depth, cols, a, w, wk, wj, b, z);
+                                                long wk, long wj, const double* b, double* z, double* pad_a,
+                                                double* pad_z) {
+  AffineBody<Lanes4, 4>(n, depth, cols, a, w, wk, wj, b, z, pad_a, pad_z);
 }
 #endif
 
+// scratch: the padded last rows (resized as needed, kept for the next call).
 void Affine(long n, long depth, long cols, const double* a, const double* w, long wk, long wj, const double* b,
-            double* z) {
+            double* z, std::vector<double>* scratch) {
+  double* pad_a = nullptr;
+  double* pad_z = nullptr;
+  if (n % kTileRows != 0) {
+    const std::size_t need = static_cast<std::size_t>(kTileRows) * static_cast<std::size_t>(depth + cols);
+    if (scratch->size() < need) scratch->resize(need);
+    pad_a = scratch->data();
+    pad_z = pad_a + kTileRows * depth;
+  }
 #if MOEPS_MLP_X86
   if (kernels::ActiveIsa() == kernels::Isa::kAvx2) {
-    AffineAvx2(n, depth, cols, a, w, wk, wj, b, z);
+    AffineAvx2(n, depth, cols, a, w, wk, wj, b, z, pad_a, pad_z);
     return;
   }
 #endif
-  AffineBaseline(n, depth, cols, a, w, wk, wj, b, z);
+  AffineBaseline(n, depth, cols, a, w, wk, wj, b, z, pad_a, pad_z);
 }
 
 void RequireFinite(const Eigen::Ref<const Eigen::VectorXd>& v, const char* field) {
@@ -261,18 +422,35 @@ void Tanh(long n, const double* x, double* out) {
 #if MOEPS_MLP_X86
   const bool avx2 = kernels::ActiveIsa() == kernels::Isa::kAvx2;
 #endif
-  double e[kBlock];
+  // Each block's arguments are sorted (in order) into those that take the series and the rest, so that each
+  // half is computed only where it is used; the results go back to their places. The whole block is read
+  // before any of it is written, so out may be x.
+  double xs[kBlock + 4], xl[kBlock + 4], e[kBlock + 4];
   for (long i0 = 0; i0 < n; i0 += kBlock) {
     const long nb = std::min(kBlock, n - i0);
-    for (long i = 0; i < nb; ++i) e[i] = 2.0 * std::abs(x[i0 + i]);
-    kernels::Exp(nb, e, e);
+    double* o = out + i0;
+    long ns = 0, nl = 0;
 #if MOEPS_MLP_X86
     if (avx2) {
-      TanhCombineAvx2(nb, x + i0, e, out + i0);
+      unsigned char masks[kBlock / 4];
+      SortAvx2(nb, x + i0, xs, &ns, xl, &nl, masks);
+      for (long i = 0; i < nl; ++i) e[i] = 2.0 * std::abs(xl[i]);
+      kernels::Exp(nl, e, e);
+      TanhLargeAvx2(nl, xl, e, e);
+      TanhSmallAvx2(ns, xs, xs);
+      for (long i = 0; i < 4; ++i) xs[ns + i] = e[nl + i] = 0.0;  // read by UnsortAvx2, not used
+      UnsortAvx2(nb, xs, e, masks, o);
       continue;
     }
 #endif
-    TanhCombineBaseline(nb, x + i0, e, out + i0);
+    int is[kBlock], il[kBlock];
+    SortScalar(nb, x + i0, xs, is, &ns, xl, il, &nl);
+    for (long i = 0; i < nl; ++i) e[i] = 2.0 * std::abs(xl[i]);
+    kernels::Exp(nl, e, e);
+    TanhLargeBaseline(nl, xl, e, e);
+    TanhSmallBaseline(ns, xs, xs);
+    for (long i = 0; i < nl; ++i) o[il[i]] = e[i];
+    for (long i = 0; i < ns; ++i) o[is[i]] = xs[i];
   }
 }
 
@@ -361,7 +539,7 @@ const Eigen::MatrixXd& Mlp::Forward(const Eigen::Ref<const Eigen::MatrixXd>& x) 
     const Eigen::MatrixXd& a = acts_[static_cast<std::size_t>(l)];
     const double* w = params_.data() + WeightOffset(l);
     Affine(n, sizes_[l], sizes_[l + 1], a.data(), w, 1, sizes_[l],
-           w + static_cast<Eigen::Index>(sizes_[l]) * sizes_[l + 1], z.data());
+           w + static_cast<Eigen::Index>(sizes_[l]) * sizes_[l + 1], z.data(), &pad_);
     if (l + 1 < num_layers()) Tanh(z.size(), z.data(), z.data());
   }
   batch_ = n;
@@ -389,15 +567,23 @@ void Mlp::Backward(const Eigen::Ref<const Eigen::MatrixXd>& dl_dy, Eigen::Vector
     Eigen::Map<Eigen::MatrixXd> gw(grad->data() + WeightOffset(l), in, out);
     Eigen::Map<Eigen::VectorXd> gb(grad->data() + WeightOffset(l) + static_cast<Eigen::Index>(in) * out, out);
     transposed_.resize(in, n);
-    transposed_.noalias() = a.transpose();
-    Affine(in, n, out, transposed_.data(), delta.data(), 1, n, nullptr, gw.data());
+    // A_l^T in blocks of 8 samples: each read is a run of 8 consecutive samples of one unit, the writes stay
+    // within 8 columns of the copy (a column-by-column copy strides through all of A_l for every sample).
+    double* t = transposed_.data();
+    const double* src = a.data();
+    for (Eigen::Index r0 = 0; r0 < n; r0 += 8) {
+      const Eigen::Index r1 = std::min<Eigen::Index>(n, r0 + 8);
+      for (int i = 0; i < in; ++i)
+        for (Eigen::Index r = r0; r < r1; ++r) t[r * in + i] = src[r + i * n];
+    }
+    Affine(in, n, out, transposed_.data(), delta.data(), 1, n, nullptr, gw.data(), &pad_);
     for (int j = 0; j < out; ++j) gb[j] = delta.col(j).sum();
     if (l == 0 && dl_dx == nullptr) break;
     // dL/dA_l = delta W_l^T; for a hidden layer's output (l > 0) times tanh' = 1 - A_l^2.
     Eigen::MatrixXd& prev = l > 0 ? deltas_[static_cast<std::size_t>(l) - 1] : *dl_dx;
     prev.resize(n, in);
     // prev(r, i) = sum_j delta(r, j) W_l(i, j): the weight read transposed, entry (j, i) at i + j * in.
-    Affine(n, out, in, delta.data(), params_.data() + WeightOffset(l), in, 1, nullptr, prev.data());
+    Affine(n, out, in, delta.data(), params_.data() + WeightOffset(l), in, 1, nullptr, prev.data(), &pad_);
     if (l > 0) prev.array() *= 1.0 - a.array().square();
   }
 }

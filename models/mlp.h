@@ -104,6 +104,7 @@ class Mlp {
   std::vector<Eigen::MatrixXd> acts_;
   std::vector<Eigen::MatrixXd> deltas_;
   Eigen::MatrixXd transposed_;  // Backward: A_l^T for the weight gradient's product
+  std::vector<double> pad_;     // the products' zero-padded last rows
   Eigen::Index batch_ = 0;      // rows of the last Forward, 0 before the first
 };
 

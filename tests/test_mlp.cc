@@ -250,7 +250,7 @@ Reference PlainEigen(const Mlp& net, const Eigen::MatrixXd& x, const Eigen::Matr
 
 BOOST_AUTO_TEST_CASE(forward_rows_are_the_same_in_every_batch_size_and_copy) {
   // The products work in tiles of 8 rows x 2 or 4 columns, with one-column tiles for the remaining columns and
-  // partial tiles for the remaining rows: batch sizes below, at and across a tile, and output widths that are
+  // a zero-padded tile for the remaining rows: batch sizes below, at and across a tile, and output widths that are
   // not multiples of the tile (30, 1, 7, 2), give every row the doubles it has alone, in either copy.
   const std::vector<std::vector<int>> nets = {{5, 64, 64, 30}, {5, 16, 16, 1}, {3, 9, 7, 2}, {1, 5}};
   const moeps::kernels::Isa automatic = moeps::kernels::ActiveIsa();
@@ -278,6 +278,48 @@ BOOST_AUTO_TEST_CASE(forward_rows_are_the_same_in_every_batch_size_and_copy) {
     }
     moeps::kernels::ForceIsa(automatic);
   }
+}
+
+BOOST_AUTO_TEST_CASE(tanh_sorted_halves_give_each_value_its_own_double_in_both_copies) {
+  // Tanh sorts each block's arguments into the series half (|x| < 0.55) and the exp half and puts the results
+  // back: arguments of both halves interleaved at random (every 4-lane pattern occurs), the special values
+  // mixed in, lengths below, at and across the 256-value blocks and the 4-value vectors. Each result must be
+  // the value's own double (the one-value form, the same in both copies).
+  Rng rng(77);
+  const std::vector<double> specials = {
+      kNan,  kInf, -kInf, 0.0, -0.0, 0.55, -0.55, std::nextafter(0.55, 0.0), std::numeric_limits<double>::denorm_min(),
+      1e300, -20.0};
+  std::vector<double> x(1031);
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const double u = rng.Uniform();
+    const double mag = u < 0.45 ? 0.55 * rng.Uniform() : 0.55 + 6.0 * rng.Uniform();
+    x[i] = rng.Uniform() < 0.5 ? -mag : mag;
+    if (i % 37 == 5) x[i] = specials[(i / 37) % specials.size()];
+  }
+  const moeps::kernels::Isa automatic = moeps::kernels::ActiveIsa();
+  std::vector<std::vector<double>> per_copy;
+  for (const moeps::kernels::Isa isa : Copies()) {
+    moeps::kernels::ForceIsa(isa);
+    std::vector<double> alone(x.size());
+    for (std::size_t i = 0; i < x.size(); ++i) alone[i] = moeps::Tanh(x[i]);
+    for (const long n : {1L, 3L, 4L, 5L, 255L, 256L, 257L, 600L, 1031L}) {
+      BOOST_TEST_CONTEXT("copy " << moeps::kernels::IsaName(isa) << ", n = " << n) {
+        std::vector<double> y(static_cast<std::size_t>(n));
+        moeps::Tanh(n, x.data() + (x.size() - static_cast<std::size_t>(n)), y.data());
+        for (long i = 0; i < n; ++i)
+          BOOST_REQUIRE_EQUAL(Bits(y[static_cast<std::size_t>(i)]),
+                              Bits(alone[x.size() - static_cast<std::size_t>(n) + static_cast<std::size_t>(i)]));
+        std::vector<double> in_place(x.begin(), x.begin() + n);
+        moeps::Tanh(n, in_place.data(), in_place.data());
+        for (long i = 0; i < n; ++i)
+          BOOST_REQUIRE_EQUAL(Bits(in_place[static_cast<std::size_t>(i)]), Bits(alone[static_cast<std::size_t>(i)]));
+      }
+    }
+    per_copy.push_back(alone);
+  }
+  moeps::kernels::ForceIsa(automatic);
+  for (std::size_t c = 1; c < per_copy.size(); ++c)
+    for (std::size_t i = 0; i < x.size(); ++i) BOOST_REQUIRE_EQUAL(Bits(per_copy[c][i]), Bits(per_copy[0][i]));
 }
 
 BOOST_AUTO_TEST_CASE(backward_matches_plain_eigen_products_and_the_copies_agree) {
