@@ -19,6 +19,7 @@
 
 #include "curves.h"
 #include "moeps/common/check.h"
+#include "moeps/common/config_text.h"
 #include "moeps/common/files.h"
 #include "moeps/common/numbers.h"
 #include "moeps/models/linalg.h"
@@ -241,7 +242,28 @@ int CmdTrainDiskill(const TrainOptions& a) {
     if (a.has_method && a.method != MethodOf(config))
       ThrowUsage("--method", "'" + a.method + "'", "the run in '" + dir + "' trains with " + MethodOf(config));
   }
-  const std::string task_name = resume ? config.task : a.task;
+  // The task: the checkpoint's on a resume; else --task, or the config file's `task` when --task is not given
+  // (a config.txt copied from a run names its task); two different ones are an error. (--set task is refused
+  // while the options are parsed.)
+  std::string task_name = resume ? config.task : a.task;
+  if (!resume) {
+    std::string from, named;
+    if (!a.config.empty()) {
+      RequireInputFile("--config", a.config);
+      WithExitCode(kExitBadInput, [&] {
+        ApplyConfigText(ReadTextFile(a.config), a.config, [&](const std::string& key, const std::string& value) {
+          if (key == "task") named = value;
+        });
+        return 0;
+      });
+      if (!named.empty()) from = "the config '" + a.config + "'";
+    }
+    if (!named.empty()) {
+      if (a.has_task && a.task != named)
+        ThrowUsage("--task", "'" + a.task + "'", from + " sets task = '" + named + "'");
+      task_name = named;
+    }
+  }
   const std::unique_ptr<Task> task = WithExitCode(kExitUsage, [&] { return MakeTask(task_name); });
   TrainRollouts rollouts(*task, a.threads);
   if (mpi::Rank() > 0) {

@@ -94,6 +94,24 @@ if(NOT rc EQUAL 3 OR NOT err MATCHES "model_cut.txt")
   message(FATAL_ERROR "eval of a truncated Di-SkilL model: expected exit 3 naming the file, got rc=${rc}: ${err}")
 endif()
 
+# A config file names its task (a run's config.txt does): without --task that task is trained, with another
+# --task it is an error (exit 2, nothing written).
+file(READ ${WORK}/full/config.txt cfg)
+string(REPLACE "task = planar-reacher\n" "task = planar-reacher-reference\n" cfg "${cfg}")
+file(WRITE ${WORK}/reference.cfg "${cfg}")
+execute_process(COMMAND ${MOEPS} train --method diskill --config ${WORK}/reference.cfg --set iterations=2 --quiet
+                        --no-pictures --out ${WORK}/from_config RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 0 OR NOT out MATCHES "Di-SkilL on planar-reacher-reference: 2 expert")
+  message(FATAL_ERROR "train --config naming planar-reacher-reference: expected that task, got rc=${rc}: ${out}${err}")
+endif()
+execute_process(COMMAND ${MOEPS} train --method diskill --config ${WORK}/reference.cfg --task planar-reacher
+                        --out ${WORK}/bad RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+if(NOT rc EQUAL 2 OR NOT err MATCHES "--task = 'planar-reacher'.*sets task = 'planar-reacher-reference'"
+   OR EXISTS ${WORK}/bad)
+  message(FATAL_ERROR "train --config (task planar-reacher-reference) --task planar-reacher: expected exit 2 "
+                      "naming both and no output, got rc=${rc}: ${err}")
+endif()
+
 # report: both methods, the IQM table, the curves.
 execute_process(COMMAND ${MOEPS} report ${WORK}/full ${WORK}/bbrl --out ${WORK}/report --reps 200
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
