@@ -54,8 +54,9 @@ void AppendLine(std::FILE* f, const std::string& path, const std::string& line);
 void FlushLog(std::FILE* f, const std::string& path);
 void CloseLog(std::FILE* f, const std::string& path);
 
-// The end of a training iteration: flushes both logs and calls save() (the checkpoint) every `every`
-// iterations (0: never here) and on a stop signal; on a stop signal also closes the logs and says so on stderr.
+// The end of a training iteration: flushes both logs when a second has passed since the last flush, and
+// flushes them and calls save() (the checkpoint) every `every` iterations (0: never here) and on a stop signal;
+// on a stop signal also closes the logs and says so on stderr.
 // Returns true if the run must stop now (exit kExitInterrupted).
 bool CheckpointOrStop(long iteration, int every, std::FILE* csv, const std::string& csv_path, std::FILE* steps,
                       const std::string& steps_path, const std::function<void()>& save);

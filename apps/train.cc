@@ -122,11 +122,17 @@ void CloseLog(std::FILE* f, const std::string& path) {
 
 bool CheckpointOrStop(long iteration, int every, std::FILE* csv, const std::string& csv_path, std::FILE* steps,
                       const std::string& steps_path, const std::function<void()>& save) {
-  if ((every > 0 && iteration % every == 0) || g_interrupted) {
+  // The logs also reach the file at least once a second, so that a running run can be watched (tail, moeps
+  // curves); lines past the last checkpoint are cut again by a --resume (TruncateLog).
+  static auto last_flush = std::chrono::steady_clock::now();
+  const auto now = std::chrono::steady_clock::now();
+  const bool checkpoint = (every > 0 && iteration % every == 0) || g_interrupted;
+  if (checkpoint || now - last_flush >= std::chrono::seconds(1)) {
     FlushLog(csv, csv_path);
     FlushLog(steps, steps_path);
-    save();
+    last_flush = now;
   }
+  if (checkpoint) save();
   if (!g_interrupted) return false;
   CloseLog(csv, csv_path);
   CloseLog(steps, steps_path);
