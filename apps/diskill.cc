@@ -246,21 +246,20 @@ int CmdTrainDiskill(const TrainOptions& a) {
   // (a config.txt copied from a run names its task); two different ones are an error. (--set task is refused
   // while the options are parsed.)
   std::string task_name = resume ? config.task : a.task;
-  if (!resume) {
-    std::string from, named;
-    if (!a.config.empty()) {
-      RequireInputFile("--config", a.config);
-      WithExitCode(kExitBadInput, [&] {
-        ApplyConfigText(ReadTextFile(a.config), a.config, [&](const std::string& key, const std::string& value) {
-          if (key == "task") named = value;
-        });
-        return 0;
+  std::string config_text;  // the --config file, read once
+  if (!resume && !a.config.empty()) {
+    RequireInputFile("--config", a.config);
+    std::string named;
+    WithExitCode(kExitBadInput, [&] {
+      config_text = ReadTextFile(a.config);
+      ApplyConfigText(config_text, a.config, [&](const std::string& key, const std::string& value) {
+        if (key == "task") named = value;
       });
-      if (!named.empty()) from = "the config '" + a.config + "'";
-    }
+      return 0;
+    });
     if (!named.empty()) {
       if (a.has_task && a.task != named)
-        ThrowUsage("--task", "'" + a.task + "'", from + " sets task = '" + named + "'");
+        ThrowUsage("--task", "'" + a.task + "'", "the config '" + a.config + "' sets task = '" + named + "'");
       task_name = named;
     }
   }
@@ -282,9 +281,8 @@ int CmdTrainDiskill(const TrainOptions& a) {
       return DiskillConfig::Preset(a.preset.empty() ? DiskillConfig::PresetFor(task_name, bbrl) : a.preset);
     });
     if (!a.config.empty()) {
-      RequireInputFile("--config", a.config);
       WithExitCode(kExitBadInput, [&] {
-        config.ApplyText(ReadTextFile(a.config), a.config);
+        config.ApplyText(config_text, a.config);
         return 0;
       });
     }

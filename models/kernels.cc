@@ -55,25 +55,29 @@ MOEPS_INLINE double FromBits(std::uint64_t u) {
 // 2^k for an integer-valued k in [-1022, 1023] (as a double).
 MOEPS_INLINE double Pow2(double k) { return FromBits((Bits(k + kShift) + 1023u) << 52); }
 
+// e^r's Taylor coefficients for Horner's scheme: 1/13! first, then 1/12!, ..., 1/1!, 1/0!.
+constexpr double kExpTaylorTop = 1.0 / 6227020800.0;
+constexpr double kExpTaylor[13] = {1.0 / 479001600.0,
+                                   1.0 / 39916800.0,
+                                   1.0 / 3628800.0,
+                                   1.0 / 362880.0,
+                                   1.0 / 40320.0,
+                                   1.0 / 5040.0,
+                                   1.0 / 720.0,
+                                   1.0 / 120.0,
+                                   1.0 / 24.0,
+                                   1.0 / 6.0,
+                                   0.5,
+                                   1.0,
+                                   1.0};
+
 MOEPS_INLINE double ExpOne(double x) {
   double xc = x < kExpLowest ? kExpLowest : x;  // NaN fails both tests and stays NaN
   xc = xc > kExpHighest ? kExpHighest : xc;
   const double kd = (xc * kLog2e + kShift) - kShift;  // round(x / ln 2)
   const double r = (xc - kd * kLn2Hi) - kd * kLn2Lo;
-  double p = 1.0 / 6227020800.0;  // 1/13!
-  p = p * r + 1.0 / 479001600.0;
-  p = p * r + 1.0 / 39916800.0;
-  p = p * r + 1.0 / 3628800.0;
-  p = p * r + 1.0 / 362880.0;
-  p = p * r + 1.0 / 40320.0;
-  p = p * r + 1.0 / 5040.0;
-  p = p * r + 1.0 / 720.0;
-  p = p * r + 1.0 / 120.0;
-  p = p * r + 1.0 / 24.0;
-  p = p * r + 1.0 / 6.0;
-  p = p * r + 0.5;
-  p = p * r + 1.0;
-  p = p * r + 1.0;
+  double p = kExpTaylorTop;
+  for (double c : kExpTaylor) p = p * r + c;
   const double k1 = (kd * 0.5 + kShift) - kShift;
   const double k2 = kd - k1;
   return (p * Pow2(k1)) * Pow2(k2);
@@ -97,22 +101,9 @@ MOEPS_INLINE void ExpGroupOf(const double* x, double* out) {
     xc[g] = v > highest ? highest : v;
     kd[g] = (xc[g] * kLog2e + shift) - shift;
     r[g] = (xc[g] - kd[g] * kLn2Hi) - kd[g] * kLn2Lo;
-    p[g] = (1.0 / 6227020800.0) - V{};
+    p[g] = kExpTaylorTop - V{};
   }
-  constexpr double kCoefficients[13] = {1.0 / 479001600.0,
-                                        1.0 / 39916800.0,
-                                        1.0 / 3628800.0,
-                                        1.0 / 362880.0,
-                                        1.0 / 40320.0,
-                                        1.0 / 5040.0,
-                                        1.0 / 720.0,
-                                        1.0 / 120.0,
-                                        1.0 / 24.0,
-                                        1.0 / 6.0,
-                                        0.5,
-                                        1.0,
-                                        1.0};
-  for (double c : kCoefficients)
+  for (double c : kExpTaylor)
     for (int g = 0; g < kG; ++g) p[g] = p[g] * r[g] + c;
   for (int g = 0; g < kG; ++g) {
     const V k1 = (kd[g] * 0.5 + shift) - shift;

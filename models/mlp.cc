@@ -74,15 +74,6 @@ MOEPS_MLP_INLINE void Store(double* p, const V& v) {
   std::memcpy(p, &v, sizeof v);
 }
 
-// The two halves of the tanh, each on a packed array of arguments that all take it (Tanh below sorts a block's
-// arguments into the two), L::kN at a time, the last group padded with zeros that are never stored. Per lane:
-// a = |x| (the sign bit cleared), then
-//   small (a < kTanhSeriesCut): the series a + (a s) p(s) with s = a^2 (Horner, a multiply then an add per
-//     coefficient);
-//   large (a >= kTanhSeriesCut, or NaN): 1 - 2 / (e + 1) from e = exp(2a) (kernels::Exp);
-// and the sign of x put back (copysign as bit operations). A lane's result depends only on its own x, so a
-// value gets the same double in any position of any batch. e = +inf (a > 354) gives 2 / inf = 0 and exactly 1;
-// NaN propagates through e.
 // The sign of x (its bits) put on mag: copysign as bit operations.
 template <typename L>
 MOEPS_MLP_INLINE void PutSign(typename L::V* mag, const typename L::B& xbits) {
@@ -96,6 +87,15 @@ MOEPS_MLP_INLINE void PutSign(typename L::V* mag, const typename L::B& xbits) {
 // dependent multiplies and adds, and interleaving independent chains keeps the arithmetic units busy.
 constexpr long kTanhGroup = 4;
 
+// The two halves of the tanh, each on a packed array of arguments that all take it (Tanh below sorts a block's
+// arguments into the two), L::kN at a time, the last group padded with zeros that are never stored. Per lane:
+// a = |x| (the sign bit cleared), then
+//   small (a < kTanhSeriesCut): the series a + (a s) p(s) with s = a^2 (Horner, a multiply then an add per
+//     coefficient);
+//   large (a >= kTanhSeriesCut, or NaN): 1 - 2 / (e + 1) from e = exp(2a) (kernels::Exp);
+// and the sign of x put back (copysign as bit operations). A lane's result depends only on its own x, so a
+// value gets the same double in any position of any batch. e = +inf (a > 354) gives 2 / inf = 0 and exactly 1;
+// NaN propagates through e.
 template <typename L>
 MOEPS_MLP_INLINE void TanhSmall(long nb, const double* x, double* out) {
   using V = typename L::V;
