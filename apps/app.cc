@@ -23,6 +23,7 @@
 #include "train.h"
 #include "moeps/models/kernels.h"
 #include "moeps/objectives/diskill/trainer.h"
+#include "moeps/objectives/hireps_trainer.h"
 #include "moeps/objectives/svsl/config.h"
 #include "moeps/rollouts/task.h"
 #include "moeps_config/config.h"
@@ -134,9 +135,10 @@ CommandLine::CommandLine() {
   train_
       ->add_option("--method", t.method,
                    "svsl (linear experts, Gaussian context distributions), diskill (neural experts with "
-                   "energy-based curricula) or bbrl (one neural expert, no curriculum: Di-SkilL's baseline); a "
+                   "energy-based curricula), bbrl (one neural expert, no curriculum: Di-SkilL's baseline) or hireps "
+                   "(episodic HiREPS, SVSL's baseline: all options from the start); a "
                    "resume takes the checkpoint's")
-      ->check(CLI::IsMember({"svsl", "diskill", "bbrl"}))
+      ->check(CLI::IsMember({"svsl", "diskill", "bbrl", "hireps"}))
       ->capture_default_str();
   train_->add_option("--config", t.config, "config file: 'key = value' lines, '#' comments");
   train_
@@ -431,6 +433,21 @@ void CommandLine::ValidateTrain() {
            {"seed", "--seed"}, {"threads", "--threads"}, {"checkpoint_every", "--checkpoint-every"}})
     if (seen.count(key) && train_->count(option) > 0)
       ThrowUsage("--set " + key, "'" + seen[key] + "'", "given together with " + option + " (give one)");
+  if (t.method == "hireps") {
+    // HiREPS: the --set values on its preset (no file is read).
+    WithExitCode(kExitUsage, [&] {
+      HirepsConfig c = HirepsConfig::Preset(t.task);
+      if (!t.preset.empty()) ThrowUsage("--set preset", "'" + t.preset + "'", "HiREPS's preset is its task's");
+      for (const auto& kv : t.sets) {
+        if (kv.first == "task") ThrowUsage("--set task", "'" + kv.second + "'", "give the task with --task");
+        c.Set(kv.first, kv.second);
+      }
+      return 0;
+    });
+    for (const auto& kv : t.sets)
+      if (kv.first == "solver") RequireSolverBuilt("--set solver", kv.second);
+    return;
+  }
   if (t.method != "svsl") {
     // Di-SkilL / BBRL: the --set values on their preset (no file is read).
     WithExitCode(kExitUsage, [&] {

@@ -62,7 +62,7 @@ void RequireTaskBuilt(const std::string& field, const std::string& name);
 // ---------------------------------------------------------------- the parsed options of each command
 
 struct TrainOptions {
-  std::string method = "svsl";  // svsl | diskill | bbrl
+  std::string method = "svsl";  // svsl | diskill | bbrl | hireps
   bool has_method = false;
   std::string task = "planar-reacher";
   std::string out;

@@ -17,6 +17,7 @@
 #include "moeps/common/files.h"
 #include "moeps/common/numbers.h"
 #include "moeps/objectives/diskill/trainer.h"
+#include "moeps/objectives/hireps_trainer.h"
 #include "moeps/objectives/svsl/config.h"
 #include "plots.h"
 
@@ -84,7 +85,11 @@ CurveRun ReadCurveRun(const std::string& dir, const std::string& column) {
   const std::string config_path = dir + "/config.txt";
   if (IsFile(config_path)) {
     const std::string text = ReadTextFile(config_path);
-    if (text.rfind(DiskillConfig::kHeader, 0) == 0) {
+    if (text.rfind(HirepsConfig::kHeader, 0) == 0) {
+      HirepsConfig config;
+      config.ApplyText(text, config_path);
+      run.total_iterations = config.iterations;
+    } else if (text.rfind(DiskillConfig::kHeader, 0) == 0) {
       DiskillConfig config;
       config.ApplyText(text, config_path);
       run.total_iterations = config.iterations;

@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "curves.h"
+#include "hireps.h"
 #include "moeps/common/check.h"
 #include "moeps/common/config_text.h"
 #include "moeps/common/files.h"
@@ -462,6 +463,7 @@ std::pair<std::string, std::string> RunMethodAndTask(const std::string& dir) {
   std::string task = "?";
   if (!FileExists(path)) return {"?", task};
   const std::string text = ReadTextFile(path);
+  if (IsHirepsConfigText(text)) return {"hireps", HirepsConfigTask(text, path)};
   if (text.rfind(DiskillConfig::kHeader, 0) == 0) {
     DiskillConfig c;
     c.ApplyText(text, path);

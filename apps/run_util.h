@@ -4,6 +4,7 @@
 #pragma once
 
 #include <csignal>
+#include <cstdint>
 #include <cstdio>
 #include <functional>
 #include <memory>
@@ -30,6 +31,14 @@ struct TrainRollouts {
   std::unique_ptr<RolloutEngine> engine;
   DistributedEvaluator distributed;
 };
+
+// The test-set evaluation of a mixture model during training (--eval-every; rollouts/test_set_eval.h), the same
+// for SVSL and HiREPS: kTestContexts contexts from a stream of their own (kTestContextSeed + the run's seed), one
+// gating draw each from kTestDrawSeed + the run's seed, restarted at every evaluation. No training stream is
+// touched, so model.txt and steps.log do not depend on it.
+constexpr int kTestContexts = 100;
+constexpr std::uint64_t kTestContextSeed = 0x7e57c0a7e5ULL;
+constexpr std::uint64_t kTestDrawSeed = 0x7e57d2a35ULL;
 
 // Set by SIGINT / SIGTERM once InstallStopSignals() ran; a run checkpoints and exits 130 when it sees it.
 extern volatile std::sig_atomic_t g_interrupted;

@@ -34,6 +34,7 @@
 #include "moeps/common/check.h"
 #include "moeps/common/thread_pool.h"
 #include "diskill.h"
+#include "hireps.h"
 #include "plots.h"
 #include "run_util.h"
 
@@ -169,13 +170,6 @@ SampleEvaluator MakeEvaluator(const Task& task, TrainRollouts* rollouts) {
 const char* kCsvHeader =
     "iteration,phase,components,trained,mean_reward,success_rate,mean_kl,mean_eta,expert_entropy,context_entropy,"
     "rejected_total,env_samples,test_reward,test_success,seconds";
-
-// The test-set evaluation of the whole model (rollouts/test_set_eval.h): kTestContexts contexts from a stream
-// of their own (kTestContextSeed + the run's seed), one gating draw each from kTestDrawSeed + the run's seed,
-// restarted at every evaluation. No training stream is touched, so model.txt and steps.log do not depend on it.
-constexpr int kTestContexts = 100;
-constexpr std::uint64_t kTestContextSeed = 0x7e57c0a7e5ULL;
-constexpr std::uint64_t kTestDrawSeed = 0x7e57d2a35ULL;
 
 // test: the row's test-set evaluation, or null for a row without one (empty cells).
 std::string CsvRow(const IterationMetrics& m, const TestSetResult* test) {
@@ -529,6 +523,11 @@ int CmdTrain(const TrainOptions& a) {
   // The command line was validated before (the same on every rank), --threads among it: no thread starts for
   // an absurd value.
   // Di-SkilL and BBRL (diskill.cc): by --method, or by the checkpoint a resume without --method continues.
+  // HiREPS (hireps.cc) likewise.
+  if (a.method == "hireps" || (a.resume && !a.has_method && IsHirepsCheckpointFile(a.out + "/checkpoint.txt")))
+    return CmdTrainHireps(a);
+  if (a.resume && a.has_method && a.method != "hireps" && IsHirepsCheckpointFile(a.out + "/checkpoint.txt"))
+    ThrowUsage("--method", "'" + a.method + "'", "the run in '" + a.out + "' trains with hireps");
   if (a.method != "svsl" || (a.resume && !a.has_method && IsDiskillCheckpointFile(a.out + "/checkpoint.txt")))
     return CmdTrainDiskill(a);
   const mpi::Session mpi_session;
@@ -787,7 +786,9 @@ int CmdEval(const EvalOptions& a) {
     std::ifstream f(a.model);
     std::getline(f, first_line);
   }
-  if (first_line.rfind(kSvslCheckpointMagic, 0) == 0) {
+  if (IsHirepsCheckpointFile(a.model)) {
+    model = WithExitCode(kExitBadInput, [&] { return LoadHirepsCheckpointModel(a.model, *task); });
+  } else if (first_line.rfind(kSvslCheckpointMagic, 0) == 0) {
     // A run's checkpoint (after its integrity check): the model as it stands at the checkpoint's iteration. The
     // evaluator is never called: the trainer is only read.
     const SampleEvaluator unused = [](const Eigen::MatrixXd&, const Eigen::MatrixXd&, SampleEvaluation*) {

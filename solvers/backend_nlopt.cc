@@ -91,9 +91,9 @@ class NloptSolver final : public DualSolver {
     // with curvature are left unscaled: a large scale hurts L-BFGS's first steps from a poor start.
     double min_scale = HUGE_VAL;
     for (unsigned i = 0; i < n; ++i) min_scale = std::min(min_scale, problem.GradientScale(static_cast<int>(i)));
-    double probe[4];
+    std::vector<double> probe(static_cast<std::size_t>(n) * n);  // the Hessian is n x n (was 4 entries: n <= 2)
     const bool has_curvature =
-        problem.Hessian(x->data(), probe) || (n == 1 && problem.SecondDerivative(x->data(), 0, probe));
+        problem.Hessian(x->data(), probe.data()) || (n == 1 && problem.SecondDerivative(x->data(), 0, probe.data()));
     if (!has_curvature && options.nlopt_algorithm == "LD_LBFGS" && min_scale > 0 && std::isfinite(min_scale))
       data.scale = 1e-8 / (options.gradient_tolerance * min_scale);
     nlopt_set_lower_bounds(opt, lower.data());

@@ -5,8 +5,14 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <string>
+#include <vector>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
 
 #include "moeps/common/check.h"
+#include "moeps/solvers/projected_gradient.h"
 
 namespace moeps {
 namespace {
@@ -137,6 +143,101 @@ bool SolveOneDimension(const DualProblem& p, int i, double lower, double upper, 
   return false;
 }
 
+// More than two variables (HiREPS's (eta, xi, vartheta)): projected Newton with the problem's exact Hessian.
+// Variables at a bound whose gradient pushes them against it are held; the Newton step of the others (a
+// Cholesky solve, with a Levenberg shift if the free block is not positive definite) is projected on the box
+// and backtracked until the Armijo condition on f holds (halving; a point outside the domain also halves).
+// Converged when the scaled projected gradient is within the tolerance (the test Solve() classifies by).
+bool SolveProjectedNewton(const DualProblem& p, const SolverOptions& o, const std::vector<double>& lower,
+                          const std::vector<double>& upper, std::vector<double>* x, Budget* budget, std::string* note) {
+  const int n = p.NumVariables();
+  Point cur = EvaluateAt(p, *x, budget);
+  if (!cur.ok) {
+    *note = "the start point is outside the domain";
+    return false;
+  }
+  std::vector<double> h(static_cast<std::size_t>(n) * n);
+  // Newton converges quadratically until round-off in the gradient stops it: three steps in a row that lower f
+  // by no more than its round-off end the run there (Solve() then accepts the point if its gradient is within
+  // the acceptable tolerance).
+  int stalled = 0;
+  while (!budget->Exhausted()) {
+    const double spg = internal::ScaledProjectedGradient(p, *x, cur.gradient, lower, upper);
+    if (spg <= o.gradient_tolerance) return true;
+    if (stalled >= 3) {
+      *note = "stalled at round-off, scaled projected gradient " + std::to_string(spg);
+      return false;
+    }
+    ++budget->iterations;
+    if (!p.Hessian(x->data(), h.data())) {
+      *note = "the problem gives no Hessian at the current point";
+      return false;
+    }
+    std::vector<int> free;
+    for (int i = 0; i < n; ++i)
+      if (!((*x)[i] <= lower[i] && cur.gradient[i] > 0) && !((*x)[i] >= upper[i] && cur.gradient[i] < 0))
+        free.push_back(i);
+    const Eigen::Index nf = static_cast<Eigen::Index>(free.size());
+    Eigen::MatrixXd hf(nf, nf);
+    Eigen::VectorXd gf(nf);
+    double max_diag = 0;
+    for (Eigen::Index a = 0; a < nf; ++a) {
+      gf(a) = cur.gradient[static_cast<std::size_t>(free[a])];
+      for (Eigen::Index b = 0; b < nf; ++b) hf(a, b) = h[static_cast<std::size_t>(free[a]) * n + free[b]];
+      max_diag = std::max(max_diag, std::abs(hf(a, a)));
+    }
+    Eigen::VectorXd d;
+    for (double shift = 0; shift <= 1e6 * std::max(max_diag, 1.0);
+         shift = shift == 0 ? 1e-12 * std::max(max_diag, 1e-300) : shift * 100) {
+      Eigen::MatrixXd shifted = hf;
+      shifted.diagonal().array() += shift;
+      const Eigen::LLT<Eigen::MatrixXd> llt(shifted);
+      if (llt.info() != Eigen::Success) continue;
+      d = llt.solve(-gf);
+      if (d.allFinite() && d.dot(gf) < 0) break;
+      d.resize(0);
+    }
+    if (d.size() != nf || nf == 0) {
+      *note = "no descent direction from the Hessian";
+      return false;
+    }
+    // A variable with a positive lower bound (a multiplier whose domain ends at 0, like eta) may cover at most
+    // nine tenths of its distance to that bound in one step: a Newton step in eta overshoots towards 0, where
+    // the dual is steep.
+    double alpha_max = 1.0;
+    for (Eigen::Index a = 0; a < nf; ++a) {
+      const int i = free[static_cast<std::size_t>(a)];
+      if (lower[i] > 0 && d(a) < 0) alpha_max = std::min(alpha_max, 0.9 * ((*x)[i] - lower[i]) / -d(a));
+    }
+    bool moved = false;
+    for (double alpha = alpha_max; alpha > 1e-20 * alpha_max && !budget->Exhausted(); alpha *= 0.5) {
+      std::vector<double> trial = *x;
+      double decrease = 0;
+      for (Eigen::Index a = 0; a < nf; ++a) {
+        const int i = free[static_cast<std::size_t>(a)];
+        trial[i] = std::clamp((*x)[i] + alpha * d(a), lower[i], upper[i]);
+        decrease += cur.gradient[i] * (trial[i] - (*x)[i]);
+      }
+      const Point next = EvaluateAt(p, trial, budget);
+      if (!next.ok) continue;
+      if (next.value <= cur.value + 1e-4 * decrease || next.value < cur.value) {
+        // (the second test accepts progress below the Armijo margin once the value's round-off dominates)
+        const double round_off = 1e-14 * std::max(1.0, std::abs(cur.value));
+        stalled = cur.value - next.value <= round_off ? stalled + 1 : 0;
+        *x = trial;
+        cur = next;
+        moved = true;
+        break;
+      }
+    }
+    if (!moved) {
+      *note = "the line search found no lower value";
+      return internal::ScaledProjectedGradient(p, *x, cur.gradient, lower, upper) <= o.gradient_tolerance;
+    }
+  }
+  return false;
+}
+
 class ExactNewtonSolver final : public DualSolver {
  public:
   SolverBackend backend() const override { return SolverBackend::kExactNewton; }
@@ -145,12 +246,26 @@ class ExactNewtonSolver final : public DualSolver {
   void DoSolve(const DualProblem& p, const SolverOptions& o, std::vector<double>* x,
                SolverSummary* summary) const override {
     const int n = p.NumVariables();
-    if (n > 2)
-      ThrowInvalid("problem.NumVariables()", n,
-                   "the exact solver handles one multiplier (plus an optional second one); use nlopt or ipopt");
     std::vector<double> lower(n), upper(n);
     p.Bounds(lower.data(), upper.data());
     Budget budget{o.max_evaluations, o.max_iterations, o.max_seconds};
+    if (n > 2) {
+      std::vector<double> probe(static_cast<std::size_t>(n) * n);
+      if (!p.Hessian(x->data(), probe.data()))
+        ThrowInvalid("problem.NumVariables()", n,
+                     "the exact solver handles more than two variables only for a problem with an exact Hessian "
+                     "(projected Newton); use nlopt or ipopt");
+      std::string note;
+      summary->backend_status_name = "exact-projected-newton";
+      const bool ok = SolveProjectedNewton(p, o, lower, upper, x, &budget, &note);
+      summary->iterations = budget.iterations;
+      summary->backend_status = ok ? 0 : 1;
+      summary->termination =
+          ok ? Termination::kConverged : (budget.stop != Termination::kConverged ? budget.stop : Termination::kFailure);
+      summary->message = std::string(ok ? "projected Newton converged" : "projected Newton stopped") +
+                         (note.empty() ? "" : " (" + note + ")");
+      return;
+    }
     const double tol0 = o.gradient_tolerance * p.GradientScale(0);
     std::string note;
     std::vector<double> g;

@@ -4,6 +4,10 @@
 #include <chrono>
 #include <cmath>
 #include <sstream>
+#include <vector>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
 
 #include "moeps/common/check.h"
 #include "moeps/solvers/exact_newton.h"
@@ -203,12 +207,55 @@ class CountingProblem final : public DualProblem {
   mutable std::vector<double> last_gradient_;
 };
 
+// Polish for more than two variables: the Newton step of the free variables from the full Hessian (a
+// Cholesky solve; a Hessian that is not positive definite on them ends the polish).
+int PolishMany(const CountingProblem& p, const SolverOptions& o, const std::vector<double>& lower,
+               const std::vector<double>& upper, std::vector<double>* x, double* value, std::vector<double>* g) {
+  const int n = p.NumVariables();
+  int kept = 0;
+  std::vector<double> h(static_cast<std::size_t>(n) * n);
+  for (int it = 0; it < o.polish_iterations; ++it) {
+    const double spg = ScaledProjectedGradient(p, *x, *g, lower, upper);
+    if (spg <= o.gradient_tolerance) break;
+    if (!p.Hessian(x->data(), h.data())) break;
+    std::vector<int> free;
+    for (int i = 0; i < n; ++i)
+      if (!((*x)[i] <= lower[i] && (*g)[i] > 0) && !((*x)[i] >= upper[i] && (*g)[i] < 0)) free.push_back(i);
+    if (free.empty()) break;
+    const Eigen::Index nf = static_cast<Eigen::Index>(free.size());
+    Eigen::MatrixXd hf(nf, nf);
+    Eigen::VectorXd gf(nf);
+    for (Eigen::Index a = 0; a < nf; ++a) {
+      gf(a) = (*g)[static_cast<std::size_t>(free[a])];
+      for (Eigen::Index b = 0; b < nf; ++b) hf(a, b) = h[static_cast<std::size_t>(free[a]) * n + free[b]];
+    }
+    const Eigen::LLT<Eigen::MatrixXd> llt(hf);
+    if (llt.info() != Eigen::Success) break;
+    const Eigen::VectorXd step = llt.solve(-gf);
+    if (!step.allFinite()) break;
+    std::vector<double> trial = *x;
+    for (Eigen::Index a = 0; a < nf; ++a) {
+      const int i = free[static_cast<std::size_t>(a)];
+      trial[i] = std::clamp(trial[i] + step(a), lower[i], upper[i]);
+    }
+    double tv = 0.0;
+    std::vector<double> tg(n, 0.0);
+    if (!p.Evaluate(trial.data(), &tv, tg.data())) break;
+    if (!(ScaledProjectedGradient(p, trial, tg, lower, upper) < spg)) break;
+    *x = trial;
+    *value = tv;
+    *g = tg;
+    ++kept;
+  }
+  return kept;
+}
+
 // Newton steps on the gradient from the backend's point (see SolverOptions::polish_iterations). Variables
 // held at a bound by their gradient stay there. Returns the number of steps kept.
 int Polish(const CountingProblem& p, const SolverOptions& o, const std::vector<double>& lower,
            const std::vector<double>& upper, std::vector<double>* x, double* value, std::vector<double>* g) {
   const int n = p.NumVariables();
-  if (n > 2) return 0;
+  if (n > 2) return PolishMany(p, o, lower, upper, x, value, g);
   int kept = 0;
   for (int it = 0; it < o.polish_iterations; ++it) {
     const double spg = ScaledProjectedGradient(p, *x, *g, lower, upper);

@@ -3,7 +3,9 @@
 //   Backend            | what it is                                              | needs
 //   kExactNewton       | safeguarded Newton/bisection on df/dx_0 = 0 (1-D); with | built in
 //                      | a 2nd variable, an outer safeguarded secant on x_1 with  |
-//                      | x_1 = lower bound tried first (active-set)              |
+//                      | x_1 = lower bound tried first (active-set); with more   |
+//                      | variables and an exact Hessian, projected Newton with   |
+//                      | an Armijo backtracking line search                      |
 //   kNlopt             | NLopt, LD_LBFGS by default, algorithm selectable        | MOEPS_WITH_NLOPT
 //   kIpopt             | Ipopt interior point, limited-memory Hessian            | MOEPS_WITH_IPOPT
 //

@@ -17,7 +17,10 @@
 #include <Eigen/QR>
 
 #include "moeps/models/linalg.h"
+#include "moeps/models/mixture.h"
+#include "moeps/models/random.h"
 #include "moeps/objectives/gaussian_dual.h"
+#include "moeps/objectives/hireps_step.h"
 #include "moeps/objectives/kl_projection.h"
 #include "moeps/objectives/more_step.h"
 #include "moeps/objectives/reps_step.h"
@@ -636,6 +639,104 @@ CheckResult GroupFailure(const std::string& group, const std::string& what) {
   return r;
 }
 
+// HiREPS (objectives/hireps_step.h) on synthetic mixtures: the dual's gradient and Hessian against central
+// differences, the three constraints at the solution, and the backends agreeing on the dual's minimum.
+void Hireps(std::vector<CheckResult>* out) {
+  Check gradient("hireps: dual gradient vs finite differences (relative)", 1e-6);
+  Check hessian("hireps: dual Hessian vs finite differences of the gradient (relative)", 1e-5);
+  Check kl("hireps: |KL / epsilon - 1| at the solution", 1e-6);
+  Check entropy("hireps: responsibility entropy above its bound (relative)", 1e-8);
+  Check features("hireps: feature match max |phi_hat - E_p phi|", 1e-7);
+  Check backends("hireps: backends agree on the dual's minimum (relative)", 1e-9);
+  std::mt19937_64 g(7);
+  std::normal_distribution<double> nd;
+  for (int k : {1, 3, 6}) {
+    const std::string label = std::to_string(k) + " option" + (k > 1 ? "s" : "");
+    Mixture mix(2, 3);
+    for (int o = 0; o < k; ++o) {
+      Eigen::VectorXd mu(2), off(3);
+      Eigen::MatrixXd gain(3, 2);
+      for (int i = 0; i < 2; ++i) mu(i) = 0.5 * nd(g);
+      for (int i = 0; i < 3; ++i) off(i) = nd(g);
+      for (int i = 0; i < 6; ++i) gain(i % 3, i / 3) = 0.3 * nd(g);
+      mix.Add(LinearGaussian(gain, off, 0.5 * Eigen::MatrixXd::Identity(3, 3)),
+              Gaussian(mu, 0.4 * Eigen::MatrixXd::Identity(2, 2)));
+    }
+    Rng rng(11 + static_cast<std::uint64_t>(k));
+    std::vector<int> comps;
+    Eigen::MatrixXd c, th;
+    mix.SampleJoint(300, rng, &comps, &c, &th);
+    Eigen::VectorXd r(300);
+    for (int i = 0; i < 300; ++i) r(i) = -(th.row(i).head(2) - c.row(i)).squaredNorm() - 0.3 * th(i, 2) * th(i, 2);
+    const Eigen::MatrixXd phi = SquaredExponentialFeatures(c, c.topRows(8), Eigen::VectorXd::Constant(2, 0.7));
+    HirepsOptions o;
+    o.epsilon = 0.4;
+    o.kappa = 0.9;
+    Mixture next;
+    const HirepsStepSummary st = HirepsUpdate(mix, c, th, r, phi, o, nullptr, &next);
+    if (!st.accepted) ThrowInvalid("hireps case " + label, st.message, "the step must succeed");
+    kl.Add(label, std::abs(st.kl / o.epsilon - 1), std::to_string(st.solver.evaluations) + " evaluations");
+    if (k > 1)
+      entropy.Add(label, std::max(0.0, st.entropy_after / st.entropy_bound - 1),
+                  "H " + Num(st.entropy_after) + ", bound " + Num(st.entropy_bound) + ", xi " + Num(st.xi));
+    features.Add(label, st.feature_error);
+    const HirepsDual dual(r, mix.LogResponsibilities(c, th), phi, phi.colwise().mean().transpose(), o.epsilon,
+                          st.entropy_bound, o.xi_max);
+    const int n = dual.NumVariables();
+    // Two points off the solution (at it the gradient is ~0 and a relative error means nothing), xi off its
+    // bound; relative step 1e-5 (the dual's values are O(1), so round-off stays ~1e-11 of the gradient).
+    std::vector<double> p1 = st.x, p2 = st.x;
+    p1[0] *= 1.5;
+    p1[1] += 0.1;
+    p2[0] *= 0.7;
+    p2[1] += 0.3;
+    for (int i = 2; i < n; ++i) p2[i] += 0.05;
+    for (const std::vector<double>& x : {p1, p2}) {
+      const GradientCheckResult gc = CheckGradient(dual, x, 1e-5);
+      gradient.Add(label, gc.evaluated ? gc.max_relative_error : kInf);
+      std::vector<double> h(static_cast<std::size_t>(n) * n);
+      if (!dual.Hessian(x.data(), h.data())) {
+        hessian.Add(label, kInf, "no Hessian");
+        continue;
+      }
+      double worst = 0;
+      for (int j = 0; j < n; ++j) {
+        const double step = kFdRelativeStep * std::max(std::abs(x[j]), 1e-1);
+        std::vector<double> xp = x, xm = x, gp(n), gm(n);
+        xp[j] += step;
+        xm[j] -= step;
+        double vp = 0, vm = 0;
+        if (!dual.Evaluate(xp.data(), &vp, gp.data()) || !dual.Evaluate(xm.data(), &vm, gm.data())) {
+          worst = kInf;
+          break;
+        }
+        for (int i = 0; i < n; ++i) {
+          const double fd = (gp[i] - gm[i]) / (2 * step), an = h[static_cast<std::size_t>(j) * n + i];
+          worst = std::max(worst, std::abs(fd - an) / std::max({std::abs(fd), std::abs(an), 1e-4}));
+        }
+      }
+      hessian.Add(label, worst);
+    }
+    for (SolverBackend b : AvailableBackends()) {
+      if (b != SolverBackend::kNlopt) continue;  // Ipopt: see the note below
+      SolverOptions so = o.solver;
+      so.backend = b;
+      so.acceptable_gradient_tolerance = 1e-5;
+      std::vector<double> x;
+      const SolverSummary sb = SolveDual(dual, so, &x);
+      double v0 = 0;
+      dual.Evaluate(st.x.data(), &v0, nullptr);
+      backends.Add(label + " " + ToString(b), sb.IsUsable() ? RelDiff(sb.value, v0) : kInf,
+                   std::to_string(sb.evaluations) + " evaluations");
+    }
+  }
+  backends.Note(
+      "Ipopt is not compared: the solver layer's stall rule (no new lowest value in 10 iterations) stops it early "
+      "on this dual");
+  for (const Check* ch : {&gradient, &hessian, &kl, &entropy, &features}) out->push_back(ch->Result());
+  if (IsBackendAvailable(SolverBackend::kNlopt)) out->push_back(backends.Result());
+}
+
 std::vector<CheckResult> RunCoreChecks() {
   std::vector<CheckResult> out;
   const std::vector<MoreCase> more = MoreCases();
@@ -646,6 +747,7 @@ std::vector<CheckResult> RunCoreChecks() {
   Guarded("dual.derivatives", &out, [&] { DualDerivatives(more, cmore, reps, &out); });
   Guarded("surrogate", &out, [&] { Surrogates(&out); });
   Guarded("projection", &out, [&] { Projections(&out); });
+  Guarded("hireps", &out, [&] { Hireps(&out); });
   return out;
 }
 

@@ -1,0 +1,387 @@
+// HiREPS runs: config, iteration, checkpoint (hireps_trainer.h).
+#include "moeps/objectives/hireps_trainer.h"
+
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <utility>
+
+#include "moeps/common/check.h"
+#include "moeps/common/checksum.h"
+#include "moeps/common/config_text.h"
+#include "moeps/common/files.h"
+#include "moeps/common/numbers.h"
+#include "moeps/models/linalg.h"
+
+namespace moeps {
+
+namespace {
+
+constexpr const char* kMagic = "moeps-hireps-checkpoint 1";
+// Stream purposes (the fourth input of StreamSeed).
+constexpr std::uint64_t kStreamInit = 1, kStreamCentres = 2, kStreamSamples = 3;
+
+using Clock = std::chrono::steady_clock;
+double Since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+std::string Num(double v) {
+  std::string s;
+  AppendDouble17(s, v);
+  return s;
+}
+
+std::string JoinNumbers(const std::vector<double>& v) {
+  std::string s;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    if (i) s += ' ';
+    AppendDouble17(s, v[i]);
+  }
+  return s;
+}
+
+std::vector<double> SplitNumbers(const std::string& field, const std::string& text) {
+  std::vector<double> v;
+  std::istringstream in(text);
+  for (std::string tok; in >> tok;) v.push_back(ParseDouble(field, tok));
+  return v;
+}
+
+struct Key {
+  const char* name;
+  std::string (*get)(const HirepsConfig&);
+  void (*set)(HirepsConfig&, const std::string&);
+};
+
+#define MOEPS_HIREPS_DOUBLE(f)                                                                                 \
+  Key {                                                                                                        \
+#f, [](const HirepsConfig& c) { return Num(c.f); }, [](HirepsConfig & c,                                   \
+                                                           const std::string& v) { c.f = ParseDouble(#f, v); } \
+  }
+#define MOEPS_HIREPS_INT(f, T)                                                                                 \
+  Key {                                                                                                        \
+#f, [](const HirepsConfig& c) { return std::to_string(c.f); }, [](HirepsConfig & c,                        \
+                                                                      const std::string&                       \
+                                                                          v) { c.f = ParseInteger<T>(#f, v); } \
+  }
+
+const std::vector<Key>& Keys() {
+  static const std::vector<Key> keys = {
+      Key{"task", [](const HirepsConfig& c) { return c.task; },
+          [](HirepsConfig& c, const std::string& v) { c.task = v; }},
+      MOEPS_HIREPS_INT(seed, std::uint64_t),
+      MOEPS_HIREPS_INT(options, int),
+      MOEPS_HIREPS_INT(iterations, long),
+      MOEPS_HIREPS_INT(samples, int),
+      MOEPS_HIREPS_DOUBLE(epsilon),
+      MOEPS_HIREPS_DOUBLE(kappa),
+      MOEPS_HIREPS_INT(features, int),
+      MOEPS_HIREPS_DOUBLE(feature_bandwidth),
+      MOEPS_HIREPS_DOUBLE(delete_threshold),
+      MOEPS_HIREPS_DOUBLE(min_effective_samples),
+      MOEPS_HIREPS_DOUBLE(expert_variance_floor),
+      MOEPS_HIREPS_DOUBLE(context_variance_floor),
+      Key{"solver", [](const HirepsConfig& c) { return ToString(c.solver); },
+          [](HirepsConfig& c, const std::string& v) { c.solver = ParseSolverBackend(v); }},
+      MOEPS_HIREPS_DOUBLE(init_context_std),
+      MOEPS_HIREPS_DOUBLE(init_expert_mean_std),
+      MOEPS_HIREPS_DOUBLE(init_expert_std),
+      Key{"init_expert_variances", [](const HirepsConfig& c) { return JoinNumbers(c.init_expert_variances); },
+          [](HirepsConfig& c, const std::string& v) {
+            c.init_expert_variances = SplitNumbers("init_expert_variances", v);
+          }},
+      MOEPS_HIREPS_INT(eval_every, int),
+  };
+  return keys;
+}
+
+#undef MOEPS_HIREPS_DOUBLE
+#undef MOEPS_HIREPS_INT
+
+}  // namespace
+
+// ------------------------------------------------------------------------------------------------ config
+HirepsConfig HirepsConfig::Preset(const std::string& task) {
+  HirepsConfig c;
+  c.task = task;
+  // The environment-sample budgets are SVSL's on the same task with its preset (planar reacher 2,883,180
+  // samples; beer pong ~3.0 M; 4-D table tennis ~8.3 M), in iterations of 1,000 rollouts.
+  if (task == "beerpong" || task == "beerpong-corrected") {
+    c.options = 70;
+    c.epsilon = 0.3;
+    c.kappa = 0.9;
+    c.iterations = 3000;
+    // SVSL's beer-pong start: expert mean 0, variances 0.25 / 5 alternating over the joints of each basis row,
+    // 0.25 for the duration.
+    c.init_expert_mean_std = 0;
+    c.init_expert_variances.clear();
+    for (int row = 0; row < 2; ++row)
+      for (int j = 0; j < 7; ++j) c.init_expert_variances.push_back(j % 2 == 0 ? 0.25 : 5.0);
+    c.init_expert_variances.push_back(0.25);
+  } else if (task == "table-tennis-4d") {
+    c.options = 50;
+    c.epsilon = 0.3;
+    c.kappa = 0.9;
+    c.iterations = 8300;
+    c.init_context_std = 0.5;
+    c.init_expert_mean_std = 0;
+    c.init_expert_std = 1;
+  } else if (task.rfind("reacher5-", 0) == 0) {
+    c.init_expert_mean_std = 1;
+    c.init_expert_std = 1;
+  }
+  return c;
+}
+
+void HirepsConfig::Set(const std::string& key, const std::string& value) {
+  for (const Key& k : Keys()) {
+    if (key != k.name) continue;
+    k.set(*this, value);
+    return;
+  }
+  std::string names;
+  for (const Key& k : Keys()) names += std::string(names.empty() ? "" : ", ") + k.name;
+  throw std::invalid_argument("unknown HiREPS config key '" + key + "' (known: " + names + ")");
+}
+
+void HirepsConfig::ApplyText(const std::string& text, const std::string& source) {
+  ApplyConfigText(text, source, [this](const std::string& key, const std::string& value) { Set(key, value); });
+}
+
+std::string HirepsConfig::ConfigText() const {
+  std::string s = std::string(kHeader) + "\n";
+  for (const Key& k : Keys()) s += std::string(k.name) + " = " + k.get(*this) + "\n";
+  return s;
+}
+
+bool HirepsConfig::IsValid(std::string* why) const {
+  auto fail = [&](const std::string& m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (options < 1 || options > 100000) return fail(FieldMessage("options", options, "must be in [1, 100000]"));
+  if (iterations < 1 || iterations > 1000000000L)
+    return fail(FieldMessage("iterations", iterations, "must be in [1, 1e9]"));
+  if (samples < 2 || samples > 10000000) return fail(FieldMessage("samples", samples, "must be in [2, 1e7]"));
+  if (features < 1 || features > 10000) return fail(FieldMessage("features", features, "must be in [1, 10000]"));
+  if (!(feature_bandwidth > 0) || !std::isfinite(feature_bandwidth))
+    return fail(FieldMessage("feature_bandwidth", feature_bandwidth, "must be positive and finite"));
+  for (const auto& [name, v] :
+       std::vector<std::pair<const char*, double>>{{"init_context_std", init_context_std},
+                                                   {"init_expert_mean_std", init_expert_mean_std},
+                                                   {"init_expert_std", init_expert_std}})
+    if (!(v >= 0 && v <= 1e6)) return fail(FieldMessage(name, v, "must be in [0, 1e6]"));
+  if (!(init_context_std > 0)) return fail(FieldMessage("init_context_std", init_context_std, "must be positive"));
+  if (!(init_expert_std > 0) && init_expert_variances.empty())
+    return fail(FieldMessage("init_expert_std", init_expert_std, "must be positive"));
+  for (double v : init_expert_variances)
+    if (!(v > 0 && v <= 1e12))
+      return fail(FieldMessage("init_expert_variances", v, "every entry must be in (0, 1e12] (a variance)"));
+  if (eval_every < 0) return fail(FieldMessage("eval_every", eval_every, "must be >= 0"));
+  if (task.empty()) return fail(FieldMessage("task", "''", "must name a task"));
+  std::string step_why;
+  if (!StepOptions().IsValid(&step_why)) return fail(step_why);
+  return true;
+}
+
+HirepsOptions HirepsConfig::StepOptions() const {
+  HirepsOptions o;
+  o.epsilon = epsilon;
+  o.kappa = kappa;
+  o.delete_threshold = delete_threshold;
+  o.min_effective_samples = min_effective_samples;
+  o.expert_variance_floor = expert_variance_floor;
+  o.context_variance_floor = context_variance_floor;
+  o.solver.backend = solver;
+  // The dual's feature gradient is resolved to 1e-8 (the weights' feature match); NLopt's value-based line
+  // search stops near there and the Hessian polish finishes.
+  o.solver.gradient_tolerance = 1e-8;
+  o.solver.acceptable_gradient_tolerance = 1e-5;
+  o.solver.max_iterations = 2000;
+  return o;
+}
+
+// ------------------------------------------------------------------------------------------------ trainer
+HirepsTrainer::HirepsTrainer(HirepsConfig config, Eigen::VectorXd box_lo, Eigen::VectorXd box_hi, int parameter_dim,
+                             ContextSampler sampler, Evaluator evaluator)
+    : config_(std::move(config)),
+      lo_(std::move(box_lo)),
+      hi_(std::move(box_hi)),
+      parameter_dim_(parameter_dim),
+      sampler_(std::move(sampler)),
+      evaluator_(std::move(evaluator)) {
+  std::string why;
+  if (!config_.IsValid(&why)) throw std::invalid_argument("config: " + why);
+  MOEPS_REQUIRE(lo_.size() >= 1 && lo_.size() == hi_.size() && (hi_.array() > lo_.array()).all(), "context box",
+                std::to_string(lo_.size()) + " / " + std::to_string(hi_.size()) + " entries",
+                "needs lower < upper on every axis");
+  MOEPS_REQUIRE(parameter_dim_ >= 1, "parameter_dim", parameter_dim_, "must be >= 1");
+  MOEPS_REQUIRE(
+      config_.init_expert_variances.empty() || static_cast<int>(config_.init_expert_variances.size()) == parameter_dim_,
+      "init_expert_variances", std::to_string(config_.init_expert_variances.size()) + " entries",
+      "needs one per parameter (" + std::to_string(parameter_dim_) + ")");
+  const int m = static_cast<int>(lo_.size()), d = parameter_dim_;
+  const Eigen::VectorXd range = hi_ - lo_;
+  // Feature centres from p(c), drawn once; widths a fraction of the box's range.
+  Rng crng(StreamSeed(config_.seed, 0, 0, kStreamCentres));
+  centres_ = sampler_(config_.features, crng);
+  bandwidths_ = config_.feature_bandwidth * range;
+  model_ = Mixture(m, d);
+  for (int o = 0; o < config_.options; ++o) {
+    Rng rng(StreamSeed(config_.seed, 0, static_cast<std::uint64_t>(o), kStreamInit));
+    Eigen::VectorXd mu(m);
+    for (int i = 0; i < m; ++i) mu(i) = lo_(i) + range(i) * rng.Uniform();
+    Eigen::VectorXd k(d);
+    for (int i = 0; i < d; ++i) k(i) = config_.init_expert_mean_std * rng.Normal();
+    Eigen::MatrixXd sigma_chol = Eigen::MatrixXd::Identity(d, d) * config_.init_expert_std;
+    if (!config_.init_expert_variances.empty())
+      for (int i = 0; i < d; ++i) sigma_chol(i, i) = std::sqrt(config_.init_expert_variances[i]);
+    model_.Add(LinearGaussian::FromCholesky(Eigen::MatrixXd::Zero(d, m), k, sigma_chol),
+               Gaussian::FromCholesky(mu, (config_.init_context_std * range).asDiagonal()));
+  }
+}
+
+HirepsIterationSummary HirepsTrainer::Step() {
+  HirepsIterationSummary s;
+  const auto t0 = Clock::now();
+  Rng rng(StreamSeed(config_.seed, static_cast<std::uint64_t>(iteration_), 0, kStreamSamples));
+  const Eigen::MatrixXd contexts = sampler_(config_.samples, rng);
+  const Eigen::MatrixXd theta = model_.Act(contexts, rng, /*use_mean=*/false);
+  s.seconds_sampling = Since(t0);
+  const auto t1 = Clock::now();
+  HirepsSamples out;
+  evaluator_(contexts, theta, &out);
+  MOEPS_REQUIRE(out.reward.size() == contexts.rows(), "evaluator reward.size()", out.reward.size(),
+                "must equal the number of samples");
+  RequireFinite("rewards", out.reward);
+  s.seconds_rollouts = Since(t1);
+  s.mean_reward = out.reward.mean();
+  s.success = out.success.size() == out.reward.size() ? out.success.cast<double>().mean() : 0.0;
+  s.simulated = out.simulated.size() == out.reward.size() ? out.simulated.cast<long>().sum() : contexts.rows();
+  env_samples_ += s.simulated;
+  const auto t2 = Clock::now();
+  const Eigen::MatrixXd phi = SquaredExponentialFeatures(contexts, centres_, bandwidths_);
+  HirepsOptions options = config_.StepOptions();
+  // The gating floor is relative to the box (contexts of different tasks differ in scale by orders).
+  options.context_variance_floor =
+      config_.context_variance_floor * (hi_ - lo_).squaredNorm() / static_cast<double>(lo_.size());
+  Mixture next;
+  s.step = HirepsUpdate(model_, contexts, theta, out.reward, phi, options, &warm_, &next);
+  s.seconds_step = Since(t2);
+  if (s.step.accepted) {
+    model_ = std::move(next);
+    warm_ = s.step.x;
+    deleted_ += s.step.deleted;
+  } else {
+    ++rejected_;
+  }
+  ++iteration_;
+  s.iteration = iteration_;
+  return s;
+}
+
+// ------------------------------------------------------------------------------------------------ checkpoint
+std::string HirepsTrainer::SerializeCheckpoint() const {
+  std::ostringstream os;
+  os << kMagic << "\n# integrity: the last line is the FNV-1a 64-bit hash of every byte before it\n";
+  os << "task " << config_.task << "\n";
+  const std::string ct = config_.ConfigText();
+  int lines = 0;
+  for (char ch : ct) lines += ch == '\n';
+  os << "config " << lines << "\n" << ct;
+  os << "iteration " << iteration_ << "\nenv_samples " << env_samples_ << "\nrejected " << rejected_ << "\ndeleted "
+     << deleted_ << "\nwarm " << warm_.size();
+  for (double v : warm_) os << ' ' << Num(v);
+  os << "\nmodel\n" << model_.Serialize();
+  const std::string body = os.str();
+  return body + CheckpointChecksumLine(body);
+}
+
+void HirepsTrainer::SaveCheckpoint(const std::string& path) const { WriteTextAtomically(path, SerializeCheckpoint()); }
+
+bool HirepsTrainer::IsCheckpointFile(const std::string& path) {
+  std::ifstream in(path);
+  std::string first;
+  return in && std::getline(in, first) && first == kMagic;
+}
+
+namespace {
+
+struct ParsedCheckpoint {
+  HirepsConfig config;
+  long iteration = 0, env_samples = 0, rejected = 0, deleted = 0;
+  std::vector<double> warm;
+  std::string model;
+};
+
+ParsedCheckpoint ParseCheckpoint(const std::string& path) {
+  const std::string body = VerifiedChecksummedBody(path, ReadTextFile(path), kMagic, "HiREPS checkpoint");
+  std::istringstream in(body);
+  std::string line;
+  int no = 0;
+  auto next = [&](const std::string& what) {
+    if (!std::getline(in, line))
+      throw std::invalid_argument(path + ": line " + std::to_string(no + 1) + ": expected " + what + ", found the end");
+    ++no;
+    return line;
+  };
+  auto value = [&](const std::string& key) {
+    const std::string l = next("'" + key + " ...'");
+    if (l.rfind(key + " ", 0) != 0)
+      throw std::invalid_argument(path + ": line " + std::to_string(no) + ": expected '" + key + " ...', found '" +
+                                  l.substr(0, 60) + "'");
+    return l.substr(key.size() + 1);
+  };
+  next("the magic line");
+  while (in.peek() == '#') next("a comment");
+  ParsedCheckpoint p;
+  const std::string task = value("task");
+  const int lines = ParseInteger<int>("config", value("config"), 0, 100000);
+  std::string ct;
+  for (int i = 0; i < lines; ++i) ct += next("a config line") + "\n";
+  p.config.ApplyText(ct, path + " (config)");
+  if (p.config.task != task)
+    throw std::invalid_argument(path + ": the config's task '" + p.config.task + "' differs from '" + task + "'");
+  p.iteration = ParseInteger<long>("iteration", value("iteration"), 0);
+  p.env_samples = ParseInteger<long>("env_samples", value("env_samples"), 0);
+  p.rejected = ParseInteger<long>("rejected", value("rejected"), 0);
+  p.deleted = ParseInteger<long>("deleted", value("deleted"), 0);
+  std::istringstream w(value("warm"));
+  std::string tok;
+  w >> tok;
+  const int nw = ParseInteger<int>("warm", tok, 0, 1000000);
+  for (int i = 0; i < nw; ++i) {
+    if (!(w >> tok)) throw std::invalid_argument(path + ": line " + std::to_string(no) + ": warm start too short");
+    p.warm.push_back(ParseDouble("warm", tok));
+  }
+  if (next("'model'") != "model")
+    throw std::invalid_argument(path + ": line " + std::to_string(no) + ": expected 'model'");
+  std::ostringstream rest;
+  rest << in.rdbuf();
+  p.model = rest.str();
+  return p;
+}
+
+}  // namespace
+
+HirepsConfig HirepsTrainer::CheckpointConfig(const std::string& path) { return ParseCheckpoint(path).config; }
+
+HirepsTrainer HirepsTrainer::LoadCheckpoint(const std::string& path, Eigen::VectorXd box_lo, Eigen::VectorXd box_hi,
+                                            int parameter_dim, ContextSampler sampler, Evaluator evaluator) {
+  ParsedCheckpoint p = ParseCheckpoint(path);
+  HirepsTrainer t(p.config, std::move(box_lo), std::move(box_hi), parameter_dim, std::move(sampler),
+                  std::move(evaluator));
+  Mixture model = Mixture::Parse(p.model, path + " (model)");
+  if (model.context_dim() != t.model_.context_dim() || model.parameter_dim() != t.model_.parameter_dim())
+    throw std::invalid_argument(path + ": the model's dimensions do not fit the task");
+  t.model_ = std::move(model);
+  t.iteration_ = p.iteration;
+  t.env_samples_ = p.env_samples;
+  t.rejected_ = p.rejected;
+  t.deleted_ = p.deleted;
+  t.warm_ = std::move(p.warm);
+  return t;
+}
+
+}  // namespace moeps
