@@ -89,10 +89,10 @@ execute_process(COMMAND ${MOEPS} train --method hireps --task planar-reacher --s
 if(NOT rc EQUAL 2 OR NOT err MATCHES "hireps.kappa = 1.5")
   message(FATAL_ERROR "--set kappa=1.5: expected exit 2 naming the field and value, got rc=${rc}: ${err}")
 endif()
-execute_process(COMMAND ${MOEPS} train --method hireps --config ${WORK}/full/config.txt --task beerpong
-                --out ${WORK}/bad RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+execute_process(COMMAND ${MOEPS} train --method hireps --config ${WORK}/full/config.txt
+                --task planar-reacher-reference --out ${WORK}/bad RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
 if(NOT rc EQUAL 2 OR NOT err MATCHES "sets task = 'planar-reacher'")
-  message(FATAL_ERROR "--config of a planar run with --task beerpong: expected exit 2, got rc=${rc}: ${err}")
+  message(FATAL_ERROR "--config of a planar-reacher run with another --task: expected exit 2, got rc=${rc}: ${err}")
 endif()
 if(EXISTS ${WORK}/bad/checkpoint.txt)
   message(FATAL_ERROR "a refused train wrote ${WORK}/bad/checkpoint.txt")
