@@ -20,7 +20,6 @@
 #include "curves.h"
 #include "hireps.h"
 #include "moeps/common/check.h"
-#include "moeps/common/config_text.h"
 #include "moeps/common/files.h"
 #include "moeps/common/numbers.h"
 #include "moeps/models/linalg.h"
@@ -246,24 +245,8 @@ int CmdTrainDiskill(const TrainOptions& a) {
   // The task: the checkpoint's on a resume; else --task, or the config file's `task` when --task is not given
   // (a config.txt copied from a run names its task); two different ones are an error. (--set task is refused
   // while the options are parsed.)
-  std::string task_name = resume ? config.task : a.task;
   std::string config_text;  // the --config file, read once
-  if (!resume && !a.config.empty()) {
-    RequireInputFile("--config", a.config);
-    std::string named;
-    WithExitCode(kExitBadInput, [&] {
-      config_text = ReadTextFile(a.config);
-      ApplyConfigText(config_text, a.config, [&](const std::string& key, const std::string& value) {
-        if (key == "task") named = value;
-      });
-      return 0;
-    });
-    if (!named.empty()) {
-      if (a.has_task && a.task != named)
-        ThrowUsage("--task", "'" + a.task + "'", "the config '" + a.config + "' sets task = '" + named + "'");
-      task_name = named;
-    }
-  }
+  const std::string task_name = resume ? config.task : TaskOfNewRun(a, &config_text);
   const std::unique_ptr<Task> task = WithExitCode(kExitUsage, [&] { return MakeTask(task_name); });
   TrainRollouts rollouts(*task, a.threads);
   if (mpi::Rank() > 0) {

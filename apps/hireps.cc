@@ -13,7 +13,6 @@
 
 #include <nlohmann/json.hpp>
 
-#include "moeps/common/config_text.h"
 #include "moeps/common/files.h"
 #include "moeps/common/numbers.h"
 #include "moeps/objectives/hireps_trainer.h"
@@ -90,23 +89,7 @@ int CmdTrainHireps(const TrainOptions& a) {
       ThrowUsage("--task", "'" + a.task + "'", "the run in '" + dir + "' trains '" + config.task + "'");
   }
   // The task: the checkpoint's on a resume; else --task, or the config file's `task` when --task is not given.
-  std::string task_name = resume ? config.task : a.task;
-  if (!resume && !a.config.empty()) {
-    RequireInputFile("--config", a.config);
-    std::string named;
-    WithExitCode(kExitBadInput, [&] {
-      config_text = ReadTextFile(a.config);
-      ApplyConfigText(config_text, a.config, [&](const std::string& key, const std::string& value) {
-        if (key == "task") named = value;
-      });
-      return 0;
-    });
-    if (!named.empty()) {
-      if (a.has_task && a.task != named)
-        ThrowUsage("--task", "'" + a.task + "'", "the config '" + a.config + "' sets task = '" + named + "'");
-      task_name = named;
-    }
-  }
+  const std::string task_name = resume ? config.task : TaskOfNewRun(a, &config_text);
   const std::unique_ptr<Task> task = WithExitCode(kExitUsage, [&] { return MakeTask(task_name); });
   TrainRollouts rollouts(*task, a.threads);
   if (mpi::Rank() > 0) {

@@ -10,6 +10,7 @@
 #include <memory>
 #include <string>
 
+#include "cli.h"
 #include "moeps/rollouts/mpi_rollouts.h"
 #include "moeps/rollouts/rollout_engine.h"
 #include "moeps/rollouts/task.h"
@@ -39,6 +40,11 @@ struct TrainRollouts {
 constexpr int kTestContexts = 100;
 constexpr std::uint64_t kTestContextSeed = 0x7e57c0a7e5ULL;
 constexpr std::uint64_t kTestDrawSeed = 0x7e57d2a35ULL;
+
+// A new run's task when it is given by --task or a --config file's `task` (a config.txt copied from a run names
+// its task): the file's when --task is not given, --task otherwise; both given and different is a usage error
+// (exit 2) naming both. Reads the --config file once (into *config_text; empty without --config).
+std::string TaskOfNewRun(const TrainOptions& options, std::string* config_text);
 
 // Set by SIGINT / SIGTERM once InstallStopSignals() ran; a run checkpoints and exits 130 when it sees it.
 extern volatile std::sig_atomic_t g_interrupted;

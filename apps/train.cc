@@ -32,6 +32,8 @@
 #include "moeps/rollouts/table_tennis.h"
 #include "moeps/rollouts/test_set_eval.h"
 #include "moeps/common/check.h"
+#include "moeps/common/config_text.h"
+#include "moeps/common/files.h"
 #include "moeps/common/thread_pool.h"
 #include "diskill.h"
 #include "hireps.h"
@@ -57,6 +59,27 @@ double PeakMemoryMb() {
   rusage u{};
   getrusage(RUSAGE_SELF, &u);
   return u.ru_maxrss / 1024.0;  // Linux: KiB
+}
+
+std::string TaskOfNewRun(const TrainOptions& a, std::string* config_text) {
+  config_text->clear();
+  std::string task_name = a.task;
+  if (a.config.empty()) return task_name;
+  RequireInputFile("--config", a.config);
+  std::string named;
+  WithExitCode(kExitBadInput, [&] {
+    *config_text = ReadTextFile(a.config);
+    ApplyConfigText(*config_text, a.config, [&](const std::string& key, const std::string& value) {
+      if (key == "task") named = value;
+    });
+    return 0;
+  });
+  if (!named.empty()) {
+    if (a.has_task && a.task != named)
+      ThrowUsage("--task", "'" + a.task + "'", "the config '" + a.config + "' sets task = '" + named + "'");
+    task_name = named;
+  }
+  return task_name;
 }
 
 std::string TruncateLog(const std::string& path, long last, const char* header) {

@@ -207,47 +207,51 @@ class CountingProblem final : public DualProblem {
   mutable std::vector<double> last_gradient_;
 };
 
-// Polish for more than two variables: the Newton step of the free variables from the full Hessian (a
-// Cholesky solve; a Hessian that is not positive definite on them ends the polish).
-int PolishMany(const CountingProblem& p, const SolverOptions& o, const std::vector<double>& lower,
-               const std::vector<double>& upper, std::vector<double>* x, double* value, std::vector<double>* g) {
+// The Newton step of the variables that are free (not held at a bound by their gradient) at x, into *step
+// (zero for the held ones). One or two variables: from SecondDerivative / the 2 x 2 Hessian in closed form; more:
+// a Cholesky solve on the free block of the full Hessian. False if there is no curvature or it is not positive.
+bool NewtonStep(const CountingProblem& p, const std::vector<double>& lower, const std::vector<double>& upper,
+                const std::vector<double>& x, const std::vector<double>& g, std::vector<double>* step) {
   const int n = p.NumVariables();
-  int kept = 0;
-  std::vector<double> h(static_cast<std::size_t>(n) * n);
-  for (int it = 0; it < o.polish_iterations; ++it) {
-    const double spg = ScaledProjectedGradient(p, *x, *g, lower, upper);
-    if (spg <= o.gradient_tolerance) break;
-    if (!p.Hessian(x->data(), h.data())) break;
-    std::vector<int> free;
+  std::vector<bool> free(n);
+  for (int i = 0; i < n; ++i) free[i] = !(x[i] <= lower[i] && g[i] > 0) && !(x[i] >= upper[i] && g[i] < 0);
+  step->assign(n, 0.0);
+  if (n > 2) {
+    std::vector<double> h(static_cast<std::size_t>(n) * n);
+    if (!p.Hessian(x.data(), h.data())) return false;
+    std::vector<int> idx;
     for (int i = 0; i < n; ++i)
-      if (!((*x)[i] <= lower[i] && (*g)[i] > 0) && !((*x)[i] >= upper[i] && (*g)[i] < 0)) free.push_back(i);
-    if (free.empty()) break;
-    const Eigen::Index nf = static_cast<Eigen::Index>(free.size());
+      if (free[i]) idx.push_back(i);
+    if (idx.empty()) return false;
+    const Eigen::Index nf = static_cast<Eigen::Index>(idx.size());
     Eigen::MatrixXd hf(nf, nf);
     Eigen::VectorXd gf(nf);
     for (Eigen::Index a = 0; a < nf; ++a) {
-      gf(a) = (*g)[static_cast<std::size_t>(free[a])];
-      for (Eigen::Index b = 0; b < nf; ++b) hf(a, b) = h[static_cast<std::size_t>(free[a]) * n + free[b]];
+      gf(a) = g[static_cast<std::size_t>(idx[a])];
+      for (Eigen::Index b = 0; b < nf; ++b) hf(a, b) = h[static_cast<std::size_t>(idx[a]) * n + idx[b]];
     }
     const Eigen::LLT<Eigen::MatrixXd> llt(hf);
-    if (llt.info() != Eigen::Success) break;
-    const Eigen::VectorXd step = llt.solve(-gf);
-    if (!step.allFinite()) break;
-    std::vector<double> trial = *x;
-    for (Eigen::Index a = 0; a < nf; ++a) {
-      const int i = free[static_cast<std::size_t>(a)];
-      trial[i] = std::clamp(trial[i] + step(a), lower[i], upper[i]);
-    }
-    double tv = 0.0;
-    std::vector<double> tg(n, 0.0);
-    if (!p.Evaluate(trial.data(), &tv, tg.data())) break;
-    if (!(ScaledProjectedGradient(p, trial, tg, lower, upper) < spg)) break;
-    *x = trial;
-    *value = tv;
-    *g = tg;
-    ++kept;
+    if (llt.info() != Eigen::Success) return false;
+    const Eigen::VectorXd d = llt.solve(-gf);
+    if (!d.allFinite()) return false;
+    for (Eigen::Index a = 0; a < nf; ++a) (*step)[static_cast<std::size_t>(idx[a])] = d(a);
+    return true;
   }
-  return kept;
+  double h[4] = {0, 0, 0, 0};
+  if (!p.Hessian(x.data(), h)) {
+    if (n != 1 || !p.SecondDerivative(x.data(), 0, &h[0])) return false;
+  }
+  if (n == 1 || !free[1] || !free[0]) {
+    const int i = free[0] ? 0 : 1;
+    if (!free[i] || !(h[i * n + i] > 0)) return false;
+    (*step)[i] = -g[i] / h[i * n + i];
+  } else {
+    const double det = h[0] * h[3] - h[1] * h[2];
+    if (!(det > 0) || !(h[0] > 0)) return false;
+    (*step)[0] = -(h[3] * g[0] - h[1] * g[1]) / det;
+    (*step)[1] = -(h[0] * g[1] - h[2] * g[0]) / det;
+  }
+  return true;
 }
 
 // Newton steps on the gradient from the backend's point (see SolverOptions::polish_iterations). Variables
@@ -255,29 +259,12 @@ int PolishMany(const CountingProblem& p, const SolverOptions& o, const std::vect
 int Polish(const CountingProblem& p, const SolverOptions& o, const std::vector<double>& lower,
            const std::vector<double>& upper, std::vector<double>* x, double* value, std::vector<double>* g) {
   const int n = p.NumVariables();
-  if (n > 2) return PolishMany(p, o, lower, upper, x, value, g);
   int kept = 0;
+  std::vector<double> step;
   for (int it = 0; it < o.polish_iterations; ++it) {
     const double spg = ScaledProjectedGradient(p, *x, *g, lower, upper);
     if (spg <= o.gradient_tolerance) break;
-    double h[4] = {0, 0, 0, 0};
-    if (!p.Hessian(x->data(), h)) {
-      if (n != 1 || !p.SecondDerivative(x->data(), 0, &h[0])) break;
-    }
-    std::vector<bool> free(n);
-    for (int i = 0; i < n; ++i)
-      free[i] = !((*x)[i] <= lower[i] && (*g)[i] > 0) && !((*x)[i] >= upper[i] && (*g)[i] < 0);
-    std::vector<double> step(n, 0.0);
-    if (n == 1 || !free[1] || !free[0]) {
-      const int i = free[0] ? 0 : 1;
-      if (!free[i] || !(h[i * n + i] > 0)) break;
-      step[i] = -(*g)[i] / h[i * n + i];
-    } else {
-      const double det = h[0] * h[3] - h[1] * h[2];
-      if (!(det > 0) || !(h[0] > 0)) break;
-      step[0] = -(h[3] * (*g)[0] - h[1] * (*g)[1]) / det;
-      step[1] = -(h[0] * (*g)[1] - h[2] * (*g)[0]) / det;
-    }
+    if (!NewtonStep(p, lower, upper, *x, *g, &step)) break;
     std::vector<double> trial = *x;
     for (int i = 0; i < n; ++i) trial[i] = std::clamp(trial[i] + step[i], lower[i], upper[i]);
     double tv = 0.0;
