@@ -9,7 +9,7 @@ set xlabel 'environment samples'
 set ylabel 'test_reward'
 set grid back lt 1 lc rgb '#dddddd' lw 1 dt 1
 set key bottom right box opaque
-set xrange [0:1362500]
+set xrange [0:2250000]
 set format x '%.1s%c'
 plot 'bench/results/report-reacher5-seed0/report.dat' index 0 using 1:3:4 with filledcurves fc rgb '#1f77b4' fs transparent solid 0.2 noborder notitle, \
      'bench/results/report-reacher5-seed0/report.dat' index 0 using 1:2 with lines lc rgb '#1f77b4' lw 2.5 title 'bbrl (1 runs)', \
@@ -26,7 +26,7 @@ set xlabel 'environment samples'
 set ylabel 'test_reward'
 set grid back lt 1 lc rgb '#dddddd' lw 1 dt 1
 set key bottom right box opaque
-set xrange [0:1362500]
+set xrange [0:2250000]
 set format x '%.1s%c'
 plot 'bench/results/report-reacher5-seed0/report.dat' index 0 using 1:3:4 with filledcurves fc rgb '#1f77b4' fs transparent solid 0.2 noborder notitle, \
      'bench/results/report-reacher5-seed0/report.dat' index 0 using 1:2 with lines lc rgb '#1f77b4' lw 2.5 title 'bbrl (1 runs)', \
