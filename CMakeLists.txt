@@ -295,6 +295,9 @@ if(BUILD_TESTING)
   add_test(NAME cli_hireps COMMAND ${CMAKE_COMMAND} -DMOEPS=$<TARGET_FILE:moeps_cli> -DTIMEOUT=${MOEPS_TIMEOUT}
            -DWORK=${PROJECT_BINARY_DIR}/cli_hireps -P ${PROJECT_SOURCE_DIR}/tests/cli_hireps.cmake)
   set_tests_properties(cli_hireps PROPERTIES TIMEOUT 600)
+  add_test(NAME cli_ladips COMMAND ${CMAKE_COMMAND} -DMOEPS=$<TARGET_FILE:moeps_cli> -DTIMEOUT=${MOEPS_TIMEOUT}
+           -DWORK=${PROJECT_BINARY_DIR}/cli_ladips -P ${PROJECT_SOURCE_DIR}/tests/cli_ladips.cmake)
+  set_tests_properties(cli_ladips PROPERTIES TIMEOUT 600)
   # ---- command line (helper cli): the bad-input corpus (tests/bad_input/)
   add_test(NAME cli_bad_input COMMAND ${CMAKE_COMMAND} -DMOEPS=$<TARGET_FILE:moeps_cli>
            -DDATA=${PROJECT_SOURCE_DIR}/tests/bad_input -DWORK=${PROJECT_BINARY_DIR}/cli_bad_input

@@ -24,6 +24,7 @@
 #include "moeps/models/kernels.h"
 #include "moeps/objectives/diskill/trainer.h"
 #include "moeps/objectives/hireps_trainer.h"
+#include "moeps/objectives/ladips_trainer.h"
 #include "moeps/objectives/svsl/config.h"
 #include "moeps/rollouts/task.h"
 #include "moeps_config/config.h"
@@ -136,9 +137,10 @@ CommandLine::CommandLine() {
       ->add_option("--method", t.method,
                    "svsl (linear experts, Gaussian context distributions), diskill (neural experts with "
                    "energy-based curricula), bbrl (one neural expert, no curriculum: Di-SkilL's baseline) or hireps "
-                   "(episodic HiREPS, SVSL's baseline: all options from the start); a "
+                   "(episodic HiREPS, SVSL's baseline: all options from the start) or ladips (LaDiPS as reconstructed "
+                   "from the SVSL paper's description, not the authors' algorithm); a "
                    "resume takes the checkpoint's")
-      ->check(CLI::IsMember({"svsl", "diskill", "bbrl", "hireps"}))
+      ->check(CLI::IsMember({"svsl", "diskill", "bbrl", "hireps", "ladips"}))
       ->capture_default_str();
   train_->add_option("--config", t.config, "config file: 'key = value' lines, '#' comments");
   train_
@@ -438,6 +440,21 @@ void CommandLine::ValidateTrain() {
     WithExitCode(kExitUsage, [&] {
       HirepsConfig c = HirepsConfig::Preset(t.task);
       if (!t.preset.empty()) ThrowUsage("--set preset", "'" + t.preset + "'", "HiREPS's preset is its task's");
+      for (const auto& kv : t.sets) {
+        if (kv.first == "task") ThrowUsage("--set task", "'" + kv.second + "'", "give the task with --task");
+        c.Set(kv.first, kv.second);
+      }
+      return 0;
+    });
+    for (const auto& kv : t.sets)
+      if (kv.first == "solver") RequireSolverBuilt("--set solver", kv.second);
+    return;
+  }
+  if (t.method == "ladips") {
+    // LaDiPS (reconstruction): the --set values on its preset (no file is read).
+    WithExitCode(kExitUsage, [&] {
+      LadipsConfig c = LadipsConfig::Preset(t.task);
+      if (!t.preset.empty()) ThrowUsage("--set preset", "'" + t.preset + "'", "LaDiPS's preset is its task's");
       for (const auto& kv : t.sets) {
         if (kv.first == "task") ThrowUsage("--set task", "'" + kv.second + "'", "give the task with --task");
         c.Set(kv.first, kv.second);

@@ -18,6 +18,7 @@
 #include "moeps/common/numbers.h"
 #include "moeps/objectives/diskill/trainer.h"
 #include "moeps/objectives/hireps_trainer.h"
+#include "moeps/objectives/ladips_trainer.h"
 #include "moeps/objectives/svsl/config.h"
 #include "plots.h"
 
@@ -87,6 +88,10 @@ CurveRun ReadCurveRun(const std::string& dir, const std::string& column) {
     const std::string text = ReadTextFile(config_path);
     if (text.rfind(HirepsConfig::kHeader, 0) == 0) {
       HirepsConfig config;
+      config.ApplyText(text, config_path);
+      run.total_iterations = config.iterations;
+    } else if (text.rfind(LadipsConfig::kHeader, 0) == 0) {
+      LadipsConfig config;
       config.ApplyText(text, config_path);
       run.total_iterations = config.iterations;
     } else if (text.rfind(DiskillConfig::kHeader, 0) == 0) {

@@ -19,6 +19,7 @@
 
 #include "curves.h"
 #include "hireps.h"
+#include "ladips.h"
 #include "moeps/common/check.h"
 #include "moeps/common/files.h"
 #include "moeps/common/numbers.h"
@@ -447,6 +448,7 @@ std::pair<std::string, std::string> RunMethodAndTask(const std::string& dir) {
   if (!FileExists(path)) return {"?", task};
   const std::string text = ReadTextFile(path);
   if (IsHirepsConfigText(text)) return {"hireps", HirepsConfigTask(text, path)};
+  if (IsLadipsConfigText(text)) return {"ladips", LadipsConfigTask(text, path)};
   if (text.rfind(DiskillConfig::kHeader, 0) == 0) {
     DiskillConfig c;
     c.ApplyText(text, path);

@@ -37,6 +37,7 @@
 #include "moeps/common/thread_pool.h"
 #include "diskill.h"
 #include "hireps.h"
+#include "ladips.h"
 #include "plots.h"
 #include "run_util.h"
 
@@ -551,6 +552,11 @@ int CmdTrain(const TrainOptions& a) {
     return CmdTrainHireps(a);
   if (a.resume && a.has_method && a.method != "hireps" && IsHirepsCheckpointFile(a.out + "/checkpoint.txt"))
     ThrowUsage("--method", "'" + a.method + "'", "the run in '" + a.out + "' trains with hireps");
+  // LaDiPS, reconstructed (ladips.cc), likewise.
+  if (a.method == "ladips" || (a.resume && !a.has_method && IsLadipsCheckpointFile(a.out + "/checkpoint.txt")))
+    return CmdTrainLadips(a);
+  if (a.resume && a.has_method && a.method != "ladips" && IsLadipsCheckpointFile(a.out + "/checkpoint.txt"))
+    ThrowUsage("--method", "'" + a.method + "'", "the run in '" + a.out + "' trains with ladips");
   if (a.method != "svsl" || (a.resume && !a.has_method && IsDiskillCheckpointFile(a.out + "/checkpoint.txt")))
     return CmdTrainDiskill(a);
   const mpi::Session mpi_session;
@@ -811,6 +817,8 @@ int CmdEval(const EvalOptions& a) {
   }
   if (IsHirepsCheckpointFile(a.model)) {
     model = WithExitCode(kExitBadInput, [&] { return LoadHirepsCheckpointModel(a.model, *task); });
+  } else if (IsLadipsCheckpointFile(a.model)) {
+    model = WithExitCode(kExitBadInput, [&] { return LoadLadipsCheckpointModel(a.model, *task); });
   } else if (first_line.rfind(kSvslCheckpointMagic, 0) == 0) {
     // A run's checkpoint (after its integrity check): the model as it stands at the checkpoint's iteration. The
     // evaluator is never called: the trainer is only read.

@@ -203,6 +203,27 @@ HirepsOptions HirepsConfig::StepOptions() const {
 }
 
 // ------------------------------------------------------------------------------------------------ trainer
+Mixture InitialOptionsMixture(std::uint64_t seed, int options, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+                              int parameter_dim, double context_std, double expert_mean_std, double expert_std,
+                              const std::vector<double>& expert_variances) {
+  const int m = static_cast<int>(lo.size()), d = parameter_dim;
+  const Eigen::VectorXd range = hi - lo;
+  Mixture model(m, d);
+  for (int o = 0; o < options; ++o) {
+    Rng rng(StreamSeed(seed, 0, static_cast<std::uint64_t>(o), kStreamInit));
+    Eigen::VectorXd mu(m);
+    for (int i = 0; i < m; ++i) mu(i) = lo(i) + range(i) * rng.Uniform();
+    Eigen::VectorXd k(d);
+    for (int i = 0; i < d; ++i) k(i) = expert_mean_std * rng.Normal();
+    Eigen::MatrixXd sigma_chol = Eigen::MatrixXd::Identity(d, d) * expert_std;
+    if (!expert_variances.empty())
+      for (int i = 0; i < d; ++i) sigma_chol(i, i) = std::sqrt(expert_variances[static_cast<std::size_t>(i)]);
+    model.Add(LinearGaussian::FromCholesky(Eigen::MatrixXd::Zero(d, m), k, sigma_chol),
+              Gaussian::FromCholesky(mu, (context_std * range).asDiagonal()));
+  }
+  return model;
+}
+
 HirepsTrainer::HirepsTrainer(HirepsConfig config, Eigen::VectorXd box_lo, Eigen::VectorXd box_hi, int parameter_dim,
                              ContextSampler sampler, Evaluator evaluator)
     : config_(std::move(config)),
@@ -221,25 +242,13 @@ HirepsTrainer::HirepsTrainer(HirepsConfig config, Eigen::VectorXd box_lo, Eigen:
       config_.init_expert_variances.empty() || static_cast<int>(config_.init_expert_variances.size()) == parameter_dim_,
       "init_expert_variances", std::to_string(config_.init_expert_variances.size()) + " entries",
       "needs one per parameter (" + std::to_string(parameter_dim_) + ")");
-  const int m = static_cast<int>(lo_.size()), d = parameter_dim_;
   const Eigen::VectorXd range = hi_ - lo_;
   // Feature centres from p(c), drawn once; widths a fraction of the box's range.
   Rng crng(StreamSeed(config_.seed, 0, 0, kStreamCentres));
   centres_ = sampler_(config_.features, crng);
   bandwidths_ = config_.feature_bandwidth * range;
-  model_ = Mixture(m, d);
-  for (int o = 0; o < config_.options; ++o) {
-    Rng rng(StreamSeed(config_.seed, 0, static_cast<std::uint64_t>(o), kStreamInit));
-    Eigen::VectorXd mu(m);
-    for (int i = 0; i < m; ++i) mu(i) = lo_(i) + range(i) * rng.Uniform();
-    Eigen::VectorXd k(d);
-    for (int i = 0; i < d; ++i) k(i) = config_.init_expert_mean_std * rng.Normal();
-    Eigen::MatrixXd sigma_chol = Eigen::MatrixXd::Identity(d, d) * config_.init_expert_std;
-    if (!config_.init_expert_variances.empty())
-      for (int i = 0; i < d; ++i) sigma_chol(i, i) = std::sqrt(config_.init_expert_variances[i]);
-    model_.Add(LinearGaussian::FromCholesky(Eigen::MatrixXd::Zero(d, m), k, sigma_chol),
-               Gaussian::FromCholesky(mu, (config_.init_context_std * range).asDiagonal()));
-  }
+  model_ = InitialOptionsMixture(config_.seed, config_.options, lo_, hi_, parameter_dim_, config_.init_context_std,
+                                 config_.init_expert_mean_std, config_.init_expert_std, config_.init_expert_variances);
 }
 
 HirepsIterationSummary HirepsTrainer::Step() {

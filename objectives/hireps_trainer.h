@@ -82,6 +82,13 @@ struct HirepsIterationSummary {
   double seconds_sampling = 0, seconds_rollouts = 0, seconds_step = 0;
 };
 
+// The start both baselines share (HiREPS and LaDiPS): `options` options, each with its gating mean uniform in the
+// box [lo, hi] and gating covariance diag((context_std x range)^2), expert K = 0, k ~ N(0, expert_mean_std^2 I),
+// Sigma = expert_std^2 I or diag(expert_variances). Option o draws from the stream (seed, 0, o, 1).
+Mixture InitialOptionsMixture(std::uint64_t seed, int options, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+                              int parameter_dim, double context_std, double expert_mean_std, double expert_std,
+                              const std::vector<double>& expert_variances);
+
 class HirepsTrainer {
  public:
   using ContextSampler = std::function<Eigen::MatrixXd(int n, Rng& rng)>;

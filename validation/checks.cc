@@ -21,6 +21,7 @@
 #include "moeps/models/random.h"
 #include "moeps/objectives/gaussian_dual.h"
 #include "moeps/objectives/hireps_step.h"
+#include "moeps/objectives/ladips_step.h"
 #include "moeps/objectives/kl_projection.h"
 #include "moeps/objectives/more_step.h"
 #include "moeps/objectives/reps_step.h"
@@ -737,6 +738,108 @@ void Hireps(std::vector<CheckResult>* out) {
   if (IsBackendAvailable(SolverBackend::kNlopt)) out->push_back(backends.Result());
 }
 
+// LaDiPS as reconstructed (objectives/ladips_step.h) on synthetic mixtures: the gating dual's gradient and Hessian
+// against central differences, the bounds at the solution (KL <= epsilon_gating, mean entropy >= alpha, the active
+// one met), the closed-form Gaussian gating against the dual's tilted gating, and the backends agreeing.
+void Ladips(std::vector<CheckResult>* out) {
+  Check gradient("ladips: gating dual gradient vs finite differences (relative)", 1e-6);
+  Check hessian("ladips: gating dual Hessian vs finite differences of the gradient (relative)", 1e-5);
+  Check bounds("ladips: gating bounds violated at the solution (relative)", 1e-8);
+  Check active("ladips: active gating bound met (|KL/epsilon - 1| or |H/alpha - 1|)", 1e-6);
+  Check closed("ladips: closed-form Gaussian gating vs the dual's gating (max |log difference|)", 1e-9);
+  Check backends("ladips: backends agree on the gating dual's minimum (relative)", 1e-9);
+  std::mt19937_64 g(9);
+  std::normal_distribution<double> nd;
+  for (int k : {3, 6}) {
+    Mixture mix(2, 3);
+    for (int o = 0; o < k; ++o) {
+      Eigen::VectorXd mu(2), off(3);
+      Eigen::MatrixXd gain(3, 2);
+      for (int i = 0; i < 2; ++i) mu(i) = 0.5 * nd(g);
+      for (int i = 0; i < 3; ++i) off(i) = nd(g);
+      for (int i = 0; i < 6; ++i) gain(i % 3, i / 3) = 0.3 * nd(g);
+      mix.Add(LinearGaussian(gain, off, 0.5 * Eigen::MatrixXd::Identity(3, 3)),
+              Gaussian(mu, 0.6 * Eigen::MatrixXd::Identity(2, 2)));
+    }
+    Rng rng(21 + static_cast<std::uint64_t>(k));
+    const Eigen::MatrixXd c = rng.StandardNormal(600, 2);
+    const Eigen::MatrixXd th = mix.Act(c, rng, false);
+    const Eigen::VectorXd lq = mix.LogDensity(c, th);
+    Eigen::VectorXd r(600);
+    for (int i = 0; i < 600; ++i) r(i) = -(th.row(i).head(2) - c.row(i)).squaredNorm() - 0.3 * th(i, 2) * th(i, 2);
+    const Eigen::MatrixXd gc = c.topRows(300);
+    const Eigen::MatrixXd l = mix.LogGating(gc);
+    const double h_old = LadipsGatingDual::MeanEntropy(l);
+    for (const double alpha : {0.2, h_old - 0.02}) {
+      const std::string label = std::to_string(k) + " options, alpha " + Num(alpha);
+      LadipsOptions o;
+      o.epsilon = 0.2;
+      o.epsilon_gating = 0.1;
+      o.gating_entropy_min = alpha;
+      Mixture next;
+      const LadipsStepSummary st = LadipsUpdate(mix, c, th, r, lq, gc, o, nullptr, &next);
+      if (!st.accepted) ThrowInvalid("ladips case " + label, st.message, "the gating step must succeed");
+      const Eigen::MatrixXd lp = next.LogGating(gc);
+      // The bounds recomputed from the returned mixture's own gating.
+      double kl = 0;
+      for (Eigen::Index i = 0; i < lp.rows(); ++i)
+        for (Eigen::Index j = 0; j < lp.cols(); ++j) kl += std::exp(lp(i, j)) * (lp(i, j) - l(i, j));
+      kl /= static_cast<double>(lp.rows());
+      const double h = LadipsGatingDual::MeanEntropy(lp);
+      bounds.Add(label, std::max({0.0, kl / o.epsilon_gating - 1, (alpha - h) / std::max(1.0, std::abs(alpha))}),
+                 "KL " + Num(kl) + ", H " + Num(h) + ", omega " + Num(st.omega));
+      active.Add(label, st.omega > 0 ? std::abs(h / alpha - 1) : std::abs(kl / o.epsilon_gating - 1),
+                 st.omega > 0 ? "entropy bound active" : "KL bound active");
+      closed.Add(label, st.gating_error);
+      // The step's dual, rebuilt from the returned gating: V = s log pi_new - eta l differs from the step's
+      // values by a constant per context, which shifts the dual's value by a constant and leaves its minimiser.
+      const Eigen::MatrixXd vals = (st.eta + st.omega) * lp - st.eta * l;
+      const LadipsGatingDual dual(l, vals, o.epsilon_gating, alpha);
+      std::vector<double> p1 = {st.eta * 1.5, st.omega + 0.1}, p2 = {st.eta * 0.7, st.omega + 0.3};
+      for (const std::vector<double>& x : {p1, p2}) {
+        const GradientCheckResult gch = CheckGradient(dual, x, 1e-5);
+        gradient.Add(label, gch.evaluated ? gch.max_relative_error : kInf);
+        double hm[4];
+        if (!dual.Hessian(x.data(), hm)) {
+          hessian.Add(label, kInf, "no Hessian");
+          continue;
+        }
+        double worst = 0;
+        for (int j = 0; j < 2; ++j) {
+          const double step = kFdRelativeStep * std::max(std::abs(x[j]), 1e-1);
+          std::vector<double> xp = x, xm = x;
+          xp[j] += step;
+          xm[j] -= step;
+          double gp[2], gm[2], vp = 0, vm = 0;
+          if (!dual.Evaluate(xp.data(), &vp, gp) || !dual.Evaluate(xm.data(), &vm, gm)) {
+            worst = kInf;
+            break;
+          }
+          for (int i = 0; i < 2; ++i) {
+            const double fd = (gp[i] - gm[i]) / (2 * step), an = hm[j * 2 + i];
+            worst = std::max(worst, std::abs(fd - an) / std::max({std::abs(fd), std::abs(an), 1e-4}));
+          }
+        }
+        hessian.Add(label, worst);
+      }
+      std::vector<double> x0 = {st.eta, st.omega};
+      double v0 = 0;
+      dual.Evaluate(x0.data(), &v0, nullptr);
+      for (SolverBackend b : AvailableBackends()) {
+        if (b == SolverBackend::kExactNewton) continue;
+        SolverOptions so = o.solver;
+        so.backend = b;
+        std::vector<double> x;
+        const SolverSummary sb = SolveDual(dual, so, &x);
+        backends.Add(label + " " + ToString(b), sb.IsUsable() ? RelDiff(sb.value, v0) : kInf,
+                     std::to_string(sb.evaluations) + " evaluations");
+      }
+    }
+  }
+  for (const Check* ch : {&gradient, &hessian, &bounds, &active, &closed}) out->push_back(ch->Result());
+  if (AvailableBackends().size() > 1) out->push_back(backends.Result());
+}
+
 std::vector<CheckResult> RunCoreChecks() {
   std::vector<CheckResult> out;
   const std::vector<MoreCase> more = MoreCases();
@@ -748,6 +851,7 @@ std::vector<CheckResult> RunCoreChecks() {
   Guarded("surrogate", &out, [&] { Surrogates(&out); });
   Guarded("projection", &out, [&] { Projections(&out); });
   Guarded("hireps", &out, [&] { Hireps(&out); });
+  Guarded("ladips", &out, [&] { Ladips(&out); });
   return out;
 }
 

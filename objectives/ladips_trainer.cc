@@ -1,0 +1,390 @@
+// LaDiPS runs (reconstruction): config, iteration, checkpoint (ladips_trainer.h).
+#include "moeps/objectives/ladips_trainer.h"
+
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <utility>
+
+#include "moeps/common/check.h"
+#include "moeps/common/checksum.h"
+#include "moeps/common/config_text.h"
+#include "moeps/common/files.h"
+#include "moeps/common/numbers.h"
+#include "moeps/models/linalg.h"
+#include "moeps/models/text_io.h"
+
+namespace moeps {
+
+namespace {
+
+constexpr const char* kMagic = "moeps-ladips-checkpoint 1";
+// Stream purposes (the fourth input of StreamSeed); the options' start is InitialOptionsMixture's.
+constexpr std::uint64_t kStreamSamples = 3;
+
+using Clock = std::chrono::steady_clock;
+double Since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+std::string Num(double v) {
+  std::string s;
+  AppendDouble17(s, v);
+  return s;
+}
+
+std::string JoinNumbers(const std::vector<double>& v) {
+  std::string s;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    if (i) s += ' ';
+    AppendDouble17(s, v[i]);
+  }
+  return s;
+}
+
+std::vector<double> SplitNumbers(const std::string& field, const std::string& text) {
+  std::vector<double> v;
+  std::istringstream in(text);
+  for (std::string tok; in >> tok;) v.push_back(ParseDouble(field, tok));
+  return v;
+}
+
+struct Key {
+  const char* name;
+  std::string (*get)(const LadipsConfig&);
+  void (*set)(LadipsConfig&, const std::string&);
+};
+
+#define MOEPS_LADIPS_DOUBLE(f)                                                                                 \
+  Key {                                                                                                        \
+#f, [](const LadipsConfig& c) { return Num(c.f); }, [](LadipsConfig & c,                                   \
+                                                           const std::string& v) { c.f = ParseDouble(#f, v); } \
+  }
+#define MOEPS_LADIPS_INT(f, T)                                                                                 \
+  Key {                                                                                                        \
+#f, [](const LadipsConfig& c) { return std::to_string(c.f); }, [](LadipsConfig & c,                        \
+                                                                      const std::string&                       \
+                                                                          v) { c.f = ParseInteger<T>(#f, v); } \
+  }
+
+const std::vector<Key>& Keys() {
+  static const std::vector<Key> keys = {
+      Key{"task", [](const LadipsConfig& c) { return c.task; },
+          [](LadipsConfig& c, const std::string& v) { c.task = v; }},
+      MOEPS_LADIPS_INT(seed, std::uint64_t),
+      MOEPS_LADIPS_INT(options, int),
+      MOEPS_LADIPS_INT(iterations, long),
+      MOEPS_LADIPS_INT(samples, int),
+      MOEPS_LADIPS_INT(reuse, int),
+      MOEPS_LADIPS_DOUBLE(epsilon),
+      MOEPS_LADIPS_DOUBLE(epsilon_gating),
+      MOEPS_LADIPS_DOUBLE(gating_entropy_min),
+      MOEPS_LADIPS_DOUBLE(min_effective_samples),
+      MOEPS_LADIPS_DOUBLE(ridge),
+      Key{"solver", [](const LadipsConfig& c) { return ToString(c.solver); },
+          [](LadipsConfig& c, const std::string& v) { c.solver = ParseSolverBackend(v); }},
+      MOEPS_LADIPS_DOUBLE(init_context_std),
+      MOEPS_LADIPS_DOUBLE(init_expert_mean_std),
+      MOEPS_LADIPS_DOUBLE(init_expert_std),
+      Key{"init_expert_variances", [](const LadipsConfig& c) { return JoinNumbers(c.init_expert_variances); },
+          [](LadipsConfig& c, const std::string& v) {
+            c.init_expert_variances = SplitNumbers("init_expert_variances", v);
+          }},
+      MOEPS_LADIPS_INT(eval_every, int),
+  };
+  return keys;
+}
+
+#undef MOEPS_LADIPS_DOUBLE
+#undef MOEPS_LADIPS_INT
+
+}  // namespace
+
+// ------------------------------------------------------------------------------------------------ config
+LadipsConfig LadipsConfig::Preset(const std::string& task) {
+  LadipsConfig c;
+  c.task = task;
+  // The starts and budgets are HiREPS's on the same task (hireps_trainer.cc), so that the baselines start and
+  // spend alike.
+  const HirepsConfig h = HirepsConfig::Preset(task);
+  c.iterations = h.iterations;
+  c.samples = h.samples;
+  c.options = h.options;
+  c.init_context_std = h.init_context_std;
+  c.init_expert_mean_std = h.init_expert_mean_std;
+  c.init_expert_std = h.init_expert_std;
+  c.init_expert_variances = h.init_expert_variances;
+  if (task == "table-tennis-4d") {
+    c.epsilon = 0.01;
+    c.epsilon_gating = 0.02;
+  }
+  return c;
+}
+
+void LadipsConfig::Set(const std::string& key, const std::string& value) {
+  for (const Key& k : Keys()) {
+    if (key != k.name) continue;
+    k.set(*this, value);
+    return;
+  }
+  std::string names;
+  for (const Key& k : Keys()) names += std::string(names.empty() ? "" : ", ") + k.name;
+  throw std::invalid_argument("unknown LaDiPS config key '" + key + "' (known: " + names + ")");
+}
+
+void LadipsConfig::ApplyText(const std::string& text, const std::string& source) {
+  ApplyConfigText(text, source, [this](const std::string& key, const std::string& value) { Set(key, value); });
+}
+
+std::string LadipsConfig::ConfigText() const {
+  std::string s = std::string(kHeader) + "\n";
+  for (const Key& k : Keys()) s += std::string(k.name) + " = " + k.get(*this) + "\n";
+  return s;
+}
+
+bool LadipsConfig::IsValid(std::string* why) const {
+  auto fail = [&](const std::string& m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (options < 1 || options > 100000) return fail(FieldMessage("options", options, "must be in [1, 100000]"));
+  if (iterations < 1 || iterations > 1000000000L)
+    return fail(FieldMessage("iterations", iterations, "must be in [1, 1e9]"));
+  if (samples < 2 || samples > 10000000) return fail(FieldMessage("samples", samples, "must be in [2, 1e7]"));
+  if (reuse < 1 || reuse > 1000) return fail(FieldMessage("reuse", reuse, "must be in [1, 1000]"));
+  if (options > 1 && !(gating_entropy_min < std::log(static_cast<double>(options))))
+    return fail(FieldMessage("gating_entropy_min", gating_entropy_min,
+                             "must be below log(options) = " + std::to_string(std::log(static_cast<double>(options)))));
+  for (const auto& [name, v] :
+       std::vector<std::pair<const char*, double>>{{"init_context_std", init_context_std},
+                                                   {"init_expert_mean_std", init_expert_mean_std},
+                                                   {"init_expert_std", init_expert_std}})
+    if (!(v >= 0 && v <= 1e6)) return fail(FieldMessage(name, v, "must be in [0, 1e6]"));
+  if (!(init_context_std > 0)) return fail(FieldMessage("init_context_std", init_context_std, "must be positive"));
+  if (!(init_expert_std > 0) && init_expert_variances.empty())
+    return fail(FieldMessage("init_expert_std", init_expert_std, "must be positive"));
+  for (double v : init_expert_variances)
+    if (!(v > 0 && v <= 1e12))
+      return fail(FieldMessage("init_expert_variances", v, "every entry must be in (0, 1e12] (a variance)"));
+  if (eval_every < 0) return fail(FieldMessage("eval_every", eval_every, "must be >= 0"));
+  if (task.empty()) return fail(FieldMessage("task", "''", "must name a task"));
+  std::string step_why;
+  if (!StepOptions().IsValid(&step_why)) return fail(step_why);
+  return true;
+}
+
+LadipsOptions LadipsConfig::StepOptions() const {
+  LadipsOptions o;
+  o.epsilon = epsilon;
+  o.epsilon_gating = epsilon_gating;
+  o.gating_entropy_min = gating_entropy_min;
+  o.min_effective_samples = min_effective_samples;
+  o.ridge = ridge;
+  o.solver.backend = solver;
+  return o;
+}
+
+// ------------------------------------------------------------------------------------------------ trainer
+LadipsTrainer::LadipsTrainer(LadipsConfig config, Eigen::VectorXd box_lo, Eigen::VectorXd box_hi, int parameter_dim,
+                             ContextSampler sampler, Evaluator evaluator)
+    : config_(std::move(config)),
+      lo_(std::move(box_lo)),
+      hi_(std::move(box_hi)),
+      parameter_dim_(parameter_dim),
+      sampler_(std::move(sampler)),
+      evaluator_(std::move(evaluator)) {
+  std::string why;
+  if (!config_.IsValid(&why)) throw std::invalid_argument("config: " + why);
+  MOEPS_REQUIRE(lo_.size() >= 1 && lo_.size() == hi_.size() && (hi_.array() > lo_.array()).all(), "context box",
+                std::to_string(lo_.size()) + " / " + std::to_string(hi_.size()) + " entries",
+                "needs lower < upper on every axis");
+  MOEPS_REQUIRE(parameter_dim_ >= 1, "parameter_dim", parameter_dim_, "must be >= 1");
+  MOEPS_REQUIRE(
+      config_.init_expert_variances.empty() || static_cast<int>(config_.init_expert_variances.size()) == parameter_dim_,
+      "init_expert_variances", std::to_string(config_.init_expert_variances.size()) + " entries",
+      "needs one per parameter (" + std::to_string(parameter_dim_) + ")");
+  model_ = InitialOptionsMixture(config_.seed, config_.options, lo_, hi_, parameter_dim_, config_.init_context_std,
+                                 config_.init_expert_mean_std, config_.init_expert_std, config_.init_expert_variances);
+}
+
+LadipsIterationSummary LadipsTrainer::Step() {
+  LadipsIterationSummary s;
+  const auto t0 = Clock::now();
+  Rng rng(StreamSeed(config_.seed, static_cast<std::uint64_t>(iteration_), 0, kStreamSamples));
+  Batch b;
+  b.contexts = sampler_(config_.samples, rng);
+  b.theta = model_.Act(b.contexts, rng, /*use_mean=*/false);
+  b.log_behaviour = model_.LogDensity(b.contexts, b.theta);
+  s.seconds_sampling = Since(t0);
+  const auto t1 = Clock::now();
+  LadipsSamples out;
+  evaluator_(b.contexts, b.theta, &out);
+  MOEPS_REQUIRE(out.reward.size() == b.contexts.rows(), "evaluator reward.size()", out.reward.size(),
+                "must equal the number of samples");
+  RequireFinite("rewards", out.reward);
+  b.rewards = out.reward;
+  s.seconds_rollouts = Since(t1);
+  s.mean_reward = out.reward.mean();
+  s.success = out.success.size() == out.reward.size() ? out.success.cast<double>().mean() : 0.0;
+  s.simulated = out.simulated.size() == out.reward.size() ? out.simulated.cast<long>().sum() : b.contexts.rows();
+  env_samples_ += s.simulated;
+  const auto t2 = Clock::now();
+  buffer_.push_back(std::move(b));
+  while (static_cast<int>(buffer_.size()) > config_.reuse) buffer_.pop_front();
+  Eigen::Index rows = 0;
+  for (const Batch& x : buffer_) rows += x.contexts.rows();
+  const int m = static_cast<int>(lo_.size());
+  Eigen::MatrixXd c(rows, m), th(rows, parameter_dim_);
+  Eigen::VectorXd r(rows), lq(rows);
+  Eigen::Index at = 0;
+  for (const Batch& x : buffer_) {
+    const Eigen::Index k = x.contexts.rows();
+    c.middleRows(at, k) = x.contexts;
+    th.middleRows(at, k) = x.theta;
+    r.segment(at, k) = x.rewards;
+    lq.segment(at, k) = x.log_behaviour;
+    at += k;
+  }
+  Mixture next;
+  s.step = LadipsUpdate(model_, c, th, r, lq, buffer_.back().contexts, config_.StepOptions(), &warm_, &next);
+  s.seconds_step = Since(t2);
+  model_ = std::move(next);  // the updated options, and the gating if its step was accepted
+  warm_ = s.step.warm;
+  if (!s.step.accepted) ++rejected_;
+  ++iteration_;
+  s.iteration = iteration_;
+  return s;
+}
+
+// ------------------------------------------------------------------------------------------------ checkpoint
+std::string LadipsTrainer::SerializeCheckpoint() const {
+  std::ostringstream os;
+  os << kMagic << "\n# integrity: the last line is the FNV-1a 64-bit hash of every byte before it\n";
+  os << "task " << config_.task << "\n";
+  const std::string ct = config_.ConfigText();
+  int lines = 0;
+  for (char ch : ct) lines += ch == '\n';
+  os << "config " << lines << "\n" << ct;
+  os << "iteration " << iteration_ << "\nenv_samples " << env_samples_ << "\nrejected " << rejected_ << "\nwarm "
+     << warm_.size();
+  for (double v : warm_) os << ' ' << Num(v);
+  os << "\nbuffer " << buffer_.size() << "\n";
+  for (const Batch& b : buffer_) {
+    os << "batch " << b.contexts.rows() << "\n";
+    AppendNumbers(os, "contexts", b.contexts);
+    AppendNumbers(os, "theta", b.theta);
+    AppendNumbers(os, "rewards", b.rewards);
+    AppendNumbers(os, "log_behaviour", b.log_behaviour);
+  }
+  os << "model\n" << model_.Serialize();
+  const std::string body = os.str();
+  return body + CheckpointChecksumLine(body);
+}
+
+void LadipsTrainer::SaveCheckpoint(const std::string& path) const { WriteTextAtomically(path, SerializeCheckpoint()); }
+
+bool LadipsTrainer::IsCheckpointFile(const std::string& path) {
+  std::ifstream in(path);
+  std::string first;
+  return in && std::getline(in, first) && first == kMagic;
+}
+
+namespace {
+
+struct ParsedCheckpoint {
+  LadipsConfig config;
+  long iteration = 0, env_samples = 0, rejected = 0;
+  std::vector<double> warm;
+  std::string buffer;  // the batches' lines, for a TextReader once the dimensions are known
+  int batches = 0;
+  int buffer_line = 0;
+  std::string model;
+};
+
+ParsedCheckpoint ParseCheckpoint(const std::string& path) {
+  const std::string body = VerifiedChecksummedBody(path, ReadTextFile(path), kMagic, "LaDiPS checkpoint");
+  std::istringstream in(body);
+  std::string line;
+  int no = 0;
+  auto next = [&](const std::string& what) {
+    if (!std::getline(in, line))
+      throw std::invalid_argument(path + ": line " + std::to_string(no + 1) + ": expected " + what + ", found the end");
+    ++no;
+    return line;
+  };
+  auto value = [&](const std::string& key) {
+    const std::string l = next("'" + key + " ...'");
+    if (l.rfind(key + " ", 0) != 0)
+      throw std::invalid_argument(path + ": line " + std::to_string(no) + ": expected '" + key + " ...', found '" +
+                                  l.substr(0, 60) + "'");
+    return l.substr(key.size() + 1);
+  };
+  next("the magic line");
+  while (in.peek() == '#') next("a comment");
+  ParsedCheckpoint p;
+  const std::string task = value("task");
+  const int lines = ParseInteger<int>("config", value("config"), 0, 100000);
+  std::string ct;
+  for (int i = 0; i < lines; ++i) ct += next("a config line") + "\n";
+  p.config.ApplyText(ct, path + " (config)");
+  if (p.config.task != task)
+    throw std::invalid_argument(path + ": the config's task '" + p.config.task + "' differs from '" + task + "'");
+  p.iteration = ParseInteger<long>("iteration", value("iteration"), 0);
+  p.env_samples = ParseInteger<long>("env_samples", value("env_samples"), 0);
+  p.rejected = ParseInteger<long>("rejected", value("rejected"), 0);
+  std::istringstream w(value("warm"));
+  std::string tok;
+  w >> tok;
+  const int nw = ParseInteger<int>("warm", tok, 0, 1000000);
+  for (int i = 0; i < nw; ++i) {
+    if (!(w >> tok)) throw std::invalid_argument(path + ": line " + std::to_string(no) + ": warm start too short");
+    p.warm.push_back(ParseDouble("warm", tok));
+  }
+  p.batches = ParseInteger<int>("buffer", value("buffer"), 0, 1000);
+  p.buffer_line = no;
+  for (int i = 0; i < 5 * p.batches; ++i) p.buffer += next("a buffer line") + "\n";
+  if (next("'model'") != "model")
+    throw std::invalid_argument(path + ": line " + std::to_string(no) + ": expected 'model'");
+  std::ostringstream rest;
+  rest << in.rdbuf();
+  p.model = rest.str();
+  return p;
+}
+
+}  // namespace
+
+LadipsConfig LadipsTrainer::CheckpointConfig(const std::string& path) { return ParseCheckpoint(path).config; }
+
+LadipsTrainer LadipsTrainer::LoadCheckpoint(const std::string& path, Eigen::VectorXd box_lo, Eigen::VectorXd box_hi,
+                                            int parameter_dim, ContextSampler sampler, Evaluator evaluator) {
+  ParsedCheckpoint p = ParseCheckpoint(path);
+  LadipsTrainer t(p.config, std::move(box_lo), std::move(box_hi), parameter_dim, std::move(sampler),
+                  std::move(evaluator));
+  Mixture model = Mixture::Parse(p.model, path + " (model)");
+  if (model.context_dim() != t.model_.context_dim() || model.parameter_dim() != t.model_.parameter_dim() ||
+      model.size() != t.model_.size())
+    throw std::invalid_argument(path + ": the model's dimensions do not fit the task and config");
+  if (p.batches > t.config_.reuse)
+    throw std::invalid_argument(path + ": " + std::to_string(p.batches) +
+                                " kept batches, more than reuse = " + std::to_string(t.config_.reuse));
+  TextReader reader(p.buffer, path + " (buffer, after line " + std::to_string(p.buffer_line) + ")");
+  const int m = model.context_dim(), d = model.parameter_dim();
+  for (int i = 0; i < p.batches; ++i) {
+    reader.set_context("batch " + std::to_string(i) + ": ");
+    const long rows = reader.ExpectInteger("batch", 1, 10000000);
+    Batch b;
+    b.contexts = reader.ExpectMatrix("contexts", rows, m);
+    b.theta = reader.ExpectMatrix("theta", rows, d);
+    b.rewards = reader.ExpectMatrix("rewards", rows, 1);
+    b.log_behaviour = reader.ExpectMatrix("log_behaviour", rows, 1);
+    t.buffer_.push_back(std::move(b));
+  }
+  t.model_ = std::move(model);
+  t.iteration_ = p.iteration;
+  t.env_samples_ = p.env_samples;
+  t.rejected_ = p.rejected;
+  t.warm_ = std::move(p.warm);
+  return t;
+}
+
+}  // namespace moeps
