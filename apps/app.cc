@@ -435,11 +435,12 @@ void CommandLine::ValidateTrain() {
            {"seed", "--seed"}, {"threads", "--threads"}, {"checkpoint_every", "--checkpoint-every"}})
     if (seen.count(key) && train_->count(option) > 0)
       ThrowUsage("--set " + key, "'" + seen[key] + "'", "given together with " + option + " (give one)");
-  if (t.method == "hireps") {
-    // HiREPS: the --set values on its preset (no file is read).
+  // The baselines (HiREPS, LaDiPS): the --set values on their task's preset (no file is read).
+  const auto check_baseline_sets = [&](auto preset, const char* name) {
     WithExitCode(kExitUsage, [&] {
-      HirepsConfig c = HirepsConfig::Preset(t.task);
-      if (!t.preset.empty()) ThrowUsage("--set preset", "'" + t.preset + "'", "HiREPS's preset is its task's");
+      auto c = preset;
+      if (!t.preset.empty())
+        ThrowUsage("--set preset", "'" + t.preset + "'", std::string(name) + "'s preset is its task's");
       for (const auto& kv : t.sets) {
         if (kv.first == "task") ThrowUsage("--set task", "'" + kv.second + "'", "give the task with --task");
         c.Set(kv.first, kv.second);
@@ -448,23 +449,9 @@ void CommandLine::ValidateTrain() {
     });
     for (const auto& kv : t.sets)
       if (kv.first == "solver") RequireSolverBuilt("--set solver", kv.second);
-    return;
-  }
-  if (t.method == "ladips") {
-    // LaDiPS (reconstruction): the --set values on its preset (no file is read).
-    WithExitCode(kExitUsage, [&] {
-      LadipsConfig c = LadipsConfig::Preset(t.task);
-      if (!t.preset.empty()) ThrowUsage("--set preset", "'" + t.preset + "'", "LaDiPS's preset is its task's");
-      for (const auto& kv : t.sets) {
-        if (kv.first == "task") ThrowUsage("--set task", "'" + kv.second + "'", "give the task with --task");
-        c.Set(kv.first, kv.second);
-      }
-      return 0;
-    });
-    for (const auto& kv : t.sets)
-      if (kv.first == "solver") RequireSolverBuilt("--set solver", kv.second);
-    return;
-  }
+  };
+  if (t.method == "hireps") return check_baseline_sets(HirepsConfig::Preset(t.task), "HiREPS");
+  if (t.method == "ladips") return check_baseline_sets(LadipsConfig::Preset(t.task), "LaDiPS");
   if (t.method != "svsl") {
     // Di-SkilL / BBRL: the --set values on their preset (no file is read).
     WithExitCode(kExitUsage, [&] {

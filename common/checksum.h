@@ -4,7 +4,9 @@
 #pragma once
 
 #include <cstdint>
+#include <sstream>
 #include <string>
+#include <vector>
 
 namespace moeps {
 
@@ -18,5 +20,33 @@ std::string CheckpointChecksumLine(const std::string& body);
 // altered or damaged"). Each failure is std::invalid_argument.
 std::string VerifiedChecksummedBody(const std::string& path, const std::string& text, const std::string& magic_line,
                                     const std::string& description);
+
+// Line-by-line reading of a verified body (the baselines' checkpoints): every error is std::invalid_argument
+// "<path>: line N: expected ..., found ...". The magic line and the '#' comments after it are skipped on
+// construction.
+class CheckpointLines {
+ public:
+  CheckpointLines(const std::string& body, std::string path);
+  // The next line; at the end "expected <what>, found the end".
+  std::string Next(const std::string& what);
+  // The next line, which must be "<key> <value>": the value.
+  std::string Value(const std::string& key);
+  // The next line, which must be exactly `word`.
+  void Expect(const std::string& word);
+  // A line "<key> <n> v1 .. vn": the n numbers.
+  std::vector<double> Numbers(const std::string& key);
+  // "task <name>", "config <n>" and the n config lines that follow: the lines (with their newlines), the
+  // task in *task.
+  std::string ConfigBlock(std::string* task);
+  // Everything after the last line read, verbatim.
+  std::string Rest();
+  int line() const { return line_; }
+  const std::string& path() const { return path_; }
+
+ private:
+  std::istringstream in_;
+  std::string path_;
+  int line_ = 0;
+};
 
 }  // namespace moeps

@@ -9,6 +9,31 @@
 
 namespace moeps {
 
+std::string JoinConfigNumbers(const std::vector<double>& v) {
+  std::string out;
+  for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + FormatDouble(v[i]);
+  return out;
+}
+
+std::vector<double> SplitConfigNumbers(const std::string& key, const std::string& text) {
+  std::vector<double> out;
+  if (text.find_first_not_of(" \t\r") == std::string::npos) return out;
+  auto item = [&](const std::string& token) {
+    out.push_back(ParseDouble(key + "[" + std::to_string(out.size()) + "]", token));
+  };
+  std::size_t start = 0;
+  for (;;) {
+    const std::size_t comma = text.find(',', start);
+    std::istringstream part(text.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+    bool any = false;
+    for (std::string token; part >> token; any = true) item(token);
+    if (!any) item("");  // an empty item between commas is an error naming its position
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return out;
+}
+
 std::string TrimConfigSpace(const std::string& s) {
   const auto a = s.find_first_not_of(" \t\r");
   if (a == std::string::npos) return "";

@@ -5,7 +5,11 @@
 #pragma once
 
 #include <functional>
+#include <stdexcept>
 #include <string>
+#include <vector>
+
+#include "moeps/common/numbers.h"
 
 namespace moeps {
 
@@ -16,5 +20,60 @@ void ApplyConfigText(const std::string& text, const std::string& source,
 
 // s without leading and trailing spaces, tabs and carriage returns.
 std::string TrimConfigSpace(const std::string& s);
+
+// A list of numbers as "a, b, c" (the shortest decimals that read back exactly; an empty list is "") and back:
+// items separated by commas and/or blanks, each read by ParseDouble and named "key[i]" when it is bad.
+std::string JoinConfigNumbers(const std::vector<double>& v);
+std::vector<double> SplitConfigNumbers(const std::string& key, const std::string& text);
+
+// A config struct's keys as a table (the baselines' configs): the name, the field as text, the field from text.
+template <typename C>
+struct ConfigKey {
+  const char* name;
+  std::string (*get)(const C&);
+  void (*set)(C&, const std::string&);
+};
+
+// Sets `key` from the table; an unknown key is std::invalid_argument naming it and the known ones ("unknown
+// <what> config key 'k' (known: ...)").
+template <typename C>
+void SetConfigKey(const std::vector<ConfigKey<C>>& keys, const std::string& what, const std::string& key,
+                  const std::string& value, C* config) {
+  for (const ConfigKey<C>& k : keys)
+    if (key == k.name) {
+      k.set(*config, value);
+      return;
+    }
+  std::string names;
+  for (const ConfigKey<C>& k : keys) names += std::string(names.empty() ? "" : ", ") + k.name;
+  throw std::invalid_argument("unknown " + what + " config key '" + key + "' (known: " + names + ")");
+}
+
+// header, then "name = value" for every key of the table.
+template <typename C>
+std::string ConfigKeysText(const std::vector<ConfigKey<C>>& keys, const char* header, const C& config) {
+  std::string s = std::string(header) + "\n";
+  for (const ConfigKey<C>& k : keys) s += std::string(k.name) + " = " + k.get(config) + "\n";
+  return s;
+}
+
+// Table rows for a double, an integer of type T and a list of doubles field f of config type C.
+#define MOEPS_CONFIG_DOUBLE(C, f)                                                                                      \
+  ::moeps::ConfigKey<C> {                                                                                              \
+#f, [](const C& c) { return ::moeps::FormatDouble(c.f); }, [](C & c, const std::string&                            \
+                                                                             v) { c.f = ::moeps::ParseDouble(#f, v); } \
+  }
+#define MOEPS_CONFIG_INT(C, f, T)                                                                                   \
+  ::moeps::ConfigKey<C> {                                                                                           \
+#f, [](const C& c) { return std::to_string(c.f); }, [](C & c, const std::string&                                \
+                                                                      v) { c.f = ::moeps::ParseInteger<T>(#f, v); } \
+  }
+#define MOEPS_CONFIG_NUMBERS(C, f)                                                                                     \
+  ::moeps::ConfigKey<C> {                                                                                              \
+#f, [](const C&                                                                                                    \
+               c) { return ::moeps::JoinConfigNumbers(c.f); }, [](C & c,                                               \
+                                                                  const std::string&                                   \
+                                                                      v) { c.f = ::moeps::SplitConfigNumbers(#f, v); } \
+  }
 
 }  // namespace moeps

@@ -32,72 +32,34 @@ std::string Num(double v) {
   return s;
 }
 
-std::string JoinNumbers(const std::vector<double>& v) {
-  std::string s;
-  for (std::size_t i = 0; i < v.size(); ++i) {
-    if (i) s += ' ';
-    AppendDouble17(s, v[i]);
-  }
-  return s;
-}
-
-std::vector<double> SplitNumbers(const std::string& field, const std::string& text) {
-  std::vector<double> v;
-  std::istringstream in(text);
-  for (std::string tok; in >> tok;) v.push_back(ParseDouble(field, tok));
-  return v;
-}
-
-struct Key {
-  const char* name;
-  std::string (*get)(const HirepsConfig&);
-  void (*set)(HirepsConfig&, const std::string&);
-};
-
-#define MOEPS_HIREPS_DOUBLE(f)                                                                                 \
-  Key {                                                                                                        \
-#f, [](const HirepsConfig& c) { return Num(c.f); }, [](HirepsConfig & c,                                   \
-                                                           const std::string& v) { c.f = ParseDouble(#f, v); } \
-  }
-#define MOEPS_HIREPS_INT(f, T)                                                                                 \
-  Key {                                                                                                        \
-#f, [](const HirepsConfig& c) { return std::to_string(c.f); }, [](HirepsConfig & c,                        \
-                                                                      const std::string&                       \
-                                                                          v) { c.f = ParseInteger<T>(#f, v); } \
-  }
+using Key = ConfigKey<HirepsConfig>;
 
 const std::vector<Key>& Keys() {
   static const std::vector<Key> keys = {
       Key{"task", [](const HirepsConfig& c) { return c.task; },
           [](HirepsConfig& c, const std::string& v) { c.task = v; }},
-      MOEPS_HIREPS_INT(seed, std::uint64_t),
-      MOEPS_HIREPS_INT(options, int),
-      MOEPS_HIREPS_INT(iterations, long),
-      MOEPS_HIREPS_INT(samples, int),
-      MOEPS_HIREPS_DOUBLE(epsilon),
-      MOEPS_HIREPS_DOUBLE(kappa),
-      MOEPS_HIREPS_INT(features, int),
-      MOEPS_HIREPS_DOUBLE(feature_bandwidth),
-      MOEPS_HIREPS_DOUBLE(delete_threshold),
-      MOEPS_HIREPS_DOUBLE(min_effective_samples),
-      MOEPS_HIREPS_DOUBLE(expert_variance_floor),
-      MOEPS_HIREPS_DOUBLE(context_variance_floor),
+      MOEPS_CONFIG_INT(HirepsConfig, seed, std::uint64_t),
+      MOEPS_CONFIG_INT(HirepsConfig, options, int),
+      MOEPS_CONFIG_INT(HirepsConfig, iterations, long),
+      MOEPS_CONFIG_INT(HirepsConfig, samples, int),
+      MOEPS_CONFIG_DOUBLE(HirepsConfig, epsilon),
+      MOEPS_CONFIG_DOUBLE(HirepsConfig, kappa),
+      MOEPS_CONFIG_INT(HirepsConfig, features, int),
+      MOEPS_CONFIG_DOUBLE(HirepsConfig, feature_bandwidth),
+      MOEPS_CONFIG_DOUBLE(HirepsConfig, delete_threshold),
+      MOEPS_CONFIG_DOUBLE(HirepsConfig, min_effective_samples),
+      MOEPS_CONFIG_DOUBLE(HirepsConfig, expert_variance_floor),
+      MOEPS_CONFIG_DOUBLE(HirepsConfig, context_variance_floor),
       Key{"solver", [](const HirepsConfig& c) { return ToString(c.solver); },
           [](HirepsConfig& c, const std::string& v) { c.solver = ParseSolverBackend(v); }},
-      MOEPS_HIREPS_DOUBLE(init_context_std),
-      MOEPS_HIREPS_DOUBLE(init_expert_mean_std),
-      MOEPS_HIREPS_DOUBLE(init_expert_std),
-      Key{"init_expert_variances", [](const HirepsConfig& c) { return JoinNumbers(c.init_expert_variances); },
-          [](HirepsConfig& c, const std::string& v) {
-            c.init_expert_variances = SplitNumbers("init_expert_variances", v);
-          }},
-      MOEPS_HIREPS_INT(eval_every, int),
+      MOEPS_CONFIG_DOUBLE(HirepsConfig, init_context_std),
+      MOEPS_CONFIG_DOUBLE(HirepsConfig, init_expert_mean_std),
+      MOEPS_CONFIG_DOUBLE(HirepsConfig, init_expert_std),
+      MOEPS_CONFIG_NUMBERS(HirepsConfig, init_expert_variances),
+      MOEPS_CONFIG_INT(HirepsConfig, eval_every, int),
   };
   return keys;
 }
-
-#undef MOEPS_HIREPS_DOUBLE
-#undef MOEPS_HIREPS_INT
 
 }  // namespace
 
@@ -135,25 +97,14 @@ HirepsConfig HirepsConfig::Preset(const std::string& task) {
 }
 
 void HirepsConfig::Set(const std::string& key, const std::string& value) {
-  for (const Key& k : Keys()) {
-    if (key != k.name) continue;
-    k.set(*this, value);
-    return;
-  }
-  std::string names;
-  for (const Key& k : Keys()) names += std::string(names.empty() ? "" : ", ") + k.name;
-  throw std::invalid_argument("unknown HiREPS config key '" + key + "' (known: " + names + ")");
+  SetConfigKey(Keys(), "HiREPS", key, value, this);
 }
 
 void HirepsConfig::ApplyText(const std::string& text, const std::string& source) {
   ApplyConfigText(text, source, [this](const std::string& key, const std::string& value) { Set(key, value); });
 }
 
-std::string HirepsConfig::ConfigText() const {
-  std::string s = std::string(kHeader) + "\n";
-  for (const Key& k : Keys()) s += std::string(k.name) + " = " + k.get(*this) + "\n";
-  return s;
-}
+std::string HirepsConfig::ConfigText() const { return ConfigKeysText(Keys(), kHeader, *this); }
 
 bool HirepsConfig::IsValid(std::string* why) const {
   auto fail = [&](const std::string& m) {
@@ -167,17 +118,8 @@ bool HirepsConfig::IsValid(std::string* why) const {
   if (features < 1 || features > 10000) return fail(FieldMessage("features", features, "must be in [1, 10000]"));
   if (!(feature_bandwidth > 0) || !std::isfinite(feature_bandwidth))
     return fail(FieldMessage("feature_bandwidth", feature_bandwidth, "must be positive and finite"));
-  for (const auto& [name, v] :
-       std::vector<std::pair<const char*, double>>{{"init_context_std", init_context_std},
-                                                   {"init_expert_mean_std", init_expert_mean_std},
-                                                   {"init_expert_std", init_expert_std}})
-    if (!(v >= 0 && v <= 1e6)) return fail(FieldMessage(name, v, "must be in [0, 1e6]"));
-  if (!(init_context_std > 0)) return fail(FieldMessage("init_context_std", init_context_std, "must be positive"));
-  if (!(init_expert_std > 0) && init_expert_variances.empty())
-    return fail(FieldMessage("init_expert_std", init_expert_std, "must be positive"));
-  for (double v : init_expert_variances)
-    if (!(v > 0 && v <= 1e12))
-      return fail(FieldMessage("init_expert_variances", v, "every entry must be in (0, 1e12] (a variance)"));
+  if (!ValidOptionsStart(init_context_std, init_expert_mean_std, init_expert_std, init_expert_variances, why))
+    return false;
   if (eval_every < 0) return fail(FieldMessage("eval_every", eval_every, "must be >= 0"));
   if (task.empty()) return fail(FieldMessage("task", "''", "must name a task"));
   std::string step_why;
@@ -200,6 +142,25 @@ HirepsOptions HirepsConfig::StepOptions() const {
   o.solver.acceptable_gradient_tolerance = 1e-5;
   o.solver.max_iterations = 2000;
   return o;
+}
+
+bool ValidOptionsStart(double context_std, double expert_mean_std, double expert_std,
+                       const std::vector<double>& expert_variances, std::string* why) {
+  auto fail = [&](const std::string& m) {
+    if (why) *why = m;
+    return false;
+  };
+  for (const auto& [name, v] : std::vector<std::pair<const char*, double>>{{"init_context_std", context_std},
+                                                                           {"init_expert_mean_std", expert_mean_std},
+                                                                           {"init_expert_std", expert_std}})
+    if (!(v >= 0 && v <= 1e6)) return fail(FieldMessage(name, v, "must be in [0, 1e6]"));
+  if (!(context_std > 0)) return fail(FieldMessage("init_context_std", context_std, "must be positive"));
+  if (!(expert_std > 0) && expert_variances.empty())
+    return fail(FieldMessage("init_expert_std", expert_std, "must be positive"));
+  for (double v : expert_variances)
+    if (!(v > 0 && v <= 1e12))
+      return fail(FieldMessage("init_expert_variances", v, "every entry must be in (0, 1e12] (a variance)"));
+  return true;
 }
 
 // ------------------------------------------------------------------------------------------------ trainer
@@ -326,49 +287,19 @@ struct ParsedCheckpoint {
 
 ParsedCheckpoint ParseCheckpoint(const std::string& path) {
   const std::string body = VerifiedChecksummedBody(path, ReadTextFile(path), kMagic, "HiREPS checkpoint");
-  std::istringstream in(body);
-  std::string line;
-  int no = 0;
-  auto next = [&](const std::string& what) {
-    if (!std::getline(in, line))
-      throw std::invalid_argument(path + ": line " + std::to_string(no + 1) + ": expected " + what + ", found the end");
-    ++no;
-    return line;
-  };
-  auto value = [&](const std::string& key) {
-    const std::string l = next("'" + key + " ...'");
-    if (l.rfind(key + " ", 0) != 0)
-      throw std::invalid_argument(path + ": line " + std::to_string(no) + ": expected '" + key + " ...', found '" +
-                                  l.substr(0, 60) + "'");
-    return l.substr(key.size() + 1);
-  };
-  next("the magic line");
-  while (in.peek() == '#') next("a comment");
+  CheckpointLines in(body, path);
   ParsedCheckpoint p;
-  const std::string task = value("task");
-  const int lines = ParseInteger<int>("config", value("config"), 0, 100000);
-  std::string ct;
-  for (int i = 0; i < lines; ++i) ct += next("a config line") + "\n";
-  p.config.ApplyText(ct, path + " (config)");
+  std::string task;
+  p.config.ApplyText(in.ConfigBlock(&task), path + " (config)");
   if (p.config.task != task)
     throw std::invalid_argument(path + ": the config's task '" + p.config.task + "' differs from '" + task + "'");
-  p.iteration = ParseInteger<long>("iteration", value("iteration"), 0);
-  p.env_samples = ParseInteger<long>("env_samples", value("env_samples"), 0);
-  p.rejected = ParseInteger<long>("rejected", value("rejected"), 0);
-  p.deleted = ParseInteger<long>("deleted", value("deleted"), 0);
-  std::istringstream w(value("warm"));
-  std::string tok;
-  w >> tok;
-  const int nw = ParseInteger<int>("warm", tok, 0, 1000000);
-  for (int i = 0; i < nw; ++i) {
-    if (!(w >> tok)) throw std::invalid_argument(path + ": line " + std::to_string(no) + ": warm start too short");
-    p.warm.push_back(ParseDouble("warm", tok));
-  }
-  if (next("'model'") != "model")
-    throw std::invalid_argument(path + ": line " + std::to_string(no) + ": expected 'model'");
-  std::ostringstream rest;
-  rest << in.rdbuf();
-  p.model = rest.str();
+  p.iteration = ParseInteger<long>("iteration", in.Value("iteration"), 0);
+  p.env_samples = ParseInteger<long>("env_samples", in.Value("env_samples"), 0);
+  p.rejected = ParseInteger<long>("rejected", in.Value("rejected"), 0);
+  p.deleted = ParseInteger<long>("deleted", in.Value("deleted"), 0);
+  p.warm = in.Numbers("warm");
+  in.Expect("model");
+  p.model = in.Rest();
   return p;
 }
 

@@ -85,6 +85,10 @@ struct HirepsIterationSummary {
 // The start both baselines share (HiREPS and LaDiPS): `options` options, each with its gating mean uniform in the
 // box [lo, hi] and gating covariance diag((context_std x range)^2), expert K = 0, k ~ N(0, expert_mean_std^2 I),
 // Sigma = expert_std^2 I or diag(expert_variances). Option o draws from the stream (seed, 0, o, 1).
+// The rules for those start settings (the keys init_context_std, init_expert_mean_std, init_expert_std,
+// init_expert_variances): false with "key = value: rule" in *why.
+bool ValidOptionsStart(double context_std, double expert_mean_std, double expert_std,
+                       const std::vector<double>& expert_variances, std::string* why);
 Mixture InitialOptionsMixture(std::uint64_t seed, int options, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
                               int parameter_dim, double context_std, double expert_mean_std, double expert_std,
                               const std::vector<double>& expert_variances);

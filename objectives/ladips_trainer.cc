@@ -33,70 +33,32 @@ std::string Num(double v) {
   return s;
 }
 
-std::string JoinNumbers(const std::vector<double>& v) {
-  std::string s;
-  for (std::size_t i = 0; i < v.size(); ++i) {
-    if (i) s += ' ';
-    AppendDouble17(s, v[i]);
-  }
-  return s;
-}
-
-std::vector<double> SplitNumbers(const std::string& field, const std::string& text) {
-  std::vector<double> v;
-  std::istringstream in(text);
-  for (std::string tok; in >> tok;) v.push_back(ParseDouble(field, tok));
-  return v;
-}
-
-struct Key {
-  const char* name;
-  std::string (*get)(const LadipsConfig&);
-  void (*set)(LadipsConfig&, const std::string&);
-};
-
-#define MOEPS_LADIPS_DOUBLE(f)                                                                                 \
-  Key {                                                                                                        \
-#f, [](const LadipsConfig& c) { return Num(c.f); }, [](LadipsConfig & c,                                   \
-                                                           const std::string& v) { c.f = ParseDouble(#f, v); } \
-  }
-#define MOEPS_LADIPS_INT(f, T)                                                                                 \
-  Key {                                                                                                        \
-#f, [](const LadipsConfig& c) { return std::to_string(c.f); }, [](LadipsConfig & c,                        \
-                                                                      const std::string&                       \
-                                                                          v) { c.f = ParseInteger<T>(#f, v); } \
-  }
+using Key = ConfigKey<LadipsConfig>;
 
 const std::vector<Key>& Keys() {
   static const std::vector<Key> keys = {
       Key{"task", [](const LadipsConfig& c) { return c.task; },
           [](LadipsConfig& c, const std::string& v) { c.task = v; }},
-      MOEPS_LADIPS_INT(seed, std::uint64_t),
-      MOEPS_LADIPS_INT(options, int),
-      MOEPS_LADIPS_INT(iterations, long),
-      MOEPS_LADIPS_INT(samples, int),
-      MOEPS_LADIPS_INT(reuse, int),
-      MOEPS_LADIPS_DOUBLE(epsilon),
-      MOEPS_LADIPS_DOUBLE(epsilon_gating),
-      MOEPS_LADIPS_DOUBLE(gating_entropy_min),
-      MOEPS_LADIPS_DOUBLE(min_effective_samples),
-      MOEPS_LADIPS_DOUBLE(ridge),
+      MOEPS_CONFIG_INT(LadipsConfig, seed, std::uint64_t),
+      MOEPS_CONFIG_INT(LadipsConfig, options, int),
+      MOEPS_CONFIG_INT(LadipsConfig, iterations, long),
+      MOEPS_CONFIG_INT(LadipsConfig, samples, int),
+      MOEPS_CONFIG_INT(LadipsConfig, reuse, int),
+      MOEPS_CONFIG_DOUBLE(LadipsConfig, epsilon),
+      MOEPS_CONFIG_DOUBLE(LadipsConfig, epsilon_gating),
+      MOEPS_CONFIG_DOUBLE(LadipsConfig, gating_entropy_min),
+      MOEPS_CONFIG_DOUBLE(LadipsConfig, min_effective_samples),
+      MOEPS_CONFIG_DOUBLE(LadipsConfig, ridge),
       Key{"solver", [](const LadipsConfig& c) { return ToString(c.solver); },
           [](LadipsConfig& c, const std::string& v) { c.solver = ParseSolverBackend(v); }},
-      MOEPS_LADIPS_DOUBLE(init_context_std),
-      MOEPS_LADIPS_DOUBLE(init_expert_mean_std),
-      MOEPS_LADIPS_DOUBLE(init_expert_std),
-      Key{"init_expert_variances", [](const LadipsConfig& c) { return JoinNumbers(c.init_expert_variances); },
-          [](LadipsConfig& c, const std::string& v) {
-            c.init_expert_variances = SplitNumbers("init_expert_variances", v);
-          }},
-      MOEPS_LADIPS_INT(eval_every, int),
+      MOEPS_CONFIG_DOUBLE(LadipsConfig, init_context_std),
+      MOEPS_CONFIG_DOUBLE(LadipsConfig, init_expert_mean_std),
+      MOEPS_CONFIG_DOUBLE(LadipsConfig, init_expert_std),
+      MOEPS_CONFIG_NUMBERS(LadipsConfig, init_expert_variances),
+      MOEPS_CONFIG_INT(LadipsConfig, eval_every, int),
   };
   return keys;
 }
-
-#undef MOEPS_LADIPS_DOUBLE
-#undef MOEPS_LADIPS_INT
 
 }  // namespace
 
@@ -122,25 +84,14 @@ LadipsConfig LadipsConfig::Preset(const std::string& task) {
 }
 
 void LadipsConfig::Set(const std::string& key, const std::string& value) {
-  for (const Key& k : Keys()) {
-    if (key != k.name) continue;
-    k.set(*this, value);
-    return;
-  }
-  std::string names;
-  for (const Key& k : Keys()) names += std::string(names.empty() ? "" : ", ") + k.name;
-  throw std::invalid_argument("unknown LaDiPS config key '" + key + "' (known: " + names + ")");
+  SetConfigKey(Keys(), "LaDiPS", key, value, this);
 }
 
 void LadipsConfig::ApplyText(const std::string& text, const std::string& source) {
   ApplyConfigText(text, source, [this](const std::string& key, const std::string& value) { Set(key, value); });
 }
 
-std::string LadipsConfig::ConfigText() const {
-  std::string s = std::string(kHeader) + "\n";
-  for (const Key& k : Keys()) s += std::string(k.name) + " = " + k.get(*this) + "\n";
-  return s;
-}
+std::string LadipsConfig::ConfigText() const { return ConfigKeysText(Keys(), kHeader, *this); }
 
 bool LadipsConfig::IsValid(std::string* why) const {
   auto fail = [&](const std::string& m) {
@@ -155,17 +106,8 @@ bool LadipsConfig::IsValid(std::string* why) const {
   if (options > 1 && !(gating_entropy_min < std::log(static_cast<double>(options))))
     return fail(FieldMessage("gating_entropy_min", gating_entropy_min,
                              "must be below log(options) = " + std::to_string(std::log(static_cast<double>(options)))));
-  for (const auto& [name, v] :
-       std::vector<std::pair<const char*, double>>{{"init_context_std", init_context_std},
-                                                   {"init_expert_mean_std", init_expert_mean_std},
-                                                   {"init_expert_std", init_expert_std}})
-    if (!(v >= 0 && v <= 1e6)) return fail(FieldMessage(name, v, "must be in [0, 1e6]"));
-  if (!(init_context_std > 0)) return fail(FieldMessage("init_context_std", init_context_std, "must be positive"));
-  if (!(init_expert_std > 0) && init_expert_variances.empty())
-    return fail(FieldMessage("init_expert_std", init_expert_std, "must be positive"));
-  for (double v : init_expert_variances)
-    if (!(v > 0 && v <= 1e12))
-      return fail(FieldMessage("init_expert_variances", v, "every entry must be in (0, 1e12] (a variance)"));
+  if (!ValidOptionsStart(init_context_std, init_expert_mean_std, init_expert_std, init_expert_variances, why))
+    return false;
   if (eval_every < 0) return fail(FieldMessage("eval_every", eval_every, "must be >= 0"));
   if (task.empty()) return fail(FieldMessage("task", "''", "must name a task"));
   std::string step_why;
@@ -303,51 +245,21 @@ struct ParsedCheckpoint {
 
 ParsedCheckpoint ParseCheckpoint(const std::string& path) {
   const std::string body = VerifiedChecksummedBody(path, ReadTextFile(path), kMagic, "LaDiPS checkpoint");
-  std::istringstream in(body);
-  std::string line;
-  int no = 0;
-  auto next = [&](const std::string& what) {
-    if (!std::getline(in, line))
-      throw std::invalid_argument(path + ": line " + std::to_string(no + 1) + ": expected " + what + ", found the end");
-    ++no;
-    return line;
-  };
-  auto value = [&](const std::string& key) {
-    const std::string l = next("'" + key + " ...'");
-    if (l.rfind(key + " ", 0) != 0)
-      throw std::invalid_argument(path + ": line " + std::to_string(no) + ": expected '" + key + " ...', found '" +
-                                  l.substr(0, 60) + "'");
-    return l.substr(key.size() + 1);
-  };
-  next("the magic line");
-  while (in.peek() == '#') next("a comment");
+  CheckpointLines in(body, path);
   ParsedCheckpoint p;
-  const std::string task = value("task");
-  const int lines = ParseInteger<int>("config", value("config"), 0, 100000);
-  std::string ct;
-  for (int i = 0; i < lines; ++i) ct += next("a config line") + "\n";
-  p.config.ApplyText(ct, path + " (config)");
+  std::string task;
+  p.config.ApplyText(in.ConfigBlock(&task), path + " (config)");
   if (p.config.task != task)
     throw std::invalid_argument(path + ": the config's task '" + p.config.task + "' differs from '" + task + "'");
-  p.iteration = ParseInteger<long>("iteration", value("iteration"), 0);
-  p.env_samples = ParseInteger<long>("env_samples", value("env_samples"), 0);
-  p.rejected = ParseInteger<long>("rejected", value("rejected"), 0);
-  std::istringstream w(value("warm"));
-  std::string tok;
-  w >> tok;
-  const int nw = ParseInteger<int>("warm", tok, 0, 1000000);
-  for (int i = 0; i < nw; ++i) {
-    if (!(w >> tok)) throw std::invalid_argument(path + ": line " + std::to_string(no) + ": warm start too short");
-    p.warm.push_back(ParseDouble("warm", tok));
-  }
-  p.batches = ParseInteger<int>("buffer", value("buffer"), 0, 1000);
-  p.buffer_line = no;
-  for (int i = 0; i < 5 * p.batches; ++i) p.buffer += next("a buffer line") + "\n";
-  if (next("'model'") != "model")
-    throw std::invalid_argument(path + ": line " + std::to_string(no) + ": expected 'model'");
-  std::ostringstream rest;
-  rest << in.rdbuf();
-  p.model = rest.str();
+  p.iteration = ParseInteger<long>("iteration", in.Value("iteration"), 0);
+  p.env_samples = ParseInteger<long>("env_samples", in.Value("env_samples"), 0);
+  p.rejected = ParseInteger<long>("rejected", in.Value("rejected"), 0);
+  p.warm = in.Numbers("warm");
+  p.batches = ParseInteger<int>("buffer", in.Value("buffer"), 0, 1000);
+  p.buffer_line = in.line();
+  for (int i = 0; i < 5 * p.batches; ++i) p.buffer += in.Next("a buffer line") + "\n";
+  in.Expect("model");
+  p.model = in.Rest();
   return p;
 }
 

@@ -74,27 +74,10 @@ bool ParseBool(const std::string& key, const std::string& v) {
 // readable and still reproduce the run bit for bit.
 std::string Num(double x) { return FormatDouble(x); }
 
-// A list of numbers as "a, b, c" (empty list: empty string) and back; each item read by ParseDouble, so a bad
-// one is named with its key and position.
-std::string JoinNumbers(const std::vector<double>& v) {
-  std::string out;
-  for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + FormatDouble(v[i]);
-  return out;
-}
+// Lists of numbers: "a, b, c" (common/config_text.h).
+std::string JoinNumbers(const std::vector<double>& v) { return JoinConfigNumbers(v); }
 std::vector<double> SplitNumbers(const std::string& key, const std::string& text) {
-  std::vector<double> out;
-  if (text.find_first_not_of(" \t") == std::string::npos) return out;
-  std::size_t start = 0;
-  for (;;) {
-    const std::size_t comma = text.find(',', start);
-    std::string item = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
-    const auto a = item.find_first_not_of(" \t"), b = item.find_last_not_of(" \t");
-    item = a == std::string::npos ? "" : item.substr(a, b - a + 1);
-    out.push_back(ParseDouble(key + "[" + std::to_string(out.size()) + "]", item));
-    if (comma == std::string::npos) break;
-    start = comma + 1;
-  }
-  return out;
+  return SplitConfigNumbers(key, text);
 }
 
 template <typename E>
