@@ -9,7 +9,7 @@ set xlabel 'environment samples'
 set ylabel 'test_reward'
 set grid back lt 1 lc rgb '#dddddd' lw 1 dt 1
 set key bottom right box opaque
-set xrange [0:2412290]
+set xrange [0:3159984]
 set format x '%.1s%c'
 plot 'bench/results/curves-beerpong-seed0/curves.dat' index 0 using 1:($2-$3):($2+$3) with filledcurves fc rgb '#1f77b4' fs transparent solid 0.25 noborder title 'mean +- 2 SE', \
      for [i=1:1] 'bench/results/curves-beerpong-seed0/curves.dat' index i using 1:2 with lines lc rgb '#aaaaaa' lw 1 title (i == 1 ? 'runs' : ''), \
@@ -25,7 +25,7 @@ set xlabel 'environment samples'
 set ylabel 'test_reward'
 set grid back lt 1 lc rgb '#dddddd' lw 1 dt 1
 set key bottom right box opaque
-set xrange [0:2412290]
+set xrange [0:3159984]
 set format x '%.1s%c'
 plot 'bench/results/curves-beerpong-seed0/curves.dat' index 0 using 1:($2-$3):($2+$3) with filledcurves fc rgb '#1f77b4' fs transparent solid 0.25 noborder title 'mean +- 2 SE', \
      for [i=1:1] 'bench/results/curves-beerpong-seed0/curves.dat' index i using 1:2 with lines lc rgb '#aaaaaa' lw 1 title (i == 1 ? 'runs' : ''), \
