@@ -640,6 +640,38 @@ CheckResult GroupFailure(const std::string& group, const std::string& what) {
   return r;
 }
 
+namespace {
+
+// The Hessian of a dual at x against central differences of its gradient (relative, with a floor of 1e-4),
+// added to `check` under `label`: infinite if there is no Hessian or a probe leaves the domain.
+void AddHessianCheck(const DualProblem& dual, const std::vector<double>& x, const std::string& label, Check* check) {
+  const int n = dual.NumVariables();
+  std::vector<double> h(static_cast<std::size_t>(n) * n);
+  if (!dual.Hessian(x.data(), h.data())) {
+    check->Add(label, kInf, "no Hessian");
+    return;
+  }
+  double worst = 0;
+  for (int j = 0; j < n; ++j) {
+    const double step = kFdRelativeStep * std::max(std::abs(x[j]), 1e-1);
+    std::vector<double> xp = x, xm = x, gp(n), gm(n);
+    xp[j] += step;
+    xm[j] -= step;
+    double vp = 0, vm = 0;
+    if (!dual.Evaluate(xp.data(), &vp, gp.data()) || !dual.Evaluate(xm.data(), &vm, gm.data())) {
+      worst = kInf;
+      break;
+    }
+    for (int i = 0; i < n; ++i) {
+      const double fd = (gp[i] - gm[i]) / (2 * step), an = h[static_cast<std::size_t>(j) * n + i];
+      worst = std::max(worst, std::abs(fd - an) / std::max({std::abs(fd), std::abs(an), 1e-4}));
+    }
+  }
+  check->Add(label, worst);
+}
+
+}  // namespace
+
 // HiREPS (objectives/hireps_step.h) on synthetic mixtures: the dual's gradient and Hessian against central
 // differences, the three constraints at the solution, and the backends agreeing on the dual's minimum.
 void Hireps(std::vector<CheckResult>* out) {
@@ -695,28 +727,7 @@ void Hireps(std::vector<CheckResult>* out) {
     for (const std::vector<double>& x : {p1, p2}) {
       const GradientCheckResult gc = CheckGradient(dual, x, 1e-5);
       gradient.Add(label, gc.evaluated ? gc.max_relative_error : kInf);
-      std::vector<double> h(static_cast<std::size_t>(n) * n);
-      if (!dual.Hessian(x.data(), h.data())) {
-        hessian.Add(label, kInf, "no Hessian");
-        continue;
-      }
-      double worst = 0;
-      for (int j = 0; j < n; ++j) {
-        const double step = kFdRelativeStep * std::max(std::abs(x[j]), 1e-1);
-        std::vector<double> xp = x, xm = x, gp(n), gm(n);
-        xp[j] += step;
-        xm[j] -= step;
-        double vp = 0, vm = 0;
-        if (!dual.Evaluate(xp.data(), &vp, gp.data()) || !dual.Evaluate(xm.data(), &vm, gm.data())) {
-          worst = kInf;
-          break;
-        }
-        for (int i = 0; i < n; ++i) {
-          const double fd = (gp[i] - gm[i]) / (2 * step), an = h[static_cast<std::size_t>(j) * n + i];
-          worst = std::max(worst, std::abs(fd - an) / std::max({std::abs(fd), std::abs(an), 1e-4}));
-        }
-      }
-      hessian.Add(label, worst);
+      AddHessianCheck(dual, x, label, &hessian);
     }
     for (SolverBackend b : AvailableBackends()) {
       if (b != SolverBackend::kNlopt) continue;  // Ipopt: see the note below
@@ -799,28 +810,7 @@ void Ladips(std::vector<CheckResult>* out) {
       for (const std::vector<double>& x : {p1, p2}) {
         const GradientCheckResult gch = CheckGradient(dual, x, 1e-5);
         gradient.Add(label, gch.evaluated ? gch.max_relative_error : kInf);
-        double hm[4];
-        if (!dual.Hessian(x.data(), hm)) {
-          hessian.Add(label, kInf, "no Hessian");
-          continue;
-        }
-        double worst = 0;
-        for (int j = 0; j < 2; ++j) {
-          const double step = kFdRelativeStep * std::max(std::abs(x[j]), 1e-1);
-          std::vector<double> xp = x, xm = x;
-          xp[j] += step;
-          xm[j] -= step;
-          double gp[2], gm[2], vp = 0, vm = 0;
-          if (!dual.Evaluate(xp.data(), &vp, gp) || !dual.Evaluate(xm.data(), &vm, gm)) {
-            worst = kInf;
-            break;
-          }
-          for (int i = 0; i < 2; ++i) {
-            const double fd = (gp[i] - gm[i]) / (2 * step), an = hm[j * 2 + i];
-            worst = std::max(worst, std::abs(fd - an) / std::max({std::abs(fd), std::abs(an), 1e-4}));
-          }
-        }
-        hessian.Add(label, worst);
+        AddHessianCheck(dual, x, label, &hessian);
       }
       std::vector<double> x0 = {st.eta, st.omega};
       double v0 = 0;
