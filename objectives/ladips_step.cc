@@ -23,12 +23,6 @@ namespace {
 constexpr double kEtaMin = 1e-12;
 constexpr double kOmegaMax = 1e12;
 
-// Row-wise log-sum-exp of an N x K matrix.
-Eigen::VectorXd RowLse(const Eigen::MatrixXd& a) {
-  const Eigen::VectorXd mx = a.rowwise().maxCoeff();
-  return mx + (a.colwise() - mx).array().exp().rowwise().sum().log().matrix();
-}
-
 }  // namespace
 
 bool LadipsOptions::IsValid(std::string* why) const {
@@ -100,13 +94,27 @@ bool LadipsGatingDual::DivergenceBound(int i, double* bound) const {
   return true;
 }
 
-bool LadipsGatingDual::LogGating(const double* x, Eigen::MatrixXd* log_pi) const {
+bool LadipsGatingDual::Tilt(const double* x, Tilted* t) const {
   const double eta = x[0], omega = x[1];
   if (!(eta > 0) || !(omega >= 0) || !std::isfinite(eta) || !std::isfinite(omega)) return false;
-  const double s = eta + omega;
-  const Eigen::MatrixXd u = (eta * l_ + v_) / s;
-  *log_pi = u.colwise() - RowLse(u);
-  return log_pi->allFinite() || !log_pi->array().isNaN().any();
+  t->s = eta + omega;
+  t->u = (eta * l_ + v_) / t->s;
+  // One exp per entry: p = exp(u - max) / sum, log p = u - (max + log sum).
+  const Eigen::VectorXd mx = t->u.rowwise().maxCoeff();
+  t->p = (t->u.colwise() - mx).array().exp().matrix();
+  const Eigen::VectorXd sums = t->p.rowwise().sum();
+  t->lse = mx + sums.array().log().matrix();
+  if (!t->lse.allFinite()) return false;
+  t->p = t->p.array().colwise() / sums.array();
+  t->log_pi = t->u.colwise() - t->lse;
+  return true;
+}
+
+bool LadipsGatingDual::LogGating(const double* x, Eigen::MatrixXd* log_pi) const {
+  Tilted t;
+  if (!Tilt(x, &t)) return false;
+  *log_pi = std::move(t.log_pi);
+  return true;
 }
 
 double LadipsGatingDual::MeanKl(const Eigen::Ref<const Eigen::MatrixXd>& log_pi) const {
@@ -123,51 +131,45 @@ double LadipsGatingDual::MeanEntropy(const Eigen::Ref<const Eigen::MatrixXd>& lo
 }
 
 bool LadipsGatingDual::Evaluate(const double* x, double* value, double* gradient) const {
+  Tilted t;
+  if (!Tilt(x, &t)) return false;
   const double eta = x[0], omega = x[1];
-  if (!(eta > 0) || !(omega >= 0) || !std::isfinite(eta) || !std::isfinite(omega)) return false;
-  const double s = eta + omega;
-  const Eigen::MatrixXd u = (eta * l_ + v_) / s;
-  const Eigen::VectorXd lse = RowLse(u);
-  if (!lse.allFinite()) return false;
-  *value = eta * epsilon_ - omega * alpha_ + s * lse.mean();
+  *value = eta * epsilon_ - omega * alpha_ + t.s * t.lse.mean();
   if (!std::isfinite(*value)) return false;
   if (gradient) {
-    const Eigen::MatrixXd log_pi = u.colwise() - lse;
-    gradient[0] = epsilon_ - MeanKl(log_pi);
-    gradient[1] = MeanEntropy(log_pi) - alpha_;
+    // KL and entropy from the same p (an entry with p = 0 contributes nothing: 0 log 0 = 0).
+    const Eigen::ArrayXXd& p = t.p.array();
+    const double n = static_cast<double>(l_.rows());
+    gradient[0] = epsilon_ - (p > 0).select(p * (t.log_pi.array() - l_.array()), 0.0).sum() / n;
+    gradient[1] = -(p > 0).select(p * t.log_pi.array(), 0.0).sum() / n - alpha_;
     if (!std::isfinite(gradient[0]) || !std::isfinite(gradient[1])) return false;
   }
   return true;
 }
 
 bool LadipsGatingDual::Hessian(const double* x, double* hessian) const {
-  const double eta = x[0], omega = x[1];
-  if (!(eta > 0) || !(omega >= 0) || !std::isfinite(eta) || !std::isfinite(omega)) return false;
-  const double s = eta + omega;
-  const Eigen::MatrixXd u = (eta * l_ + v_) / s;
-  const Eigen::MatrixXd log_pi = u.colwise() - RowLse(u);
-  double h00 = 0, h01 = 0, h11 = 0;
-  for (Eigen::Index i = 0; i < u.rows(); ++i) {
-    double m0 = 0, m1 = 0, s00 = 0, s01 = 0, s11 = 0;
-    for (Eigen::Index o = 0; o < u.cols(); ++o) {
-      const double p = std::exp(log_pi(i, o));
-      if (!(p > 0)) continue;
-      const double a = l_(i, o) - u(i, o), b = -u(i, o);
-      m0 += p * a;
-      m1 += p * b;
-      s00 += p * a * a;
-      s01 += p * a * b;
-      s11 += p * b * b;
-    }
-    h00 += s00 - m0 * m0;
-    h01 += s01 - m0 * m1;
-    h11 += s11 - m1 * m1;
-  }
-  const double scale = 1.0 / (s * static_cast<double>(u.rows()));
+  Tilted t;
+  if (!Tilt(x, &t)) return false;
+  // Per context the covariance under p of a = l - u and b = -u, summed over the contexts.
+  const Eigen::ArrayXXd& p = t.p.array();
+  const Eigen::ArrayXXd a = (p > 0).select(l_.array() - t.u.array(), 0.0);
+  const Eigen::ArrayXXd b = (p > 0).select(-t.u.array(), 0.0);
+  const Eigen::ArrayXd m0 = (p * a).rowwise().sum(), m1 = (p * b).rowwise().sum();
+  const double h00 = ((p * a * a).rowwise().sum() - m0 * m0).sum();
+  const double h01 = ((p * a * b).rowwise().sum() - m0 * m1).sum();
+  const double h11 = ((p * b * b).rowwise().sum() - m1 * m1).sum();
+  const double scale = 1.0 / (t.s * static_cast<double>(t.u.rows()));
   hessian[0] = h00 * scale;
   hessian[1] = hessian[2] = h01 * scale;
   hessian[3] = h11 * scale;
   return std::isfinite(hessian[0]) && std::isfinite(hessian[1]) && std::isfinite(hessian[3]);
+}
+
+bool LadipsGatingDual::SecondDerivative(const double* x, int i, double* d2) const {
+  double h[4];
+  if (i < 0 || i > 1 || !Hessian(x, h)) return false;
+  *d2 = i == 0 ? h[0] : h[3];
+  return true;
 }
 
 // ------------------------------------------------------------------------------------------------ option values

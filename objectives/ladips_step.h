@@ -83,6 +83,10 @@ class LadipsGatingDual final : public DualProblem {
   void Bounds(double* lower, double* upper) const override;  // eta >= 1e-12, omega >= 0
   void InitialPoint(double* x) const override;               // eta = std(V) (1 if 0), omega = 0
   bool Hessian(const double* x, double* hessian) const override;
+  // The Hessian's diagonal entry: the exact solver's inner Newton step on eta needs it (a secant there stalls
+  // where the KL falls steeply as eta shrinks, which happens when the old gating gives some options almost no
+  // probability at some contexts).
+  bool SecondDerivative(const double* x, int i, double* d2) const override;
   double GradientScale(int i) const override;
   bool DivergenceBound(int i, double* bound) const override;
   std::string VariableName(int i) const override { return i == 0 ? "eta" : "omega"; }
@@ -94,6 +98,15 @@ class LadipsGatingDual final : public DualProblem {
   static double MeanEntropy(const Eigen::Ref<const Eigen::MatrixXd>& log_pi);
 
  private:
+  // The tilted gating at x: s = eta + omega, u = (eta l + V) / s, its row log-sum-exps, log pi and pi (each
+  // entry's exp taken once). False outside the domain or if a row's log-sum-exp is not finite.
+  struct Tilted {
+    double s = 0;
+    Eigen::MatrixXd u, p, log_pi;
+    Eigen::VectorXd lse;
+  };
+  bool Tilt(const double* x, Tilted* t) const;
+
   Eigen::MatrixXd l_, v_;
   double epsilon_, alpha_, eta0_;
 };

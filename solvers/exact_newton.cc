@@ -71,6 +71,11 @@ bool SolveOneDimension(const DualProblem& p, int i, double lower, double upper, 
   double s_lo = -kInf, s_hi = kInf;  // df/dx_i < 0 (or outside the domain) at s_lo, > 0 at s_hi
   bool tried_lower = false;
   double s_prev = kInf, g_prev = 0.0;
+  // The last two steps taken (in s). A secant step inside a bracket that is not below half the step before
+  // the last is replaced by the bracket's midpoint (Brent's safeguard): through a point where df/dx_i is
+  // steep and one where it is nearly flat, secants crawl (1e-9 per step, seen where a KL fell by 1e4 within
+  // a factor of 5 in x_i).
+  double step_1 = kInf, step_2 = kInf;
   g->clear();
 
   while (!budget->Exhausted()) {
@@ -123,6 +128,8 @@ bool SolveOneDimension(const DualProblem& p, int i, double lower, double upper, 
       }
     } else if (std::isfinite(s_prev) && gi != g_prev) {
       step = -gi * (s - s_prev) / (gi - g_prev);  // secant
+      if (std::isfinite(s_lo) && std::isfinite(s_hi) && !(std::abs(step) < 0.5 * std::abs(step_2)))
+        step = 0.5 * (s_lo + s_hi) - s;
     }
     s_prev = s;
     g_prev = gi;
@@ -138,6 +145,8 @@ bool SolveOneDimension(const DualProblem& p, int i, double lower, double upper, 
       *note = "bracket on x[" + std::to_string(i) + "] narrower than x_tolerance";
       return false;
     }
+    step_2 = step_1;
+    step_1 = s_new - s;
     s = s_new;
   }
   return false;

@@ -6,7 +6,7 @@
 // DivergenceBound() hint it runs on log KL - log epsilon (nearly linear in s), else on df/dx_0 itself; a
 // bracket [s_lo, s_hi] with df/dx_0 < 0 < df/dx_0 is kept, and any Newton step that leaves it, or lands
 // outside the domain, is replaced by a bisection. Needs SecondDerivative(x, 0) for Newton steps (secant
-// steps otherwise).
+// steps otherwise, each inside a bracket a bisection unless it is below half the step before the last).
 #pragma once
 
 #include <memory>

@@ -25,6 +25,8 @@
 #include "moeps/objectives/surrogate_ridge.h"
 #include "moeps/rollouts/task.h"
 #include "moeps/solvers/dual_problem.h"
+#include "moeps/solvers/solver.h"
+#include "ladips_gating_stall.h"
 #include "test_util.h"
 
 using moeps::LadipsConfig;
@@ -115,10 +117,62 @@ BOOST_AUTO_TEST_CASE(gating_dual_derivatives_match_central_differences) {
       }
     }
     BOOST_TEST(worst < 1e-5);
+    for (int i = 0; i < 2; ++i) {
+      double d2 = 0;
+      BOOST_TEST_REQUIRE(dual.SecondDerivative(x.data(), i, &d2));
+      BOOST_TEST(d2 == h[3 * i]);
+    }
   }
   double value = 0, g[2];
   const double bad[2] = {0.0, 1.0};
   BOOST_TEST(!dual.Evaluate(bad, &value, g));
+}
+
+// The recorded dual where the exact solver used to stop at its iteration limit (tests/ladips_gating_stall.h):
+// both of its inner paths (Newton with the second derivative; the safeguarded secant without it) and NLopt
+// reach the same minimum from the recorded warm start.
+class WithoutSecondDerivative final : public moeps::DualProblem {
+ public:
+  explicit WithoutSecondDerivative(const moeps::DualProblem& p) : p_(p) {}
+  int NumVariables() const override { return p_.NumVariables(); }
+  bool Evaluate(const double* x, double* v, double* g) const override { return p_.Evaluate(x, v, g); }
+  void Bounds(double* l, double* u) const override { p_.Bounds(l, u); }
+  void InitialPoint(double* x) const override { p_.InitialPoint(x); }
+  bool Hessian(const double* x, double* h) const override { return p_.Hessian(x, h); }
+  double GradientScale(int i) const override { return p_.GradientScale(i); }
+  bool DivergenceBound(int i, double* b) const override { return p_.DivergenceBound(i, b); }
+
+ private:
+  const moeps::DualProblem& p_;
+};
+
+BOOST_AUTO_TEST_CASE(recorded_steep_gating_dual_is_solved_by_every_path) {
+  namespace f = ladips_stall;
+  const Eigen::Map<const Eigen::Matrix<double, f::kRows, f::kCols, Eigen::RowMajor>> l(f::kLogGating), v(f::kValues);
+  const LadipsGatingDual dual(l, v, f::kEpsilonGating, f::kAlpha);
+  const WithoutSecondDerivative secant(dual);
+  std::vector<double> minima;
+  for (const moeps::SolverBackend backend : moeps::AvailableBackends()) {
+    for (const bool with_d2 : {true, false}) {
+      if (!with_d2 && backend != moeps::SolverBackend::kExactNewton) continue;
+      BOOST_TEST_CONTEXT(moeps::ToString(backend) << (with_d2 ? "" : " without SecondDerivative")) {
+        moeps::SolverOptions o;
+        o.backend = backend;
+        std::vector<double> x = {f::kStartEta, f::kStartOmega};
+        const moeps::SolverSummary s =
+            moeps::SolveDual(with_d2 ? static_cast<const moeps::DualProblem&>(dual) : secant, o, &x);
+        // Ipopt's stall rule stops it early on this dual (as on HiREPS's): it must then say so, never return
+        // an unconverged point as a solution.
+        if (backend == moeps::SolverBackend::kIpopt && !s.IsUsable()) continue;
+        BOOST_TEST(s.IsUsable(), s.FullReport());
+        BOOST_TEST(s.iterations < 200, s.BriefReport());
+        BOOST_TEST(x[0] < 1e-3);  // the KL bound's multiplier sits just above the cliff
+        BOOST_TEST(x[1] > 0.5);   // and the entropy bound is active
+        minima.push_back(s.value);
+      }
+    }
+  }
+  for (double m : minima) BOOST_TEST(m == minima.front(), boost::test_tools::tolerance(1e-12));
 }
 
 BOOST_AUTO_TEST_CASE(option_value_is_the_surrogate_expectation) {
