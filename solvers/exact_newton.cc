@@ -319,10 +319,14 @@ class ExactNewtonSolver final : public DualSolver {
         finish(false, "inner Newton failed");
         return;
       }
-      const double h = g[1];
       double hess[4];
       const bool have_hess = p.Hessian(x->data(), hess) && hess[0] > 0;
       const double h2 = have_hess ? hess[3] - hess[1] * hess[2] / hess[0] : 0.0;
+      // h'(x1) at the inner minimiser. The inner solve stops with |df/dx0| up to tol0, which moves df/dx1 by
+      // f_01 df/dx0 / f_00; with a Hessian that first-order error is taken out (x0 inside its box only), so
+      // the outer root is not limited by the inner tolerance.
+      const bool x0_inside = std::abs(g[0]) <= tol0 && (*x)[0] > lower[0];
+      const double h = (have_hess && x0_inside) ? g[1] - hess[1] / hess[0] * g[0] : g[1];
       const double y1 = (*x)[1] - lower[1];
       if (std::abs(h) <= tol1 || ((*x)[1] >= upper[1] && h < 0)) {
         // A small gradient can still leave x1 off when the reduced curvature h'' is small: with a Hessian,

@@ -168,6 +168,7 @@ class CountingProblem final : public DualProblem {
     return true;
   }
   double GradientScale(int i) const override { return inner_.GradientScale(i); }
+  bool DivergenceBound(int i, double* bound) const override { return inner_.DivergenceBound(i, bound); }
   std::string VariableName(int i) const override { return inner_.VariableName(i); }
 
   int evaluations() const { return evaluations_; }

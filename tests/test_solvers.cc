@@ -432,6 +432,23 @@ BOOST_AUTO_TEST_SUITE_END()
 
 BOOST_AUTO_TEST_SUITE(every_backend)
 
+// SolveDual hands the problem's hints to the backend: with DivergenceBound the exact solver's Newton step runs
+// on log KL - log epsilon, which is linear in log eta for KL = 1/eta^2, so from any start one step lands on
+// eta* and the next evaluation confirms it (a start above eta* first tries the lower bound: three evaluations).
+// Without the hint it takes more; the hint once did not reach the solver.
+BOOST_AUTO_TEST_CASE(the_divergence_hint_reaches_the_exact_solver) {
+  for (const double start : {0.05, 1.0, 300.0}) {
+    BOOST_TEST_CONTEXT("start " << start) {
+      const OneDimDual p(0.01, true, start);
+      std::vector<double> x;
+      const SolverSummary s = moeps::SolveDual(p, OptionsFor("exact"), &x);
+      BOOST_TEST(s.IsUsable(), s.FullReport());
+      BOOST_TEST(s.evaluations <= (start < p.optimum() ? 2 : 3), s.FullReport());
+      BOOST_TEST(RelativeError(x[0], p.optimum()) <= 1e-13);
+    }
+  }
+}
+
 BOOST_DATA_TEST_CASE(one_dimensional_convex_dual, bdata::make(kBackends), backend) {
   for (const double eps : {0.01, 0.1, 1e-4}) {
     for (const bool hints : {true, false}) {
@@ -514,14 +531,15 @@ BOOST_DATA_TEST_CASE(domain_smaller_than_the_box, bdata::make(kBackends), backen
 }
 
 BOOST_DATA_TEST_CASE(exception_in_evaluate_propagates, bdata::make(kBackends), backend) {
-  const ThrowingDual p(0.01, 3);
+  // On the second call: with its hints (a KL falling as 1/eta^2) the exact solver needs only two.
+  const ThrowingDual p(0.01, 2);
   std::vector<double> x;
   bool thrown = false;
   try {
     (void)moeps::SolveDual(p, OptionsFor(backend), &x);
   } catch (const std::runtime_error& e) {
     thrown = true;
-    BOOST_TEST(std::string(e.what()) == "dual evaluation failed on call 3");
+    BOOST_TEST(std::string(e.what()) == "dual evaluation failed on call 2");
   }
   BOOST_TEST(thrown, backend << ": the exception did not come out of SolveDual");
   BOOST_TEST(p.after_throw <= 3, backend << " called Evaluate " << p.after_throw << " times after the throw");
