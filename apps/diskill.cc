@@ -297,23 +297,17 @@ int CmdTrainDiskill(const TrainOptions& a) {
   const std::string method = MethodOf(config);
   trainer->set_threads(a.threads);  // the learning's threads; the results do not depend on them
   MakeDirectories(dir);
-  const std::string csv_path = dir + "/metrics.csv", steps_path = dir + "/steps.log";
-  double earlier_seconds = 0;
   if (resume) {
     std::fprintf(stderr, "resuming %s (%s on %s) at iteration %ld of %ld\n", dir.c_str(), method.c_str(),
                  task_name.c_str(), trainer->iteration(), config.iterations);
-    earlier_seconds = RowSeconds(TruncateLog(csv_path, trainer->iteration(), kDiskillCsvHeader));
-    TruncateLog(steps_path, trainer->iteration(), nullptr);
   } else {
-    WriteFileAtomically(csv_path, std::string(kDiskillCsvHeader) + "\n");
-    WriteFileAtomically(steps_path, "");
     WriteFileAtomically(dir + "/config.txt", config.ConfigText());
   }
-  std::FILE* csv = std::fopen(csv_path.c_str(), "a");
-  std::FILE* steps = std::fopen(steps_path.c_str(), "a");
-  if (!csv || !steps)
-    throw std::runtime_error("cannot open '" + (csv ? steps_path : csv_path) +
-                             "' for appending: " + std::strerror(errno));
+  const RunLogs logs = OpenRunLogs(dir, resume, trainer->iteration(), kDiskillCsvHeader);
+  const double earlier_seconds = logs.earlier_seconds;
+  const std::string &csv_path = logs.csv_path, &steps_path = logs.steps_path;
+  std::FILE* const csv = logs.csv;
+  std::FILE* const steps = logs.steps;
   InstallStopSignals();
   const bool tty = isatty(fileno(stderr)) && !a.quiet;
   const long total = config.iterations, start_it = trainer->iteration();

@@ -65,6 +65,17 @@ double RowSeconds(const std::string& row);
 
 // metrics.csv and steps.log are appended line by line; a write that fails (a full disk) stops the run naming
 // the file, before a checkpoint could claim lines that never reached the disk.
+// A run's metrics.csv and steps.log in dir, open for appending: a new run starts both (the CSV with
+// csv_header); a resumed one cuts both back to its checkpoint's iteration (TruncateLog). earlier_seconds: the
+// training seconds of the kept rows (the sessions before this one; 0 for a new run). std::runtime_error naming
+// the file if one cannot be opened.
+struct RunLogs {
+  std::string csv_path, steps_path;
+  std::FILE* csv = nullptr;
+  std::FILE* steps = nullptr;
+  double earlier_seconds = 0;
+};
+RunLogs OpenRunLogs(const std::string& dir, bool resume, long iteration, const char* csv_header);
 void AppendLine(std::FILE* f, const std::string& path, const std::string& line);
 void FlushLog(std::FILE* f, const std::string& path);
 void CloseLog(std::FILE* f, const std::string& path);

@@ -124,6 +124,29 @@ double RowSeconds(const std::string& row) {
   return std::isfinite(s) && s >= 0 ? s : 0.0;
 }
 
+RunLogs OpenRunLogs(const std::string& dir, bool resume, long iteration, const char* csv_header) {
+  RunLogs logs;
+  logs.csv_path = dir + "/metrics.csv";
+  logs.steps_path = dir + "/steps.log";
+  if (resume) {
+    logs.earlier_seconds = RowSeconds(TruncateLog(logs.csv_path, iteration, csv_header));
+    TruncateLog(logs.steps_path, iteration, nullptr);
+  } else {
+    WriteFileAtomically(logs.csv_path, std::string(csv_header) + "\n");
+    WriteFileAtomically(logs.steps_path, "");
+  }
+  logs.csv = std::fopen(logs.csv_path.c_str(), "a");
+  logs.steps = std::fopen(logs.steps_path.c_str(), "a");
+  if (!logs.csv || !logs.steps) {
+    const std::string failed = logs.csv ? logs.steps_path : logs.csv_path;
+    const std::string why = std::strerror(errno);
+    if (logs.csv) std::fclose(logs.csv);
+    if (logs.steps) std::fclose(logs.steps);
+    throw std::runtime_error("cannot open '" + failed + "' for appending: " + why);
+  }
+  return logs;
+}
+
 std::string FormatSeconds(double s) {
   char buf[64];
   if (s < 120) std::snprintf(buf, sizeof buf, "%.0f s", s);
@@ -625,27 +648,18 @@ int CmdTrain(const TrainOptions& a) {
                                             evaluator, run);
   }
   MakeDirectories(dir);
-  if (resume) {
+  if (resume)
     std::fprintf(stderr, "resuming %s at iteration %ld of %ld\n", dir.c_str(), trainer->iteration(),
                  trainer->total_iterations());
-  } else {
-    WriteFileAtomically(dir + "/metrics.csv", std::string(kCsvHeader) + "\n");
-    WriteFileAtomically(dir + "/steps.log", "");
-  }
   rollouts.SetThreads(trainer->run_settings().threads);
   WriteFileAtomically(dir + "/config.txt", trainer->config().Serialize() + trainer->run_settings().Serialize());
-  double earlier_seconds = 0;  // training time of the sessions before this one (the wall clock is not in the
-                               // checkpoint, which stays a function of the seed alone)
-  if (resume) {
-    earlier_seconds = RowSeconds(TruncateLog(dir + "/metrics.csv", trainer->iteration(), kCsvHeader));
-    TruncateLog(dir + "/steps.log", trainer->iteration(), nullptr);
-  }
-  const std::string csv_path = dir + "/metrics.csv", steps_path = dir + "/steps.log";
-  std::FILE* csv = std::fopen(csv_path.c_str(), "a");
-  std::FILE* steps = std::fopen(steps_path.c_str(), "a");
-  if (!csv || !steps)
-    throw std::runtime_error("cannot open '" + (csv ? steps_path : csv_path) +
-                             "' for appending: " + std::strerror(errno));
+  // earlier_seconds: training time of the sessions before this one (the wall clock is not in the checkpoint,
+  // which stays a function of the seed alone).
+  const RunLogs logs = OpenRunLogs(dir, resume, trainer->iteration(), kCsvHeader);
+  const double earlier_seconds = logs.earlier_seconds;
+  const std::string &csv_path = logs.csv_path, &steps_path = logs.steps_path;
+  std::FILE* const csv = logs.csv;
+  std::FILE* const steps = logs.steps;
   trainer->set_step_log([steps, &steps_path](const std::string& line) { AppendLine(steps, steps_path, line); });
 
   InstallStopSignals();

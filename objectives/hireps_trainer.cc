@@ -185,6 +185,41 @@ Mixture InitialOptionsMixture(std::uint64_t seed, int options, const Eigen::Vect
   return model;
 }
 
+void CheckOptionsProblem(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, int parameter_dim,
+                         const std::vector<double>& expert_variances) {
+  MOEPS_REQUIRE(lo.size() >= 1 && lo.size() == hi.size() && (hi.array() > lo.array()).all(), "context box",
+                std::to_string(lo.size()) + " / " + std::to_string(hi.size()) + " entries",
+                "needs lower < upper on every axis");
+  MOEPS_REQUIRE(parameter_dim >= 1, "parameter_dim", parameter_dim, "must be >= 1");
+  MOEPS_REQUIRE(expert_variances.empty() || static_cast<int>(expert_variances.size()) == parameter_dim,
+                "init_expert_variances", std::to_string(expert_variances.size()) + " entries",
+                "needs one per parameter (" + std::to_string(parameter_dim) + ")");
+}
+
+OptionsRollouts DrawOptionsRollouts(
+    const Mixture& model, std::uint64_t seed, long iteration, int samples,
+    const std::function<Eigen::MatrixXd(int n, Rng& rng)>& sampler,
+    const std::function<void(const Eigen::MatrixXd& contexts, const Eigen::MatrixXd& theta, HirepsSamples*)>&
+        evaluator) {
+  OptionsRollouts r;
+  const auto t0 = Clock::now();
+  Rng rng(StreamSeed(seed, static_cast<std::uint64_t>(iteration), 0, kStreamSamples));
+  r.contexts = sampler(samples, rng);
+  r.theta = model.Act(r.contexts, rng, /*use_mean=*/false);
+  r.seconds_sampling = Since(t0);
+  const auto t1 = Clock::now();
+  evaluator(r.contexts, r.theta, &r.out);
+  MOEPS_REQUIRE(r.out.reward.size() == r.contexts.rows(), "evaluator reward.size()", r.out.reward.size(),
+                "must equal the number of samples");
+  RequireFinite("rewards", r.out.reward);
+  r.seconds_rollouts = Since(t1);
+  const Eigen::Index n = r.out.reward.size();
+  r.mean_reward = r.out.reward.mean();
+  r.success = r.out.success.size() == n ? r.out.success.cast<double>().mean() : 0.0;
+  r.simulated = r.out.simulated.size() == n ? r.out.simulated.cast<long>().sum() : static_cast<long>(n);
+  return r;
+}
+
 HirepsTrainer::HirepsTrainer(HirepsConfig config, Eigen::VectorXd box_lo, Eigen::VectorXd box_hi, int parameter_dim,
                              ContextSampler sampler, Evaluator evaluator)
     : config_(std::move(config)),
@@ -195,14 +230,7 @@ HirepsTrainer::HirepsTrainer(HirepsConfig config, Eigen::VectorXd box_lo, Eigen:
       evaluator_(std::move(evaluator)) {
   std::string why;
   if (!config_.IsValid(&why)) throw std::invalid_argument("config: " + why);
-  MOEPS_REQUIRE(lo_.size() >= 1 && lo_.size() == hi_.size() && (hi_.array() > lo_.array()).all(), "context box",
-                std::to_string(lo_.size()) + " / " + std::to_string(hi_.size()) + " entries",
-                "needs lower < upper on every axis");
-  MOEPS_REQUIRE(parameter_dim_ >= 1, "parameter_dim", parameter_dim_, "must be >= 1");
-  MOEPS_REQUIRE(
-      config_.init_expert_variances.empty() || static_cast<int>(config_.init_expert_variances.size()) == parameter_dim_,
-      "init_expert_variances", std::to_string(config_.init_expert_variances.size()) + " entries",
-      "needs one per parameter (" + std::to_string(parameter_dim_) + ")");
+  CheckOptionsProblem(lo_, hi_, parameter_dim_, config_.init_expert_variances);
   const Eigen::VectorXd range = hi_ - lo_;
   // Feature centres from p(c), drawn once; widths a fraction of the box's range.
   Rng crng(StreamSeed(config_.seed, 0, 0, kStreamCentres));
@@ -214,21 +242,15 @@ HirepsTrainer::HirepsTrainer(HirepsConfig config, Eigen::VectorXd box_lo, Eigen:
 
 HirepsIterationSummary HirepsTrainer::Step() {
   HirepsIterationSummary s;
-  const auto t0 = Clock::now();
-  Rng rng(StreamSeed(config_.seed, static_cast<std::uint64_t>(iteration_), 0, kStreamSamples));
-  const Eigen::MatrixXd contexts = sampler_(config_.samples, rng);
-  const Eigen::MatrixXd theta = model_.Act(contexts, rng, /*use_mean=*/false);
-  s.seconds_sampling = Since(t0);
-  const auto t1 = Clock::now();
-  HirepsSamples out;
-  evaluator_(contexts, theta, &out);
-  MOEPS_REQUIRE(out.reward.size() == contexts.rows(), "evaluator reward.size()", out.reward.size(),
-                "must equal the number of samples");
-  RequireFinite("rewards", out.reward);
-  s.seconds_rollouts = Since(t1);
-  s.mean_reward = out.reward.mean();
-  s.success = out.success.size() == out.reward.size() ? out.success.cast<double>().mean() : 0.0;
-  s.simulated = out.simulated.size() == out.reward.size() ? out.simulated.cast<long>().sum() : contexts.rows();
+  const OptionsRollouts r =
+      DrawOptionsRollouts(model_, config_.seed, iteration_, config_.samples, sampler_, evaluator_);
+  const Eigen::MatrixXd& contexts = r.contexts;
+  const Eigen::MatrixXd& theta = r.theta;
+  s.seconds_sampling = r.seconds_sampling;
+  s.seconds_rollouts = r.seconds_rollouts;
+  s.mean_reward = r.mean_reward;
+  s.success = r.success;
+  s.simulated = r.simulated;
   env_samples_ += s.simulated;
   const auto t2 = Clock::now();
   const Eigen::MatrixXd phi = SquaredExponentialFeatures(contexts, centres_, bandwidths_);
@@ -237,7 +259,7 @@ HirepsIterationSummary HirepsTrainer::Step() {
   options.context_variance_floor =
       config_.context_variance_floor * (hi_ - lo_).squaredNorm() / static_cast<double>(lo_.size());
   Mixture next;
-  s.step = HirepsUpdate(model_, contexts, theta, out.reward, phi, options, &warm_, &next);
+  s.step = HirepsUpdate(model_, contexts, theta, r.out.reward, phi, options, &warm_, &next);
   s.seconds_step = Since(t2);
   if (s.step.accepted) {
     model_ = std::move(next);

@@ -92,6 +92,27 @@ bool ValidOptionsStart(double context_std, double expert_mean_std, double expert
 Mixture InitialOptionsMixture(std::uint64_t seed, int options, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
                               int parameter_dim, double context_std, double expert_mean_std, double expert_std,
                               const std::vector<double>& expert_variances);
+// The checks both trainers' constructors make of their problem: a box with lower < upper on each of its >= 1
+// axes, parameter_dim >= 1, and expert_variances empty or one per parameter (std::invalid_argument naming the
+// field otherwise).
+void CheckOptionsProblem(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, int parameter_dim,
+                         const std::vector<double>& expert_variances);
+
+// One iteration's fresh rollouts of an options mixture, as both trainers draw them: `samples` contexts from
+// `sampler` and one parameter vector per context from `model`, on the stream (seed, iteration, 0, 3), then the
+// evaluator's record (one finite reward per sample; std::invalid_argument otherwise).
+struct OptionsRollouts {
+  Eigen::MatrixXd contexts, theta;
+  HirepsSamples out;
+  double mean_reward = 0;
+  double success = 0;  // mean of out.success (0 if the evaluator gives none)
+  long simulated = 0;  // rows that count as environment samples (all if the evaluator does not say)
+  double seconds_sampling = 0, seconds_rollouts = 0;
+};
+OptionsRollouts DrawOptionsRollouts(const Mixture& model, std::uint64_t seed, long iteration, int samples,
+                                    const std::function<Eigen::MatrixXd(int n, Rng& rng)>& sampler,
+                                    const std::function<void(const Eigen::MatrixXd& contexts,
+                                                             const Eigen::MatrixXd& theta, HirepsSamples*)>& evaluator);
 
 class HirepsTrainer {
  public:

@@ -21,9 +21,6 @@ namespace moeps {
 namespace {
 
 constexpr const char* kMagic = "moeps-ladips-checkpoint 1";
-// Stream purposes (the fourth input of StreamSeed); the options' start is InitialOptionsMixture's.
-constexpr std::uint64_t kStreamSamples = 3;
-
 using Clock = std::chrono::steady_clock;
 double Since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
@@ -137,38 +134,25 @@ LadipsTrainer::LadipsTrainer(LadipsConfig config, Eigen::VectorXd box_lo, Eigen:
       evaluator_(std::move(evaluator)) {
   std::string why;
   if (!config_.IsValid(&why)) throw std::invalid_argument("config: " + why);
-  MOEPS_REQUIRE(lo_.size() >= 1 && lo_.size() == hi_.size() && (hi_.array() > lo_.array()).all(), "context box",
-                std::to_string(lo_.size()) + " / " + std::to_string(hi_.size()) + " entries",
-                "needs lower < upper on every axis");
-  MOEPS_REQUIRE(parameter_dim_ >= 1, "parameter_dim", parameter_dim_, "must be >= 1");
-  MOEPS_REQUIRE(
-      config_.init_expert_variances.empty() || static_cast<int>(config_.init_expert_variances.size()) == parameter_dim_,
-      "init_expert_variances", std::to_string(config_.init_expert_variances.size()) + " entries",
-      "needs one per parameter (" + std::to_string(parameter_dim_) + ")");
+  CheckOptionsProblem(lo_, hi_, parameter_dim_, config_.init_expert_variances);
   model_ = InitialOptionsMixture(config_.seed, config_.options, lo_, hi_, parameter_dim_, config_.init_context_std,
                                  config_.init_expert_mean_std, config_.init_expert_std, config_.init_expert_variances);
 }
 
 LadipsIterationSummary LadipsTrainer::Step() {
   LadipsIterationSummary s;
+  OptionsRollouts fresh = DrawOptionsRollouts(model_, config_.seed, iteration_, config_.samples, sampler_, evaluator_);
   const auto t0 = Clock::now();
-  Rng rng(StreamSeed(config_.seed, static_cast<std::uint64_t>(iteration_), 0, kStreamSamples));
   Batch b;
-  b.contexts = sampler_(config_.samples, rng);
-  b.theta = model_.Act(b.contexts, rng, /*use_mean=*/false);
-  b.log_behaviour = model_.LogDensity(b.contexts, b.theta);
-  s.seconds_sampling = Since(t0);
-  const auto t1 = Clock::now();
-  LadipsSamples out;
-  evaluator_(b.contexts, b.theta, &out);
-  MOEPS_REQUIRE(out.reward.size() == b.contexts.rows(), "evaluator reward.size()", out.reward.size(),
-                "must equal the number of samples");
-  RequireFinite("rewards", out.reward);
-  b.rewards = out.reward;
-  s.seconds_rollouts = Since(t1);
-  s.mean_reward = out.reward.mean();
-  s.success = out.success.size() == out.reward.size() ? out.success.cast<double>().mean() : 0.0;
-  s.simulated = out.simulated.size() == out.reward.size() ? out.simulated.cast<long>().sum() : b.contexts.rows();
+  b.log_behaviour = model_.LogDensity(fresh.contexts, fresh.theta);
+  b.contexts = std::move(fresh.contexts);
+  b.theta = std::move(fresh.theta);
+  b.rewards = std::move(fresh.out.reward);
+  s.seconds_sampling = fresh.seconds_sampling + Since(t0);
+  s.seconds_rollouts = fresh.seconds_rollouts;
+  s.mean_reward = fresh.mean_reward;
+  s.success = fresh.success;
+  s.simulated = fresh.simulated;
   env_samples_ += s.simulated;
   const auto t2 = Clock::now();
   buffer_.push_back(std::move(b));
