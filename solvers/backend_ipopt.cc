@@ -37,17 +37,23 @@ using Ipopt::Number;
 constexpr double kIpoptInfinity = 1e19;
 // Iterations without a new lowest dual value after which a solve counts as stalled (see intermediate_callback).
 constexpr int kStallIterations = 10;
+// Above this barrier parameter the barrier, not f, decides the steps: the stall rule then waits longer.
+constexpr double kStallMu = 1e-9;
+constexpr int kStallIterationsLargeMu = 50;
 
 // The TNLP. Evaluate() computes value and gradient together, so the point is cached: eval_f and
 // eval_grad_f at the same x cost one evaluation. Nothing thrown by the problem crosses Ipopt: it is stored,
 // every later callback fails and intermediate_callback stops the solve.
 class DualTnlp final : public Ipopt::TNLP {
  public:
+  // exact_hessian: the problem's Hessian() is handed to Ipopt (eval_h); otherwise Ipopt's limited-memory
+  // approximation is used.
   DualTnlp(const DualProblem& problem, const SolverOptions& options, const std::vector<double>& start,
-           const std::vector<double>& lower, const std::vector<double>& upper)
+           const std::vector<double>& lower, const std::vector<double>& upper, bool exact_hessian)
       : problem_(problem),
         options_(options),
         n_(problem.NumVariables()),
+        exact_hessian_(exact_hessian),
         start_(start),
         lower_(lower),
         upper_(upper),
@@ -58,7 +64,7 @@ class DualTnlp final : public Ipopt::TNLP {
     n = n_;
     m = 0;
     nnz_jac_g = 0;
-    nnz_h_lag = 0;  // limited-memory Hessian: eval_h is never called
+    nnz_h_lag = exact_hessian_ ? n_ * (n_ + 1) / 2 : 0;  // the lower triangle, dense; 0: limited memory
     index_style = C_STYLE;
     return true;
   }
@@ -92,6 +98,37 @@ class DualTnlp final : public Ipopt::TNLP {
 
   bool eval_g(Index n, const Number* x, bool new_x, Index m, Number* g) override { return true; }
 
+  // obj_factor x the problem's Hessian, lower triangle row by row (no constraints: lambda is empty).
+  bool eval_h(Index n, const Number* x, bool new_x, Number obj_factor, Index m, const Number* lambda, bool new_lambda,
+              Index nele_hess, Index* iRow, Index* jCol, Number* values) override {
+    if (!exact_hessian_ || error_) return false;
+    if (values == nullptr) {
+      Index k = 0;
+      for (Index i = 0; i < n_; ++i)
+        for (Index j = 0; j <= i; ++j, ++k) {
+          iRow[k] = i;
+          jCol[k] = j;
+        }
+      return true;
+    }
+    hessian_.resize(static_cast<std::size_t>(n_) * n_);
+    bool ok = false;
+    try {
+      ok = problem_.Hessian(x, hessian_.data());
+    } catch (...) {
+      error_ = std::current_exception();
+      return false;
+    }
+    if (!ok) return false;
+    Index k = 0;
+    for (Index i = 0; i < n_; ++i)
+      for (Index j = 0; j <= i; ++j, ++k) {
+        values[k] = obj_factor * hessian_[static_cast<std::size_t>(i) * n_ + j];
+        if (!std::isfinite(values[k])) return false;
+      }
+    return true;
+  }
+
   bool eval_jac_g(Index n, const Number* x, bool new_x, Index m, Index nele_jac, Index* iRow, Index* jCol,
                   Number* values) override {
     return true;
@@ -105,17 +142,20 @@ class DualTnlp final : public Ipopt::TNLP {
     if (options_.max_seconds > 0 &&
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count() > options_.max_seconds)
       time_exceeded_ = true;
-    // Stall: every accepted step of Ipopt's filter line search (no constraints here) lowers the objective, so
-    // kStallIterations iterations without a new lowest value mean its line search works at the roundoff of
+    // Stall: every accepted step of Ipopt's filter line search (no constraints here) lowers the barrier
+    // objective f - mu sum log(bound distances), which is f itself once mu is small; so, with mu <= kStallMu,
+    // kStallIterations iterations without a new lowest f mean its line search works at the roundoff of
     // the value. That happens when the gradient tolerance asked of it is below what a value-based line search
     // can resolve (e.g. |dg/deta| <= 1e-10 epsilon with epsilon ~ 1e-3): it then burns its whole evaluation
     // budget in line searches of ~30 trials each. Stop and hand the best point to Solve()'s Newton polish,
-    // which works on the gradient and finishes the job.
+    // which works on the gradient and finishes the job. While mu is large the barrier moves the iterates and f
+    // may rise for many iterations (LaDiPS's gating dual: f rose for 10 iterations from a start far inside the
+    // box, and a rule counting them stopped a solve that converges in 43): then kStallIterationsLargeMu.
     if (mode == Ipopt::RegularMode) {
       if (best_value_ < stall_reference_) {
         stall_reference_ = best_value_;
         stall_count_ = 0;
-      } else if (++stall_count_ >= kStallIterations) {
+      } else if (++stall_count_ >= (mu <= kStallMu ? kStallIterations : kStallIterationsLargeMu)) {
         stalled_ = true;
       }
     }
@@ -199,6 +239,8 @@ class DualTnlp final : public Ipopt::TNLP {
   const DualProblem& problem_;
   const SolverOptions& options_;
   const int n_;
+  const bool exact_hessian_;
+  std::vector<double> hessian_;
   const std::vector<double> start_, lower_, upper_;
 
   bool have_cache_ = false;
@@ -315,6 +357,11 @@ class IpoptSolver final : public DualSolver {
     if (options.max_seconds > 0) ok &= o.SetNumericValue("max_cpu_time", options.max_seconds);
     ok &= o.SetNumericValue("nlp_lower_bound_inf", -kIpoptInfinity);
     ok &= o.SetNumericValue("nlp_upper_bound_inf", kIpoptInfinity);
+    // A problem with an exact Hessian gets Newton steps (its Hessian is tried at the start point); an
+    // ipopt.hessian_approximation of the user's still overrides this.
+    std::vector<double> probe(static_cast<std::size_t>(n) * n);
+    const bool exact_hessian = problem.Hessian(x->data(), probe.data());
+    if (exact_hessian) ok &= o.SetStringValue("hessian_approximation", "exact");
     MOEPS_CHECK(ok, "Ipopt refused a built-in option: " + Recent(log));
 
     bool read_option_file = false;
@@ -331,7 +378,7 @@ class IpoptSolver final : public DualSolver {
       ThrowInvalid("solver.backend_options", "(Ipopt options)",
                    "Ipopt failed to initialise (" + IpoptStatusName(init) + "): " + Recent(log));
 
-    Ipopt::SmartPtr<DualTnlp> tnlp = new DualTnlp(problem, options, *x, lower, upper);
+    Ipopt::SmartPtr<DualTnlp> tnlp = new DualTnlp(problem, options, *x, lower, upper, exact_hessian);
     log.str("");
     const Ipopt::ApplicationReturnStatus status = app->OptimizeTNLP(GetRawPtr(tnlp));
     if (tnlp->error()) std::rethrow_exception(tnlp->error());

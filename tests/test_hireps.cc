@@ -256,10 +256,9 @@ BOOST_AUTO_TEST_CASE(backends_agree_on_the_dual) {
   BOOST_TEST_REQUIRE(se.IsUsable(), se.BriefReport());
   int compared = 0;
   for (moeps::SolverBackend backend : moeps::AvailableBackends()) {
-    // Ipopt is left out: its stall rule (no new lowest dual value in 10 iterations, the solver layer's guard
-    // against line searches at round-off) stops it far from this dual's minimum while its barrier on the
-    // bounded multipliers works; NLopt's L-BFGS is the quasi-Newton reference here.
-    if (backend != moeps::SolverBackend::kNlopt) continue;
+    // Ipopt gets the dual's exact Hessian (Newton steps inside its barrier); NLopt's L-BFGS is the quasi-Newton
+    // reference.
+    if (backend == moeps::SolverBackend::kExactNewton) continue;
     moeps::SolverOptions other = so;
     other.backend = backend;
     other.acceptable_gradient_tolerance = 1e-5;

@@ -730,7 +730,7 @@ void Hireps(std::vector<CheckResult>* out) {
       AddHessianCheck(dual, x, label, &hessian);
     }
     for (SolverBackend b : AvailableBackends()) {
-      if (b != SolverBackend::kNlopt) continue;  // Ipopt: see the note below
+      if (b == SolverBackend::kExactNewton) continue;  // the reference point st
       SolverOptions so = o.solver;
       so.backend = b;
       so.acceptable_gradient_tolerance = 1e-5;
@@ -742,11 +742,9 @@ void Hireps(std::vector<CheckResult>* out) {
                    std::to_string(sb.evaluations) + " evaluations");
     }
   }
-  backends.Note(
-      "Ipopt is not compared: the solver layer's stall rule (no new lowest value in 10 iterations) stops it early "
-      "on this dual");
+  backends.Note("Ipopt with the dual's exact Hessian, NLopt's L-BFGS");
   for (const Check* ch : {&gradient, &hessian, &kl, &entropy, &features}) out->push_back(ch->Result());
-  if (IsBackendAvailable(SolverBackend::kNlopt)) out->push_back(backends.Result());
+  if (AvailableBackends().size() > 1) out->push_back(backends.Result());
 }
 
 // LaDiPS as reconstructed (objectives/ladips_step.h) on synthetic mixtures: the gating dual's gradient and Hessian
