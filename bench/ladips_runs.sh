@@ -5,11 +5,12 @@
 # environment-sample budget (2,883,000 samples). What the paper does not give for this task is searched on seed 0,
 # as for HiREPS: rollouts per iteration (1000, 3000; the iterations follow from the budget) x the gating's entropy
 # bound alpha (log 30 as on beer pong, log 3). The best by the evaluation's mean reward then runs seeds
-# 0..SEEDS-1, and every run is reported.
+# 0..SEEDS-1 (seed 0 again, so that the seeds come from one build even if the search is older), and every run is
+# reported.
 # Two runs at a time (one rollout thread each).
 # Usage: bash bench/ladips_runs.sh [OUT]   (default bench/results/planar-reacher-ladips); MOEPS (default
 # ./build/moeps) is the binary. Whole runs go to out/ladips-runs/; OUT keeps table.md, runs.json and per run
-# eval.json, summary.json, config.txt (+ the pictures of the best seed).
+# eval.json, summary.json, config.txt (and, for the seeds, metrics.csv: `moeps report` draws their curves).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-bench/results/planar-reacher-ladips}
@@ -30,6 +31,7 @@ run() {  # phase samples alpha-count seed   (alpha = log of the count)
   mv "$dir.log" "$dir.time" "$dir/"
   mkdir -p "$out/$name"
   cp "$dir"/eval.json "$dir"/summary.json "$dir"/config.txt "$out/$name"/
+  if [ "$phase" = seeds ]; then cp "$dir"/metrics.csv "$out/$name"/; fi  # the learning curves' data
   echo "done: $name"
 }
 pairs() {  # phase, then "samples count seed" triples, two at a time
@@ -56,14 +58,14 @@ PY
 )
 echo "best: samples $best_samples, alpha log $best_count"
 triples=()
-for ((s = 1; s < seeds; ++s)); do triples+=("$best_samples $best_count $s"); done
+for ((s = 0; s < seeds; ++s)); do triples+=("$best_samples $best_count $s"); done
 pairs seeds "${triples[@]}"
 python3 - "$out" "$best_samples" "$best_count" "$seeds" <<'PY'
 import json, sys, glob, os
 out, bn, br, seeds = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
 rows, runs = [], []
 names = [f"search-n{n}-alog{r}-seed0" for n in (1000, 3000) for r in (30, 3)]
-names += [f"seeds-n{bn}-alog{br}-seed{s}" for s in range(1, seeds)]
+names += [f"seeds-n{bn}-alog{br}-seed{s}" for s in range(seeds)]
 for name in names:
     d = f"out/ladips-runs/{name}"
     s = json.load(open(f"{d}/summary.json")); e = s["eval"]
