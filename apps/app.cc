@@ -159,9 +159,8 @@ CommandLine::CommandLine() {
   train_
       ->add_option("--eval-every", t.eval_every,
                    "evaluate the whole model on 100 fixed test contexts every N iterations and at the last "
-                   "(metrics.csv test_reward, test_success; 0: off), in [0, 1000000000]; a resume needs the "
-                   "same N for the same rows")
-      ->capture_default_str()
+                   "(metrics.csv test_reward, test_success; 0: off), in [0, 1000000000]; default 50, and 5 for "
+                   "diskill and bbrl (their papers' protocol); a resume needs the same N for the same rows")
       ->check(CLI::Range(0, 1000000000));
   train_
       ->add_option("--eval-grid", t.eval_grid,

@@ -55,7 +55,7 @@ struct HirepsConfig {
   double init_expert_mean_std = 0.3;
   double init_expert_std = 0.5;
   std::vector<double> init_expert_variances;
-  int eval_every = 0;  // test-set evaluation every N iterations (metrics.csv test_reward, test_success)
+  int eval_every = 50;  // test-set evaluation every N iterations (metrics.csv test_reward, test_success; 0: off)
 
   // The paper's settings for a task (SVSL Table 2: planar reacher 0.5 / 0.99 / 60 options, beer pong
   // 0.3 / 0.9 / 70, table tennis 0.3 / 0.9 / 50) and SVSL's environment-sample budget on it.

@@ -57,7 +57,7 @@ struct LadipsConfig {
   double init_expert_mean_std = 0.3;
   double init_expert_std = 0.5;
   std::vector<double> init_expert_variances;
-  int eval_every = 0;  // test-set evaluation every N iterations (metrics.csv test_reward, test_success)
+  int eval_every = 50;  // test-set evaluation every N iterations (metrics.csv test_reward, test_success; 0: off)
 
   // SVSL Table 3's settings for LaDiPS (beer pong 0.1 / 0.05 / log 30 / 70 options; table tennis 0.01 / 0.02 /
   // log 30 / 50) and SVSL's environment-sample budget on the task. The paper did not run LaDiPS on the planar
