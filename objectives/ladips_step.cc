@@ -147,6 +147,16 @@ bool LadipsGatingDual::Evaluate(const double* x, double* value, double* gradient
   return true;
 }
 
+namespace {
+
+// (1/(sM)) sum_i Cov_i(a, b) under p(.|c_i) for per-entry arrays a, b (masked where p = 0).
+double MeanCovariance(const Eigen::ArrayXXd& p, const Eigen::ArrayXXd& a, const Eigen::ArrayXXd& b, double scale) {
+  const Eigen::ArrayXd ma = (p * a).rowwise().sum(), mb = (p * b).rowwise().sum();
+  return ((p * a * b).rowwise().sum() - ma * mb).sum() * scale;
+}
+
+}  // namespace
+
 bool LadipsGatingDual::Hessian(const double* x, double* hessian) const {
   Tilted t;
   if (!Tilt(x, &t)) return false;
@@ -154,22 +164,21 @@ bool LadipsGatingDual::Hessian(const double* x, double* hessian) const {
   const Eigen::ArrayXXd& p = t.p.array();
   const Eigen::ArrayXXd a = (p > 0).select(l_.array() - t.u.array(), 0.0);
   const Eigen::ArrayXXd b = (p > 0).select(-t.u.array(), 0.0);
-  const Eigen::ArrayXd m0 = (p * a).rowwise().sum(), m1 = (p * b).rowwise().sum();
-  const double h00 = ((p * a * a).rowwise().sum() - m0 * m0).sum();
-  const double h01 = ((p * a * b).rowwise().sum() - m0 * m1).sum();
-  const double h11 = ((p * b * b).rowwise().sum() - m1 * m1).sum();
   const double scale = 1.0 / (t.s * static_cast<double>(t.u.rows()));
-  hessian[0] = h00 * scale;
-  hessian[1] = hessian[2] = h01 * scale;
-  hessian[3] = h11 * scale;
+  hessian[0] = MeanCovariance(p, a, a, scale);
+  hessian[1] = hessian[2] = MeanCovariance(p, a, b, scale);
+  hessian[3] = MeanCovariance(p, b, b, scale);
   return std::isfinite(hessian[0]) && std::isfinite(hessian[1]) && std::isfinite(hessian[3]);
 }
 
 bool LadipsGatingDual::SecondDerivative(const double* x, int i, double* d2) const {
-  double h[4];
-  if (i < 0 || i > 1 || !Hessian(x, h)) return false;
-  *d2 = i == 0 ? h[0] : h[3];
-  return true;
+  // One diagonal entry of the Hessian: one covariance, not three.
+  Tilted t;
+  if (i < 0 || i > 1 || !Tilt(x, &t)) return false;
+  const Eigen::ArrayXXd& p = t.p.array();
+  const Eigen::ArrayXXd a = (p > 0).select(i == 0 ? (l_.array() - t.u.array()).eval() : (-t.u.array()).eval(), 0.0);
+  *d2 = MeanCovariance(p, a, a, 1.0 / (t.s * static_cast<double>(t.u.rows())));
+  return std::isfinite(*d2);
 }
 
 // ------------------------------------------------------------------------------------------------ option values
