@@ -314,6 +314,7 @@ class ExactNewtonSolver final : public DualSolver {
     int refined = 0;
     while (!budget.Exhausted()) {
       (*x)[1] = std::min(lower[1] + std::exp(t), upper[1]);
+      note.clear();  // the message tells how the last inner solve ended, not an earlier one
       ok = SolveOneDimension(p, 0, lower[0], upper[0], tol0, o.x_tolerance, x, &g, &budget, &note);
       if (!ok || g.empty()) {
         finish(false, "inner Newton failed");

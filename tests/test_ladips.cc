@@ -128,6 +128,38 @@ BOOST_AUTO_TEST_CASE(gating_dual_derivatives_match_central_differences) {
   BOOST_TEST(!dual.Evaluate(bad, &value, g));
 }
 
+// A loose KL bound puts eta at its lower bound while the entropy multiplier is still zero; once omega is raised
+// to meet the entropy bound, eta leaves it. The exact solver's message must describe the point it returns (it
+// used to keep the first inner solve's "x[0] at its lower bound").
+BOOST_AUTO_TEST_CASE(exact_solver_message_describes_the_returned_point) {
+  // An old gating over 40 options, log-probabilities spread by 3 nats per row, normalised.
+  Rng rng(4);
+  Eigen::MatrixXd l = 3.0 * rng.StandardNormal(200, 40);
+  for (Eigen::Index i = 0; i < l.rows(); ++i) {
+    const double mx = l.row(i).maxCoeff();
+    l.row(i).array() -= mx + std::log((l.row(i).array() - mx).exp().sum());
+  }
+  const Eigen::MatrixXd v = 0.1 * rng.StandardNormal(200, 40);
+  const double h0 = LadipsGatingDual::MeanEntropy(l);
+  int interior = 0;
+  for (const double eps : {4.0, 5.0}) {
+    for (const double alpha : {1.02 * h0, 1.2 * h0}) {
+      BOOST_TEST_CONTEXT("epsilon_gating " << eps << ", alpha " << alpha) {
+        const LadipsGatingDual dual(l, v, eps, alpha);
+        std::vector<double> x(2);
+        dual.InitialPoint(x.data());
+        const moeps::SolverSummary s = moeps::SolveDual(dual, moeps::SolverOptions{}, &x);
+        BOOST_TEST_REQUIRE(s.IsUsable(), s.FullReport());
+        BOOST_TEST(x[1] > 0.0);
+        const bool says_at_lower = s.message.find("x[0] at its lower bound") != std::string::npos;
+        BOOST_TEST(says_at_lower == (x[0] <= 1e-12), s.message << " at eta = " << x[0]);
+        interior += x[0] > 1e-12 ? 1 : 0;
+      }
+    }
+  }
+  BOOST_TEST(interior > 0);  // the case the test is about occurred
+}
+
 // The recorded dual where the exact solver used to stop at its iteration limit (tests/ladips_gating_stall.h):
 // both of its inner paths (Newton with the second derivative; the safeguarded secant without it) and NLopt
 // reach the same minimum from the recorded warm start.
