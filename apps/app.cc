@@ -151,7 +151,9 @@ CommandLine::CommandLine() {
       ->allow_extra_args(false)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   AddSeed(train_, &t.seed);
-  AddThreads(train_, &t.threads, "rollout worker threads (results do not depend on it)");
+  AddThreads(train_, &t.threads,
+             "worker threads of the rollouts and of the per-component updates (SVSL's components, LaDiPS's "
+             "options); results do not depend on it");
   train_
       ->add_option("--checkpoint-every", t.checkpoint_every,
                    "write a checkpoint every N iterations (0: only at the end and on a signal), in [0, 1000000000]")

@@ -109,6 +109,7 @@ int CmdTrainBaseline(const TrainOptions& a) {
                   : std::make_unique<Trainer>(config, task->context_lower(), task->context_upper(),
                                               task->parameter_dim(), sampler, evaluator);
   });
+  if constexpr (R::kParallelStep) trainer->SetThreads(rollouts.engine->threads());
   MakeDirectories(dir);
   if (resume) {
     std::fprintf(stderr, "resuming %s (%s on %s) at iteration %ld of %ld\n", dir.c_str(), R::kName, task_name.c_str(),

@@ -44,6 +44,8 @@ struct HirepsRun {
   using Samples = HirepsSamples;
   static constexpr const char* kName = "HiREPS";
   static constexpr const char* kMethod = "hireps";
+  // HiREPS's step is one joint dual and weighted fits (milliseconds per iteration on beer pong): serial.
+  static constexpr bool kParallelStep = false;
   static constexpr const char* kCsvHeader = kHirepsCsvHeader;
   static std::string CsvRow(const HirepsIterationSummary& s, long env_samples, long rejected, const TestSetResult* test,
                             double seconds) {

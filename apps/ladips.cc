@@ -32,6 +32,7 @@ struct LadipsRun {
   using Samples = LadipsSamples;
   static constexpr const char* kName = "LaDiPS (reconstruction)";
   static constexpr const char* kMethod = "ladips";
+  static constexpr bool kParallelStep = true;  // the options' updates run on --threads
   static constexpr const char* kCsvHeader = kLadipsCsvHeader;
   static std::string CsvRow(const LadipsIterationSummary& s, long env_samples, long rejected, const TestSetResult* test,
                             double seconds) {

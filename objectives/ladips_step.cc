@@ -12,6 +12,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "moeps/common/check.h"
+#include "moeps/common/thread_pool.h"
 #include "moeps/models/linalg.h"
 #include "moeps/objectives/more_step.h"
 #include "moeps/objectives/surrogate_ridge.h"
@@ -94,26 +95,31 @@ bool LadipsGatingDual::DivergenceBound(int i, double* bound) const {
   return true;
 }
 
+LadipsGatingDual::Tilted& LadipsGatingDual::Scratch() {
+  thread_local Tilted t;
+  return t;
+}
+
 bool LadipsGatingDual::Tilt(const double* x, Tilted* t) const {
   const double eta = x[0], omega = x[1];
   if (!(eta > 0) || !(omega >= 0) || !std::isfinite(eta) || !std::isfinite(omega)) return false;
   t->s = eta + omega;
   t->u = (eta * l_ + v_) / t->s;
   // One exp per entry: p = exp(u - max) / sum, log p = u - (max + log sum).
-  const Eigen::VectorXd mx = t->u.rowwise().maxCoeff();
-  t->p = (t->u.colwise() - mx).array().exp().matrix();
-  const Eigen::VectorXd sums = t->p.rowwise().sum();
-  t->lse = mx + sums.array().log().matrix();
+  t->mx = t->u.rowwise().maxCoeff();
+  t->p = (t->u.colwise() - t->mx).array().exp().matrix();
+  t->sums = t->p.rowwise().sum();
+  t->lse = t->mx + t->sums.array().log().matrix();
   if (!t->lse.allFinite()) return false;
-  t->p = t->p.array().colwise() / sums.array();
+  t->p = t->p.array().colwise() / t->sums.array();
   t->log_pi = t->u.colwise() - t->lse;
   return true;
 }
 
 bool LadipsGatingDual::LogGating(const double* x, Eigen::MatrixXd* log_pi) const {
-  Tilted t;
+  Tilted& t = Scratch();
   if (!Tilt(x, &t)) return false;
-  *log_pi = std::move(t.log_pi);
+  *log_pi = t.log_pi;
   return true;
 }
 
@@ -131,7 +137,7 @@ double LadipsGatingDual::MeanEntropy(const Eigen::Ref<const Eigen::MatrixXd>& lo
 }
 
 bool LadipsGatingDual::Evaluate(const double* x, double* value, double* gradient) const {
-  Tilted t;
+  Tilted& t = Scratch();
   if (!Tilt(x, &t)) return false;
   const double eta = x[0], omega = x[1];
   *value = eta * epsilon_ - omega * alpha_ + t.s * t.lse.mean();
@@ -158,26 +164,27 @@ double MeanCovariance(const Eigen::ArrayXXd& p, const Eigen::ArrayXXd& a, const 
 }  // namespace
 
 bool LadipsGatingDual::Hessian(const double* x, double* hessian) const {
-  Tilted t;
+  Tilted& t = Scratch();
   if (!Tilt(x, &t)) return false;
   // Per context the covariance under p of a = l - u and b = -u, summed over the contexts.
   const Eigen::ArrayXXd& p = t.p.array();
-  const Eigen::ArrayXXd a = (p > 0).select(l_.array() - t.u.array(), 0.0);
-  const Eigen::ArrayXXd b = (p > 0).select(-t.u.array(), 0.0);
+  t.a = (p > 0).select(l_.array() - t.u.array(), 0.0);
+  t.b = (p > 0).select(-t.u.array(), 0.0);
   const double scale = 1.0 / (t.s * static_cast<double>(t.u.rows()));
-  hessian[0] = MeanCovariance(p, a, a, scale);
-  hessian[1] = hessian[2] = MeanCovariance(p, a, b, scale);
-  hessian[3] = MeanCovariance(p, b, b, scale);
+  hessian[0] = MeanCovariance(p, t.a, t.a, scale);
+  hessian[1] = hessian[2] = MeanCovariance(p, t.a, t.b, scale);
+  hessian[3] = MeanCovariance(p, t.b, t.b, scale);
   return std::isfinite(hessian[0]) && std::isfinite(hessian[1]) && std::isfinite(hessian[3]);
 }
 
 bool LadipsGatingDual::SecondDerivative(const double* x, int i, double* d2) const {
   // One diagonal entry of the Hessian: one covariance, not three.
-  Tilted t;
+  Tilted& t = Scratch();
   if (i < 0 || i > 1 || !Tilt(x, &t)) return false;
   const Eigen::ArrayXXd& p = t.p.array();
-  const Eigen::ArrayXXd a = (p > 0).select(i == 0 ? (l_.array() - t.u.array()).eval() : (-t.u.array()).eval(), 0.0);
-  *d2 = MeanCovariance(p, a, a, 1.0 / (t.s * static_cast<double>(t.u.rows())));
+  if (i == 0) t.a = (p > 0).select(l_.array() - t.u.array(), 0.0);
+  else t.a = (p > 0).select(-t.u.array(), 0.0);
+  *d2 = MeanCovariance(p, t.a, t.a, 1.0 / (t.s * static_cast<double>(t.u.rows())));
   return std::isfinite(*d2);
 }
 
@@ -225,7 +232,7 @@ LadipsStepSummary LadipsUpdate(const Mixture& old, const Eigen::Ref<const Eigen:
                                const Eigen::Ref<const Eigen::VectorXd>& rewards,
                                const Eigen::Ref<const Eigen::VectorXd>& log_behaviour,
                                const Eigen::Ref<const Eigen::MatrixXd>& gating_contexts, const LadipsOptions& options,
-                               const std::vector<double>* warm_start, Mixture* out) {
+                               const std::vector<double>* warm_start, Mixture* out, ThreadPool* pool) {
   std::string why;
   if (!options.IsValid(&why)) throw std::invalid_argument(why);
   MOEPS_REQUIRE(old.size() >= 1, "mixture", "no option", "must have at least one option");
@@ -265,11 +272,21 @@ LadipsStepSummary LadipsUpdate(const Mixture& old, const Eigen::Ref<const Eigen:
   const auto fitter = std::make_shared<QuadraticRidge>(ro);
   const ContextualMoreStep more(step, fitter);
   const int min_fit = QuadraticFeatureCount(m + d);
-  std::vector<ContextQuadratic> values(static_cast<std::size_t>(K));
-  double ess_sum = 0, kl_sum = 0, r2_sum = 0;
   const double r_floor = rewards.minCoeff();
-  for (int o = 0; o < K; ++o) {
-    ContextQuadratic& v = values[static_cast<std::size_t>(o)];
+  // Each option's step depends only on the old mixture and the samples, so the options run in parallel (on
+  // `pool`, if given) into their own slots; the slots are then read in option order, so the step is the same
+  // doubles whatever the thread count.
+  struct OptionWork {
+    enum Outcome { kKept, kUpdated, kRejected } outcome = kKept;
+    double ess = 0, kl = 0, r2 = 0, eta = 0, omega = 0;
+    std::string message;
+    LinearGaussian expert;
+    ContextQuadratic value;
+  };
+  std::vector<OptionWork> work(static_cast<std::size_t>(K));
+  const auto update_option = [&](int o) {
+    OptionWork& ow = work[static_cast<std::size_t>(o)];
+    ContextQuadratic& v = ow.value;
     v.B = Eigen::MatrixXd::Zero(m, m);
     v.b = Eigen::VectorXd::Zero(m);
     const Eigen::VectorXd lw = log_w.col(o);
@@ -277,8 +294,7 @@ LadipsStepSummary LadipsUpdate(const Mixture& old, const Eigen::Ref<const Eigen:
     Eigen::VectorXd w = Eigen::VectorXd::Zero(n);
     if (std::isfinite(mx)) w = (lw.array() - mx).exp().matrix();
     const double sum = w.sum(), sq = w.squaredNorm();
-    const double ess = sq > 0 ? sum * sum / sq : 0.0;
-    ess_sum += ess;
+    ow.ess = sq > 0 ? sum * sum / sq : 0.0;
     // Its value if it is not updated: the weighted mean reward (the batch's lowest if it has no weight at all).
     v.b0 = sum > 0 ? w.dot(rewards) / sum : r_floor;
     std::vector<Eigen::Index> fit_rows, kl_rows;
@@ -286,10 +302,8 @@ LadipsStepSummary LadipsUpdate(const Mixture& old, const Eigen::Ref<const Eigen:
       if (w(i) > options.weight_trim && w(i) > 0) fit_rows.push_back(i);
       if (w(i) >= options.kl_context_fraction) kl_rows.push_back(i);
     }
-    if (ess < options.min_effective_samples || static_cast<int>(fit_rows.size()) < min_fit || kl_rows.empty()) {
-      ++s.experts_kept;
-      continue;
-    }
+    if (ow.ess < options.min_effective_samples || static_cast<int>(fit_rows.size()) < min_fit || kl_rows.empty())
+      return;  // kept
     const auto nf = static_cast<Eigen::Index>(fit_rows.size());
     Eigen::MatrixXd c(nf, m), th(nf, d);
     Eigen::VectorXd r(nf), wf(nf);
@@ -313,26 +327,51 @@ LadipsStepSummary LadipsUpdate(const Mixture& old, const Eigen::Ref<const Eigen:
       const ContextualQuadraticFit fit = FitContextualSurrogate(*fitter, old.expert(o), c, th, r, wf);
       const StepResult<LinearGaussian> res = more.Update(old.expert(o), fit.model, ckl, warm_p);
       if (!res.summary.accepted) {
-        ++s.experts_rejected;
-        s.expert_messages.push_back("option " + std::to_string(o) + ": " + res.summary.message);
-        continue;
+        ow.outcome = OptionWork::kRejected;
+        ow.message = "option " + std::to_string(o) + ": " + res.summary.message;
+        return;
       }
-      out->SetExpert(o, res.distribution);
+      ow.outcome = OptionWork::kUpdated;
+      ow.expert = res.distribution;
       v = ExpectedSurrogateValue(fit.model, res.distribution);
-      s.warm[static_cast<std::size_t>(2 * o)] = res.summary.eta;
-      s.warm[static_cast<std::size_t>(2 * o + 1)] = res.summary.omega;
-      ++s.experts_updated;
-      kl_sum += res.summary.kl;
-      r2_sum += fit.diagnostics.r_squared;
+      ow.eta = res.summary.eta;
+      ow.omega = res.summary.omega;
+      ow.kl = res.summary.kl;
+      ow.r2 = fit.diagnostics.r_squared;
     } catch (const std::invalid_argument& e) {
-      ++s.experts_rejected;
-      s.expert_messages.push_back("option " + std::to_string(o) + ": " + e.what());
-      continue;
+      ow.outcome = OptionWork::kRejected;
+      ow.message = "option " + std::to_string(o) + ": " + e.what();
+      return;
     }
     // Concave in c: the negated Hessian B of V made positive semi-definite.
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(v.B);
     v.B = es.eigenvectors() * es.eigenvalues().cwiseMax(0.0).asDiagonal() * es.eigenvectors().transpose();
     v.B = 0.5 * (v.B + v.B.transpose());
+  };
+  if (pool && pool->threads() > 1 && K > 1)
+    pool->ParallelFor(K, [&](std::int64_t o, int) { update_option(static_cast<int>(o)); });
+  else
+    for (int o = 0; o < K; ++o) update_option(o);
+
+  std::vector<ContextQuadratic> values(static_cast<std::size_t>(K));
+  double ess_sum = 0, kl_sum = 0, r2_sum = 0;
+  for (int o = 0; o < K; ++o) {
+    OptionWork& ow = work[static_cast<std::size_t>(o)];
+    ess_sum += ow.ess;
+    values[static_cast<std::size_t>(o)] = std::move(ow.value);
+    if (ow.outcome == OptionWork::kKept) {
+      ++s.experts_kept;
+    } else if (ow.outcome == OptionWork::kRejected) {
+      ++s.experts_rejected;
+      s.expert_messages.push_back(std::move(ow.message));
+    } else {
+      out->SetExpert(o, ow.expert);
+      s.warm[static_cast<std::size_t>(2 * o)] = ow.eta;
+      s.warm[static_cast<std::size_t>(2 * o + 1)] = ow.omega;
+      ++s.experts_updated;
+      kl_sum += ow.kl;
+      r2_sum += ow.r2;
+    }
   }
   s.mean_effective_samples = ess_sum / K;
   if (s.experts_updated > 0) {

@@ -40,6 +40,8 @@
 
 namespace moeps {
 
+class ThreadPool;
+
 struct LadipsOptions {
   double epsilon = 0.1;                      // KL bound of each option's contextual MORE step
   double epsilon_gating = 0.05;              // KL bound of the gating, averaged over the step's contexts
@@ -103,9 +105,14 @@ class LadipsGatingDual final : public DualProblem {
   struct Tilted {
     double s = 0;
     Eigen::MatrixXd u, p, log_pi;
-    Eigen::VectorXd lse;
+    Eigen::VectorXd lse, mx, sums;
+    Eigen::ArrayXXd a, b;  // the Hessian's per-entry arrays
   };
   bool Tilt(const double* x, Tilted* t) const;
+  // This thread's Tilted. Every evaluation fills N x K arrays; fresh ones each time cost more in page faults
+  // (the allocator hands large blocks back to the system when they are freed) than the arithmetic itself, so
+  // each thread keeps one set and refills it. Evaluate, Hessian and SecondDerivative never nest.
+  static Tilted& Scratch();
 
   Eigen::MatrixXd l_, v_;
   double epsilon_, alpha_, eta0_;
@@ -137,13 +144,13 @@ struct LadipsStepSummary {
 // One LaDiPS step. contexts N x m, theta N x d, rewards N, log_behaviour N (log q_i), gating_contexts M x m (the
 // step's contexts, drawn from p(c)); warm_start: a previous step's `warm` (used if it has 2 K + 2 entries). *out
 // receives the new mixture (the old gating if the gating step is rejected; an option's old expert where its step
-// was not taken).
+// was not taken). pool: the options' steps run on it when given (the result does not depend on it).
 LadipsStepSummary LadipsUpdate(const Mixture& old, const Eigen::Ref<const Eigen::MatrixXd>& contexts,
                                const Eigen::Ref<const Eigen::MatrixXd>& theta,
                                const Eigen::Ref<const Eigen::VectorXd>& rewards,
                                const Eigen::Ref<const Eigen::VectorXd>& log_behaviour,
                                const Eigen::Ref<const Eigen::MatrixXd>& gating_contexts, const LadipsOptions& options,
-                               const std::vector<double>* warm_start, Mixture* out);
+                               const std::vector<double>* warm_start, Mixture* out, ThreadPool* pool = nullptr);
 
 // V(c) = E_{theta ~ expert(.|c)} r(c, theta) for a contextual quadratic r, written -1/2 c^T B c + b^T c + b0 (B
 // symmetric, not yet made concave).

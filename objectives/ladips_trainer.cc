@@ -139,6 +139,13 @@ LadipsTrainer::LadipsTrainer(LadipsConfig config, Eigen::VectorXd box_lo, Eigen:
                                  config_.init_expert_mean_std, config_.init_expert_std, config_.init_expert_variances);
 }
 
+void LadipsTrainer::SetThreads(int threads) {
+  MOEPS_REQUIRE(threads >= 1 && threads <= ThreadPool::kMaxThreads, "threads", threads,
+                "must be in [1, " + std::to_string(ThreadPool::kMaxThreads) + "]");
+  if (threads == 1) pool_.reset();
+  else if (!pool_ || pool_->threads() != threads) pool_ = std::make_shared<ThreadPool>(threads);
+}
+
 LadipsIterationSummary LadipsTrainer::Step() {
   LadipsIterationSummary s;
   OptionsRollouts fresh = DrawOptionsRollouts(model_, config_.seed, iteration_, config_.samples, sampler_, evaluator_);
@@ -172,7 +179,8 @@ LadipsIterationSummary LadipsTrainer::Step() {
     at += k;
   }
   Mixture next;
-  s.step = LadipsUpdate(model_, c, th, r, lq, buffer_.back().contexts, config_.StepOptions(), &warm_, &next);
+  s.step =
+      LadipsUpdate(model_, c, th, r, lq, buffer_.back().contexts, config_.StepOptions(), &warm_, &next, pool_.get());
   s.seconds_step = Since(t2);
   model_ = std::move(next);  // the updated options, and the gating if its step was accepted
   warm_ = s.step.warm;

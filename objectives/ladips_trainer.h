@@ -23,11 +23,13 @@
 #include <cstdint>
 #include <deque>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
 
+#include "moeps/common/thread_pool.h"
 #include "moeps/models/mixture.h"
 #include "moeps/models/random.h"
 #include "moeps/objectives/hireps_trainer.h"
@@ -90,6 +92,9 @@ class LadipsTrainer {
                 ContextSampler sampler, Evaluator evaluator);
 
   LadipsIterationSummary Step();
+  // Threads of the step's per-option updates (1: serial). A run setting, not part of the config or the
+  // checkpoint: the result is the same doubles for every count.
+  void SetThreads(int threads);
   bool Done() const { return iteration_ >= config_.iterations; }
   long iteration() const { return iteration_; }
   long env_samples() const { return env_samples_; }
@@ -119,6 +124,7 @@ class LadipsTrainer {
   long iteration_ = 0, env_samples_ = 0, rejected_ = 0;
   std::vector<double> warm_;
   std::deque<Batch> buffer_;
+  std::shared_ptr<ThreadPool> pool_;  // null: serial
 };
 
 }  // namespace moeps

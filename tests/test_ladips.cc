@@ -17,6 +17,7 @@
 
 #include <Eigen/Core>
 
+#include "moeps/common/thread_pool.h"
 #include "moeps/models/mixture.h"
 #include "moeps/models/random.h"
 #include "moeps/objectives/ladips_step.h"
@@ -265,6 +266,37 @@ BOOST_AUTO_TEST_CASE(gating_bounds_hold_for_the_returned_mixture) {
     }
     // The options' MORE steps respect their own bound on their contexts.
     BOOST_TEST(s.mean_expert_kl <= o.epsilon * (1 + 1e-3));
+  }
+}
+
+// The options' updates run on a thread pool when one is given: the same doubles for every thread count (the
+// mixture's text holds every parameter in round-trip precision), the same summary and warm starts.
+BOOST_AUTO_TEST_CASE(the_step_does_not_depend_on_the_thread_count) {
+  const Mixture m = MakeMixture(9, 11);
+  Batch b = MakeBatch(m, 500, 12);
+  // Options kept for too few effective samples beside updated ones: the reduction sees both outcomes.
+  LadipsOptions o;
+  o.epsilon = 0.2;
+  o.gating_entropy_min = 0.5;
+  o.min_effective_samples = 85;
+  Mixture serial;
+  const LadipsStepSummary s1 = moeps::LadipsUpdate(m, b.c, b.th, b.r, b.lq, b.c.topRows(200), o, nullptr, &serial);
+  BOOST_TEST_MESSAGE(s1.BriefReport());
+  BOOST_TEST_REQUIRE(s1.experts_updated > 1);
+  BOOST_TEST_REQUIRE(s1.experts_kept > 0);
+  for (const int threads : {2, 3, 8}) {
+    BOOST_TEST_CONTEXT(threads << " threads") {
+      moeps::ThreadPool pool(threads);
+      Mixture par;
+      const LadipsStepSummary sp =
+          moeps::LadipsUpdate(m, b.c, b.th, b.r, b.lq, b.c.topRows(200), o, nullptr, &par, &pool);
+      BOOST_TEST(par.Serialize() == serial.Serialize());
+      BOOST_TEST(sp.BriefReport() == s1.BriefReport());
+      BOOST_TEST(sp.warm == s1.warm);
+      BOOST_TEST(sp.expert_messages == s1.expert_messages);
+      BOOST_TEST(sp.mean_effective_samples == s1.mean_effective_samples);
+      BOOST_TEST(sp.mean_r_squared == s1.mean_r_squared);
+    }
   }
 }
 
