@@ -110,6 +110,11 @@ int CmdTrainBaseline(const TrainOptions& a) {
                                               task->parameter_dim(), sampler, evaluator);
   });
   if constexpr (R::kParallelStep) trainer->SetThreads(rollouts.engine->threads());
+  if (resume && a.has_eval_every) {
+    // The one config value a resume may change (the evaluation does not touch the training's draws).
+    trainer->SetEvalEvery(a.eval_every);
+    config.eval_every = a.eval_every;
+  }
   MakeDirectories(dir);
   if (resume) {
     std::fprintf(stderr, "resuming %s (%s on %s) at iteration %ld of %ld\n", dir.c_str(), R::kName, task_name.c_str(),

@@ -296,6 +296,8 @@ int CmdTrainDiskill(const TrainOptions& a) {
   });
   const std::string method = MethodOf(config);
   trainer->set_threads(a.threads);  // the learning's threads; the results do not depend on them
+  // The one config value a resume may change (the evaluation draws from its own stream, not the training's).
+  if (resume && a.has_eval_every) trainer->set_eval_every(a.eval_every);
   MakeDirectories(dir);
   if (resume) {
     std::fprintf(stderr, "resuming %s (%s on %s) at iteration %ld of %ld\n", dir.c_str(), method.c_str(),

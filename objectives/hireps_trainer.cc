@@ -240,6 +240,11 @@ HirepsTrainer::HirepsTrainer(HirepsConfig config, Eigen::VectorXd box_lo, Eigen:
                                  config_.init_expert_mean_std, config_.init_expert_std, config_.init_expert_variances);
 }
 
+void HirepsTrainer::SetEvalEvery(int every) {
+  MOEPS_REQUIRE(every >= 0, "eval_every", every, "must be >= 0");
+  config_.eval_every = every;
+}
+
 HirepsIterationSummary HirepsTrainer::Step() {
   HirepsIterationSummary s;
   const OptionsRollouts r =

@@ -130,6 +130,9 @@ class HirepsTrainer {
   long deleted() const { return deleted_; }
   const Mixture& model() const { return model_; }
   const HirepsConfig& config() const { return config_; }
+  // The test-set evaluation's period from now on (`--eval-every` on a resume; 0: off; std::invalid_argument if
+  // negative). Kept in the config and so in the next checkpoint; the training does not depend on it.
+  void SetEvalEvery(int every);
 
   std::string SerializeCheckpoint() const;
   void SaveCheckpoint(const std::string& path) const;  // atomic

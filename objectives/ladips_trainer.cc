@@ -139,6 +139,11 @@ LadipsTrainer::LadipsTrainer(LadipsConfig config, Eigen::VectorXd box_lo, Eigen:
                                  config_.init_expert_mean_std, config_.init_expert_std, config_.init_expert_variances);
 }
 
+void LadipsTrainer::SetEvalEvery(int every) {
+  MOEPS_REQUIRE(every >= 0, "eval_every", every, "must be >= 0");
+  config_.eval_every = every;
+}
+
 void LadipsTrainer::SetThreads(int threads) {
   MOEPS_REQUIRE(threads >= 1 && threads <= ThreadPool::kMaxThreads, "threads", threads,
                 "must be in [1, " + std::to_string(ThreadPool::kMaxThreads) + "]");

@@ -37,6 +37,9 @@ if(TIMEOUT)
   if(NOT interrupted)
     message(FATAL_ERROR "could not interrupt a Di-SkilL run inside its training loop (last: rc=${rc}: ${err})")
   endif()
+  set(cut_at ${CMAKE_MATCH_1})
+  file(REMOVE_RECURSE ${WORK}/cut3)
+  file(COPY ${WORK}/cut/ DESTINATION ${WORK}/cut3)
   # A resume cannot change the config, the method or the task.
   execute_process(COMMAND ${MOEPS} train --out ${WORK}/cut --resume --method bbrl RESULT_VARIABLE rc OUTPUT_QUIET
                   ERROR_VARIABLE err)
@@ -57,6 +60,14 @@ if(TIMEOUT)
   moeps_require_same_file(${WORK}/full/steps.log ${WORK}/cut/steps.log "resumed Di-SkilL steps.log")
   moeps_require_same_file(${WORK}/full/checkpoint.txt ${WORK}/cut/checkpoint.txt "resumed Di-SkilL checkpoint")
   moeps_require_same_csv_but_seconds(${WORK}/full/metrics.csv ${WORK}/cut/metrics.csv "resumed Di-SkilL metrics.csv")
+  # --eval-every on a resume takes effect (it used to be ignored) and leaves the training as it was.
+  execute_process(COMMAND ${MOEPS} train --out ${WORK}/cut3 --resume --eval-every 3 --quiet --no-pictures
+                  RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "moeps train --resume --eval-every 3 of a Di-SkilL run failed (rc=${rc}): ${err}")
+  endif()
+  moeps_require_same_file(${WORK}/full/model.txt ${WORK}/cut3/model.txt "Di-SkilL model.txt resumed with --eval-every 3")
+  moeps_require_test_rows(${WORK}/cut3/metrics.csv 3 ${cut_at} 0 "Di-SkilL resumed with --eval-every 3")
 endif()
 
 # BBRL: one expert, no curriculum.

@@ -35,6 +35,9 @@ if(TIMEOUT)
   if(NOT interrupted)
     message(FATAL_ERROR "could not interrupt a HiREPS run inside its training loop (last: rc=${rc}: ${err})")
   endif()
+  set(cut_at ${CMAKE_MATCH_1})
+  file(REMOVE_RECURSE ${WORK}/cut7)
+  file(COPY ${WORK}/cut/ DESTINATION ${WORK}/cut7)
   execute_process(COMMAND ${MOEPS} train --out ${WORK}/cut --resume --method diskill RESULT_VARIABLE rc OUTPUT_QUIET
                   ERROR_VARIABLE err)
   if(NOT rc EQUAL 2 OR NOT err MATCHES "--method = 'diskill'.*trains with hireps")
@@ -55,6 +58,19 @@ if(TIMEOUT)
   moeps_require_same_file(${WORK}/full/checkpoint.txt ${WORK}/cut/checkpoint.txt "resumed HiREPS checkpoint")
   moeps_require_same_file(${WORK}/full/eval.json ${WORK}/cut/eval.json "resumed HiREPS eval.json")
   moeps_require_same_csv_but_seconds(${WORK}/full/metrics.csv ${WORK}/cut/metrics.csv "resumed HiREPS metrics.csv")
+  # --eval-every on a resume takes effect (it used to be ignored), is kept in the checkpoint, and leaves the
+  # training as it was.
+  execute_process(COMMAND ${MOEPS} train --out ${WORK}/cut7 --resume --eval-every 7 --quiet --no-pictures
+                  --eval-grid 6 --eval-draws 4 RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "moeps train --resume --eval-every 7 of a HiREPS run failed (rc=${rc}): ${err}")
+  endif()
+  moeps_require_same_file(${WORK}/full/model.txt ${WORK}/cut7/model.txt "HiREPS model.txt resumed with --eval-every 7")
+  moeps_require_test_rows(${WORK}/cut7/metrics.csv 7 ${cut_at} 400 "HiREPS resumed with --eval-every 7")
+  file(READ ${WORK}/cut7/checkpoint.txt ck)
+  if(NOT ck MATCHES "eval_every = 7")
+    message(FATAL_ERROR "HiREPS resumed with --eval-every 7: its checkpoint does not keep it")
+  endif()
 endif()
 
 # eval: SVSL's protocol on the model and on the checkpoint.

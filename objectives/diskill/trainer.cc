@@ -538,6 +538,11 @@ DiskillIterationSummary DiskillTrainer::Step() {
   return Finish(std::move(sum));
 }
 
+void DiskillTrainer::set_eval_every(int every) {
+  MOEPS_REQUIRE(every >= 0, "eval_every", every, "must be >= 0");
+  config_.eval_every = every;
+}
+
 void DiskillTrainer::set_threads(int threads) {
   MOEPS_REQUIRE(threads >= 1 && threads <= ThreadPool::kMaxThreads, "threads", threads,
                 "must be in [1, " + std::to_string(ThreadPool::kMaxThreads) + "]");

@@ -129,6 +129,10 @@ class DiskillTrainer {
   DiskillTrainer(DiskillConfig config, int context_dim, int parameter_dim, ContextSampler sampler,
                  EpisodeEvaluator evaluator);
   const DiskillConfig& config() const { return config_; }
+  // The test-set evaluation's period from now on (`--eval-every` on a resume; 0: off; std::invalid_argument if
+  // negative). Kept in the config and so in the next checkpoint; the training does not depend on it (the
+  // evaluation draws from its own stream).
+  void set_eval_every(int every);
   const DeepMixture& model() const { return model_; }
   long iteration() const { return iteration_; }
   long env_samples() const { return env_samples_; }
