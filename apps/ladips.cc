@@ -17,7 +17,7 @@ namespace {
 constexpr const char* kLadipsCsvHeader =
     "iteration,env_samples,mean_reward,success_rate,options,experts_updated,experts_kept,experts_rejected,"
     "mean_effective_samples,mean_expert_kl,mean_r_squared,eta,omega,gating_kl,gating_entropy,gating_entropy_min,"
-    "gating_error,rejected_total,dual_evaluations,test_reward,test_success,seconds_rollouts,seconds_step,seconds";
+    "gating_error,value_spread,rejected_total,dual_evaluations,test_reward,test_success,seconds_rollouts,seconds_step,seconds";
 
 std::string Num(double v) {
   if (!std::isfinite(v)) return "";
@@ -42,9 +42,10 @@ struct LadipsRun {
        << ',' << st.experts_updated << ',' << st.experts_kept << ',' << st.experts_rejected << ','
        << Num(st.mean_effective_samples) << ',' << Num(st.mean_expert_kl) << ',' << Num(st.mean_r_squared) << ','
        << Num(st.eta) << ',' << Num(st.omega) << ',' << Num(st.gating_kl) << ',' << Num(st.gating_entropy_after) << ','
-       << Num(st.gating_entropy_min) << ',' << Num(st.gating_error) << ',' << rejected << ',' << st.solver.evaluations
-       << ',' << (test ? Num(test->mean_reward) : "") << ',' << (test ? Num(test->success_rate) : "") << ','
-       << Num(s.seconds_rollouts) << ',' << Num(s.seconds_step) << ',' << Num(seconds);
+       << Num(st.gating_entropy_min) << ',' << Num(st.gating_error) << ',' << Num(st.value_spread) << ',' << rejected
+       << ',' << st.solver.evaluations << ',' << (test ? Num(test->mean_reward) : "") << ','
+       << (test ? Num(test->success_rate) : "") << ',' << Num(s.seconds_rollouts) << ',' << Num(s.seconds_step) << ','
+       << Num(seconds);
     return os.str();
   }
 };

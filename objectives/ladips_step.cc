@@ -50,6 +50,8 @@ bool LadipsOptions::IsValid(std::string* why) const {
   if (!(ridge >= 0) || !std::isfinite(ridge)) return fail(FieldMessage("ladips.ridge", ridge, "must be >= 0"));
   if (!(gating_covariance_cap >= 1) || !std::isfinite(gating_covariance_cap))
     return fail(FieldMessage("ladips.gating_covariance_cap", gating_covariance_cap, "must be >= 1 and finite"));
+  if (!(gating_error_max > 0) || !std::isfinite(gating_error_max))
+    return fail(FieldMessage("ladips.gating_error_max", gating_error_max, "must be positive and finite"));
   std::string s;
   if (!solver.IsValid(&s)) return fail("ladips." + s);
   return true;
@@ -221,7 +223,7 @@ std::string LadipsStepSummary::BriefReport() const {
      << ", mean R2 " << mean_r_squared << "; gating " << (accepted ? "accepted" : "REJECTED") << ": eta = " << eta
      << ", omega = " << omega << ", KL = " << gating_kl << ", H " << gating_entropy_before << " -> "
      << gating_entropy_after << " (min " << gating_entropy_min << "), error " << gating_error << ", " << gating_capped
-     << " capped, " << solver.evaluations << " dual evaluations";
+     << " capped, value spread " << value_spread << ", " << solver.evaluations << " dual evaluations";
   if (!accepted) os << ": " << message;
   for (const std::string& m : expert_messages) os << "; " << m;
   return os.str();
@@ -384,6 +386,14 @@ LadipsStepSummary LadipsUpdate(const Mixture& old, const Eigen::Ref<const Eigen:
   s.gating_entropy_before = s.gating_entropy_after = LadipsGatingDual::MeanEntropy(l);
   Eigen::MatrixXd vals(gating_contexts.rows(), K);
   for (int o = 0; o < K; ++o) vals.col(o) = values[static_cast<std::size_t>(o)].Evaluate(gating_contexts);
+  if (vals.rows() > 0) {
+    // Weighted by the old gating: an option the gating does not use at a context (whose value there is its
+    // surrogate's far extrapolation) does not count.
+    const Eigen::ArrayXXd pi = l.array().exp();
+    const Eigen::ArrayXd mean_v = (pi * vals.array()).rowwise().sum();
+    const Eigen::ArrayXd var = (pi * (vals.array().colwise() - mean_v).square()).rowwise().sum();
+    s.value_spread = var.cwiseMax(0.0).sqrt().mean();
+  }
   if (K == 1) {
     s.message = "one option: the gating is fixed";
     return s;
@@ -506,6 +516,12 @@ LadipsStepSummary LadipsUpdate(const Mixture& old, const Eigen::Ref<const Eigen:
   s.gating_error = err;
   s.gating_kl = dual->MeanKl(achieved);
   const double h_new = LadipsGatingDual::MeanEntropy(achieved);
+  if (!(err <= options.gating_error_max)) {
+    s.message = "the new gating's closed form differs from the dual's by " + std::to_string(err) +
+                " in log pi (more than gating_error_max " + std::to_string(options.gating_error_max) +
+                ", eta + omega = " + std::to_string(sum_mult) + "); the old is kept";
+    return s;
+  }
   if (!(s.gating_kl <= options.epsilon_gating * (1 + options.kl_slack))) {
     s.message = "the new gating's KL " + std::to_string(s.gating_kl) + " exceeds epsilon_gating; the old is kept";
     return s;

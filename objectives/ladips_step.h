@@ -66,6 +66,11 @@ struct LadipsOptions {
   // it) with beta_o just large enough, and the dual is solved again with it (up to four rounds); the bounds
   // still hold exactly for the values used.
   double gating_covariance_cap = 30.0;
+  // The new gating is refused (the old kept) when its closed form differs from the dual's tilted gating by more
+  // than this in some log pi(o | c) where either has mass: then the Gaussian form has lost the digits the
+  // bounds were checked with. That happens when eta + omega is tiny (the KL bound inactive, the entropy bound
+  // not reached) and the options' value gradients, divided by it, move the gatings' means without end.
+  double gating_error_max = 1e-4;
   double ridge = 1e-6;                   // ridge of the options' quadratic surrogate fits (whitened coordinates)
   SolverOptions solver;                  // both duals: the options' and the gating's
   bool IsValid(std::string* why) const;  // "ladips.<field> = value: rule"
@@ -135,7 +140,12 @@ struct LadipsStepSummary {
   double gating_entropy_min = 0;  // alpha
   double gating_error = 0;        // max |log pi_returned - log pi_dual| over the step's contexts and options
   int gating_capped = 0;          // options given a locality penalty (gating_covariance_cap)
-  SolverSummary solver;           // the gating's dual
+  // How far the options' values V_o(c) (the gating's rewards) lie apart where the gating uses them: per context
+  // their standard deviation over the options weighted by the old gating pi_old(o | c), averaged over the
+  // step's contexts (0 for one option). Holding the entropy bound takes a temperature eta + omega that grows
+  // with it.
+  double value_spread = 0;
+  SolverSummary solver;  // the gating's dual
   // Warm starts for the next step: the options' (eta, omega) pairs, then the gating's.
   std::vector<double> warm;
   std::string BriefReport() const;

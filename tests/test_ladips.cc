@@ -269,6 +269,52 @@ BOOST_AUTO_TEST_CASE(gating_bounds_hold_for_the_returned_mixture) {
   }
 }
 
+// The value spread: with every option kept (too few effective samples for a fit) each option's value is its
+// weighted mean reward, a constant; the spread is their standard deviation under the old gating at each context,
+// averaged over the contexts, recomputed here from the weights' definition. Two copies of one option have one
+// value: spread 0.
+BOOST_AUTO_TEST_CASE(value_spread_is_the_options_standard_deviation) {
+  const Mixture m = MakeMixture(5, 21);
+  const Batch b = MakeBatch(m, 400, 22);
+  LadipsOptions o;
+  o.gating_entropy_min = 0.5;
+  o.min_effective_samples = 1e9;  // every option kept
+  Mixture next;
+  const LadipsStepSummary s = moeps::LadipsUpdate(m, b.c, b.th, b.r, b.lq, b.c.topRows(100), o, nullptr, &next);
+  BOOST_TEST_MESSAGE(s.BriefReport());
+  BOOST_TEST_REQUIRE(s.experts_kept == 5);
+  const Eigen::MatrixXd lw = (m.LogGating(b.c) + m.LogExpertDensities(b.c, b.th)).colwise() - b.lq;
+  Eigen::VectorXd v(5);
+  for (int k = 0; k < 5; ++k) {
+    const Eigen::VectorXd w = (lw.col(k).array() - lw.col(k).maxCoeff()).exp().matrix();
+    v(k) = w.dot(b.r) / w.sum();
+  }
+  const Eigen::MatrixXd g = m.LogGating(b.c.topRows(100)).array().exp().matrix();
+  double sd = 0;
+  for (Eigen::Index i = 0; i < g.rows(); ++i) {
+    const double mean = g.row(i).dot(v);
+    sd += std::sqrt(g.row(i).dot((v.array() - mean).square().matrix())) / static_cast<double>(g.rows());
+  }
+  BOOST_TEST(sd > 0.01);
+  BOOST_TEST(std::abs(s.value_spread - sd) <= 1e-12 * (1 + sd));
+  BOOST_TEST(s.BriefReport().find("value spread") != std::string::npos);
+
+  Mixture twins(2, 3);
+  twins.Add(m.expert(0), m.context(0));
+  twins.Add(m.expert(0), m.context(0));
+  const Batch bt = MakeBatch(twins, 400, 23);
+  o.min_effective_samples = 10;
+  const LadipsStepSummary st = moeps::LadipsUpdate(twins, bt.c, bt.th, bt.r, bt.lq, bt.c, o, nullptr, &next);
+  BOOST_TEST_MESSAGE(st.BriefReport());
+  BOOST_TEST_REQUIRE(st.experts_updated == 2);
+  BOOST_TEST(st.value_spread < 1e-12);  // equal values: only the rounding of the weighted mean
+  // Equal values leave nothing to tilt: eta falls to its floor with omega 0, and the closed form (the values'
+  // gradients divided by eta + omega) moves both gatings' means without end. The step refuses that gating.
+  BOOST_TEST(!st.accepted);
+  BOOST_TEST(st.message.find("gating_error_max") != std::string::npos);
+  BOOST_TEST(next.context(0).mean() == twins.context(0).mean());
+}
+
 // The options' updates run on a thread pool when one is given: the same doubles for every thread count (the
 // mixture's text holds every parameter in round-trip precision), the same summary and warm starts.
 BOOST_AUTO_TEST_CASE(the_step_does_not_depend_on_the_thread_count) {
@@ -331,6 +377,10 @@ BOOST_AUTO_TEST_CASE(bad_options_input_and_config_name_the_field) {
   std::string why;
   BOOST_TEST(!o.IsValid(&why));
   BOOST_TEST(why.find("ladips.epsilon_gating") != std::string::npos);
+  o = LadipsOptions{};
+  o.gating_error_max = 0;
+  BOOST_TEST(!o.IsValid(&why));
+  BOOST_TEST(why.find("ladips.gating_error_max = 0") != std::string::npos);
   const Mixture m = MakeMixture(3, 1);
   Batch b = MakeBatch(m, 50, 2);
   Mixture next;
