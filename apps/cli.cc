@@ -28,9 +28,28 @@ std::string Shorten(const std::string& value) {
   return value.substr(0, 60) + "... (" + std::to_string(value.size()) + " characters)";
 }
 
+namespace {
+constexpr std::size_t kPathMax = 4096;
+bool HasControl(const std::string& s) {
+  for (const char c : s)
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) return true;
+  return false;
+}
+}  // namespace
+
+bool IsPathLike(const std::string& word) {
+  if (word.empty() || word.size() > kPathMax || HasControl(word)) return false;
+  struct stat st {};
+  return word.find('/') != std::string::npos || ::stat(word.c_str(), &st) == 0;
+}
+
+std::string ShortenPath(const std::string& path) {
+  return path.size() <= kPathMax && !HasControl(path) ? path : Shorten(path);
+}
+
 std::string ShortenMessage(std::string message, const std::vector<std::string>& long_values) {
   for (const std::string& v : long_values) {
-    if (v.size() <= 60) continue;
+    if (v.size() <= 60 || IsPathLike(v)) continue;
     const std::string s = Shorten(v);
     for (std::size_t at = message.find(v); at != std::string::npos; at = message.find(v, at + s.size()))
       message.replace(at, v.size(), s);
@@ -40,7 +59,8 @@ std::string ShortenMessage(std::string message, const std::vector<std::string>& 
   while (i < message.size()) {
     std::size_t j = i;
     while (j < message.size() && message[j] != ' ' && message[j] != '\n') ++j;
-    out += j - i > 200 ? Shorten(message.substr(i, j - i)) : message.substr(i, j - i);
+    const std::string word = message.substr(i, j - i);
+    out += word.size() > 200 && !IsPathLike(word) ? Shorten(word) : word;
     if (j < message.size()) out += message[j];
     i = j + 1;
   }
@@ -55,12 +75,14 @@ void RequireInputFile(const std::string& option, const std::string& path) {
   struct stat st {};
   if (path.empty()) throw ExitError(kExitUsage, option + " = '': needs a file name");
   if (::stat(path.c_str(), &st) != 0)
-    throw ExitError(kExitBadInput, option + " = '" + Shorten(path) + "': " + std::strerror(errno));
+    throw ExitError(kExitBadInput, option + " = '" + ShortenPath(path) + "': " + std::strerror(errno));
   if (S_ISDIR(st.st_mode))
-    throw ExitError(kExitBadInput, option + " = '" + Shorten(path) + "': " + Shorten(path) + ": is a directory");
-  if (!S_ISREG(st.st_mode)) throw ExitError(kExitBadInput, option + " = '" + Shorten(path) + "': not a regular file");
+    throw ExitError(kExitBadInput,
+                    option + " = '" + ShortenPath(path) + "': " + ShortenPath(path) + ": is a directory");
+  if (!S_ISREG(st.st_mode))
+    throw ExitError(kExitBadInput, option + " = '" + ShortenPath(path) + "': not a regular file");
   if (::access(path.c_str(), R_OK) != 0)
-    throw ExitError(kExitBadInput, option + " = '" + Shorten(path) + "': " + std::strerror(errno));
+    throw ExitError(kExitBadInput, option + " = '" + ShortenPath(path) + "': " + std::strerror(errno));
 }
 
 namespace {

@@ -438,13 +438,13 @@ void DrawLandings(const Mixture& model, const TableTennis& tt, const SkillEvalOp
 void RequireModelFitsTask(const Mixture& model, const Task& task, const std::string& model_path,
                           const std::string& task_name) {
   if (model.context_dim() != task.context_dim() || model.parameter_dim() != task.parameter_dim())
-    throw ExitError(kExitBadInput, "--model = '" + Shorten(model_path) + "': a model with " +
+    throw ExitError(kExitBadInput, "--model = '" + ShortenPath(model_path) + "': a model with " +
                                        std::to_string(model.context_dim()) + "-D contexts and " +
                                        std::to_string(model.parameter_dim()) + "-D parameters does not fit --task = '" +
                                        task_name + "' (" + std::to_string(task.context_dim()) + "-D contexts, " +
                                        std::to_string(task.parameter_dim()) +
                                        "-D parameters): a model for another task?");
-  if (model.size() < 1) throw ExitError(kExitBadInput, "--model = '" + Shorten(model_path) + "': has no component");
+  if (model.size() < 1) throw ExitError(kExitBadInput, "--model = '" + ShortenPath(model_path) + "': has no component");
 }
 
 EvalResult EvaluateAndDraw(const Mixture& model, const Task& task, const SkillEvalOptions& eo, const std::string& dir,
@@ -853,7 +853,7 @@ int CmdEval(const EvalOptions& a) {
   RequireModelFitsTask(model, *task, a.model, a.task);
   if (a.exclude_last) {
     if (model.size() < 2)
-      throw ExitError(kExitBadInput, "--exclude-last: the model '" + Shorten(a.model) + "' has " +
+      throw ExitError(kExitBadInput, "--exclude-last: the model '" + ShortenPath(a.model) + "' has " +
                                          std::to_string(model.size()) + " component; nothing would be left");
     model.Remove(model.size() - 1);  // the prior is renormalised over the rest
     std::printf("the newest component (%d) left out: %d components evaluated\n", model.size(), model.size());

@@ -23,8 +23,8 @@ import subprocess
 import sys
 
 COLUMNS = [  # (eval.json key, header, format)
-    ("success_rate", "success 0.1", "{:.3f}"),
-    ("success_rate_025", "success 0.25", "{:.3f}"),
+    ("success_rate", "success", "{:.3f}"),  # the task's own test (planar reacher: distance <= 0.1)
+    ("success_rate_025", "distance <= 0.25", "{:.3f}"),
     ("covered_fraction", "covered", "{:.3f}"),
     ("components_per_context", "comps/context", "{:.2f}"),
     ("mixture_entropy", "mixture entropy", "{:.2f}"),

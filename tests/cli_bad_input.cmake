@@ -5,8 +5,8 @@
 # -DMOEPS=<moeps executable> -DDATA=<tests/bad_input> -DWORK=<scratch directory>
 file(REMOVE_RECURSE ${WORK})
 file(MAKE_DIRECTORY ${WORK})
-# The data files relative to ${WORK}, where the commands run: messages shorten a command-line word of more
-# than 60 characters, so long absolute paths would hide the file names the checks look for.
+# The data files relative to ${WORK}, where the commands run (the messages show paths whole; relative ones keep
+# the expected messages short).
 file(RELATIVE_PATH DATA ${WORK} ${DATA})
 set(failed "")
 set(cases 0)
@@ -110,11 +110,20 @@ if(NOT got EQUAL 3 OR NOT err MATCHES "alpha.*x+\\.\\.\\. \\([0-9]+ characters\\
   set(failed "${failed} huge_config_value")
 endif()
 
+# A file path is not shortened (a long value is, above; a path only past 4,096 characters): the message names
+# the whole file, whether the option's check or the model reader's finds the fault.
+set(longdir ${WORK}/a_directory_whose_name_alone_is_longer_than_sixty_characters_for_this_check)
+file(MAKE_DIRECTORY ${longdir})
+file(READ ${model} model_text)
+string(SUBSTRING "${model_text}" 0 200 model_cut)
+file(WRITE ${longdir}/model_cut.txt "${model_cut}")
+# (A cut keeps the first 60 characters, so the file name at the end shows only if nothing was cut.)
+set(longdir_re "/a_directory_whose_name_alone_is_longer_than_sixty_characters_for_this_check")
+expect(long_path_missing 3 "--model = '[^']*${longdir_re}/nosuch\\.txt': No such file" eval --model ${longdir}/nosuch.txt)
+expect(long_path_truncated 3 "${longdir_re}/model_cut\\.txt: line" eval --model ${longdir}/model_cut.txt)
+
 # ---------------------------------------------------------------- missing files, directories (exit 3)
 file(MAKE_DIRECTORY ${WORK}/adir)
-# Paths that the expected message must show are given relative to ${WORK} (the commands run there): a
-# message shortens a command-line word of more than 60 characters, so a long absolute scratch path would hide
-# the file name the check looks for.
 expect(config_is_directory 3 "--config = 'adir': adir: is a directory" train --out ${WORK}/t_cd --config adir)
 expect(model_is_directory 3 "--model = 'adir': adir: is a directory" eval --model adir)
 expect(validate_model_is_directory 3 "--model = 'adir': adir: is a directory" validate --model adir)
