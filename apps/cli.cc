@@ -24,7 +24,7 @@ namespace moeps::cli {
 std::string Shorten(const std::string& value) {
   if (value.size() > 62 && value.front() == '\'' && value.back() == '\'')  // a quoted value: the quotes stay
     return "'" + Shorten(value.substr(1, value.size() - 2)) + "'";
-  if (value.size() <= 60) return value;
+  if (value.size() <= 60 || IsPathLike(value)) return value;
   return value.substr(0, 60) + "... (" + std::to_string(value.size()) + " characters)";
 }
 

@@ -43,7 +43,8 @@ decltype(auto) WithExitCode(int code, F&& f) {
   }
 }
 
-// A value for a message: itself when short, else its first 60 characters + "... (N characters)".
+// A value for a message: itself when short or path-like (IsPathLike), else its first 60 characters +
+// "... (N characters)".
 std::string Shorten(const std::string& value);
 // Whether a word can be a file path that a message must show whole: at most 4,096 characters (PATH_MAX on
 // Linux), no control character, and a '/' in it or an existing file system entry of that name.
