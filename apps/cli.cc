@@ -49,7 +49,7 @@ std::string ShortenPath(const std::string& path) {
 
 std::string ShortenMessage(std::string message, const std::vector<std::string>& long_values) {
   for (const std::string& v : long_values) {
-    if (v.size() <= 60 || IsPathLike(v)) continue;
+    if (v.size() <= 60) continue;
     const std::string s = Shorten(v);
     for (std::size_t at = message.find(v); at != std::string::npos; at = message.find(v, at + s.size()))
       message.replace(at, v.size(), s);
@@ -59,8 +59,7 @@ std::string ShortenMessage(std::string message, const std::vector<std::string>& 
   while (i < message.size()) {
     std::size_t j = i;
     while (j < message.size() && message[j] != ' ' && message[j] != '\n') ++j;
-    const std::string word = message.substr(i, j - i);
-    out += word.size() > 200 && !IsPathLike(word) ? Shorten(word) : word;
+    out += j - i > 200 ? Shorten(message.substr(i, j - i)) : message.substr(i, j - i);
     if (j < message.size()) out += message[j];
     i = j + 1;
   }

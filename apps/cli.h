@@ -52,8 +52,8 @@ bool IsPathLike(const std::string& word);
 // A path for a message: whole if it is at most 4,096 characters without control characters, else Shorten.
 std::string ShortenPath(const std::string& path);
 // Shortens, in an error message, every maximal run of non-blank characters longer than 200 characters and
-// every occurrence of one of `long_values` (command-line words longer than 60 characters), except the words
-// that are path-like (IsPathLike): a user needs the whole name of the file a message is about.
+// every occurrence of one of `long_values` (command-line words longer than 60 characters), through Shorten
+// (so path-like words stay whole: a user needs the whole name of the file a message is about).
 std::string ShortenMessage(std::string message, const std::vector<std::string>& long_values);
 
 // An input file named by `option` must exist, be a regular file and be readable: else ExitError(3) naming it
