@@ -21,6 +21,7 @@
 #include "curves.h"
 #include "diskill.h"
 #include "train.h"
+#include "moeps/common/numbers.h"
 #include "moeps/models/kernels.h"
 #include "moeps/objectives/diskill/trainer.h"
 #include "moeps/objectives/hireps_trainer.h"
@@ -522,10 +523,10 @@ void CommandLine::Validate() {
   } else if (app_.got_subcommand(optimize_)) {
     OptimizeOptions& o = optimize_opt_;
     o.has_target = optimize_->count("--target") > 0;
-    if (!std::isfinite(o.target)) ThrowUsage("--target", std::to_string(o.target), "must be finite");
+    if (!std::isfinite(o.target)) ThrowUsage("--target", FormatDouble(o.target), "must be finite");
     if (!(o.sigma0 > 0) || !std::isfinite(o.sigma0))
-      ThrowUsage("--sigma0", std::to_string(o.sigma0), "must be finite and > 0");
-    if (!(o.kl > 0) || !std::isfinite(o.kl)) ThrowUsage("--kl", std::to_string(o.kl), "must be finite and > 0");
+      ThrowUsage("--sigma0", FormatDouble(o.sigma0), "must be finite and > 0");
+    if (!(o.kl > 0) || !std::isfinite(o.kl)) ThrowUsage("--kl", FormatDouble(o.kl), "must be finite and > 0");
     RequireSolverBuilt("--solver", o.solver);
     if (optimize_->count("--out")) RequireOutputName("--out", o.out, "a directory");
   } else if (app_.got_subcommand(demo_)) {

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "moeps/common/check.h"
+#include "moeps/common/numbers.h"
 #include "moeps/common/files.h"
 #include "moeps/models/linalg.h"
 #include "moeps/models/text_io.h"
@@ -67,7 +68,7 @@ bool DeepMixtureOptions::IsValid(std::string* why) const {
   if (!ok) return false;
   if (!(std::isfinite(min_std) && min_std >= 0.0)) return fail("min_std", min_std, "must be finite and >= 0");
   if (!(std::isfinite(init_std) && init_std > min_std))
-    return fail("init_std", init_std, "must be finite and > min_std (" + std::to_string(min_std) + ")");
+    return fail("init_std", init_std, "must be finite and > min_std (" + FormatDouble(min_std) + ")");
   for (const auto& [name, v] : {std::pair<const char*, double>{"hidden_gain", hidden_gain},
                                 {"expert_output_gain", expert_output_gain},
                                 {"context_output_gain", context_output_gain},

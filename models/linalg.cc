@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "moeps/common/check.h"
+#include "moeps/common/numbers.h"
 #include "moeps/models/kernels.h"
 
 namespace moeps {
@@ -42,7 +43,7 @@ Eigen::MatrixXd CholeskyOrThrow(const std::string& field, const Eigen::Ref<const
   RequireFinite(field, s);
   const double scale = std::max(1e-300, s.cwiseAbs().maxCoeff());
   const double asym = (s - s.transpose()).cwiseAbs().maxCoeff();
-  if (asym > 1e-10 * scale) ThrowInvalid(field, "(asymmetry " + std::to_string(asym) + ")", "must be symmetric");
+  if (asym > 1e-10 * scale) ThrowInvalid(field, "(asymmetry " + FormatDouble(asym) + ")", "must be symmetric");
   const Eigen::MatrixXd sym = 0.5 * (s + s.transpose());
   Eigen::LLT<Eigen::MatrixXd> llt(sym);
   if (llt.info() != Eigen::Success || !(llt.matrixL().toDenseMatrix().diagonal().array() > 0).all()) {

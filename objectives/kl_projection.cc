@@ -10,6 +10,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "moeps/common/check.h"
+#include "moeps/common/numbers.h"
 #include "moeps/models/linalg.h"
 
 namespace moeps {
@@ -218,7 +219,7 @@ CovarianceProjection KlProjection::ProjectCovariance(const Eigen::Ref<const Eige
     ++stats_.covariance_calls;
     ++stats_.covariance_active;
     ++stats_.fallbacks;
-    stats_.last_failure = "whitened covariance has eigenvalue " + std::to_string(p.s.minCoeff()) + " <= 0";
+    stats_.last_failure = "whitened covariance has eigenvalue " + FormatDouble(p.s.minCoeff()) + " <= 0";
     p.active = p.fallback = true;
     p.covariance = Sym(old_covariance);
     p.cholesky = p.old_cholesky;

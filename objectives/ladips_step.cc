@@ -12,6 +12,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "moeps/common/check.h"
+#include "moeps/common/numbers.h"
 #include "moeps/common/thread_pool.h"
 #include "moeps/models/linalg.h"
 #include "moeps/objectives/more_step.h"
@@ -399,8 +400,8 @@ LadipsStepSummary LadipsUpdate(const Mixture& old, const Eigen::Ref<const Eigen:
     return s;
   }
   if (options.gating_entropy_min >= std::log(static_cast<double>(K))) {
-    s.message = "the gating entropy bound " + std::to_string(options.gating_entropy_min) +
-                " cannot hold: it is at least log K = " + std::to_string(std::log(static_cast<double>(K)));
+    s.message = "the gating entropy bound " + FormatDouble(options.gating_entropy_min) +
+                " cannot hold: it is at least log K = " + FormatDouble(std::log(static_cast<double>(K)));
     return s;
   }
   // The smallest gating precision: 1 / (cap x the contexts' spread)^2, the spread being the root mean per-axis
@@ -517,18 +518,18 @@ LadipsStepSummary LadipsUpdate(const Mixture& old, const Eigen::Ref<const Eigen:
   s.gating_kl = dual->MeanKl(achieved);
   const double h_new = LadipsGatingDual::MeanEntropy(achieved);
   if (!(err <= options.gating_error_max)) {
-    s.message = "the new gating's closed form differs from the dual's by " + std::to_string(err) +
-                " in log pi (more than gating_error_max " + std::to_string(options.gating_error_max) +
-                ", eta + omega = " + std::to_string(sum_mult) + "); the old is kept";
+    s.message = "the new gating's closed form differs from the dual's by " + FormatDouble(err) +
+                " in log pi (more than gating_error_max " + FormatDouble(options.gating_error_max) +
+                ", eta + omega = " + FormatDouble(sum_mult) + "); the old is kept";
     return s;
   }
   if (!(s.gating_kl <= options.epsilon_gating * (1 + options.kl_slack))) {
-    s.message = "the new gating's KL " + std::to_string(s.gating_kl) + " exceeds epsilon_gating; the old is kept";
+    s.message = "the new gating's KL " + FormatDouble(s.gating_kl) + " exceeds epsilon_gating; the old is kept";
     return s;
   }
   if (!(h_new >=
         options.gating_entropy_min - options.entropy_slack * std::max(1.0, std::abs(options.gating_entropy_min)))) {
-    s.message = "the new gating's entropy " + std::to_string(h_new) + " is below its bound; the old is kept";
+    s.message = "the new gating's entropy " + FormatDouble(h_new) + " is below its bound; the old is kept";
     return s;
   }
   s.gating_entropy_after = h_new;

@@ -102,7 +102,7 @@ bool LadipsConfig::IsValid(std::string* why) const {
   if (reuse < 1 || reuse > 1000) return fail(FieldMessage("reuse", reuse, "must be in [1, 1000]"));
   if (options > 1 && !(gating_entropy_min < std::log(static_cast<double>(options))))
     return fail(FieldMessage("gating_entropy_min", gating_entropy_min,
-                             "must be below log(options) = " + std::to_string(std::log(static_cast<double>(options)))));
+                             "must be below log(options) = " + FormatDouble(std::log(static_cast<double>(options)))));
   if (!ValidOptionsStart(init_context_std, init_expert_mean_std, init_expert_std, init_expert_variances, why))
     return false;
   if (eval_every < 0) return fail(FieldMessage("eval_every", eval_every, "must be >= 0"));

@@ -6,6 +6,7 @@
 
 #include "moeps/objectives/surrogate_ridge.h"
 #include "moeps/common/check.h"
+#include "moeps/common/numbers.h"
 
 namespace moeps {
 
@@ -80,11 +81,11 @@ StepResult<LinearGaussian> GaussianStep(const LinearGaussian& old, const Context
   summary.entropy_after = h;
   if (kl > o.epsilon * (1.0 + o.kl_slack)) {
     summary.entropy_after = summary.entropy_before;
-    return finish("diverging step: KL " + std::to_string(kl) + " > epsilon " + std::to_string(o.epsilon));
+    return finish("diverging step: KL " + FormatDouble(kl) + " > epsilon " + FormatDouble(o.epsilon));
   }
   if (o.entropy_bound.enabled && h < summary.entropy_min - 1e-6 * std::max(1.0, std::abs(summary.entropy_min))) {
     summary.entropy_after = summary.entropy_before;
-    return finish("entropy " + std::to_string(h) + " below its bound " + std::to_string(summary.entropy_min));
+    return finish("entropy " + FormatDouble(h) + " below its bound " + FormatDouble(summary.entropy_min));
   }
   summary.accepted = true;
   result.distribution = std::move(updated);

@@ -7,6 +7,7 @@
 #include "moeps/objectives/gaussian_dual.h"
 #include "moeps/objectives/more_step.h"
 #include "moeps/common/check.h"
+#include "moeps/common/numbers.h"
 
 namespace moeps {
 
@@ -57,7 +58,7 @@ void SolveCategorical(const Eigen::VectorXd& log_q_old, const Eigen::Ref<const E
   s->kl = fresh.KL(previous);
   s->entropy_after = fresh.Entropy();
   if (s->kl > o.epsilon * (1.0 + o.kl_slack)) {
-    s->message = "diverging step: KL " + std::to_string(s->kl) + " > epsilon " + std::to_string(o.epsilon);
+    s->message = "diverging step: KL " + FormatDouble(s->kl) + " > epsilon " + FormatDouble(o.epsilon);
     s->entropy_after = entropy_before;
     return;
   }

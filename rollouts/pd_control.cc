@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "moeps/common/check.h"
+#include "moeps/common/numbers.h"
 
 namespace moeps {
 
@@ -22,11 +23,11 @@ bool PdOptions::IsValid(std::string* why) const {
     return fail("tau_upper.size()", std::to_string(tau_upper.size()), "must equal kp.size() = " + std::to_string(n));
   for (Eigen::Index j = 0; j < n; ++j) {
     const std::string i = "(" + std::to_string(j) + ")";
-    if (!(std::isfinite(kp[j]) && kp[j] >= 0)) return fail("kp" + i, std::to_string(kp[j]), "must be finite and >= 0");
-    if (!(std::isfinite(kd[j]) && kd[j] >= 0)) return fail("kd" + i, std::to_string(kd[j]), "must be finite and >= 0");
+    if (!(std::isfinite(kp[j]) && kp[j] >= 0)) return fail("kp" + i, FormatDouble(kp[j]), "must be finite and >= 0");
+    if (!(std::isfinite(kd[j]) && kd[j] >= 0)) return fail("kd" + i, FormatDouble(kd[j]), "must be finite and >= 0");
     if (std::isnan(tau_lower[j]) || std::isnan(tau_upper[j]) || !(tau_lower[j] <= tau_upper[j]))
-      return fail("tau_lower" + i, std::to_string(tau_lower[j]),
-                  "must be <= tau_upper" + i + " = " + std::to_string(tau_upper[j]) + " (no NaN)");
+      return fail("tau_lower" + i, FormatDouble(tau_lower[j]),
+                  "must be <= tau_upper" + i + " = " + FormatDouble(tau_upper[j]) + " (no NaN)");
   }
   if (why) why->clear();
   return true;

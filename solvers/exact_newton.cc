@@ -12,6 +12,7 @@
 #include <Eigen/Core>
 
 #include "moeps/common/check.h"
+#include "moeps/common/numbers.h"
 #include "moeps/solvers/projected_gradient.h"
 
 namespace moeps {
@@ -174,7 +175,7 @@ bool SolveProjectedNewton(const DualProblem& p, const SolverOptions& o, const st
     const double spg = internal::ScaledProjectedGradient(p, *x, cur.gradient, lower, upper);
     if (spg <= o.gradient_tolerance) return true;
     if (stalled >= 3) {
-      *note = "stalled at round-off, scaled projected gradient " + std::to_string(spg);
+      *note = "stalled at round-off, scaled projected gradient " + FormatDouble(spg);
       return false;
     }
     ++budget->iterations;

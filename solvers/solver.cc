@@ -10,6 +10,7 @@
 #include <Eigen/Core>
 
 #include "moeps/common/check.h"
+#include "moeps/common/numbers.h"
 #include "moeps/solvers/exact_newton.h"
 #include "moeps/solvers/ipopt_backend.h"
 #include "moeps/solvers/nlopt_backend.h"
@@ -299,7 +300,7 @@ SolverSummary DualSolver::Solve(const DualProblem& problem, const SolverOptions&
   for (int i = 0; i < n; ++i) {
     if (!(lower[i] <= upper[i]) || std::isnan(lower[i]) || std::isnan(upper[i]))
       ThrowInvalid("problem bounds[" + std::to_string(i) + "]",
-                   "[" + std::to_string(lower[i]) + ", " + std::to_string(upper[i]) + "]", "need lower <= upper");
+                   "[" + FormatDouble(lower[i]) + ", " + FormatDouble(upper[i]) + "]", "need lower <= upper");
   }
   if (static_cast<int>(x->size()) != n) {
     x->assign(n, 0.0);

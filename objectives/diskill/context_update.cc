@@ -8,6 +8,7 @@
 #include <string>
 
 #include "moeps/common/check.h"
+#include "moeps/common/numbers.h"
 #include "moeps/models/linalg.h"
 
 namespace moeps {
@@ -171,8 +172,8 @@ ContextUpdateSummary ContextUpdater::Update(Mlp* energy, Adam* adam, const Conte
   s.entropy_after = h;
   if (s.epochs == 0 && !s.rejected_step) s.entropy_before = h;
   if (s.message.empty())
-    s.message = std::to_string(s.epochs) + " epochs, loss " + std::to_string(s.loss_first) + " -> " +
-                std::to_string(s.loss_last);
+    s.message =
+        std::to_string(s.epochs) + " epochs, loss " + FormatDouble(s.loss_first) + " -> " + FormatDouble(s.loss_last);
   s.seconds = Since(t0);
   return s;
 }

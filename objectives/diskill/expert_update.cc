@@ -6,6 +6,7 @@
 #include <string>
 
 #include "moeps/common/check.h"
+#include "moeps/common/numbers.h"
 #include "moeps/models/linalg.h"
 
 namespace moeps {
@@ -151,7 +152,7 @@ ExpertUpdateSummary ExpertUpdater::Update(DeepExpert* expert, Adam* mean_adam, A
     const double loss = Loss(expert, b, adv, &gm, &gz, &projection, &sur);
     if (!std::isfinite(loss) || !gm.allFinite() || !gz.allFinite()) {
       s.rejected_step = true;
-      s.message = "epoch " + std::to_string(epoch) + ": non-finite loss or gradient (loss " + std::to_string(loss) +
+      s.message = "epoch " + std::to_string(epoch) + ": non-finite loss or gradient (loss " + FormatDouble(loss) +
                   "); stopped with the parameters of the last good epoch";
       break;
     }
@@ -181,8 +182,8 @@ ExpertUpdateSummary ExpertUpdater::Update(DeepExpert* expert, Adam* mean_adam, A
   s.entropy_after = expert->Entropy();
   s.projection = projection.stats();
   if (s.message.empty())
-    s.message = std::to_string(s.epochs) + " epochs, loss " + std::to_string(s.loss_first) + " -> " +
-                std::to_string(s.loss_last) + ", " + std::to_string(s.projection.fallbacks) + " projection fallbacks";
+    s.message = std::to_string(s.epochs) + " epochs, loss " + FormatDouble(s.loss_first) + " -> " +
+                FormatDouble(s.loss_last) + ", " + std::to_string(s.projection.fallbacks) + " projection fallbacks";
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return s;
 }
