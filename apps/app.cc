@@ -123,21 +123,23 @@ CommandLine::CommandLine() {
   app_.fallthrough(false);
 
   // ---- train
-  train_ = app_.add_subcommand("train",
-                               "train a skill library (SVSL, Di-SkilL or BBRL: --method); progress, metrics.csv, "
-                               "model.txt, pictures in --out DIR");
+  train_ = app_.add_subcommand(
+      "train",
+      "train a skill library (SVSL, Di-SkilL, BBRL, or the baselines HiREPS and LaDiPS: --method); progress, "
+      "metrics.csv, model.txt, pictures in --out DIR");
   TrainOptions& t = train_opt_;
   train_->add_option("--out", t.out, "output directory (created; must not hold a run unless --resume)")->required();
   train_
       ->add_option("--task", t.task,
-                   "the task (planar-reacher, planar-reacher-reference, planar-reacher-small, "
-                   "reacher5-*, beerpong, beerpong-corrected, table-tennis-4d; Di-SkilL: reacher5-diskill, "
-                   "table-tennis-4d-fg, table-tennis-5d); its name selects the preset")
+                   "the task (planar-reacher, planar-reacher-reference, reacher5-sparse, reacher5-svsl, "
+                   "reacher5-svsl-eq15, reacher5-svsl-eq16, beerpong, beerpong-corrected, table-tennis-4d; "
+                   "Di-SkilL: reacher5-diskill, table-tennis-4d-fg, table-tennis-5d); its name selects the preset "
+                   "(--set preset=planar-reacher-small: the planar reacher with a small budget for quick runs)")
       ->capture_default_str();
   train_
       ->add_option("--method", t.method,
                    "svsl (linear experts, Gaussian context distributions), diskill (neural experts with "
-                   "energy-based curricula), bbrl (one neural expert, no curriculum: Di-SkilL's baseline) or hireps "
+                   "energy-based curricula), bbrl (one neural expert, no curriculum: Di-SkilL's baseline), hireps "
                    "(episodic HiREPS, SVSL's baseline: all options from the start) or ladips (LaDiPS as reconstructed "
                    "from the SVSL paper's description, not the authors' algorithm); a "
                    "resume takes the checkpoint's")
