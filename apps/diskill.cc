@@ -557,7 +557,8 @@ int CmdReport(const ReportOptions& o) {
       csv << method << ',' << FormatDouble(x) << ',' << FormatDouble(c.iqm) << ',' << FormatDouble(c.lo) << ','
           << FormatDouble(c.hi) << ',' << n << '\n';
     }
-    series.emplace_back(method + " (" + std::to_string(idx.size()) + " runs)", xs, cs, ls, hs);
+    series.emplace_back(method + " (" + std::to_string(idx.size()) + (idx.size() == 1 ? " run)" : " runs)"), xs, cs, ls,
+                        hs);
     j["methods"].push_back(mj);
   }
   WriteFileAtomically(o.out + "/report.csv", csv.str());
