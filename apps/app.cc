@@ -222,7 +222,11 @@ CommandLine::CommandLine() {
                                 "run one episode of a skill library at one context and write its joint and ball "
                                 "trajectories (trajectory.csv, replay.json) and pictures");
   ReplayOptions& rp = replay_opt_;
-  replay_->add_option("--model", rp.model, "the model file (moeps train's model.txt)")->required();
+  replay_
+      ->add_option(
+          "--model", rp.model,
+          "the model file (moeps train's model.txt), or a run's checkpoint.txt to replay the model as it stands in an unfinished run")
+      ->required();
   replay_
       ->add_option("--task", rp.task,
                    "the task the model was trained for (beerpong, beerpong-corrected, table-tennis-4d)")

@@ -812,6 +812,43 @@ int CmdTrain(const TrainOptions& a) {
   return 0;
 }
 
+namespace {
+
+// The mixture a model file or a run's checkpoint holds (SVSL, HiREPS or LaDiPS; exit 3 on a bad file): a
+// checkpoint gives the model as it stands at its iteration, after the checkpoint's integrity check.
+Mixture LoadMixtureModel(const std::string& path, const Task& task, const std::string& task_name) {
+  Mixture model;
+  std::string first_line;
+  {
+    std::ifstream f(path);
+    std::getline(f, first_line);
+  }
+  if (IsHirepsCheckpointFile(path)) {
+    model = WithExitCode(kExitBadInput, [&] { return LoadHirepsCheckpointModel(path, task); });
+  } else if (IsLadipsCheckpointFile(path)) {
+    model = WithExitCode(kExitBadInput, [&] { return LoadLadipsCheckpointModel(path, task); });
+  } else if (first_line.rfind(kSvslCheckpointMagic, 0) == 0) {
+    // The evaluator is never called: the trainer is only read.
+    const SampleEvaluator unused = [](const Eigen::MatrixXd&, const Eigen::MatrixXd&, SampleEvaluation*) {
+      throw std::logic_error("a checkpoint's trainer must not sample here");
+    };
+    const SvslTrainer trainer = WithExitCode(kExitBadInput, [&] {
+      return SvslTrainer::LoadCheckpoint(path, task_name, task.context_lower(), task.context_upper(),
+                                         task.parameter_dim(), unused);
+    });
+    model = trainer.model();
+    std::printf("model of the checkpoint at iteration %ld of %ld (%d components%s)\n", trainer.iteration(),
+                trainer.total_iterations(), model.size(),
+                trainer.done() ? "" : "; an unfinished run: the prior pi(o) is still the uniform one of training");
+  } else {
+    model = WithExitCode(kExitBadInput, [&] { return Mixture::Load(path); });
+  }
+  RequireModelFitsTask(model, task, path, task_name);
+  return model;
+}
+
+}  // namespace
+
 int CmdEval(const EvalOptions& a) {
   RequireInputFile("--model", a.model);
   if (IsDeepMixtureFile(a.model) || IsDiskillCheckpointFile(a.model)) {
@@ -823,34 +860,7 @@ int CmdEval(const EvalOptions& a) {
   if (a.has_contexts)
     ThrowUsage("--contexts", std::to_string(a.contexts), "is for Di-SkilL/BBRL models; an SVSL model takes --grid");
   const std::unique_ptr<Task> task = WithExitCode(kExitUsage, [&] { return MakeTask(a.task); });
-  Mixture model;
-  std::string first_line;
-  {
-    std::ifstream f(a.model);
-    std::getline(f, first_line);
-  }
-  if (IsHirepsCheckpointFile(a.model)) {
-    model = WithExitCode(kExitBadInput, [&] { return LoadHirepsCheckpointModel(a.model, *task); });
-  } else if (IsLadipsCheckpointFile(a.model)) {
-    model = WithExitCode(kExitBadInput, [&] { return LoadLadipsCheckpointModel(a.model, *task); });
-  } else if (first_line.rfind(kSvslCheckpointMagic, 0) == 0) {
-    // A run's checkpoint (after its integrity check): the model as it stands at the checkpoint's iteration. The
-    // evaluator is never called: the trainer is only read.
-    const SampleEvaluator unused = [](const Eigen::MatrixXd&, const Eigen::MatrixXd&, SampleEvaluation*) {
-      throw std::logic_error("eval: a checkpoint's trainer must not sample");
-    };
-    const SvslTrainer trainer = WithExitCode(kExitBadInput, [&] {
-      return SvslTrainer::LoadCheckpoint(a.model, a.task, task->context_lower(), task->context_upper(),
-                                         task->parameter_dim(), unused);
-    });
-    model = trainer.model();
-    std::printf("model of the checkpoint at iteration %ld of %ld (%d components%s)\n", trainer.iteration(),
-                trainer.total_iterations(), model.size(),
-                trainer.done() ? "" : "; an unfinished run: the prior pi(o) is still the uniform one of training");
-  } else {
-    model = WithExitCode(kExitBadInput, [&] { return Mixture::Load(a.model); });
-  }
-  RequireModelFitsTask(model, *task, a.model, a.task);
+  Mixture model = LoadMixtureModel(a.model, *task, a.task);
   if (a.exclude_last) {
     if (model.size() < 2)
       throw ExitError(kExitBadInput, "--exclude-last: the model '" + ShortenPath(a.model) + "' has " +
@@ -1001,8 +1011,7 @@ int CmdReplay(const ReplayOptions& a) {
     throw ExitError(kExitUsage, "--task = '" + a.task +
                                     "': replay is written for the beer-pong tasks (beerpong, "
                                     "beerpong-corrected) and the table-tennis tasks (table-tennis-4d)");
-  const Mixture model = WithExitCode(kExitBadInput, [&] { return Mixture::Load(a.model); });
-  RequireModelFitsTask(model, *task, a.model, a.task);
+  const Mixture model = LoadMixtureModel(a.model, *task, a.task);
   // The context: m comma-separated numbers.
   std::vector<double> values;
   WithExitCode(kExitUsage, [&] {

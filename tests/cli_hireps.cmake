@@ -113,3 +113,32 @@ endif()
 if(EXISTS ${WORK}/bad/checkpoint.txt)
   message(FATAL_ERROR "a refused train wrote ${WORK}/bad/checkpoint.txt")
 endif()
+# `moeps replay` shows an unfinished run as `moeps eval` does: a beer-pong run's checkpoint.txt replays like its
+# model.txt (the same component, the same reward), and the checkpoint's iteration is named.
+execute_process(COMMAND ${MOEPS} backends OUTPUT_VARIABLE backends)
+if(backends MATCHES "mujoco +available")
+  execute_process(COMMAND ${MOEPS} train --method hireps --task beerpong --set options=3 --set samples=40
+                  --set iterations=2 --seed 1 --eval-every 0 --quiet --no-pictures --eval-grid 2 --eval-draws 1
+                  --out ${WORK}/bp RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0 OR NOT EXISTS ${WORK}/bp/checkpoint.txt)
+    message(FATAL_ERROR "a 2-iteration HiREPS beer-pong run failed (rc=${rc}): ${err}")
+  endif()
+  set(rewards "")
+  foreach(f checkpoint.txt model.txt)
+    execute_process(COMMAND ${MOEPS} replay --model ${WORK}/bp/${f} --task beerpong --context 0,-1.8 --component 1
+                    --out ${WORK}/replay_${f} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+    if(NOT rc EQUAL 0 OR NOT out MATCHES "component 1 at context \\(0, -1.8\\): [^\n]*reward ([-0-9.e+]+)"
+       OR NOT EXISTS ${WORK}/replay_${f}/trajectory.csv)
+      message(FATAL_ERROR "moeps replay --model ${f} of a HiREPS beer-pong run (rc=${rc}): ${out}${err}")
+    endif()
+    list(APPEND rewards "${CMAKE_MATCH_1}")
+    if(f STREQUAL "checkpoint.txt" AND NOT out MATCHES "model of the checkpoint at iteration 2 of 2")
+      message(FATAL_ERROR "moeps replay of a checkpoint does not name its iteration: ${out}")
+    endif()
+  endforeach()
+  list(GET rewards 0 r_ckpt)
+  list(GET rewards 1 r_model)
+  if(NOT r_ckpt STREQUAL r_model)
+    message(FATAL_ERROR "replay of the checkpoint (reward ${r_ckpt}) and of the model (${r_model}) differ")
+  endif()
+endif()
