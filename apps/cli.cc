@@ -84,6 +84,27 @@ void RequireInputFile(const std::string& option, const std::string& path) {
     throw ExitError(kExitBadInput, option + " = '" + ShortenPath(path) + "': " + std::strerror(errno));
 }
 
+void RequireResumableRun(const std::string& dir) {
+  const std::string ckpt = dir + "/checkpoint.txt", model = dir + "/model.txt";
+  struct stat st {};
+  if (::stat(ckpt.c_str(), &st) != 0 && errno == ENOENT) {
+    std::string message = "--resume: '" + ShortenPath(ckpt) + "': " + std::strerror(ENOENT);
+    if (::stat(model.c_str(), &st) == 0 && S_ISREG(st.st_mode)) {
+      // The task the run's config.txt names, for the eval command shown.
+      std::string task;
+      std::ifstream config(dir + "/config.txt");
+      for (std::string line; task.empty() && std::getline(config, line);)
+        if (line.rfind("task = ", 0) == 0) task = line.substr(7);
+      message += "; '" + ShortenPath(model) +
+                 "' is there: the run finished and its checkpoint was removed, so there is nothing to resume "
+                 "(moeps eval --model " +
+                 ShortenPath(model) + (task.empty() ? "" : " --task " + Shorten(task)) + " evaluates it)";
+    }
+    throw ExitError(kExitBadInput, message);
+  }
+  RequireInputFile("--resume", ckpt);
+}
+
 namespace {
 [[noreturn]] void ThrowNotBuilt(const std::string& field, const std::string& name, const std::string& what) {
   throw ExitError(kExitUsage, field + " = '" + Shorten(name) + "': not built into this moeps (" + what +

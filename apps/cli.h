@@ -60,6 +60,10 @@ std::string ShortenMessage(std::string message, const std::vector<std::string>& 
 // ("PATH: is a directory", "PATH: no such file", ...).
 void RequireInputFile(const std::string& option, const std::string& path);
 
+// `train --resume` of run directory `dir`: its checkpoint.txt must be an input file (RequireInputFile, option
+// "--resume"). A missing checkpoint beside a model.txt says that the run finished and its checkpoint was removed.
+void RequireResumableRun(const std::string& dir);
+
 // Backends compiled out of this build: ExitError(2) "FIELD = 'NAME': not built into this moeps ...". The
 // same exit code whatever the backend (a solver, the Ceres fitter, a MuJoCo task).
 void RequireSolverBuilt(const std::string& field, const std::string& name);

@@ -571,6 +571,7 @@ int CmdTrain(const TrainOptions& a) {
   // an absurd value.
   // Di-SkilL and BBRL (diskill.cc): by --method, or by the checkpoint a resume without --method continues.
   // HiREPS (hireps.cc) likewise.
+  if (a.resume) RequireResumableRun(a.out);  // bad input (exit 3) before a method is picked by the checkpoint
   if (a.method == "hireps" || (a.resume && !a.has_method && IsHirepsCheckpointFile(a.out + "/checkpoint.txt")))
     return CmdTrainHireps(a);
   if (a.resume && a.has_method && a.method != "hireps" && IsHirepsCheckpointFile(a.out + "/checkpoint.txt"))
@@ -606,7 +607,6 @@ int CmdTrain(const TrainOptions& a) {
   // Bad input data (exit 3) first, before anything is written.
   std::unique_ptr<SvslTrainer> trainer;
   if (resume) {
-    RequireInputFile("--resume: " + dir + "/checkpoint.txt", ckpt);
     trainer = WithExitCode(kExitBadInput, [&] {
       return std::make_unique<SvslTrainer>(SvslTrainer::LoadCheckpoint(
           ckpt, task_name, task->context_lower(), task->context_upper(), task->parameter_dim(), evaluator));

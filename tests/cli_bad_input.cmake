@@ -131,6 +131,14 @@ expect(validate_model_is_directory 3 "--model = 'adir': adir: is a directory" va
 expect(config_missing 3 "--config = 'nosuch.cfg': No such file" train --out ${WORK}/t_cm --config nosuch.cfg)
 expect(model_missing 3 "--model = 'nosuch.txt': No such file" eval --model nosuch.txt)
 expect(resume_without_checkpoint 3 "adir/checkpoint.txt.*No such file" train --out adir --resume)
+# A finished run whose checkpoint was removed: the message says so and how to evaluate its model.
+file(MAKE_DIRECTORY ${WORK}/finished)
+file(COPY ${WORK}/${DATA}/model_good.txt DESTINATION ${WORK}/finished)
+file(RENAME ${WORK}/finished/model_good.txt ${WORK}/finished/model.txt)
+file(WRITE ${WORK}/finished/config.txt "# moeps SVSL config\ntask = planar-reacher-reference\n")
+expect(resume_finished_run 3 "finished/checkpoint.txt': No such file or directory; '.*finished/model.txt' is there: the run finished and its checkpoint was removed.*moeps eval --model .*finished/model.txt --task planar-reacher-reference evaluates it" train --out ${WORK}/finished --resume)
+file(MAKE_DIRECTORY ${WORK}/adir/sub/checkpoint.txt)
+expect(resume_checkpoint_is_directory 3 "--resume = '.*adir/sub/checkpoint.txt': .*is a directory" train --out adir/sub --resume)
 
 # ---------------------------------------------------------------- config files (exit 3)
 expect(config_unknown_key 3 "bogus_key" train --out ${WORK}/c1
