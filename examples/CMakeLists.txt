@@ -20,8 +20,11 @@ add_executable(svsl_custom_task svsl_custom_task.cc)
 target_link_libraries(svsl_custom_task PRIVATE moeps::svsl)
 add_executable(diskill_custom_task diskill_custom_task.cc)
 target_link_libraries(diskill_custom_task PRIVATE moeps::diskill)
+add_executable(baselines_custom_task baselines_custom_task.cc)
+target_link_libraries(baselines_custom_task PRIVATE moeps::core)
 
 enable_testing()
-foreach(e more_step reps_step custom_dual ask_tell kl_projection svsl_custom_task diskill_custom_task)
+foreach(e more_step reps_step custom_dual ask_tell kl_projection svsl_custom_task diskill_custom_task
+        baselines_custom_task)
   add_test(NAME ${e} COMMAND ${e})
 endforeach()
