@@ -210,7 +210,7 @@ CommandLine::CommandLine() {
       ->capture_default_str();
   eval_->add_flag("--exclude-last", e.exclude_last,
                   "leave out the newest component (the last one added, still in training when a run ends; SVSL's "
-                  "test protocol)");
+                  "test protocol; refused for a HiREPS or LaDiPS run, whose options all train from the start)");
   eval_->add_option("--json", e.json, "write the numbers as JSON to FILE");
   eval_->add_option("--out", e.out, "draw the pictures into DIR");
   AddSeed(eval_, &e.seed);

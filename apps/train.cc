@@ -20,6 +20,8 @@
 #include "cli.h"
 #include "moeps/models/kernels.h"
 #include "moeps/models/text_io.h"
+#include "moeps/objectives/hireps_trainer.h"
+#include "moeps/objectives/ladips_trainer.h"
 #include "moeps/objectives/svsl/checkpoint.h"
 #include "moeps/objectives/svsl/trainer.h"
 #include "moeps/rollouts/mpi_rollouts.h"
@@ -814,6 +816,20 @@ int CmdTrain(const TrainOptions& a) {
 
 namespace {
 
+// "HiREPS" or "LaDiPS" when `path` is such a run's checkpoint, or a file in a run directory whose config.txt is
+// such a run's; else empty.
+std::string BaselineRunOf(const std::string& path) {
+  if (IsHirepsCheckpointFile(path)) return "HiREPS";
+  if (IsLadipsCheckpointFile(path)) return "LaDiPS";
+  const std::size_t slash = path.find_last_of('/');
+  std::ifstream config((slash == std::string::npos ? std::string(".") : path.substr(0, slash)) + "/config.txt");
+  std::string first;
+  std::getline(config, first);
+  if (first == HirepsConfig::kHeader) return "HiREPS";
+  if (first == LadipsConfig::kHeader) return "LaDiPS";
+  return "";
+}
+
 // The mixture a model file or a run's checkpoint holds (SVSL, HiREPS or LaDiPS; exit 3 on a bad file): a
 // checkpoint gives the model as it stands at its iteration, after the checkpoint's integrity check.
 Mixture LoadMixtureModel(const std::string& path, const Task& task, const std::string& task_name) {
@@ -860,6 +876,14 @@ int CmdEval(const EvalOptions& a) {
   if (a.has_contexts)
     ThrowUsage("--contexts", std::to_string(a.contexts), "is for Di-SkilL/BBRL models; an SVSL model takes --grid");
   const std::unique_ptr<Task> task = WithExitCode(kExitUsage, [&] { return MakeTask(a.task); });
+  if (a.exclude_last) {
+    const std::string baseline = BaselineRunOf(a.model);
+    if (!baseline.empty())
+      ThrowUsage("--exclude-last", "(given)",
+                 "the model is a " + baseline +
+                     " run's: all its options train from the start, none is a newest one still in training "
+                     "(SVSL's protocol leaves out the component it added last)");
+  }
   Mixture model = LoadMixtureModel(a.model, *task, a.task);
   if (a.exclude_last) {
     if (model.size() < 2)
