@@ -57,15 +57,8 @@ if(TIMEOUT)
   moeps_require_same_csv_but_seconds(${WORK}/full/metrics.csv ${WORK}/cut/metrics.csv "resumed LaDiPS metrics.csv")
 endif()
 
-# eval --exclude-last (SVSL's protocol: its newest component is still in training) is refused for a LaDiPS run,
-# whose options all train from the start: on its checkpoint and on its model.txt (by the run's config.txt).
-foreach(m model.txt checkpoint.txt)
-  execute_process(COMMAND ${MOEPS} eval --model ${WORK}/full/${m} --task planar-reacher --grid 6 --draws 4
-                  --exclude-last RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
-  if(NOT rc EQUAL 2 OR NOT err MATCHES "--exclude-last = \\(given\\): the model is a LaDiPS run's")
-    message(FATAL_ERROR "eval --exclude-last of a LaDiPS ${m}: expected exit 2, got rc=${rc}: ${err}")
-  endif()
-endforeach()
+# eval --exclude-last is refused for a LaDiPS run (its options all train from the start).
+moeps_require_exclude_last_refused(${MOEPS} ${WORK}/full LaDiPS)
 # eval: SVSL's protocol on the model and on the checkpoint.
 foreach(m model.txt checkpoint.txt)
   execute_process(COMMAND ${MOEPS} eval --model ${WORK}/full/${m} --task planar-reacher --grid 6 --draws 4

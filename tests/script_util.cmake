@@ -83,3 +83,16 @@ function(moeps_require_test_rows csv every from last what)
   endif()
 endfunction()
 cmake_policy(POP)
+
+# moeps_require_exclude_last_refused(MOEPS DIR NAME): `moeps eval --exclude-last` (SVSL's protocol: its newest
+# component is still in training) exits 2 for the baseline run in DIR (NAME: HiREPS or LaDiPS), whose options all
+# train from the start: on its checkpoint.txt and on its model.txt (known by the run's config.txt).
+function(moeps_require_exclude_last_refused moeps dir name)
+  foreach(m model.txt checkpoint.txt)
+    execute_process(COMMAND ${moeps} eval --model ${dir}/${m} --task planar-reacher --grid 6 --draws 4 --exclude-last
+                    RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+    if(NOT rc EQUAL 2 OR NOT err MATCHES "--exclude-last = \\(given\\): the model is a ${name} run's")
+      message(FATAL_ERROR "eval --exclude-last of a ${name} ${m}: expected exit 2, got rc=${rc}: ${err}")
+    endif()
+  endforeach()
+endfunction()
