@@ -51,7 +51,7 @@ const std::vector<Key>& Keys() {
       MOEPS_CONFIG_DOUBLE(HirepsConfig, expert_variance_floor),
       MOEPS_CONFIG_DOUBLE(HirepsConfig, context_variance_floor),
       Key{"solver", [](const HirepsConfig& c) { return ToString(c.solver); },
-          [](HirepsConfig& c, const std::string& v) { c.solver = ParseSolverBackend(v); }},
+          [](HirepsConfig& c, const std::string& v) { c.solver = ParseSolverBackend(v, "solver"); }},
       MOEPS_CONFIG_DOUBLE(HirepsConfig, init_context_std),
       MOEPS_CONFIG_DOUBLE(HirepsConfig, init_expert_mean_std),
       MOEPS_CONFIG_DOUBLE(HirepsConfig, init_expert_std),

@@ -47,7 +47,7 @@ const std::vector<Key>& Keys() {
       MOEPS_CONFIG_DOUBLE(LadipsConfig, min_effective_samples),
       MOEPS_CONFIG_DOUBLE(LadipsConfig, ridge),
       Key{"solver", [](const LadipsConfig& c) { return ToString(c.solver); },
-          [](LadipsConfig& c, const std::string& v) { c.solver = ParseSolverBackend(v); }},
+          [](LadipsConfig& c, const std::string& v) { c.solver = ParseSolverBackend(v, "solver"); }},
       MOEPS_CONFIG_DOUBLE(LadipsConfig, init_context_std),
       MOEPS_CONFIG_DOUBLE(LadipsConfig, init_expert_mean_std),
       MOEPS_CONFIG_DOUBLE(LadipsConfig, init_expert_std),

@@ -28,11 +28,11 @@ std::string ToString(SolverBackend backend) {
   return "unknown";
 }
 
-SolverBackend ParseSolverBackend(const std::string& name) {
+SolverBackend ParseSolverBackend(const std::string& name, const std::string& field) {
   if (name == "exact") return SolverBackend::kExactNewton;
   if (name == "nlopt") return SolverBackend::kNlopt;
   if (name == "ipopt") return SolverBackend::kIpopt;
-  ThrowInvalid("solver.backend", "'" + name + "'", "must be one of exact, nlopt, ipopt");
+  ThrowInvalid(field, "'" + name + "'", "must be one of exact, nlopt, ipopt");
 }
 
 bool IsBackendAvailable(SolverBackend backend) {

@@ -27,8 +27,9 @@ namespace moeps {
 enum class SolverBackend { kExactNewton, kNlopt, kIpopt };
 
 std::string ToString(SolverBackend backend);
-// Parses "exact", "nlopt", "ipopt"; throws std::invalid_argument naming the value otherwise.
-SolverBackend ParseSolverBackend(const std::string& name);
+// Parses "exact", "nlopt", "ipopt"; throws std::invalid_argument "FIELD = 'NAME': must be one of ..." otherwise
+// (field: the option or config key the name came from).
+SolverBackend ParseSolverBackend(const std::string& name, const std::string& field = "solver.backend");
 // True if this build has the backend.
 bool IsBackendAvailable(SolverBackend backend);
 // The backends this build has, exact first.

@@ -155,6 +155,11 @@ expect(config_epsilon_negative 3 "epsilon_component.*-0.1" train --out ${WORK}/c
        --set preset=planar-reacher-small --config ${DATA}/config_epsilon_negative.cfg)
 expect(config_solver_unknown 3 "solver.*bogus" train --out ${WORK}/c7
        --set preset=planar-reacher-small --config ${DATA}/config_solver_unknown.cfg)
+# --set solver= names the key the user wrote, for every method.
+foreach(method svsl hireps ladips)
+  expect(set_solver_unknown_${method} 2 "^moeps: error: solver = 'bogus': must be one of exact, nlopt, ipopt"
+         train --method ${method} --out ${WORK}/solver_${method} --set solver=bogus)
+endforeach()
 expect(config_threads_huge 3 "threads.*1000" train --out ${WORK}/c8
        --set preset=planar-reacher-small --config ${DATA}/config_threads_huge.cfg)
 expect(config_alpha_overflow 3 "alpha.*1e999" train --out ${WORK}/c9

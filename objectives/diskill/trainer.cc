@@ -255,11 +255,7 @@ void DiskillConfig::Set(const std::string& key, const std::string& value) {
     integer(&s, 0, std::numeric_limits<long long>::max());
     seed = s;
   } else if (key == "solver") {
-    try {
-      solver.backend = ParseSolverBackend(value);
-    } catch (const std::invalid_argument&) {
-      ThrowInvalid(key, QuoteValue(value), "must be exact, nlopt or ipopt");
-    }
+    solver.backend = ParseSolverBackend(value, key);
   } else {
     std::string known = "preset";
     for (const std::string& k : DiskillKeys()) known += ", " + k;
