@@ -62,7 +62,6 @@ int CmdTrainBaseline(const TrainOptions& a) {
   Config config;
   std::string config_text;
   if (resume) {
-    RequireInputFile("--resume: " + ckpt, ckpt);
     config = WithExitCode(kExitBadInput, [&] { return Trainer::CheckpointConfig(ckpt); });
     if (a.has_task && a.task != config.task)
       ThrowUsage("--task", "'" + a.task + "'", "the run in '" + dir + "' trains '" + config.task + "'");

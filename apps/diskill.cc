@@ -236,7 +236,6 @@ int CmdTrainDiskill(const TrainOptions& a) {
   const bool resume = a.resume;
   DiskillConfig config;
   if (resume) {
-    RequireInputFile("--resume: " + ckpt, ckpt);
     config = WithExitCode(kExitBadInput, [&] { return DiskillTrainer::CheckpointConfig(ckpt); });
     if (a.has_task && a.task != config.task)
       ThrowUsage("--task", "'" + a.task + "'", "the run in '" + dir + "' trains '" + config.task + "'");

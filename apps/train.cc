@@ -573,7 +573,8 @@ int CmdTrain(const TrainOptions& a) {
   // an absurd value.
   // Di-SkilL and BBRL (diskill.cc): by --method, or by the checkpoint a resume without --method continues.
   // HiREPS (hireps.cc) likewise.
-  if (a.resume) RequireResumableRun(a.out);  // bad input (exit 3) before a method is picked by the checkpoint
+  // The one check of a resumed run's checkpoint, for every method: bad input (exit 3) before a method is picked by it.
+  if (a.resume) RequireResumableRun(a.out);
   if (a.method == "hireps" || (a.resume && !a.has_method && IsHirepsCheckpointFile(a.out + "/checkpoint.txt")))
     return CmdTrainHireps(a);
   if (a.resume && a.has_method && a.method != "hireps" && IsHirepsCheckpointFile(a.out + "/checkpoint.txt"))
