@@ -34,8 +34,20 @@ struct ConfigKey {
   void (*set)(C&, const std::string&);
 };
 
-// Sets `key` from the table; an unknown key is std::invalid_argument naming it and the known ones ("unknown
-// <what> config key 'k' (known: ...)").
+// The error of every trainer's config for a key it does not have: std::invalid_argument "unknown <what> config
+// key 'k'; did you mean 'x'? (known: a, b, ...)". The suggestion is the known key nearest to k in edits (insert,
+// delete, replace, swap two neighbours) when it is at most max(1, |k| / 3) edits away, and absent otherwise.
+[[noreturn]] void ThrowUnknownConfigKey(const std::string& what, const std::string& key,
+                                        const std::vector<std::string>& known);
+
+// The known key nearest to `key` as ThrowUnknownConfigKey chooses it, or "" when none is near enough.
+std::string NearestConfigKey(const std::string& key, const std::vector<std::string>& known);
+
+// message without a leading `prefix`: a config whose values are checked by an options struct that names its
+// fields "hireps.kappa" reports them as the user typed them ("kappa = 1.5: must be in [0, 1]").
+std::string WithoutFieldPrefix(const std::string& message, const std::string& prefix);
+
+// Sets `key` from the table; an unknown key goes to ThrowUnknownConfigKey.
 template <typename C>
 void SetConfigKey(const std::vector<ConfigKey<C>>& keys, const std::string& what, const std::string& key,
                   const std::string& value, C* config) {
@@ -44,9 +56,10 @@ void SetConfigKey(const std::vector<ConfigKey<C>>& keys, const std::string& what
       k.set(*config, value);
       return;
     }
-  std::string names;
-  for (const ConfigKey<C>& k : keys) names += std::string(names.empty() ? "" : ", ") + k.name;
-  throw std::invalid_argument("unknown " + what + " config key '" + key + "' (known: " + names + ")");
+  std::vector<std::string> names;
+  names.reserve(keys.size());
+  for (const ConfigKey<C>& k : keys) names.emplace_back(k.name);
+  ThrowUnknownConfigKey(what, key, names);
 }
 
 // header, then "name = value" for every key of the table.

@@ -123,7 +123,7 @@ bool HirepsConfig::IsValid(std::string* why) const {
   if (eval_every < 0) return fail(FieldMessage("eval_every", eval_every, "must be >= 0"));
   if (task.empty()) return fail(FieldMessage("task", "''", "must name a task"));
   std::string step_why;
-  if (!StepOptions().IsValid(&step_why)) return fail(step_why);
+  if (!StepOptions().IsValid(&step_why)) return fail(WithoutFieldPrefix(step_why, "hireps."));
   return true;
 }
 

@@ -136,7 +136,7 @@ if(NOT rc EQUAL 3 OR NOT err MATCHES "'nope': is not in the header")
 endif()
 
 # Bad settings name the key, the value and the rule (exit 2), before anything is written.
-foreach(case "--set;components=0;components = '0'" "--set;alpah=1;'alpah': is not a Di-SkilL key"
+foreach(case "--set;components=0;components = '0'" "--set;alpah=1;unknown Di-SkilL/BBRL config key 'alpah'; did you mean 'alpha'"
              "--set;curriculum=false;--method = 'diskill': the config has curriculum = false"
              "--set;expert_hidden=8,,8;expert_hidden" "--set;task=x;--set task")
   list(GET case 0 option)

@@ -99,12 +99,13 @@ endif()
 # Bad input: an unknown key and a bad value are usage errors naming them; a file for another task is refused.
 execute_process(COMMAND ${MOEPS} train --method hireps --task planar-reacher --set kapa=0.5 --out ${WORK}/bad
                 RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
-if(NOT rc EQUAL 2 OR NOT err MATCHES "kapa")
-  message(FATAL_ERROR "--set kapa=0.5: expected exit 2 naming the key, got rc=${rc}: ${err}")
+if(NOT rc EQUAL 2 OR NOT err MATCHES "unknown HiREPS config key 'kapa'; did you mean 'kappa'\\?")
+  message(FATAL_ERROR "--set kapa=0.5: expected exit 2 naming the key and the nearest known one, got "
+                      "rc=${rc}: ${err}")
 endif()
 execute_process(COMMAND ${MOEPS} train --method hireps --task planar-reacher --set kappa=1.5 --out ${WORK}/bad
                 RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
-if(NOT rc EQUAL 2 OR NOT err MATCHES "hireps.kappa = 1.5")
+if(NOT rc EQUAL 2 OR NOT err MATCHES "config: kappa = 1.5: must be in")
   message(FATAL_ERROR "--set kappa=1.5: expected exit 2 naming the field and value, got rc=${rc}: ${err}")
 endif()
 execute_process(COMMAND ${MOEPS} train --method hireps --config ${WORK}/full/config.txt

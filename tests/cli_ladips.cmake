@@ -83,12 +83,13 @@ endif()
 # Bad input: an unknown key and a bad value are usage errors naming them; a file for another task is refused.
 execute_process(COMMAND ${MOEPS} train --method ladips --task planar-reacher --set kapa=0.5 --out ${WORK}/bad
                 RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
-if(NOT rc EQUAL 2 OR NOT err MATCHES "kapa")
-  message(FATAL_ERROR "--set kapa=0.5: expected exit 2 naming the key, got rc=${rc}: ${err}")
+if(NOT rc EQUAL 2 OR NOT err MATCHES "unknown LaDiPS config key 'kapa' \\(known")
+  message(FATAL_ERROR "--set kapa=0.5: expected exit 2 naming the key (no LaDiPS key is near it), got "
+                      "rc=${rc}: ${err}")
 endif()
 execute_process(COMMAND ${MOEPS} train --method ladips --task planar-reacher --set epsilon_gating=-1 --out ${WORK}/bad
                 RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
-if(NOT rc EQUAL 2 OR NOT err MATCHES "ladips.epsilon_gating = -1")
+if(NOT rc EQUAL 2 OR NOT err MATCHES "config: epsilon_gating = -1: must be")
   message(FATAL_ERROR "--set epsilon_gating=-1: expected exit 2 naming the field and value, got rc=${rc}: ${err}")
 endif()
 execute_process(COMMAND ${MOEPS} train --method ladips --config ${WORK}/full/config.txt

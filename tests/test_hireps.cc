@@ -299,7 +299,7 @@ BOOST_AUTO_TEST_CASE(bad_options_and_config_name_the_field) {
   BOOST_CHECK_EXCEPTION(c.Set("samples", "many"), std::invalid_argument, MessageHas({"samples"}));
   c.Set("epsilon", "-1");
   BOOST_TEST(!c.IsValid(&why));
-  BOOST_TEST(why.find("hireps.epsilon") != std::string::npos);
+  BOOST_TEST(why.rfind("epsilon = -1: ", 0) == 0, why);  // named as the user typed it, not as hireps.epsilon
   // The config text round-trips.
   HirepsConfig p = HirepsConfig::Preset("beerpong");
   HirepsConfig q;

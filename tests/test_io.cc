@@ -12,7 +12,9 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
+#include "moeps/common/config_text.h"
 #include "moeps/common/files.h"
 #include "moeps/common/json.h"
 #include "moeps/objectives/svsl/config.h"
@@ -207,6 +209,27 @@ BOOST_AUTO_TEST_CASE(duplicate_keys_name_both_lines) {
   d.ApplyText("preset = planar-reacher-small\nalpha = 0.5\n", "run.cfg");
   BOOST_TEST(d.components == 4);
   BOOST_TEST(d.alpha == 0.5);
+}
+
+BOOST_AUTO_TEST_CASE(an_unknown_key_names_the_nearest_known_one_when_it_is_near) {
+  const std::vector<std::string> known{"alpha", "beta", "epsilon", "epsilon_component", "samples"};
+  BOOST_TEST(moeps::NearestConfigKey("epsilom", known) == "epsilon");                     // one replacement
+  BOOST_TEST(moeps::NearestConfigKey("alpah", known) == "alpha");                         // two neighbours swapped
+  BOOST_TEST(moeps::NearestConfigKey("epsilon_componet", known) == "epsilon_component");  // one deletion
+  BOOST_TEST(moeps::NearestConfigKey("sampless", known) == "samples");                    // one insertion
+  BOOST_TEST(moeps::NearestConfigKey("kl_bound", known) == "");                           // nothing near
+  BOOST_TEST(moeps::NearestConfigKey("ab", known) == "");  // two letters: one edit at most (max(1, 2 / 3))
+  BOOST_TEST(moeps::NearestConfigKey("beat", known) == "beta");
+  BOOST_TEST(moeps::NearestConfigKey("x", std::vector<std::string>{}) == "");
+  SvslConfig c;
+  BOOST_CHECK_EXCEPTION(c.ApplyText("epsilon_componet = 0.1\n", "run.cfg"), std::invalid_argument,
+                        (MessageHas{"run.cfg: line 1: unknown SVSL config key 'epsilon_componet'; did you mean "
+                                    "'epsilon_component'? (known: preset, "}));
+  BOOST_CHECK_EXCEPTION(c.ApplyText("kl_bound = 0.1\n", "run.cfg"), std::invalid_argument,
+                        (MessageHas{"unknown SVSL config key 'kl_bound' (known: preset, "}));
+  BOOST_TEST(moeps::WithoutFieldPrefix("hireps.kappa = 2: must be in [0, 1]", "hireps.") ==
+             "kappa = 2: must be in [0, 1]");
+  BOOST_TEST(moeps::WithoutFieldPrefix("kappa = 2", "hireps.") == "kappa = 2");
 }
 
 BOOST_AUTO_TEST_CASE(absurd_but_finite_values_are_rejected_at_validation) {

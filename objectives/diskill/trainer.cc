@@ -257,9 +257,9 @@ void DiskillConfig::Set(const std::string& key, const std::string& value) {
   } else if (key == "solver") {
     solver.backend = ParseSolverBackend(value, key);
   } else {
-    std::string known = "preset";
-    for (const std::string& k : DiskillKeys()) known += ", " + k;
-    ThrowInvalid("config key", QuoteValue(key), "is not a Di-SkilL key (known: " + known + ")");
+    std::vector<std::string> known{"preset"};
+    known.insert(known.end(), DiskillKeys().begin(), DiskillKeys().end());
+    ThrowUnknownConfigKey("Di-SkilL/BBRL", key, known);
   }
 }
 

@@ -193,9 +193,9 @@ const Entry& Find(const std::string& key) {
   if (SvslRunSettings::IsKey(key))
     throw std::invalid_argument("config key '" + key +
                                 "' is a run setting (SvslRunSettings), not a hyperparameter of SvslConfig");
-  std::string known;
-  for (const Entry& e : Entries()) known += std::string(known.empty() ? "" : ", ") + e.key;
-  throw std::invalid_argument("config key " + QuoteValue(key) + " is unknown (known keys: " + known + ")");
+  std::vector<std::string> known;
+  for (const Entry& e : Entries()) known.emplace_back(e.key);
+  ThrowUnknownConfigKey("SVSL", key, known);
 }
 
 // Finite values too large to mean anything, rejected here with the key that holds them instead of failing
