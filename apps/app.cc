@@ -21,6 +21,7 @@
 #include "curves.h"
 #include "diskill.h"
 #include "train.h"
+#include "moeps/common/check.h"
 #include "moeps/common/numbers.h"
 #include "moeps/models/kernels.h"
 #include "moeps/objectives/diskill/trainer.h"
@@ -99,7 +100,7 @@ void RequireKnownTask(const std::string& name) {
   if (std::find(names.begin(), names.end(), name) == names.end()) {
     std::string known;
     for (const std::string& n : names) known += (known.empty() ? "" : ", ") + n;
-    ThrowUsage("--task", "'" + name + "'", "unknown task; known tasks: " + known);
+    ThrowUsage("--task", "'" + name + "'", "unknown task" + DidYouMean(name, names) + " (known tasks: " + known + ")");
   }
   RequireTaskBuilt("--task", name);
 }

@@ -8,6 +8,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace moeps {
 
@@ -23,6 +24,12 @@ std::string FieldMessage(const std::string& field, const T& value, const std::st
   os << field << " = " << value << ": " << rule;
   return os.str();
 }
+
+// For messages about a name that is not one of `known` (a config key, a task): the known name nearest to it in
+// edits (insert, delete, replace, swap two neighbours) when it is at most max(1, |name| / 3) edits away, else "".
+std::string NearestName(const std::string& name, const std::vector<std::string>& known);
+// "; did you mean 'x'?" with x = NearestName(name, known), or "" when none is near enough.
+std::string DidYouMean(const std::string& name, const std::vector<std::string>& known);
 
 template <typename T>
 [[noreturn]] void ThrowInvalid(const std::string& field, const T& value, const std::string& rule) {

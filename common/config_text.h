@@ -35,13 +35,10 @@ struct ConfigKey {
 };
 
 // The error of every trainer's config for a key it does not have: std::invalid_argument "unknown <what> config
-// key 'k'; did you mean 'x'? (known: a, b, ...)". The suggestion is the known key nearest to k in edits (insert,
-// delete, replace, swap two neighbours) when it is at most max(1, |k| / 3) edits away, and absent otherwise.
+// key 'k'; did you mean 'x'? (known: a, b, ...)", the suggestion by NearestName (common/check.h) and absent when
+// no known key is near.
 [[noreturn]] void ThrowUnknownConfigKey(const std::string& what, const std::string& key,
                                         const std::vector<std::string>& known);
-
-// The known key nearest to `key` as ThrowUnknownConfigKey chooses it, or "" when none is near enough.
-std::string NearestConfigKey(const std::string& key, const std::vector<std::string>& known);
 
 // message without a leading `prefix`: a config whose values are checked by an options struct that names its
 // fields "hireps.kappa" reports them as the user typed them ("kappa = 1.5: must be in [0, 1]").

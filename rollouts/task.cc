@@ -120,8 +120,12 @@ std::unique_ptr<Task> MakeTask(const std::string& name) {
   for (const auto& entry : Registry())
     if (entry.first == name) return entry.second();
   std::string known;
-  for (const auto& entry : Registry()) known += (known.empty() ? "" : ", ") + entry.first;
-  ThrowInvalid("task", "'" + name + "'", "unknown task; known tasks: " + known);
+  std::vector<std::string> names;
+  for (const auto& entry : Registry()) {
+    known += (known.empty() ? "" : ", ") + entry.first;
+    names.push_back(entry.first);
+  }
+  ThrowInvalid("task", "'" + name + "'", "unknown task" + DidYouMean(name, names) + " (known tasks: " + known + ")");
 }
 
 std::vector<std::string> TaskNames() {

@@ -50,10 +50,16 @@ endif()
 # train's help names every task the registry knows (taken from the unknown-task message) and every method, in
 # --task's and --method's texts and in the subcommand's own line of `moeps --help`.
 execute_process(COMMAND ${MOEPS} train --out unused --task nosuch RESULT_VARIABLE rc ERROR_VARIABLE err OUTPUT_QUIET)
-if(NOT rc EQUAL 2 OR NOT err MATCHES "known tasks: ([^\n]+)")
-  message(FATAL_ERROR "moeps train --task nosuch: expected exit 2 listing the known tasks, got rc=${rc}: ${err}")
+if(NOT rc EQUAL 2 OR NOT err MATCHES "unknown task \\(known tasks: ([^)\n]+)\\)")
+  message(FATAL_ERROR "moeps train --task nosuch: expected exit 2 listing the known tasks (and no suggestion), "
+                      "got rc=${rc}: ${err}")
 endif()
 string(REPLACE ", " ";" known_tasks "${CMAKE_MATCH_1}")
+# A misspelt task is answered with the nearest known one.
+execute_process(COMMAND ${MOEPS} train --out unused --task beerpon RESULT_VARIABLE rc ERROR_VARIABLE err OUTPUT_QUIET)
+if(NOT rc EQUAL 2 OR NOT err MATCHES "'beerpon': unknown task; did you mean 'beerpong'\\?")
+  message(FATAL_ERROR "moeps train --task beerpon: expected exit 2 naming beerpong, got rc=${rc}: ${err}")
+endif()
 list(LENGTH known_tasks n_tasks)
 if(n_tasks LESS 5)
   message(FATAL_ERROR "the unknown-task message lists ${n_tasks} tasks: ${err}")

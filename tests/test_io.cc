@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "moeps/common/check.h"
 #include "moeps/common/config_text.h"
 #include "moeps/common/files.h"
 #include "moeps/common/json.h"
@@ -213,14 +214,14 @@ BOOST_AUTO_TEST_CASE(duplicate_keys_name_both_lines) {
 
 BOOST_AUTO_TEST_CASE(an_unknown_key_names_the_nearest_known_one_when_it_is_near) {
   const std::vector<std::string> known{"alpha", "beta", "epsilon", "epsilon_component", "samples"};
-  BOOST_TEST(moeps::NearestConfigKey("epsilom", known) == "epsilon");                     // one replacement
-  BOOST_TEST(moeps::NearestConfigKey("alpah", known) == "alpha");                         // two neighbours swapped
-  BOOST_TEST(moeps::NearestConfigKey("epsilon_componet", known) == "epsilon_component");  // one deletion
-  BOOST_TEST(moeps::NearestConfigKey("sampless", known) == "samples");                    // one insertion
-  BOOST_TEST(moeps::NearestConfigKey("kl_bound", known) == "");                           // nothing near
-  BOOST_TEST(moeps::NearestConfigKey("ab", known) == "");  // two letters: one edit at most (max(1, 2 / 3))
-  BOOST_TEST(moeps::NearestConfigKey("beat", known) == "beta");
-  BOOST_TEST(moeps::NearestConfigKey("x", std::vector<std::string>{}) == "");
+  BOOST_TEST(moeps::NearestName("epsilom", known) == "epsilon");                     // one replacement
+  BOOST_TEST(moeps::NearestName("alpah", known) == "alpha");                         // two neighbours swapped
+  BOOST_TEST(moeps::NearestName("epsilon_componet", known) == "epsilon_component");  // one deletion
+  BOOST_TEST(moeps::NearestName("sampless", known) == "samples");                    // one insertion
+  BOOST_TEST(moeps::NearestName("kl_bound", known) == "");                           // nothing near
+  BOOST_TEST(moeps::NearestName("ab", known) == "");  // two letters: one edit at most (max(1, 2 / 3))
+  BOOST_TEST(moeps::NearestName("beat", known) == "beta");
+  BOOST_TEST(moeps::NearestName("x", std::vector<std::string>{}) == "");
   SvslConfig c;
   BOOST_CHECK_EXCEPTION(c.ApplyText("epsilon_componet = 0.1\n", "run.cfg"), std::invalid_argument,
                         (MessageHas{"run.cfg: line 1: unknown SVSL config key 'epsilon_componet'; did you mean "
