@@ -119,12 +119,9 @@ void Task::RequireBatch(const Eigen::Ref<const Eigen::MatrixXd>& contexts,
 std::unique_ptr<Task> MakeTask(const std::string& name) {
   for (const auto& entry : Registry())
     if (entry.first == name) return entry.second();
+  const std::vector<std::string> names = TaskNames();
   std::string known;
-  std::vector<std::string> names;
-  for (const auto& entry : Registry()) {
-    known += (known.empty() ? "" : ", ") + entry.first;
-    names.push_back(entry.first);
-  }
+  for (const std::string& n : names) known += (known.empty() ? "" : ", ") + n;
   ThrowInvalid("task", "'" + name + "'", "unknown task" + DidYouMean(name, names) + " (known tasks: " + known + ")");
 }
 
