@@ -98,9 +98,8 @@ void RequireOutputName(const std::string& option, const std::string& path, const
 void RequireKnownTask(const std::string& name) {
   const std::vector<std::string> names = TaskNames();
   if (std::find(names.begin(), names.end(), name) == names.end()) {
-    std::string known;
-    for (const std::string& n : names) known += (known.empty() ? "" : ", ") + n;
-    ThrowUsage("--task", "'" + name + "'", "unknown task" + DidYouMean(name, names) + " (known tasks: " + known + ")");
+    ThrowUsage("--task", "'" + name + "'",
+               "unknown task" + DidYouMean(name, names) + " (known tasks: " + JoinNames(names) + ")");
   }
   RequireTaskBuilt("--task", name);
 }
@@ -384,9 +383,7 @@ void CommandLine::Parse(const std::vector<std::string>& args) {
     std::vector<std::string> names;
     for (const CLI::App* sub : app_.get_subcommands({})) names.push_back(sub->get_name());
     if (std::find(names.begin(), names.end(), reversed.back()) == names.end()) {
-      std::string known;
-      for (const std::string& n : names) known += (known.empty() ? "" : ", ") + n;
-      ThrowUsage("command", "'" + reversed.back() + "'", "unknown; commands: " + known);
+      ThrowUsage("command", "'" + reversed.back() + "'", "unknown; commands: " + JoinNames(names));
     }
   }
   app_.parse(reversed);

@@ -56,9 +56,7 @@ CurveRun ReadCurveRun(const std::string& dir, const std::string& column) {
   auto index = [&](const std::string& name) {
     for (std::size_t i = 0; i < names.size(); ++i)
       if (names[i] == name) return static_cast<int>(i);
-    std::string known;
-    for (const auto& nm : names) known += (known.empty() ? "" : ", ") + nm;
-    ThrowInvalid(path + " column", "'" + name + "'", "is not in the header (columns: " + known + ")");
+    ThrowInvalid(path + " column", "'" + name + "'", "is not in the header (columns: " + JoinNames(names) + ")");
   };
   const int xi = index("env_samples"), yi = index(column), ii = index("iteration");
   int line_no = 1;

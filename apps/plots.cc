@@ -592,8 +592,7 @@ bool PlotLearningCurve(const std::string& out_prefix, const std::string& csv_pat
   MOEPS_REQUIRE(!y_columns.empty(), "y_columns", "(empty)", "must name at least one column");
   std::ifstream in;
   const std::vector<std::string> names = CsvColumns(csv_path, in);
-  std::string known;
-  for (const auto& nm : names) known += (known.empty() ? "" : ", ") + nm;
+  const std::string known = JoinNames(names);
   auto column = [&](const std::string& name, const std::string& field) {
     for (size_t i = 0; i < names.size(); ++i)
       if (names[i] == name) return static_cast<int>(i) + 1;  // gnuplot counts from 1
@@ -608,8 +607,7 @@ bool PlotLearningCurve(const std::string& out_prefix, const std::string& csv_pat
   std::ostringstream g;
   g << "reset\nset encoding utf8\nset termoption noenhanced\n" << kComponentColours;
   g << "set datafile separator ','\n";
-  std::string what;
-  for (const auto& y : y_columns) what += (what.empty() ? "" : ", ") + y;
+  const std::string what = JoinNames(y_columns);
   const size_t slash = csv_path.find_last_of('/');
   g << "set title "
     << Q(what + " vs " + x_column + " (" + csv_path.substr(slash == std::string::npos ? 0 : slash + 1) + ")") << "\n";
@@ -655,9 +653,8 @@ bool PlotTrainingCurve(const std::string& out_prefix, const std::string& csv_pat
   auto column = [&](const std::string& name) {
     const int i = index(name);
     if (i < 0) {
-      std::string known;
-      for (const auto& nm : names) known += (known.empty() ? "" : ", ") + nm;
-      ThrowInvalid("column", "'" + name + "'", "is not a column of " + csv_path + " (columns: " + known + ")");
+      ThrowInvalid("column", "'" + name + "'",
+                   "is not a column of " + csv_path + " (columns: " + JoinNames(names) + ")");
     }
     return i + 1;  // gnuplot counts from 1
   };

@@ -30,6 +30,8 @@ std::string FieldMessage(const std::string& field, const T& value, const std::st
 std::string NearestName(const std::string& name, const std::vector<std::string>& known);
 // "; did you mean 'x'?" with x = NearestName(name, known), or "" when none is near enough.
 std::string DidYouMean(const std::string& name, const std::vector<std::string>& known);
+// The names as "a, b, c" ("" for none), for the list of known names such messages end with.
+std::string JoinNames(const std::vector<std::string>& names);
 
 template <typename T>
 [[noreturn]] void ThrowInvalid(const std::string& field, const T& value, const std::string& rule) {

@@ -10,10 +10,8 @@
 namespace moeps {
 
 void ThrowUnknownConfigKey(const std::string& what, const std::string& key, const std::vector<std::string>& known) {
-  std::string names;
-  for (const std::string& k : known) names += (names.empty() ? "" : ", ") + k;
   throw std::invalid_argument("unknown " + what + " config key '" + key + "'" + DidYouMean(key, known) +
-                              " (known: " + names + ")");
+                              " (known: " + JoinNames(known) + ")");
 }
 
 std::string WithoutFieldPrefix(const std::string& message, const std::string& prefix) {

@@ -120,9 +120,8 @@ std::unique_ptr<Task> MakeTask(const std::string& name) {
   for (const auto& entry : Registry())
     if (entry.first == name) return entry.second();
   const std::vector<std::string> names = TaskNames();
-  std::string known;
-  for (const std::string& n : names) known += (known.empty() ? "" : ", ") + n;
-  ThrowInvalid("task", "'" + name + "'", "unknown task" + DidYouMean(name, names) + " (known tasks: " + known + ")");
+  ThrowInvalid("task", "'" + name + "'",
+               "unknown task" + DidYouMean(name, names) + " (known tasks: " + JoinNames(names) + ")");
 }
 
 std::vector<std::string> TaskNames() {

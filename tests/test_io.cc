@@ -222,6 +222,9 @@ BOOST_AUTO_TEST_CASE(an_unknown_key_names_the_nearest_known_one_when_it_is_near)
   BOOST_TEST(moeps::NearestName("ab", known) == "");  // two letters: one edit at most (max(1, 2 / 3))
   BOOST_TEST(moeps::NearestName("beat", known) == "beta");
   BOOST_TEST(moeps::NearestName("x", std::vector<std::string>{}) == "");
+  BOOST_TEST(moeps::JoinNames(known) == "alpha, beta, epsilon, epsilon_component, samples");
+  BOOST_TEST(moeps::JoinNames({"alpha"}) == "alpha");
+  BOOST_TEST(moeps::JoinNames({}) == "");
   SvslConfig c;
   BOOST_CHECK_EXCEPTION(c.ApplyText("epsilon_componet = 0.1\n", "run.cfg"), std::invalid_argument,
                         (MessageHas{"run.cfg: line 1: unknown SVSL config key 'epsilon_componet'; did you mean "

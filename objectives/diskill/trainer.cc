@@ -315,9 +315,8 @@ DiskillConfig DiskillConfig::Preset(const std::string& name) {
     }
     return c;
   }
-  std::string known;
-  for (const std::string& n : PresetNames()) known += (known.empty() ? "" : ", ") + n;
-  throw std::invalid_argument("preset = '" + name + "': unknown (known Di-SkilL presets: " + known + ")");
+  throw std::invalid_argument("preset = '" + name + "': unknown (known Di-SkilL presets: " + JoinNames(PresetNames()) +
+                              ")");
 }
 
 std::vector<std::string> DiskillConfig::PresetNames() {

@@ -346,9 +346,7 @@ SvslConfig SvslConfig::Preset(const std::string& name) {
     c.prior_iterations = 50;
     return c;
   }
-  std::string known;
-  for (const std::string& n : PresetNames()) known += (known.empty() ? "" : ", ") + n;
-  throw std::invalid_argument("preset = '" + name + "': unknown (known presets: " + known + ")");
+  throw std::invalid_argument("preset = '" + name + "': unknown (known presets: " + JoinNames(PresetNames()) + ")");
 }
 
 std::vector<std::string> SvslConfig::PresetNames() {
