@@ -36,6 +36,7 @@ COLUMNS = [  # (eval.json key, header, format)
     ("components_per_context", "comps/context", "{:.2f}"),
     ("mixture_entropy", "mixture entropy", "{:.2f}"),
     ("mean_reward", "mean reward", "{:.3f}"),
+    ("punished_rate", "punished", "{:.3f}"),  # draws rejected before simulation; older eval.json files lack it
 ]
 
 TT_COLUMNS = [  # (eval.json table_tennis key, header, format); shares are of the executed draws
@@ -62,6 +63,13 @@ def write_plot(prefix, what, body, width, height):
     os.replace(prefix + ".gp.tmp", prefix + ".gp")
     if shutil.which("gnuplot"):
         subprocess.run(["gnuplot", prefix + ".gp"], check=True)
+
+
+def spread(values, f):
+    """'median (min to max)' of a column's values, '–' when no run has the column."""
+    if not values:
+        return "–"
+    return f"{f.format(statistics.median(values))} ({f.format(min(values))} to {f.format(max(values))})"
 
 
 def table_tennis_values(e, where):
@@ -228,18 +236,17 @@ def main(argv):
             s_path = os.path.join(d, "summary.json")
             samples = json.load(open(s_path)).get("env_samples", "") if os.path.isfile(s_path) else ""
             for k, _, _ in COLUMNS:
-                values[k].append(e[k])
-            cells = " | ".join(f.format(e[k]) for k, _, f in COLUMNS)
+                if k in e:
+                    values[k].append(e[k])
+            cells = " | ".join(f.format(e[k]) if k in e else "–" for k, _, f in COLUMNS)
             lines.append(f"| {method} | {os.path.basename(d)} | {cells} | {samples} |")
-        cells = " | ".join(f"{f.format(statistics.median(values[k]))} ({f.format(min(values[k]))} to "
-                           f"{f.format(max(values[k]))})" for k, _, f in COLUMNS)
+        cells = " | ".join(spread(values[k], f) for k, _, f in COLUMNS)
         summary.append(f"| **{method}** | median (min to max) of {len(dirs)} | {cells} | |")
         n_tt = len(tt_values[TT_COLUMNS[0][0]])
         if n_tt not in (0, len(dirs)):
             sys.exit(f"{method}: {n_tt} of its {len(dirs)} runs have table-tennis statistics")
         if n_tt:
-            cells = " | ".join(f"{f.format(statistics.median(tt_values[k]))} ({f.format(min(tt_values[k]))} to "
-                               f"{f.format(max(tt_values[k]))})" for k, _, f in TT_COLUMNS)
+            cells = " | ".join(spread(tt_values[k], f) for k, _, f in TT_COLUMNS)
             tt_summary.append(f"| **{method}** | median (min to max) of {n_tt} | {cells} |")
         with_maps.append((method, dirs))
     lines += summary

@@ -82,6 +82,10 @@ HirepsConfig HirepsConfig::Preset(const std::string& task) {
     for (int row = 0; row < 2; ++row)
       for (int j = 0; j < 7; ++j) c.init_expert_variances.push_back(j % 2 == 0 ? 0.25 : 5.0);
     c.init_expert_variances.push_back(0.25);
+    // Not a paper setting, ours: an option has about 1,000 / 70 = 14 effective samples per iteration for a 15 x 15
+    // covariance, and plain weighted ML collapses it (one seed: success 0.367 by the evaluation protocol without,
+    // 0.78-0.84 with n0 = 30; bench/RESULTS.md). The planar reacher's search found no gain, so it stays at 0 there.
+    c.prior_samples = 30;
   } else if (task == "table-tennis-4d") {
     c.options = 50;
     c.epsilon = 0.3;

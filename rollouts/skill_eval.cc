@@ -161,7 +161,9 @@ SkillEvalReport EvaluateSkillLibrary(const Mixture& model, const Task& task, con
   }
   rep.success_grid.setZero(rows_g, g);
   rep.components_grid.setZero(rows_g, g);
-  double succ = 0, succ025 = 0, coll = 0;
+  double succ = 0, succ025 = 0, coll = 0, punished = 0, unstable = 0;
+  const bool has_simulated = out.simulated.size() == out.reward.size();
+  const bool has_unstable = out.unstable.size() == out.reward.size();
   std::vector<std::set<int>> used(n_ctx);
   Eigen::VectorXd ctx_success = Eigen::VectorXd::Zero(n_ctx);
   // Grid contexts outside the task's valid region (e.g. the corners of a disk's bounding square) are left out.
@@ -182,6 +184,8 @@ SkillEvalReport EvaluateSkillLibrary(const Mixture& model, const Task& task, con
     succ += s;
     succ025 += IsSuccessfulDraw(out, r, options.loose_distance);
     coll += !ok;
+    punished += has_simulated && out.simulated(r) == 0;
+    unstable += has_unstable && out.unstable(r) != 0;
     ctx_success(c) += s;
     used[c].insert(comp[r]);
   }
@@ -191,6 +195,8 @@ SkillEvalReport EvaluateSkillLibrary(const Mixture& model, const Task& task, con
   rep.success_rate = succ / total;
   rep.success_rate_025 = succ025 / total;
   rep.collision_rate = coll / total;
+  rep.punished_rate = punished / total;
+  rep.unstable_rate = unstable / total;
   int covered = 0;
   double cpc = 0;
   for (int c = 0; c < n_ctx; ++c) {
@@ -226,6 +232,8 @@ std::string SkillEvalReport::Json() const {
   j["components_per_context"] = components_per_context;
   j["mixture_entropy"] = mixture_entropy;
   j["collision_rate"] = collision_rate;
+  j["punished_rate"] = punished_rate;
+  j["unstable_rate"] = unstable_rate;
   j["mean_distance"] = mean_distance;
   j["contexts"] = contexts;
   j["draws"] = draws;
@@ -246,12 +254,14 @@ std::string SkillEvalReport::Table() const {
                 "components_per_context  %10.4f\n"
                 "mixture_entropy         %10.4f\n"
                 "collision_rate          %10.4f\n"
+                "punished_rate           %10.4f\n"
+                "unstable_rate           %10.4f\n"
                 "mean_distance           %10.4f\n"
                 "components              %10d\n"
                 "contexts x draws        %6d x %d\n"
                 "episodes evaluated      %10ld\n",
                 mean_reward, success_rate, success_rate_025, covered_fraction, components_per_context, mixture_entropy,
-                collision_rate, mean_distance, components, contexts, draws, episodes);
+                collision_rate, punished_rate, unstable_rate, mean_distance, components, contexts, draws, episodes);
   return buf;
 }
 

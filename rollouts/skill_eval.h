@@ -7,6 +7,9 @@
 // covered_fraction: the fraction of grid contexts whose success rate (within the task's distance) is >= 50 %.
 // components_per_context: distinct components drawn per context, averaged. mixture_entropy: the expected
 // entropy E_c H[pi(theta|c)] over the grid contexts (Monte Carlo, entropy_draws samples per context).
+// punished_rate: the share of draws the task punished without simulating them (TaskOutcome::simulated = 0: beer
+// pong's joint-limit, duration and context checks); unstable_rate: the share it ended for an unstable simulation.
+// Both are 0 for a task that does not fill those fields (the analytic tasks).
 // Grid contexts the task reports as outside its valid region (TaskOutcome::context_valid = 0, e.g. the corners
 // of a disk's bounding square) are left out of every number (their success_grid cell is NaN).
 #pragma once
@@ -43,6 +46,8 @@ struct SkillEvalReport {
   double components_per_context = 0;
   double mixture_entropy = 0;
   double collision_rate = 0;
+  double punished_rate = 0;  // draws not simulated (rejected by the task's checks and given its punishment)
+  double unstable_rate = 0;  // draws whose simulation became unstable
   double mean_distance = 0;
   int contexts = 0, draws = 0, components = 0;
   long episodes = 0;  // rows the task evaluated (fewer than contexts x draws when repeats were reused)

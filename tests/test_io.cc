@@ -134,6 +134,7 @@ BOOST_AUTO_TEST_CASE(skill_eval_report_json_is_valid_with_non_finite_fields) {
   r.mean_distance = kNan;
   r.components = 51;
   r.episodes = 2240;
+  r.punished_rate = 0.0325;
   const std::string text = r.Json();
   BOOST_TEST(text.find('\n') == std::string::npos);
   const Json back = moeps::ParseJson(text, "eval");
@@ -142,7 +143,9 @@ BOOST_AUTO_TEST_CASE(skill_eval_report_json_is_valid_with_non_finite_fields) {
   BOOST_TEST(back["mean_distance"].is_null());
   BOOST_TEST(back["components"].get<int>() == 51);
   BOOST_TEST(back["episodes"].get<long>() == 2240);
-  BOOST_TEST(back.size() == 12u);
+  BOOST_TEST(back["punished_rate"].get<double>() == 0.0325);
+  BOOST_TEST(back["unstable_rate"].get<double>() == 0.0);
+  BOOST_TEST(back.size() == 14u);
 }
 
 BOOST_AUTO_TEST_SUITE_END()

@@ -9,10 +9,12 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -616,29 +618,68 @@ BOOST_AUTO_TEST_CASE(fixed_posture_has_a_hand_computed_success_rate) {
   BOOST_TEST(rep.covered_fraction == within / 900.0, tt::tolerance(1e-12));
   BOOST_TEST(rep.mean_distance == dist / 900.0, tt::tolerance(1e-12));
   BOOST_TEST(rep.collision_rate == 0.0);
+  BOOST_TEST(rep.punished_rate == 0.0);  // the analytic reacher simulates every row
+  BOOST_TEST(rep.unstable_rate == 0.0);
   BOOST_TEST(rep.components_per_context == 1.0);
   BOOST_TEST(rep.contexts == 900);
 }
 
 namespace {
-// The planar reacher under a name that does not claim determinism: the protocol must evaluate every draw.
-class UndeclaredReacher final : public moeps::Task {
+// The planar reacher under another name, declaring determinism as told, with its outcome edited after the
+// evaluation (e.g. rows marked as punished or unstable, as a simulated task would).
+class WrappedReacher final : public moeps::Task {
  public:
-  std::string name() const override { return "undeclared"; }
+  using Edit = std::function<void(const Eigen::Ref<const Eigen::MatrixXd>& contexts, moeps::TaskOutcome* out)>;
+  WrappedReacher(std::string name, bool deterministic, Edit edit = nullptr)
+      : name_(std::move(name)), deterministic_(deterministic), edit_(std::move(edit)) {}
+  std::string name() const override { return name_; }
   int context_dim() const override { return 2; }
   int parameter_dim() const override { return 10; }
   const Eigen::VectorXd& context_lower() const override { return inner_.context_lower(); }
   const Eigen::VectorXd& context_upper() const override { return inner_.context_upper(); }
   double success_distance() const override { return inner_.success_distance(); }
+  bool deterministic() const override { return deterministic_; }
   void Evaluate(const Eigen::Ref<const Eigen::MatrixXd>& c, const Eigen::Ref<const Eigen::MatrixXd>& t,
                 moeps::TaskOutcome* out) const override {
     inner_.Evaluate(c, t, out);
+    if (edit_) edit_(c, out);
   }
 
  private:
   PlanarReacher inner_;
+  std::string name_;
+  bool deterministic_;
+  Edit edit_;
 };
 }  // namespace
+
+BOOST_AUTO_TEST_CASE(punished_and_unstable_draws_are_counted) {
+  Mixture mix(2, 10);
+  for (int o = 0; o < 3; ++o)
+    mix.Add(LinearGaussian(Eigen::MatrixXd::Zero(10, 2), Eigen::VectorXd::Constant(10, 0.1 * o),
+                           Eigen::MatrixXd::Identity(10, 10) * 0.01),
+            Gaussian(Eigen::Vector2d(4.5 + o, 0.0), Eigen::Matrix2d::Identity()));
+  moeps::SkillEvalOptions eo;
+  eo.grid = 30;
+  eo.draws = 4;
+  eo.entropy_draws = 1;
+  // Rows with c_x >= 5.75 punished without simulation, rows with c_y > 3 reported unstable.
+  const WrappedReacher task("punishing", true, [](const Eigen::Ref<const Eigen::MatrixXd>& c, moeps::TaskOutcome* out) {
+    for (Eigen::Index r = 0; r < c.rows(); ++r) {
+      out->simulated(r) = c(r, 0) >= 5.75 ? 0 : 1;
+      out->unstable(r) = c(r, 1) > 3.0 ? 1 : 0;
+    }
+  });
+  const moeps::SkillEvalReport rep = moeps::EvaluateSkillLibrary(mix, task, eo);
+  // Grid x_i = 4.5 + 2.5 i / 29 >= 5.75 for i = 15..29; y_j = -6 + 12 j / 29 > 3 for j = 22..29.
+  BOOST_TEST(rep.punished_rate == 15.0 / 30.0, tt::tolerance(1e-12));
+  BOOST_TEST(rep.unstable_rate == 8.0 / 30.0, tt::tolerance(1e-12));
+  BOOST_TEST(rep.episodes < 900L * 4L);  // the counts survive the reuse of repeated draws
+  eo.reuse_repeats = false;
+  const moeps::SkillEvalReport all = moeps::EvaluateSkillLibrary(mix, task, eo);
+  BOOST_TEST(all.punished_rate == rep.punished_rate);
+  BOOST_TEST(all.unstable_rate == rep.unstable_rate);
+}
 
 BOOST_AUTO_TEST_CASE(reusing_repeated_draws_gives_the_same_report) {
   // Six components spread over the context box, so that contexts draw several of them.
@@ -675,6 +716,7 @@ BOOST_AUTO_TEST_CASE(reusing_repeated_draws_gives_the_same_report) {
   BOOST_TEST(reused.success_rate == all.success_rate);
   BOOST_TEST(reused.success_rate_025 == all.success_rate_025);
   BOOST_TEST(reused.collision_rate == all.collision_rate);
+  BOOST_TEST(reused.punished_rate == all.punished_rate);
   BOOST_TEST(reused.covered_fraction == all.covered_fraction);
   BOOST_TEST(reused.components_per_context == all.components_per_context);
   BOOST_TEST(reused.mixture_entropy == all.mixture_entropy);
@@ -682,7 +724,7 @@ BOOST_AUTO_TEST_CASE(reusing_repeated_draws_gives_the_same_report) {
   BOOST_TEST((reused.components_grid.array() == all.components_grid.array()).all());
   // A task that does not declare itself deterministic gets every draw evaluated.
   eo.reuse_repeats = true;
-  const UndeclaredReacher undeclared;
+  const WrappedReacher undeclared("undeclared", false);
   const moeps::SkillEvalReport plain = moeps::EvaluateSkillLibrary(mix, undeclared, eo);
   BOOST_TEST(plain.episodes == all.episodes);
   BOOST_TEST(plain.mean_reward == all.mean_reward);
