@@ -24,23 +24,7 @@ endif()
 
 # SIGTERM part-way, then --resume with two threads: the same files as the uninterrupted run.
 if(TIMEOUT)
-  set(interrupted FALSE)
-  foreach(delay 0.4 0.2 0.8 1.6 0.1 3 6)
-    file(REMOVE_RECURSE ${WORK}/cut)
-    execute_process(COMMAND ${TIMEOUT} -s TERM ${delay} ${MOEPS} ${args} --checkpoint-every 7 --out ${WORK}/cut
-                    RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
-    if(err MATCHES "interrupted at iteration ([0-9]+)" AND EXISTS ${WORK}/cut/checkpoint.txt)
-      set(cut_at ${CMAKE_MATCH_1})
-      # Stopped at the last of the 300 iterations (a fast machine), the resume would have nothing to train.
-      if(cut_at LESS 300)
-        set(interrupted TRUE)
-        break()
-      endif()
-    endif()
-  endforeach()
-  if(NOT interrupted)
-    message(FATAL_ERROR "could not interrupt a Di-SkilL run inside its training loop (last: rc=${rc}: ${err})")
-  endif()
+  moeps_interrupt_run(cut_at ${TIMEOUT} ${WORK}/cut 300 Di-SkilL "0.4;0.2;0.8;1.6;0.1;3;6" ${MOEPS} ${args} --checkpoint-every 7)
   file(REMOVE_RECURSE ${WORK}/cut3)
   file(COPY ${WORK}/cut/ DESTINATION ${WORK}/cut3)
   # A resume cannot change the config, the method or the task.

@@ -22,23 +22,7 @@ if(NOT summary MATCHES "\"method\":\"hireps\"" OR NOT summary MATCHES "\"env_sam
 endif()
 
 if(TIMEOUT)
-  set(interrupted FALSE)
-  foreach(delay 0.3 0.15 0.6 1.2 0.08 2 4)
-    file(REMOVE_RECURSE ${WORK}/cut)
-    execute_process(COMMAND ${TIMEOUT} -s TERM ${delay} ${MOEPS} ${args} --checkpoint-every 9 --out ${WORK}/cut
-                    RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
-    if(err MATCHES "interrupted at iteration ([0-9]+)" AND EXISTS ${WORK}/cut/checkpoint.txt)
-      set(cut_at ${CMAKE_MATCH_1})
-      # Stopped at the last of the 400 iterations (a fast machine), the resume would have nothing to train.
-      if(cut_at LESS 400)
-        set(interrupted TRUE)
-        break()
-      endif()
-    endif()
-  endforeach()
-  if(NOT interrupted)
-    message(FATAL_ERROR "could not interrupt a HiREPS run inside its training loop (last: rc=${rc}: ${err})")
-  endif()
+  moeps_interrupt_run(cut_at ${TIMEOUT} ${WORK}/cut 400 HiREPS "0.3;0.15;0.6;1.2;0.08;2;4" ${MOEPS} ${args} --checkpoint-every 9)
   file(REMOVE_RECURSE ${WORK}/cut7)
   file(COPY ${WORK}/cut/ DESTINATION ${WORK}/cut7)
   execute_process(COMMAND ${MOEPS} train --out ${WORK}/cut --resume --method diskill RESULT_VARIABLE rc OUTPUT_QUIET

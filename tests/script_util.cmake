@@ -1,5 +1,22 @@
 # Helpers shared by the ctest scripts (include()d with -P scripts).
 
+# moeps_interrupt_run(OUT_CUT TIMEOUT DIR LAST WHAT DELAYS COMMAND...): runs COMMAND --out DIR under
+# `TIMEOUT -s TERM delay` for each delay in the list DELAYS until it stops with "interrupted at iteration N" and a
+# checkpoint, N before LAST (the run's last iteration: a cut there would leave a resume nothing to train). OUT_CUT
+# receives N; fails naming WHAT if no delay interrupts the run inside its training loop.
+function(moeps_interrupt_run out_cut timeout dir last what delays)
+  foreach(delay IN LISTS delays)
+    file(REMOVE_RECURSE ${dir})
+    execute_process(COMMAND ${timeout} -s TERM ${delay} ${ARGN} --out ${dir}
+                    RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+    if(err MATCHES "interrupted at iteration ([0-9]+)" AND EXISTS ${dir}/checkpoint.txt AND CMAKE_MATCH_1 LESS last)
+      set(${out_cut} ${CMAKE_MATCH_1} PARENT_SCOPE)
+      return()
+    endif()
+  endforeach()
+  message(FATAL_ERROR "could not interrupt a ${what} run inside its training loop (last: rc=${rc}: ${err})")
+endfunction()
+
 # Fails with a message naming both files unless they have the same contents.
 function(moeps_require_same_file a b what)
   file(READ ${a} ca)
