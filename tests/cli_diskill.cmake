@@ -24,7 +24,8 @@ endif()
 
 # SIGTERM part-way, then --resume with two threads: the same files as the uninterrupted run.
 if(TIMEOUT)
-  moeps_interrupt_run(cut_at ${TIMEOUT} ${WORK}/cut 300 Di-SkilL "0.4;0.2;0.8;1.6;0.1;3;6" ${MOEPS} ${args} --checkpoint-every 7)
+  moeps_interrupt_run(cut_at ${TIMEOUT} ${WORK}/cut 300 Di-SkilL "0.4;0.2;0.8;1.6;0.1;3;6"
+                      ${MOEPS} ${args} --checkpoint-every 7)
   file(REMOVE_RECURSE ${WORK}/cut3)
   file(COPY ${WORK}/cut/ DESTINATION ${WORK}/cut3)
   # A resume cannot change the config, the method or the task.

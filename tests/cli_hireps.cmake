@@ -22,7 +22,8 @@ if(NOT summary MATCHES "\"method\":\"hireps\"" OR NOT summary MATCHES "\"env_sam
 endif()
 
 if(TIMEOUT)
-  moeps_interrupt_run(cut_at ${TIMEOUT} ${WORK}/cut 400 HiREPS "0.3;0.15;0.6;1.2;0.08;2;4" ${MOEPS} ${args} --checkpoint-every 9)
+  moeps_interrupt_run(cut_at ${TIMEOUT} ${WORK}/cut 400 HiREPS "0.3;0.15;0.6;1.2;0.08;2;4"
+                      ${MOEPS} ${args} --checkpoint-every 9)
   file(REMOVE_RECURSE ${WORK}/cut7)
   file(COPY ${WORK}/cut/ DESTINATION ${WORK}/cut7)
   execute_process(COMMAND ${MOEPS} train --out ${WORK}/cut --resume --method diskill RESULT_VARIABLE rc OUTPUT_QUIET
