@@ -28,6 +28,7 @@
 #include "moeps/objectives/hireps_trainer.h"
 #include "moeps/objectives/ladips_trainer.h"
 #include "moeps/objectives/svsl/config.h"
+#include "moeps/objectives/svsl/trainer.h"
 #include "moeps/rollouts/task.h"
 #include "moeps_config/config.h"
 #if MOEPS_BUILD_BENCH
@@ -409,11 +410,19 @@ void CommandLine::ValidateTrain() {
                                     " rollouts, must be <= " + std::to_string(kMaxEvalRollouts));
   if (t.resume) {
     // Named one by one: the option (and for --set its key) that a resume cannot change.
-    const char* rule =
-        "a resumed run takes its config and seed from the checkpoint (only --threads and "
-        "--checkpoint-every may change)";
+    std::string prior_keys;
+    for (const std::string& k : SvslTrainer::PriorPhaseKeys()) prior_keys += (prior_keys.empty() ? "" : ", ") + k;
+    const std::string rule =
+        "a resumed run takes its config and seed from the checkpoint (only --threads and --checkpoint-every may "
+        "change, and with --set the prior phase's keys of an SVSL run that has not reached it: " +
+        prior_keys + ")";
     if (!t.config.empty()) ThrowUsage("--resume with --config", "'" + t.config + "'", rule);
-    if (!train_sets_.empty()) ThrowUsage("--resume with --set", "'" + train_sets_.front() + "'", rule);
+    const std::vector<std::string>& allowed = SvslTrainer::PriorPhaseKeys();
+    for (const std::string& s : train_sets_) {
+      const std::string key = s.substr(0, s.find('='));
+      if ((t.has_method && t.method != "svsl") || std::find(allowed.begin(), allowed.end(), key) == allowed.end())
+        ThrowUsage("--resume with --set", "'" + s + "'", rule);
+    }
     if (t.has_seed) ThrowUsage("--resume with --seed", std::to_string(t.seed), rule);
   }
   std::map<std::string, std::string> seen;

@@ -65,6 +65,9 @@ int CmdTrainBaseline(const TrainOptions& a) {
     config = WithExitCode(kExitBadInput, [&] { return Trainer::CheckpointConfig(ckpt); });
     if (a.has_task && a.task != config.task)
       ThrowUsage("--task", "'" + a.task + "'", "the run in '" + dir + "' trains '" + config.task + "'");
+    if (!a.sets.empty())
+      ThrowUsage("--resume with --set", "'" + a.sets.front().first + "=" + a.sets.front().second + "'",
+                 std::string("a resumed ") + R::kName + " run takes its whole config from the checkpoint");
   }
   // The task: the checkpoint's on a resume; else --task, or the config file's `task` when --task is not given.
   const std::string task_name = resume ? config.task : TaskOfNewRun(a, &config_text);

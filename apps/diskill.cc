@@ -241,6 +241,9 @@ int CmdTrainDiskill(const TrainOptions& a) {
       ThrowUsage("--task", "'" + a.task + "'", "the run in '" + dir + "' trains '" + config.task + "'");
     if (a.has_method && a.method != MethodOf(config))
       ThrowUsage("--method", "'" + a.method + "'", "the run in '" + dir + "' trains with " + MethodOf(config));
+    if (!a.sets.empty())
+      ThrowUsage("--resume with --set", "'" + a.sets.front().first + "=" + a.sets.front().second + "'",
+                 "a resumed " + MethodOf(config) + " run takes its whole config from the checkpoint");
   }
   // The task: the checkpoint's on a resume; else --task, or the config file's `task` when --task is not given
   // (a config.txt copied from a run names its task); two different ones are an error. (--set task is refused

@@ -609,6 +609,7 @@ int CmdTrain(const TrainOptions& a) {
 
   // Bad input data (exit 3) first, before anything is written.
   std::unique_ptr<SvslTrainer> trainer;
+  std::vector<std::string> amended;  // prior-phase keys changed by this resume, for stderr and the step log
   if (resume) {
     trainer = WithExitCode(kExitBadInput, [&] {
       return std::make_unique<SvslTrainer>(SvslTrainer::LoadCheckpoint(
@@ -619,6 +620,12 @@ int CmdTrain(const TrainOptions& a) {
     WithExitCode(kExitUsage, [&] {
       if (a.has_threads) trainer->set_threads(a.threads);
       if (a.has_checkpoint_every) trainer->set_checkpoint_every(a.checkpoint_every);
+      // The prior phase's keys of a run that has not reached it (ValidateTrain let no other key through).
+      for (const auto& kv : a.sets) {
+        const std::string before = trainer->config().Get(kv.first);
+        trainer->SetPriorPhaseKey(kv.first, kv.second);
+        amended.push_back(kv.first + " = " + trainer->config().Get(kv.first) + " (was " + before + ")");
+      }
     });
   } else {
     if (FileExists(ckpt))
@@ -664,6 +671,11 @@ int CmdTrain(const TrainOptions& a) {
   std::FILE* const csv = logs.csv;
   std::FILE* const steps = logs.steps;
   trainer->set_step_log([steps, &steps_path](const std::string& line) { AppendLine(steps, steps_path, line); });
+  for (const std::string& line : amended) {
+    std::fprintf(stderr, "changed on resume, before the prior phase: %s\n", line.c_str());
+    // The line starts with the iteration, so later resumes keep it.
+    AppendLine(steps, steps_path, std::to_string(trainer->iteration()) + " resume: " + line);
+  }
 
   InstallStopSignals();
   const bool tty = isatty(fileno(stderr)) && !a.quiet;

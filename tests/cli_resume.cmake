@@ -30,9 +30,23 @@ endif()
 # not depend on it) and --checkpoint-every (when to write, not what): the resume below uses both and must still
 # give the uninterrupted run's files.
 file(WRITE ${WORK}/other.cfg "alpha = 0.2\n")
-foreach(f checkpoint.txt metrics.csv steps.log config.txt)
-  file(READ ${WORK}/cut/${f} before_${f})
-endforeach()
+# A refused resume must leave the run's files as they were: remember_run() keeps them, require_run_unchanged()
+# compares.
+set(run_files checkpoint.txt metrics.csv steps.log config.txt)
+macro(remember_run dir)
+  foreach(f IN LISTS run_files)
+    file(READ ${dir}/${f} before_${f})
+  endforeach()
+endmacro()
+macro(require_run_unchanged dir what)
+  foreach(f IN LISTS run_files)
+    file(READ ${dir}/${f} now)
+    if(NOT now STREQUAL before_${f})
+      message(FATAL_ERROR "${what} was refused but changed ${f}")
+    endif()
+  endforeach()
+endmacro()
+remember_run(${WORK}/cut)
 foreach(change "--seed;4;with --seed = 4" "--set;alpha=0.2;with --set = 'alpha=0.2'"
                "--config;${WORK}/other.cfg;with --config = '${WORK}/other.cfg'" "--set;seed=3;with --set = 'seed=3'"
                "--task;planar-reacher-reference;planar-reacher-reference")
@@ -49,12 +63,7 @@ foreach(change "--seed;4;with --seed = 4" "--set;alpha=0.2;with --set = 'alpha=0
   if(option STREQUAL "--task" AND NOT "${out}${err}" MATCHES "task")
     message(FATAL_ERROR "--resume --task ${value}: the refusal does not say it is about the task: ${err}")
   endif()
-  foreach(f checkpoint.txt metrics.csv steps.log config.txt)
-    file(READ ${WORK}/cut/${f} now)
-    if(NOT now STREQUAL before_${f})
-      message(FATAL_ERROR "--resume ${option} ${value} was refused but changed ${f}")
-    endif()
-  endforeach()
+  require_run_unchanged(${WORK}/cut "--resume ${option} ${value}")
 endforeach()
 execute_process(COMMAND ${MOEPS} train --out ${WORK}/cut --resume --quiet --no-pictures --threads 2
                         --checkpoint-every 40 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
@@ -81,6 +90,42 @@ if(NOT from EQUAL cut_at OR total LESS session OR total EQUAL session)
                       "(cut at ${cut_at}): the earlier session's time is not counted")
 endif()
 message(STATUS "interrupted at ${cut_at}, resumed: same model.txt; seconds ${total} (this session ${session})")
+
+# The prior phase's keys (none is read before that phase, iteration 1201 of 1250 here) may change on a resume
+# that has not reached it: the result is a fresh run's with the changed keys, and steps.log records the change.
+# Once the run is complete they are refused, naming the key, and nothing changes.
+set(prior_sets --set prior_component_samples=7 --set prior_entropy_gamma=0.5)
+execute_process(COMMAND ${MOEPS} ${args} ${prior_sets} --out ${WORK}/amended_fresh RESULT_VARIABLE rc OUTPUT_QUIET
+                ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "train with the changed prior keys failed (rc=${rc}): ${err}")
+endif()
+file(READ ${WORK}/full/model.txt m_full)
+file(READ ${WORK}/amended_fresh/model.txt m_amended)
+if(m_full STREQUAL m_amended)
+  message(FATAL_ERROR "prior_component_samples=7 did not change the model: the check below could not fail")
+endif()
+moeps_interrupt_run(amend_at ${TIMEOUT} ${WORK}/amended 1200 "planar-reacher-small" "0.15;0.05;0.3;0.6"
+                    ${MOEPS} ${args})
+execute_process(COMMAND ${MOEPS} train --out ${WORK}/amended --resume --quiet --no-pictures ${prior_sets}
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 0 OR NOT err MATCHES "prior_component_samples = 7 \\(was 40\\)")
+  message(FATAL_ERROR "resume at ${amend_at} with the prior keys changed: rc=${rc}: ${out} ${err}")
+endif()
+moeps_require_same_file(${WORK}/amended_fresh/model.txt ${WORK}/amended/model.txt "prior keys changed on a resume")
+file(READ ${WORK}/amended/steps.log log)
+if(NOT log MATCHES "\n${amend_at} resume: prior_entropy_gamma = 0.5 \\(was 0.99\\)\n")
+  message(FATAL_ERROR "steps.log does not record the changed key at iteration ${amend_at}")
+endif()
+remember_run(${WORK}/cut)
+execute_process(COMMAND ${MOEPS} train --out ${WORK}/cut --resume --quiet --no-pictures --set prior_iterations=60
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 2 OR NOT err MATCHES "prior_iterations" OR NOT err MATCHES "complete")
+  message(FATAL_ERROR "--resume --set prior_iterations=60 of a complete run: expected exit 2 naming the key, got "
+                      "rc=${rc}: ${out} ${err}")
+endif()
+require_run_unchanged(${WORK}/cut "--resume --set prior_iterations=60")
+message(STATUS "prior keys changed on a resume at ${amend_at}: same model.txt as a fresh run with them")
 
 # The test-set evaluation of the whole model (--eval-every, default 50): metrics.csv columns test_reward and
 # test_success, filled at every 50th iteration and at the last, empty elsewhere; and training untouched by it:

@@ -364,6 +364,108 @@ BOOST_AUTO_TEST_CASE(threads_do_not_change_the_result) {
   BOOST_TEST(two.run_settings().threads == 1);
 }
 
+BOOST_AUTO_TEST_CASE(prior_steps_keep_their_entropy_bound) {
+  // A prior phase that concentrates pi(o) quickly (KL bound 0.5 per step, small beta_w): without the bound a
+  // step loses more than 1 % of the entropy; with prior_entropy_gamma = 0.99 none does and some step sits on it.
+  const PlanarReacher task;
+  SvslConfig cfg = ShortConfig();
+  cfg.components = 4;
+  cfg.iterations_per_component = 15;
+  cfg.finetune_every = 5;
+  cfg.prior_iterations = 12;
+  cfg.epsilon_prior = 0.5;
+  cfg.beta_w = 0.05;
+  auto entropies = [&](double gamma) {
+    cfg.prior_entropy_gamma = gamma;
+    SvslTrainer t = MakeTrainer(cfg, task, ShortRun());
+    std::vector<double> h;
+    while (!t.done()) {
+      if (t.iteration() >= cfg.components * cfg.iterations_per_component) h.push_back(t.model().prior().Entropy());
+      t.Step();
+    }
+    h.push_back(t.model().prior().Entropy());
+    return h;
+  };
+  const std::vector<double> free = entropies(0.0), bounded = entropies(0.99);
+  BOOST_TEST_REQUIRE(free.size() == 13u);
+  BOOST_TEST_REQUIRE(bounded.size() == 13u);
+  BOOST_TEST(free.front() == bounded.front());  // the same components and samples up to the prior phase
+  double worst_free = 1, worst_bounded = 1;
+  for (std::size_t i = 1; i < free.size(); ++i) {
+    worst_free = std::min(worst_free, free[i] / free[i - 1]);
+    worst_bounded = std::min(worst_bounded, bounded[i] / bounded[i - 1]);
+  }
+  BOOST_TEST_MESSAGE("entropy " << free.front() << " -> " << free.back() << " without the bound (worst step ratio "
+                                << worst_free << "), " << bounded.back() << " with it (" << worst_bounded << ")");
+  BOOST_TEST(worst_free < 0.98);
+  BOOST_TEST(worst_bounded >= 0.99 - 1e-9);
+  BOOST_TEST(worst_bounded <= 0.99 + 1e-6);  // the bound is active on some step
+  BOOST_TEST(bounded.back() > free.back());
+}
+
+BOOST_AUTO_TEST_CASE(prior_phase_keys_may_change_until_the_phase_starts) {
+  const PlanarReacher task;
+  SvslConfig cfg = ShortConfig();  // 2 components x 20 iterations, then 10 prior iterations
+  SvslConfig changed = cfg;
+  changed.prior_component_samples = 7;
+  changed.prior_entropy_gamma = 0.5;
+  changed.epsilon_prior = 0.2;
+  changed.prior_iterations = 4;
+  SvslTrainer fresh = MakeTrainer(changed, task, ShortRun());
+  while (!fresh.done()) fresh.Step();
+  // The same run, its prior-phase keys changed at iteration 25 and again (a checkpoint resumed) at 40, the last
+  // iteration before the phase: the same result as the fresh start with the changed config.
+  SvslTrainer a = MakeTrainer(cfg, task, ShortRun());
+  for (int i = 0; i < 25; ++i) a.Step();
+  a.SetPriorPhaseKey("prior_component_samples", "7");
+  a.SetPriorPhaseKey("prior_entropy_gamma", "0.5");
+  for (int i = 25; i < 40; ++i) a.Step();
+  const std::string path = "test_svsl_prior_keys.ckpt";
+  a.SaveCheckpoint(path);
+  SvslTrainer b = Load(path, task);
+  std::remove(path.c_str());
+  b.SetPriorPhaseKey("epsilon_prior", "0.2");
+  b.SetPriorPhaseKey("prior_iterations", "4");
+  BOOST_TEST(b.total_iterations() == 44);
+  // Keys the earlier iterations read, and values the config refuses, are refused naming the key and the value.
+  BOOST_CHECK_EXCEPTION(b.SetPriorPhaseKey("alpha", "0.5"), std::invalid_argument,
+                        (MessageHas{"alpha", "'0.5'", "prior phase's keys", "prior_entropy_gamma"}));
+  BOOST_CHECK_EXCEPTION(b.SetPriorPhaseKey("prior_entropy_gamma", "1"), std::invalid_argument,
+                        (MessageHas{"prior_entropy_gamma", "[0, 1)"}));
+  BOOST_TEST(b.config().prior_entropy_gamma == 0.5);  // a refused value changes nothing
+  while (!b.done()) b.Step();
+  BOOST_TEST((b.model() == fresh.model()));
+  BOOST_TEST(b.SerializeCheckpoint() == fresh.SerializeCheckpoint());
+  // Once the phase has drawn its samples, its keys are fixed; a complete run too.
+  SvslTrainer c = MakeTrainer(cfg, task, ShortRun());
+  for (int i = 0; i < 41; ++i) c.Step();
+  BOOST_CHECK_EXCEPTION(c.SetPriorPhaseKey("beta_w", "2"), std::invalid_argument,
+                        (MessageHas{"beta_w", "'2'", "prior phase has started", "iteration 41 of 50"}));
+  BOOST_CHECK_EXCEPTION(b.SetPriorPhaseKey("prune_threshold", "0.1"), std::invalid_argument,
+                        (MessageHas{"prune_threshold", "run is complete"}));
+  // A checkpoint written before prior_entropy_gamma existed (no such line): inside the prior phase its steps
+  // ran unbounded and go on so (0); before the phase the run takes the default like a fresh one.
+  auto without_gamma = [&](const SvslTrainer& t) {
+    std::string body = t.SerializeCheckpoint();
+    body = body.substr(0, body.rfind("checksum fnv1a64"));
+    const std::string line = "prior_entropy_gamma = 0.99\n";
+    const std::size_t at = body.find(line);
+    BOOST_TEST_REQUIRE(at != std::string::npos);
+    body.erase(at, line.size());
+    const std::size_t n = body.find("\nconfig ") + 8, end = body.find('\n', n);
+    body.replace(n, end - n, std::to_string(std::stol(body.substr(n, end - n)) - 1));
+    const std::string p = "test_svsl_old.ckpt";
+    std::ofstream(p, std::ios::binary) << body + moeps::CheckpointChecksumLine(body);
+    SvslTrainer loaded = Load(p, task);
+    std::remove(p.c_str());
+    return loaded.config().prior_entropy_gamma;
+  };
+  BOOST_TEST(without_gamma(c) == 0.0);
+  SvslTrainer d = MakeTrainer(cfg, task, ShortRun());
+  for (int i = 0; i < 30; ++i) d.Step();
+  BOOST_TEST(without_gamma(d) == 0.99);
+}
+
 BOOST_AUTO_TEST_CASE(malformed_config_is_rejected_clearly) {
   SvslConfig c;
   BOOST_CHECK_EXCEPTION(c.ApplyText("alpha = 0.1\nbogus_key = 3\n", "run.cfg"), std::invalid_argument,
@@ -402,6 +504,9 @@ BOOST_AUTO_TEST_CASE(malformed_config_is_rejected_clearly) {
                         (MessageHas{"components = '0'", "[1, 100000]"}));
   bad.components = 0;
   BOOST_CHECK_EXCEPTION(bad.Validate(), std::invalid_argument, (MessageHas{"components", "0", ">= 1"}));
+  SvslConfig gamma;
+  gamma.prior_entropy_gamma = 1.0;  // H >= H_old would forbid every step
+  BOOST_CHECK_EXCEPTION(gamma.Validate(), std::invalid_argument, (MessageHas{"prior_entropy_gamma", "1", "[0, 1)"}));
   // Options naming a choice are parsed once, into enums: a value outside the list names the key and the value.
   SvslConfig choices;
   BOOST_CHECK_EXCEPTION(choices.Set("solver", "magic"), std::invalid_argument,

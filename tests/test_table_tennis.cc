@@ -146,6 +146,8 @@ BOOST_AUTO_TEST_CASE(registered_with_its_box_and_preset) {
   BOOST_TEST(c.buffer_component == 567);
   BOOST_TEST(c.samples_component == 226);
   BOOST_TEST(c.samples_context == 8);
+  BOOST_TEST(c.prior_component_samples == 567);  // the reference refills each component buffer for pi(o)
+  BOOST_TEST(c.prior_entropy_gamma == 0.99);
   BOOST_CHECK_NO_THROW(c.Validate());
   // Bad options name the field.
   TableTennisOptions bad;

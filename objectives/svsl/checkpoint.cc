@@ -163,7 +163,8 @@ SvslTrainer SvslTrainer::LoadCheckpoint(const std::string& path, const std::stri
     return block;
   };
   SvslConfig config;
-  config.ApplyText(take_block("config"), path + " (config)");
+  const std::string config_text = take_block("config");
+  config.ApplyText(config_text, path + " (config)");
   SvslTrainer t(config, std::move(box_lo), std::move(box_hi), parameter_dim, std::move(evaluator), run);
   std::string rest;
   {
@@ -178,6 +179,11 @@ SvslTrainer SvslTrainer::LoadCheckpoint(const std::string& path, const std::stri
   t.removed_rejected_ = r.ExpectInteger("removed_rejected", 0, 1L << 60);
   t.components_created_ = static_cast<std::uint64_t>(r.ExpectInteger("components_created", 0, 1L << 40));
   t.prior_started_ = r.ExpectInteger("prior_started", 0, 1) == 1;
+  // prior_entropy_gamma came with the 0.99 default after checkpoints existed: one written without the key ran
+  // its prior steps (if any) unbounded, so a resume inside that phase continues it so; before it, the default.
+  if (t.prior_started_ && config_text.find("\nprior_entropy_gamma =") == std::string::npos &&
+      config_text.rfind("prior_entropy_gamma =", 0) != 0)
+    t.config_.prior_entropy_gamma = 0;
   t.finished_ = r.ExpectInteger("finished", 0, 1) == 1;
   const Eigen::MatrixXd wp = r.ExpectMatrix("warm_prior", 1, 2);
   t.warm_prior_ = {wp(0, 0), wp(0, 1)};

@@ -164,6 +164,7 @@ const std::vector<Entry>& Entries() {
       MOEPS_INT(samples_context),
       MOEPS_DBL(value_bandwidth),
       MOEPS_INT(prior_component_samples),
+      MOEPS_DBL(prior_entropy_gamma),
       MOEPS_ENUM(context_step_samples, ContextStepSamplesNames),
       MOEPS_BOOL(context_step_first),
       MOEPS_INT(context_warmup),
@@ -307,6 +308,10 @@ SvslConfig SvslConfig::Preset(const std::string& name) {
     c.samples_component = 226;
     c.samples_context = 8;
     c.delete_stuck = false;
+    // The prior phase as the reference: each component buffer refilled with 567 fresh samples for the r_o
+    // averages (planar and beer pong keep our 40; the measurement behind this is in bench/RESULTS.md) and
+    // the default pi(o) entropy bound 0.99.
+    c.prior_component_samples = 567;
     c.init_context_mean_spread = 0.6;
     c.init_context_std = 0.5;
     c.init_expert_mean_std = 0.0;
@@ -412,6 +417,8 @@ bool SvslConfig::IsValid(std::string* why) const {
   if (!(init_expert_std > 0)) return fail("init_expert_std", "must be > 0");
   if (!(init_expert_std_first >= 0)) return fail("init_expert_std_first", "must be >= 0 (0 = init_expert_std)");
   if (prior_component_samples < 0) return fail("prior_component_samples", "must be >= 0");
+  if (!(prior_entropy_gamma >= 0 && prior_entropy_gamma < 1))
+    return fail("prior_entropy_gamma", "must be in [0, 1) (0 = no entropy bound on the pi(o) step)");
   if (!(component_stale_weight > 0 && component_stale_weight <= 1))
     return fail("component_stale_weight", "must be in (0, 1]");
   if (context_warmup < 0) return fail("context_warmup", "must be >= 0");

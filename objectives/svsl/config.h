@@ -51,6 +51,12 @@ struct SvslConfig {
   // they join the (refilled) context buffer's in the averages r_o (V(c) is regressed on the context buffers).
   // 0 = the context buffers alone.
   int prior_component_samples = 40;
+  // Entropy bound of each pi(o) step: H(pi_new(o)) >= prior_entropy_gamma * H(pi_old(o)) (multiplier omega of
+  // the categorical dual). 0.99 is the public reference code's bound for every task (the paper does not state
+  // one); 0 = no bound. It limits how fast pi(o) concentrates, so it matters where a step may move far (table
+  // tennis: KL 0.5 per step); where pi(o)'s target is near uniform it changes little (planar reacher, seed 0: it
+  // binds on 1 of 450 steps and the final pi(o) moves by < 2e-10; bench/RESULTS.md).
+  double prior_entropy_gamma = 0.99;
   // Which samples the context step (Eq. 6) fits its surrogate on: "shared" = the context buffer together with
   // the component buffer (the public reference code keeps one buffer per component for both steps, so its
   // context surrogate sees ~buffer_component samples); "own" = the context buffer alone.

@@ -406,6 +406,32 @@ void SvslTrainer::MaybeDeleteNewest() {
   }
 }
 
+const std::vector<std::string>& SvslTrainer::PriorPhaseKeys() {
+  static const std::vector<std::string> keys = {"prior_iterations",   "prune_threshold", "beta_w",
+                                                "epsilon_prior",      "value_bandwidth", "prior_component_samples",
+                                                "prior_entropy_gamma"};
+  return keys;
+}
+
+void SvslTrainer::SetPriorPhaseKey(const std::string& key, const std::string& value) {
+  const std::vector<std::string>& keys = PriorPhaseKeys();
+  if (std::find(keys.begin(), keys.end(), key) == keys.end()) {
+    std::string list;
+    for (const std::string& k : keys) list += (list.empty() ? "" : ", ") + k;
+    throw std::invalid_argument(
+        FieldMessage(key, "'" + value + "'", "a resumed run may change only the prior phase's keys (" + list + ")"));
+  }
+  if (prior_started_ || done())
+    throw std::invalid_argument(FieldMessage(
+        key, "'" + value + "'",
+        std::string(done() ? "the run is complete" : "the prior phase has started") + " (iteration " +
+            std::to_string(iteration_) + " of " + std::to_string(total_iterations()) + "): its keys are fixed"));
+  SvslConfig changed = config_;
+  changed.Set(key, value);
+  changed.Validate();
+  config_ = changed;
+}
+
 void SvslTrainer::StartPriorPhase() {
   // Refill the replay buffers with fresh samples and freeze pi_hat (Eq. 13). The context buffers carry V(c)'s
   // regression; the first prior_component_samples rows of the refilled component buffers join them in the
@@ -468,7 +494,12 @@ void SvslTrainer::PriorStep(IterationMetrics* metrics) {
         CollectPriorSamples(state_, model_.context_dim(), parameter_dim_, 0), config_.value_bandwidth,
         SvslCoefficients{config_.alpha, config_.beta, config_.use_responsibilities});
   const Eigen::VectorXd r = prior_objective_->Rewards(model_);
-  const RepsStep step(MakeStepOptions(config_, config_.epsilon_prior, config_.beta_w, false));
+  StepOptions options = MakeStepOptions(config_, config_.epsilon_prior, config_.beta_w, false);
+  // H(pi_new(o)) >= gamma H(pi_old(o)): the bound's offset h0 is 0 here (the components' bound uses its own).
+  options.entropy_bound.enabled = config_.prior_entropy_gamma > 0;
+  options.entropy_bound.gamma = config_.prior_entropy_gamma;
+  options.entropy_bound.h0 = 0.0;
+  const RepsStep step(options);
   StepResult<Categorical> res =
       step.Update(model_.prior(), r, config_.warm_start && warm_prior_.eta > 0 ? &warm_prior_ : nullptr);
   Log("prior", -1, res.summary);

@@ -98,6 +98,13 @@ class SvslTrainer {
   // The settings a resumed run may change (results do not depend on them); std::invalid_argument if invalid.
   void set_threads(int threads);
   void set_checkpoint_every(int iterations);
+  // The settings only the prior phase reads (PriorPhaseKeys(): prior_iterations, prune_threshold, beta_w,
+  // epsilon_prior, value_bandwidth, prior_component_samples, prior_entropy_gamma). A resumed run may change them
+  // until that phase draws its first sample: the iterations before it never read them, so the run is the one a
+  // fresh start with the changed config gives. std::invalid_argument names the key and the value for another
+  // key, a value the config refuses, or a prior phase that has started.
+  static const std::vector<std::string>& PriorPhaseKeys();
+  void SetPriorPhaseKey(const std::string& key, const std::string& value);
   const Mixture& model() const { return model_; }
   long iteration() const { return iteration_; }  // completed iterations
   long total_iterations() const { return config_.total_iterations(); }
