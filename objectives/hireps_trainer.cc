@@ -94,6 +94,10 @@ HirepsConfig HirepsConfig::Preset(const std::string& task) {
     c.init_context_std = 0.5;
     c.init_expert_mean_std = 0;
     c.init_expert_std = 1;
+    // Ours, as for beer pong: 22 x 22 covariances from ~20 effective samples per option collapse without
+    // shrinkage. The same 60-iteration check (seed 0): evaluated mean reward 0.39 without, 1.40 with n0 = 30
+    // (hit rates 0.21 / 0.78; bench/RESULTS.md).
+    c.prior_samples = 30;
   } else if (task.rfind("reacher5-", 0) == 0) {
     c.init_expert_mean_std = 1;
     c.init_expert_std = 1;

@@ -346,7 +346,8 @@ BOOST_AUTO_TEST_CASE(bad_options_and_config_name_the_field) {
   BOOST_TEST(q.ConfigText() == p.ConfigText());
   BOOST_TEST(p.options == 70);
   BOOST_TEST(p.init_expert_variances.size() == 15u);
-  BOOST_TEST(p.prior_samples == 30.0);  // beer pong shrinks its refits; the planar reacher does not
+  BOOST_TEST(p.prior_samples == 30.0);  // beer pong and table tennis shrink their refits; the planar reacher does not
+  BOOST_TEST(HirepsConfig::Preset("table-tennis-4d").prior_samples == 30.0);
   BOOST_TEST(HirepsConfig::Preset("planar-reacher").prior_samples == 0.0);
 }
 
