@@ -180,8 +180,9 @@ CommandLine::CommandLine() {
       ->capture_default_str()
       ->check(CLI::Range(1, 10000000));
   train_->add_flag("--resume", t.resume,
-                   "continue the run in --out from its checkpoint (only --threads, "
-                   "--checkpoint-every, --eval-every and the final evaluation's options may change)");
+                   "continue the run in --out from its checkpoint (only --threads, --checkpoint-every, "
+                   "--eval-every and the final evaluation's options may change, and through --set the prior "
+                   "phase's keys of an SVSL run that has not reached that phase)");
   train_->add_flag("--quiet", t.quiet, "no progress line");
   train_->add_flag("--no-pictures", t.no_pictures, "no gnuplot pictures");
   train_->footer(kFooter);
