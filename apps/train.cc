@@ -575,23 +575,22 @@ int CmdTrain(const TrainOptions& a) {
   // HiREPS (hireps.cc) likewise.
   // The one check of a resumed run's checkpoint, for every method: bad input (exit 3) before a method is picked by it.
   if (a.resume) RequireResumableRun(a.out);
-  if (a.method == "hireps" || (a.resume && !a.has_method && IsHirepsCheckpointFile(a.out + "/checkpoint.txt")))
-    return CmdTrainHireps(a);
-  if (a.resume && a.has_method && a.method != "hireps" && IsHirepsCheckpointFile(a.out + "/checkpoint.txt"))
+  // One named path, not a temporary per test: clang 14 (the ASan build) left the temporary of the task test
+  // below undestroyed when CheckpointTask threw out of the conditional expression (a 31-byte leak reported).
+  const std::string ckpt = a.out + "/checkpoint.txt";
+  if (a.method == "hireps" || (a.resume && !a.has_method && IsHirepsCheckpointFile(ckpt))) return CmdTrainHireps(a);
+  if (a.resume && a.has_method && a.method != "hireps" && IsHirepsCheckpointFile(ckpt))
     ThrowUsage("--method", "'" + a.method + "'", "the run in '" + a.out + "' trains with hireps");
   // LaDiPS, reconstructed (ladips.cc), likewise.
-  if (a.method == "ladips" || (a.resume && !a.has_method && IsLadipsCheckpointFile(a.out + "/checkpoint.txt")))
-    return CmdTrainLadips(a);
-  if (a.resume && a.has_method && a.method != "ladips" && IsLadipsCheckpointFile(a.out + "/checkpoint.txt"))
+  if (a.method == "ladips" || (a.resume && !a.has_method && IsLadipsCheckpointFile(ckpt))) return CmdTrainLadips(a);
+  if (a.resume && a.has_method && a.method != "ladips" && IsLadipsCheckpointFile(ckpt))
     ThrowUsage("--method", "'" + a.method + "'", "the run in '" + a.out + "' trains with ladips");
-  if (a.method != "svsl" || (a.resume && !a.has_method && IsDiskillCheckpointFile(a.out + "/checkpoint.txt")))
-    return CmdTrainDiskill(a);
+  if (a.method != "svsl" || (a.resume && !a.has_method && IsDiskillCheckpointFile(ckpt))) return CmdTrainDiskill(a);
   const mpi::Session mpi_session;
   // A resume without --task trains on the task its checkpoint names.
-  const std::string task_name =
-      a.resume && !a.has_task && FileExists(a.out + "/checkpoint.txt")
-          ? WithExitCode(kExitBadInput, [&] { return SvslTrainer::CheckpointTask(a.out + "/checkpoint.txt"); })
-          : a.task;
+  std::string task_name = a.task;
+  if (a.resume && !a.has_task && FileExists(ckpt))
+    task_name = WithExitCode(kExitBadInput, [&] { return SvslTrainer::CheckpointTask(ckpt); });
   const std::unique_ptr<Task> task = WithExitCode(kExitUsage, [&] { return MakeTask(task_name); });
   // Before any check only rank 0 makes: from here on an exception on rank 0 releases the servers (Stop()).
   TrainRollouts rollouts(*task, a.threads);
@@ -603,7 +602,6 @@ int CmdTrain(const TrainOptions& a) {
   }
   if (mpi::Size() > 1) std::printf("rollouts: %d MPI ranks x %d threads\n", mpi::Size(), rollouts.engine->threads());
   const std::string& dir = a.out;
-  const std::string ckpt = dir + "/checkpoint.txt";
   const bool resume = a.resume;
   const SampleEvaluator evaluator = MakeEvaluator(*task, &rollouts);
 
