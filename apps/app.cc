@@ -411,8 +411,7 @@ void CommandLine::ValidateTrain() {
                                     " rollouts, must be <= " + std::to_string(kMaxEvalRollouts));
   if (t.resume) {
     // Named one by one: the option (and for --set its key) that a resume cannot change.
-    std::string prior_keys;
-    for (const std::string& k : SvslTrainer::PriorPhaseKeys()) prior_keys += (prior_keys.empty() ? "" : ", ") + k;
+    const std::string prior_keys = JoinNames(SvslTrainer::PriorPhaseKeys());
     const std::string rule =
         "a resumed run takes its config and seed from the checkpoint (only --threads and --checkpoint-every may "
         "change, and with --set the prior phase's keys of an SVSL run that has not reached it: " +

@@ -415,12 +415,9 @@ const std::vector<std::string>& SvslTrainer::PriorPhaseKeys() {
 
 void SvslTrainer::SetPriorPhaseKey(const std::string& key, const std::string& value) {
   const std::vector<std::string>& keys = PriorPhaseKeys();
-  if (std::find(keys.begin(), keys.end(), key) == keys.end()) {
-    std::string list;
-    for (const std::string& k : keys) list += (list.empty() ? "" : ", ") + k;
-    throw std::invalid_argument(
-        FieldMessage(key, "'" + value + "'", "a resumed run may change only the prior phase's keys (" + list + ")"));
-  }
+  if (std::find(keys.begin(), keys.end(), key) == keys.end())
+    throw std::invalid_argument(FieldMessage(
+        key, "'" + value + "'", "a resumed run may change only the prior phase's keys (" + JoinNames(keys) + ")"));
   if (prior_started_ || done())
     throw std::invalid_argument(FieldMessage(
         key, "'" + value + "'",
