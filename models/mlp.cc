@@ -398,6 +398,80 @@ void Affine(long n, long depth, long cols, const double* a, const double* w, lon
   AffineBaseline(n, depth, cols, a, w, wk, wj, b, z, pad_a, pad_z);
 }
 
+// Adam's element update, the same IEEE operations per element in every copy (correctly rounded multiplies,
+// adds, divisions and square roots, never fused), so the copies give the same doubles:
+//   m = beta1 m + (1 - beta1) g,   v = beta2 v + (1 - beta2) (g g),
+//   p = p - (learning_rate (m / c1)) / (sqrt(v / c2) + eps).
+// The scalar loop's three divisions and square root per parameter were a third of an expert-sized training
+// step; the copies below do them two (SSE2) or four (AVX) at a time. Element i reads and writes only index i,
+// so p and g may be the same array.
+struct AdamConstants {
+  double beta1, beta2, one_minus_beta1, one_minus_beta2, c1, c2, learning_rate, eps;
+};
+
+MOEPS_MLP_INLINE void AdamScalar(long i0, long n, double* p, const double* g, double* m, double* v,
+                                 const AdamConstants& k) {
+  for (long i = i0; i < n; ++i) {
+    const double gi = g[i];
+    m[i] = k.beta1 * m[i] + k.one_minus_beta1 * gi;
+    v[i] = k.beta2 * v[i] + k.one_minus_beta2 * (gi * gi);
+    p[i] = p[i] - k.learning_rate * (m[i] / k.c1) / (std::sqrt(v[i] / k.c2) + k.eps);
+  }
+}
+
+#if MOEPS_MLP_X86
+void AdamSse2(long n, double* p, const double* g, double* m, double* v, const AdamConstants& k) {
+  const __m128d b1 = _mm_set1_pd(k.beta1), b2 = _mm_set1_pd(k.beta2), ob1 = _mm_set1_pd(k.one_minus_beta1),
+                ob2 = _mm_set1_pd(k.one_minus_beta2), c1 = _mm_set1_pd(k.c1), c2 = _mm_set1_pd(k.c2),
+                lr = _mm_set1_pd(k.learning_rate), eps = _mm_set1_pd(k.eps);
+  long i = 0;
+  for (; i + 2 <= n; i += 2) {
+    const __m128d gi = _mm_loadu_pd(g + i);
+    const __m128d mi = _mm_add_pd(_mm_mul_pd(b1, _mm_loadu_pd(m + i)), _mm_mul_pd(ob1, gi));
+    const __m128d vi = _mm_add_pd(_mm_mul_pd(b2, _mm_loadu_pd(v + i)), _mm_mul_pd(ob2, _mm_mul_pd(gi, gi)));
+    _mm_storeu_pd(m + i, mi);
+    _mm_storeu_pd(v + i, vi);
+    const __m128d step =
+        _mm_div_pd(_mm_mul_pd(lr, _mm_div_pd(mi, c1)), _mm_add_pd(_mm_sqrt_pd(_mm_div_pd(vi, c2)), eps));
+    _mm_storeu_pd(p + i, _mm_sub_pd(_mm_loadu_pd(p + i), step));
+  }
+  AdamScalar(i, n, p, g, m, v, k);
+}
+
+__attribute__((target("avx2"))) void AdamAvx2(long n, double* p, const double* g, double* m, double* v,
+                                              const AdamConstants& k) {
+  const __m256d b1 = _mm256_set1_pd(k.beta1), b2 = _mm256_set1_pd(k.beta2), ob1 = _mm256_set1_pd(k.one_minus_beta1),
+                ob2 = _mm256_set1_pd(k.one_minus_beta2), c1 = _mm256_set1_pd(k.c1), c2 = _mm256_set1_pd(k.c2),
+                lr = _mm256_set1_pd(k.learning_rate), eps = _mm256_set1_pd(k.eps);
+  long i = 0;
+  for (; i + 4 <= n; i += 4) {
+    const __m256d gi = _mm256_loadu_pd(g + i);
+    const __m256d mi = _mm256_add_pd(_mm256_mul_pd(b1, _mm256_loadu_pd(m + i)), _mm256_mul_pd(ob1, gi));
+    const __m256d vi =
+        _mm256_add_pd(_mm256_mul_pd(b2, _mm256_loadu_pd(v + i)), _mm256_mul_pd(ob2, _mm256_mul_pd(gi, gi)));
+    _mm256_storeu_pd(m + i, mi);
+    _mm256_storeu_pd(v + i, vi);
+    const __m256d step = _mm256_div_pd(_mm256_mul_pd(lr, _mm256_div_pd(mi, c1)),
+                                       _mm256_add_pd(_mm256_sqrt_pd(_mm256_div_pd(vi, c2)), eps));
+    _mm256_storeu_pd(p + i, _mm256_sub_pd(_mm256_loadu_pd(p + i), step));
+  }
+  AdamScalar(i, n, p, g, m, v, k);
+}
+#endif
+
+// The copy follows the kernels' instruction-set choice (models/kernels.h), as Affine and Tanh do.
+void AdamUpdate(long n, double* p, const double* g, double* m, double* v, const AdamConstants& k) {
+#if MOEPS_MLP_X86
+  if (kernels::ActiveIsa() == kernels::Isa::kAvx2) {
+    AdamAvx2(n, p, g, m, v, k);
+  } else {
+    AdamSse2(n, p, g, m, v, k);
+  }
+#else
+  AdamScalar(0, n, p, g, m, v, k);
+#endif
+}
+
 void RequireFinite(const Eigen::Ref<const Eigen::VectorXd>& v, const char* field) {
   for (Eigen::Index i = 0; i < v.size(); ++i)
     MOEPS_REQUIRE(std::isfinite(v[i]), std::string(field) + "[" + std::to_string(i) + "]", v[i], "must be finite");
@@ -606,14 +680,17 @@ void Adam::Step(Eigen::Ref<Eigen::VectorXd> params, const Eigen::Ref<const Eigen
   ++step_;
   const AdamOptions& o = options_;
   const double t = static_cast<double>(step_);
-  const double c1 = 1.0 - std::pow(o.beta1, t);
-  const double c2 = 1.0 - std::pow(o.beta2, t);
-  for (Eigen::Index i = 0; i < size(); ++i) {
-    const double g = grad[i];
-    m_[i] = o.beta1 * m_[i] + (1.0 - o.beta1) * g;
-    v_[i] = o.beta2 * v_[i] + (1.0 - o.beta2) * (g * g);
-    params[i] -= o.learning_rate * (m_[i] / c1) / (std::sqrt(v_[i] / c2) + o.eps);
-  }
+  AdamConstants k;
+  k.beta1 = o.beta1;
+  k.beta2 = o.beta2;
+  k.one_minus_beta1 = 1.0 - o.beta1;
+  k.one_minus_beta2 = 1.0 - o.beta2;
+  k.c1 = 1.0 - std::pow(o.beta1, t);
+  k.c2 = 1.0 - std::pow(o.beta2, t);
+  k.learning_rate = o.learning_rate;
+  k.eps = o.eps;
+  // params and grad may be views of the same storage as each other (not of m_ or v_, which are private).
+  AdamUpdate(size(), params.data(), grad.data(), m_.data(), v_.data(), k);
 }
 
 void Adam::SetState(const Eigen::Ref<const Eigen::VectorXd>& m, const Eigen::Ref<const Eigen::VectorXd>& v, long step) {

@@ -447,6 +447,58 @@ BOOST_AUTO_TEST_CASE(adam_steps_match_the_formulas) {
   BOOST_CHECK(pa == pb);
 }
 
+BOOST_AUTO_TEST_CASE(adam_copies_give_the_formulas_doubles_at_every_length) {
+  // Adam's update runs two or four parameters at a time (with a scalar tail): at lengths below, at and across
+  // the vector widths, in every copy, each parameter and moment must be the double of the scalar formula above,
+  // over steps whose gradients include zeros, tiny and huge values (and with the gradient stored in the
+  // parameter vector itself, which the update reads before writing).
+  AdamOptions o;
+  o.learning_rate = 3e-4;
+  o.beta1 = 0.9;
+  o.beta2 = 0.999;
+  o.eps = 1e-8;
+  Rng rng(2026);
+  const moeps::kernels::Isa automatic = moeps::kernels::ActiveIsa();
+  for (const moeps::kernels::Isa isa : Copies()) {
+    moeps::kernels::ForceIsa(isa);
+    for (const long n : {1L, 2L, 3L, 4L, 5L, 7L, 8L, 9L, 33L, 4099L}) {
+      BOOST_TEST_CONTEXT("copy " << moeps::kernels::IsaName(isa) << ", n = " << n) {
+        Adam adam(n, o);
+        Eigen::VectorXd p = rng.StandardNormal(static_cast<int>(n), 1).col(0);
+        std::vector<double> hp(p.data(), p.data() + n), hm(static_cast<std::size_t>(n), 0.0), hv = hm;
+        for (int t = 1; t <= 4; ++t) {
+          Eigen::VectorXd grad = rng.StandardNormal(static_cast<int>(n), 1).col(0);
+          for (long i = 0; i < n; i += 3) grad[i] *= (i % 2 == 0) ? 0.0 : 1e-200;
+          if (n > 4) grad[n - 1] = 1e150;
+          for (long i = 0; i < n; ++i) {
+            const auto k = static_cast<std::size_t>(i);
+            const double gi = grad[i];
+            hm[k] = o.beta1 * hm[k] + (1 - o.beta1) * gi;
+            hv[k] = o.beta2 * hv[k] + (1 - o.beta2) * (gi * gi);
+            const double mhat = hm[k] / (1 - std::pow(o.beta1, t)), vhat = hv[k] / (1 - std::pow(o.beta2, t));
+            hp[k] -= o.learning_rate * mhat / (std::sqrt(vhat) + o.eps);
+          }
+          adam.Step(p, grad);
+          for (long i = 0; i < n; ++i) {
+            const auto k = static_cast<std::size_t>(i);
+            BOOST_REQUIRE_EQUAL(Bits(adam.first_moment()[i]), Bits(hm[k]));
+            BOOST_REQUIRE_EQUAL(Bits(adam.second_moment()[i]), Bits(hv[k]));
+            BOOST_REQUIRE_EQUAL(Bits(p[i]), Bits(hp[k]));
+          }
+        }
+        // The gradient in the parameters' own storage: p becomes p - step(p), as with a copied gradient.
+        Adam same(n, o), copied(n, o);
+        Eigen::VectorXd a = p, b = p;
+        const Eigen::VectorXd g = p;
+        same.Step(a, a);
+        copied.Step(b, g);
+        for (long i = 0; i < n; ++i) BOOST_REQUIRE_EQUAL(Bits(a[i]), Bits(b[i]));
+      }
+    }
+  }
+  moeps::kernels::ForceIsa(automatic);
+}
+
 BOOST_AUTO_TEST_CASE(adam_fits_a_small_regression) {
   // 2-16-16-1 on y = sin(2 x0) cos(x1) over [-1.5, 1.5]^2 (256 samples, full batch, mean squared error). The
   // initial loss is the target's variance (about 0.22, the output gain is 0.01); 3,000 Adam steps at learning
