@@ -403,7 +403,7 @@ void Affine(long n, long depth, long cols, const double* a, const double* w, lon
 //   m = beta1 m + (1 - beta1) g,   v = beta2 v + (1 - beta2) (g g),
 //   p = p - (learning_rate (m / c1)) / (sqrt(v / c2) + eps).
 // The scalar loop's three divisions and square root per parameter were a third of an expert-sized training
-// step; the copies below do them two (SSE2) or four (AVX) at a time. Element i reads and writes only index i,
+// step; the copies below do them two (SSE2) or four (AVX2) at a time. Element i reads and writes only index i,
 // so p and g may be the same array.
 struct AdamConstants {
   double beta1, beta2, one_minus_beta1, one_minus_beta2, c1, c2, learning_rate, eps;
