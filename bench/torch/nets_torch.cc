@@ -7,6 +7,7 @@
 #include <torch/torch.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -56,20 +57,33 @@ struct Size {
 int main(int argc, char** argv) {
   int repeats = 21;
   std::string json;
+  const char* usage =
+      "usage: moeps_bench_torch [--repeats N] [--json FILE]\n"
+      "  one training step of models/mlp.h against the same step in LibTorch at Di-SkilL's network sizes\n"
+      "  (float64, one thread each, timed alternately); --repeats in [1, 100000] (default 21), the median is\n"
+      "  reported; --json FILE also writes the rows as JSON.\n";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
+    if (a == "-h" || a == "--help") {
+      std::fputs(usage, stdout);
+      return 0;
+    }
     if (a == "--repeats" && i + 1 < argc) {
-      repeats = std::atoi(argv[++i]);
+      const std::string v = argv[++i];
+      char* end = nullptr;
+      errno = 0;
+      const long r = std::strtol(v.c_str(), &end, 10);
+      if (v.empty() || *end != '\0' || errno != 0 || r < 1 || r > 100000) {
+        std::fprintf(stderr, "moeps_bench_torch: --repeats = %s: must be an integer in [1, 100000]\n", v.c_str());
+        return 2;
+      }
+      repeats = static_cast<int>(r);
     } else if (a == "--json" && i + 1 < argc) {
       json = argv[++i];
     } else {
-      std::fprintf(stderr, "usage: moeps_bench_torch [--repeats N] [--json FILE] (unknown '%s')\n", a.c_str());
+      std::fprintf(stderr, "moeps_bench_torch: unknown or incomplete option '%s'\n%s", a.c_str(), usage);
       return 2;
     }
-  }
-  if (repeats < 1 || repeats > 100000) {
-    std::fprintf(stderr, "--repeats = %d: must be in [1, 100000]\n", repeats);
-    return 2;
   }
   torch::set_num_threads(1);
   torch::set_num_interop_threads(1);
