@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <functional>
 #include <string>
@@ -199,7 +200,10 @@ int main(int argc, char** argv) {
     f << rows;
     f.close();
     if (!f || std::rename(tmp.c_str(), json.c_str()) != 0) {
-      std::fprintf(stderr, "cannot write %s\n", json.c_str());
+      const int err = errno;
+      std::remove(tmp.c_str());  // no .tmp left behind
+      std::fprintf(stderr, "moeps_bench_torch: cannot write %s: %s\n", json.c_str(),
+                   err != 0 ? std::strerror(err) : "write failed");
       return 1;
     }
     std::printf("wrote %s\n", json.c_str());
