@@ -15,11 +15,13 @@
 #include <cstring>
 #include <fstream>
 #include <functional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
 
+#include "moeps/common/numbers.h"
 #include "moeps/models/mlp.h"
 #include "moeps/models/random.h"
 
@@ -70,15 +72,12 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (a == "--repeats" && i + 1 < argc) {
-      const std::string v = argv[++i];
-      char* end = nullptr;
-      errno = 0;
-      const long r = std::strtol(v.c_str(), &end, 10);
-      if (v.empty() || *end != '\0' || errno != 0 || r < 1 || r > 100000) {
-        std::fprintf(stderr, "moeps_bench_torch: --repeats = %s: must be an integer in [1, 100000]\n", v.c_str());
+      try {
+        repeats = moeps::ParseInteger<int>("--repeats", argv[++i], 1, 100000);
+      } catch (const std::invalid_argument& e) {
+        std::fprintf(stderr, "moeps_bench_torch: %s\n", e.what());
         return 2;
       }
-      repeats = static_cast<int>(r);
     } else if (a == "--json" && i + 1 < argc) {
       json = argv[++i];
     } else {
